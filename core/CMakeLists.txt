@@ -1,0 +1,26 @@
+# librhr_core: the runtime (plugin loader, role graphs, executor, role hosts).
+add_library(rhr_core SHARED
+  src/text.cpp
+  src/plugin/catalog.cpp
+  src/plugin/loader.cpp
+  src/graph/graph.cpp
+  src/runtime/executor.cpp
+  src/runtime/delayed_link.cpp
+  src/runtime/runtime.cpp
+  src/roles/command_server.cpp
+)
+add_library(rhr::core ALIAS rhr_core)
+set_target_properties(rhr_core PROPERTIES OUTPUT_NAME rhr_core VERSION ${PROJECT_VERSION}
+                                          SOVERSION ${RHR_SDK_SOVERSION})
+target_include_directories(rhr_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(rhr_core PUBLIC rhr_sdk yaml-cpp Threads::Threads PRIVATE ${CMAKE_DL_LIBS})
+rhr_project_target(rhr_core)
+install(TARGETS rhr_core EXPORT rhrTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/rhr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+if(RHR_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,125 @@
+#pragma once
+/// @file
+/// Role graphs: a YAML file naming roles, their components, the links between them and
+/// the store, with every node's file, line and column kept for messages.
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rhr/sdk/component.hpp"
+#include "rhr/sdk/parameter.hpp"
+
+namespace rhr::core {
+
+class PluginLoader;
+
+/// A place in a graph file (1-based line and column; 0 when unknown).
+struct SourceLocation {
+  std::string file;
+  int line = 0;
+  int column = 0;
+  std::string str() const;
+};
+
+/// One problem found in a graph: `file:line:col: path.to.node: message`.
+struct Diagnostic {
+  SourceLocation where;
+  std::string path;  ///< dotted path of the node ("roles.robot.components.plant")
+  std::string message;
+  std::string str() const;
+};
+
+/// Every problem of a graph at once; what() lists them one per line.
+class GraphError : public std::runtime_error {
+ public:
+  explicit GraphError(std::vector<Diagnostic> diagnostics);
+  const std::vector<Diagnostic>& diagnostics() const { return diagnostics_; }
+
+ private:
+  std::vector<Diagnostic> diagnostics_;
+};
+
+enum class RoleKind { Robot, Teacher, Operator };
+const char* to_string(RoleKind kind);
+
+enum class ClockMode { Simulated, Wall };
+
+/// A component of a role, a link's transport or the store: a plugin and its parameters.
+struct ComponentSpec {
+  std::string name;
+  std::string plugin;
+  std::optional<sdk::Kind> slot_kind;  ///< the kind the graph requires, if any
+  sdk::Kind kind = sdk::Kind::Plant;   ///< the plugin's kind (after checking)
+  double rate_hz = -1;                 ///< < 0: the component's default
+  sdk::Params params;                  ///< checked, defaults filled (after checking)
+  SourceLocation where;
+  std::string path;  ///< dotted path, for messages
+  std::map<std::string, YAML::Node> raw_params;  ///< as written
+  YAML::Node plugin_node;
+};
+
+/// The delay stage of a link (seed §3.3.1).
+struct DelaySpec {
+  double one_way_s = 0;      ///< each direction
+  double jitter_s = 0;       ///< uniform in [0, jitter_s], never reordering
+  double bandwidth_bps = 0;  ///< 0: unlimited
+  bool active() const { return one_way_s > 0 || jitter_s > 0 || bandwidth_bps > 0; }
+};
+
+struct LinkSpec {
+  std::string name;
+  ComponentSpec transport;
+  std::string address;  ///< defaults to the link's name
+  DelaySpec delay;
+  SourceLocation where;
+};
+
+struct RoleSpec {
+  std::string name;
+  RoleKind kind = RoleKind::Robot;
+  std::vector<ComponentSpec> components;
+  std::string serves_rcp;    ///< robot: the link it serves RCP on
+  std::string connects_rcp;  ///< operator: the link it connects to
+  std::string teaches;       ///< teacher: the robot role it teaches
+  SourceLocation where;
+};
+
+/// A parsed role graph.
+struct Graph {
+  std::filesystem::path file;
+  std::filesystem::path base_dir;  ///< relative paths in the graph resolve here
+  std::string name;
+  ClockMode clock_mode = ClockMode::Simulated;
+  double step_s = 0.001;
+  std::uint64_t seed = 1;
+  std::vector<std::filesystem::path> plugin_paths;  ///< resolved against base_dir
+  std::optional<ComponentSpec> store;
+  std::vector<LinkSpec> links;
+  std::vector<RoleSpec> roles;
+
+  const RoleSpec* role(const std::string& name) const;
+  const LinkSpec* link(const std::string& name) const;
+};
+
+/// Largest graph file accepted.
+inline constexpr std::uintmax_t kMaxGraphBytes = 4u << 20;
+
+/// Reads and checks the structure of a graph file (keys, types, names, references).
+/// Throws GraphError with every problem found.
+Graph parse_graph(const std::filesystem::path& file);
+/// Same, from text; `file` names it in messages and sets base_dir.
+Graph parse_graph_text(const std::string& text, const std::filesystem::path& file);
+
+/// Checks every component against its plugin: the plugin exists, is of the slot's kind,
+/// and the parameters are known, present, well-typed and in range. Fills kind and
+/// params. Loads plugin libraries to read their descriptors but constructs nothing.
+/// Throws GraphError with every problem found.
+void check_components(Graph& graph, const PluginLoader& loader);
+
+}  // namespace rhr::core

@@ -1,0 +1,56 @@
+#pragma once
+/// @file
+/// The delay stage of a link (seed §3.3.1): one-way delay, jitter and bandwidth, on the
+/// run's clock, so a Mars delay on the simulated clock costs no wall time.
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <random>
+
+#include "rhr/core/graph/graph.hpp"
+#include "rhr/sdk/transport.hpp"
+
+namespace rhr::core {
+
+/// Wraps a Channel: each message sent is held until `now() >= sent + one_way + jitter +
+/// size / bandwidth`, and messages never overtake each other. Both directions of a link
+/// wrap their own end, so each direction is delayed once. The delay can change while
+/// running; messages already in flight keep their release time.
+class DelayedChannel : public sdk::Channel {
+ public:
+  DelayedChannel(std::unique_ptr<sdk::Channel> inner, DelaySpec delay,
+                 std::function<double()> now, std::uint64_t seed);
+
+  sdk::SendStatus send(const std::string& message) override;
+  sdk::Received receive(std::chrono::milliseconds timeout) override;
+  void close() override;
+  bool is_open() const override;
+  std::string peer() const override;
+
+  void set_delay(const DelaySpec& delay);
+  DelaySpec delay() const;
+  /// Messages sent but not yet released to the inner channel.
+  std::size_t in_flight() const;
+  /// Releases every message whose time has come; called by send/receive and each tick.
+  void pump();
+
+ private:
+  struct Pending {
+    double release_s;
+    std::string message;
+  };
+  std::unique_ptr<sdk::Channel> inner_;
+  DelaySpec delay_;
+  std::function<double()> now_;
+  std::mt19937_64 rng_;
+  std::deque<Pending> pending_;
+  double last_release_s_ = 0;
+  double link_free_s_ = 0;  // when the modelled link finishes sending the previous message
+  bool close_requested_ = false;
+  mutable std::mutex mutex_;
+};
+
+}  // namespace rhr::core

@@ -1,0 +1,725 @@
+#include "rhr/core/graph/graph.hpp"
+
+#include <yaml-cpp/depthguard.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cstdio>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "rhr/core/plugin/loader.hpp"
+#include "rhr/core/text.hpp"
+
+namespace rhr::core {
+
+namespace fs = std::filesystem;
+
+std::string SourceLocation::str() const {
+  if (line <= 0) return file;
+  return file + ":" + std::to_string(line) + ":" + std::to_string(column);
+}
+
+std::string Diagnostic::str() const {
+  std::string out = where.str() + ": ";
+  if (!path.empty()) out += path + ": ";
+  return out + message;
+}
+
+namespace {
+std::string join_diagnostics(const std::vector<Diagnostic>& ds) {
+  std::string out;
+  for (const auto& d : ds) out += (out.empty() ? "" : "\n") + d.str();
+  return out;
+}
+}  // namespace
+
+GraphError::GraphError(std::vector<Diagnostic> diagnostics)
+    : std::runtime_error(join_diagnostics(diagnostics)), diagnostics_(std::move(diagnostics)) {}
+
+const char* to_string(RoleKind kind) {
+  switch (kind) {
+    case RoleKind::Robot: return "robot";
+    case RoleKind::Teacher: return "teacher";
+    case RoleKind::Operator: return "operator";
+  }
+  return "?";
+}
+
+const RoleSpec* Graph::role(const std::string& n) const {
+  for (const auto& r : roles) {
+    if (r.name == n) return &r;
+  }
+  return nullptr;
+}
+
+const LinkSpec* Graph::link(const std::string& n) const {
+  for (const auto& l : links) {
+    if (l.name == n) return &l;
+  }
+  return nullptr;
+}
+
+namespace {
+
+const char* node_type(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Null: return "null";
+    case YAML::NodeType::Scalar: return "a scalar";
+    case YAML::NodeType::Sequence: return "a list";
+    case YAML::NodeType::Map: return "a mapping";
+    default: return "nothing";
+  }
+}
+
+bool is_identifier(const std::string& s) {
+  if (s.empty() || s.size() > 64) return false;
+  if (!(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
+  for (char c : s) {
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
+  }
+  return true;
+}
+
+std::optional<double> parse_double(const std::string& s) {
+  if (s.empty()) return std::nullopt;
+  const char* b = s.c_str();
+  char* end = nullptr;
+  errno = 0;
+  double v = std::strtod(b, &end);
+  if (end != b + s.size() || errno == ERANGE) return std::nullopt;
+  if (s.find_first_of("xXpP") != std::string::npos) return std::nullopt;  // no hex floats
+  return v;
+}
+
+std::optional<std::int64_t> parse_int(const std::string& s) {
+  std::int64_t v = 0;
+  const char* b = s.data();
+  const char* e = b + s.size();
+  if (b != e && *b == '+') ++b;
+  auto [ptr, ec] = std::from_chars(b, e, v);
+  if (ec != std::errc() || ptr != e || b == e) return std::nullopt;
+  return v;
+}
+
+// Parses one graph document, collecting every problem rather than stopping at the first.
+class Parser {
+ public:
+  Parser(fs::path file) : file_(std::move(file)) {}
+
+  std::vector<Diagnostic> diags;
+
+  SourceLocation at(const YAML::Node& n) const {
+    SourceLocation l;
+    l.file = file_.string();
+    if (n.IsDefined()) {
+      const YAML::Mark m = n.Mark();
+      if (m.line >= 0) {
+        l.line = m.line + 1;
+        l.column = m.column + 1;
+      }
+    }
+    return l;
+  }
+
+  void error(const YAML::Node& n, const std::string& path, const std::string& msg) {
+    diags.push_back({at(n), path, msg});
+  }
+  void error(const SourceLocation& where, const std::string& path, const std::string& msg) {
+    diags.push_back({where, path, msg});
+  }
+
+  // Iterates a mapping's entries in file order, reporting duplicates and unknown keys.
+  // Returns (key, key node, value) for each unique, allowed key.
+  struct Entry {
+    std::string key;
+    YAML::Node key_node;
+    YAML::Node value;
+  };
+  std::vector<Entry> entries(const YAML::Node& map, const std::string& path,
+                             const std::vector<std::string>* allowed) {
+    std::vector<Entry> out;
+    std::set<std::string> seen;
+    for (auto it = map.begin(); it != map.end(); ++it) {
+      const YAML::Node key = it->first;
+      if (!key.IsScalar()) {
+        error(key, path, "keys must be plain names, not " + std::string(node_type(key)));
+        continue;
+      }
+      const std::string k = key.Scalar();
+      const std::string sub = path.empty() ? k : path + "." + k;
+      if (!seen.insert(k).second) {
+        error(key, sub, "duplicate key '" + k + "'");
+        continue;
+      }
+      if (allowed) {
+        bool ok = false;
+        for (const auto& a : *allowed) ok = ok || a == k;
+        if (!ok) {
+          error(key, sub, "unknown key '" + k + "'" + did_you_mean(k, *allowed));
+          continue;
+        }
+      }
+      out.push_back({k, key, it->second});
+    }
+    return out;
+  }
+
+  // A mapping's first entry per key, without reporting (the keys were checked already).
+  std::vector<Entry> entries_quiet(const YAML::Node& map) const {
+    std::vector<Entry> out;
+    std::set<std::string> seen;
+    for (auto it = map.begin(); it != map.end(); ++it) {
+      if (!it->first.IsScalar() || !seen.insert(it->first.Scalar()).second) continue;
+      out.push_back({it->first.Scalar(), it->first, it->second});
+    }
+    return out;
+  }
+
+  bool expect_map(const YAML::Node& n, const std::string& path, const std::string& what) {
+    if (n.IsMap()) return true;
+    error(n, path, what + " must be a mapping, not " + node_type(n));
+    return false;
+  }
+
+  std::optional<std::string> scalar(const YAML::Node& n, const std::string& path,
+                                    const std::string& what) {
+    if (n.IsScalar()) return n.Scalar();
+    error(n, path, what + " must be a scalar, not " + node_type(n));
+    return std::nullopt;
+  }
+
+  std::optional<double> number(const YAML::Node& n, const std::string& path, double lo,
+                               double hi) {
+    auto s = scalar(n, path, "the value");
+    if (!s) return std::nullopt;
+    auto v = parse_double(*s);
+    if (!v) {
+      error(n, path, "expected a number, got '" + *s + "'");
+      return std::nullopt;
+    }
+    if (!std::isfinite(*v) || *v < lo || *v > hi) {
+      std::ostringstream os;
+      os << "value " << *s << " is outside [" << lo << ", " << hi << "]";
+      error(n, path, os.str());
+      return std::nullopt;
+    }
+    return v;
+  }
+
+  std::string name(const YAML::Node& key, const std::string& path, const std::string& k,
+                   const std::string& what) {
+    if (!is_identifier(k)) {
+      error(key, path,
+            what + " name '" + k + "' must be an identifier (letters, digits, '_', at most 64)");
+    }
+    return k;
+  }
+
+  // Reads plugin, params and rate_hz; `kind` when allowed; skips `extra` keys, which
+  // the caller reads (a link's address and delay).
+  ComponentSpec component(const std::string& cname, const YAML::Node& key, const YAML::Node& n,
+                          const std::string& path, bool allow_kind_key,
+                          const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> keys = {"plugin", "params", "rate_hz"};
+    if (allow_kind_key) keys.push_back("kind");
+    keys.insert(keys.end(), extra.begin(), extra.end());
+    ComponentSpec c;
+    c.name = cname;
+    c.path = path;
+    c.where = at(key.IsDefined() ? key : n);
+    if (!expect_map(n, path, "a component")) return c;
+    bool has_plugin = false;
+    for (const auto& e : entries(n, path, &keys)) {
+      const std::string sub = path + "." + e.key;
+      if (std::find(extra.begin(), extra.end(), e.key) != extra.end()) continue;
+      if (e.key == "plugin") {
+        if (auto s = scalar(e.value, sub, "'plugin'")) {
+          c.plugin = *s;
+          c.plugin_node = e.value;
+          has_plugin = true;
+        }
+      } else if (e.key == "kind") {
+        if (auto s = scalar(e.value, sub, "'kind'")) {
+          c.slot_kind = sdk::kind_from_string(*s);
+          if (!c.slot_kind) {
+            std::vector<std::string> kinds;
+            for (auto k : sdk::all_kinds()) kinds.push_back(sdk::to_string(k));
+            error(e.value, sub, "unknown kind '" + *s + "'" + did_you_mean(*s, kinds));
+          }
+        }
+      } else if (e.key == "rate_hz") {
+        if (auto v = number(e.value, sub, 1e-6, 1e9)) c.rate_hz = *v;
+      } else if (e.key == "params") {
+        if (e.value.IsNull()) continue;
+        if (!expect_map(e.value, sub, "'params'")) continue;
+        for (const auto& p : entries(e.value, sub, nullptr)) c.raw_params[p.key] = p.value;
+      }
+    }
+    if (!has_plugin) error(n, path, "missing key 'plugin'");
+    return c;
+  }
+
+  Graph parse(const YAML::Node& root) {
+    Graph g;
+    g.file = file_;
+    g.base_dir = file_.has_parent_path() ? file_.parent_path() : fs::path(".");
+    if (!root.IsMap()) {
+      error(root, "", std::string("a role graph must be a mapping, not ") + node_type(root));
+      return g;
+    }
+    static const std::vector<std::string> top = {"rhr",   "name",  "seed",  "plugin_paths",
+                                                 "clock", "store", "links", "roles"};
+    bool has_version = false;
+    YAML::Node roles_node, links_node;
+    for (const auto& e : entries(root, "", &top)) {
+      if (e.key == "rhr") {
+        has_version = true;
+        auto s = scalar(e.value, "rhr", "'rhr'");
+        if (s && *s != "1") error(e.value, "rhr", "unsupported graph version '" + *s + "' (this rhr reads 1)");
+      } else if (e.key == "name") {
+        if (auto s = scalar(e.value, "name", "'name'")) g.name = *s;
+      } else if (e.key == "seed") {
+        auto s = scalar(e.value, "seed", "'seed'");
+        auto v = s ? parse_int(*s) : std::nullopt;
+        if (s && (!v || *v < 0)) error(e.value, "seed", "expected a non-negative integer");
+        if (v && *v >= 0) g.seed = static_cast<std::uint64_t>(*v);
+      } else if (e.key == "plugin_paths") {
+        if (!e.value.IsSequence()) {
+          error(e.value, "plugin_paths", "must be a list of directories");
+          continue;
+        }
+        for (std::size_t i = 0; i < e.value.size(); ++i) {
+          if (auto s = scalar(e.value[i], "plugin_paths[" + std::to_string(i) + "]", "a path")) {
+            fs::path p(*s);
+            g.plugin_paths.push_back(p.is_absolute() ? p : g.base_dir / p);
+          }
+        }
+      } else if (e.key == "clock") {
+        clock(e.value, g);
+      } else if (e.key == "store") {
+        g.store = component("store", e.key_node, e.value, "store", false);
+        g.store->slot_kind = sdk::Kind::Store;
+      } else if (e.key == "links") {
+        links_node = e.value;
+      } else if (e.key == "roles") {
+        roles_node = e.value;
+      }
+    }
+    if (!has_version) error(root, "", "missing key 'rhr' (the graph format version, 1)");
+    if (links_node.IsDefined() && !links_node.IsNull()) links(links_node, g);
+    if (!roles_node.IsDefined() || roles_node.IsNull()) {
+      error(root, "", "missing key 'roles' (a graph needs at least one role)");
+    } else {
+      roles(roles_node, g);
+    }
+    cross_check(g);
+    return g;
+  }
+
+  void clock(const YAML::Node& n, Graph& g) {
+    static const std::vector<std::string> keys = {"mode", "step_s"};
+    if (!expect_map(n, "clock", "'clock'")) return;
+    for (const auto& e : entries(n, "clock", &keys)) {
+      if (e.key == "mode") {
+        auto s = scalar(e.value, "clock.mode", "'mode'");
+        if (!s) continue;
+        if (*s == "simulated") {
+          g.clock_mode = ClockMode::Simulated;
+        } else if (*s == "wall") {
+          g.clock_mode = ClockMode::Wall;
+        } else {
+          error(e.value, "clock.mode",
+                "unknown clock mode '" + *s + "' (simulated or wall)" +
+                    did_you_mean(*s, {"simulated", "wall"}));
+        }
+      } else if (e.key == "step_s") {
+        if (auto v = number(e.value, "clock.step_s", 1e-6, 1.0)) g.step_s = *v;
+      }
+    }
+  }
+
+  void links(const YAML::Node& n, Graph& g) {
+    static const std::vector<std::string> delay_keys = {"one_way_s", "jitter_s", "bandwidth_bps"};
+    if (!expect_map(n, "links", "'links'")) return;
+    for (const auto& e : entries(n, "links", nullptr)) {
+      const std::string path = "links." + e.key;
+      LinkSpec l;
+      l.name = name(e.key_node, path, e.key, "link");
+      l.address = l.name;
+      l.where = at(e.key_node);
+      if (!expect_map(e.value, path, "a link")) continue;
+      l.transport = component(l.name, e.key_node, e.value, path, false, {"address", "delay"});
+      l.transport.slot_kind = sdk::Kind::Transport;
+      for (const auto& f : entries_quiet(e.value)) {
+        const std::string sub = path + "." + f.key;
+        if (f.key == "address") {
+          if (auto s = scalar(f.value, sub, "'address'")) l.address = *s;
+        } else if (f.key == "delay") {
+          if (!expect_map(f.value, sub, "'delay'")) continue;
+          for (const auto& d : entries(f.value, sub, &delay_keys)) {
+            const std::string dp = sub + "." + d.key;
+            auto v = number(d.value, dp, 0, d.key == "bandwidth_bps" ? 1e12 : 86400.0);
+            if (!v) continue;
+            if (d.key == "one_way_s") l.delay.one_way_s = *v;
+            if (d.key == "jitter_s") l.delay.jitter_s = *v;
+            if (d.key == "bandwidth_bps") l.delay.bandwidth_bps = *v;
+          }
+        }
+      }
+      g.links.push_back(std::move(l));
+    }
+  }
+
+  void roles(const YAML::Node& n, Graph& g) {
+    static const std::vector<std::string> keys = {"kind", "components", "serves", "connects",
+                                                  "teaches"};
+    if (!expect_map(n, "roles", "'roles'")) return;
+    if (n.size() == 0) error(n, "roles", "a graph needs at least one role");
+    for (const auto& e : entries(n, "roles", nullptr)) {
+      const std::string path = "roles." + e.key;
+      RoleSpec r;
+      r.name = name(e.key_node, path, e.key, "role");
+      r.where = at(e.key_node);
+      if (!expect_map(e.value, path, "a role")) continue;
+      bool has_kind = false;
+      for (const auto& f : entries(e.value, path, &keys)) {
+        const std::string sub = path + "." + f.key;
+        if (f.key == "kind") {
+          auto s = scalar(f.value, sub, "'kind'");
+          if (!s) continue;
+          has_kind = true;
+          if (*s == "robot") {
+            r.kind = RoleKind::Robot;
+          } else if (*s == "teacher") {
+            r.kind = RoleKind::Teacher;
+          } else if (*s == "operator") {
+            r.kind = RoleKind::Operator;
+          } else {
+            has_kind = false;
+            error(f.value, sub,
+                  "unknown role kind '" + *s + "' (robot, teacher or operator)" +
+                      did_you_mean(*s, {"robot", "teacher", "operator"}));
+          }
+        } else if (f.key == "components") {
+          if (f.value.IsNull()) continue;
+          if (!expect_map(f.value, sub, "'components'")) continue;
+          for (const auto& c : entries(f.value, sub, nullptr)) {
+            const std::string cp = sub + "." + c.key;
+            ComponentSpec spec = component(name(c.key_node, cp, c.key, "component"), c.key_node,
+                                           c.value, cp, true);
+            // A component named after a kind ("plant", "store") must be of that kind.
+            if (!spec.slot_kind) spec.slot_kind = sdk::kind_from_string(c.key);
+            r.components.push_back(std::move(spec));
+          }
+        } else if (f.key == "serves" || f.key == "connects") {
+          static const std::vector<std::string> link_keys = {"rcp"};
+          if (!expect_map(f.value, sub, "'" + f.key + "'")) continue;
+          for (const auto& l : entries(f.value, sub, &link_keys)) {
+            if (auto s = scalar(l.value, sub + ".rcp", "the link name")) {
+              (f.key == "serves" ? r.serves_rcp : r.connects_rcp) = *s;
+              link_refs_.push_back({*s, at(l.value), sub + ".rcp"});
+            }
+          }
+        } else if (f.key == "teaches") {
+          if (auto s = scalar(f.value, sub, "'teaches'")) {
+            r.teaches = *s;
+            teach_refs_.push_back({*s, at(f.value), sub});
+          }
+        }
+      }
+      if (!has_kind) {
+        if (!e.value["kind"]) error(e.value, path, "missing key 'kind' (robot, teacher or operator)");
+        continue;
+      }
+      g.roles.push_back(std::move(r));
+    }
+  }
+
+  void cross_check(const Graph& g) {
+    std::vector<std::string> link_names, robot_names;
+    for (const auto& l : g.links) link_names.push_back(l.name);
+    for (const auto& r : g.roles) {
+      if (r.kind == RoleKind::Robot) robot_names.push_back(r.name);
+    }
+    for (const auto& ref : link_refs_) {
+      if (!g.link(ref.name)) {
+        error(ref.where, ref.path,
+              "no link named '" + ref.name + "'" + did_you_mean(ref.name, link_names));
+      }
+    }
+    for (const auto& ref : teach_refs_) {
+      const RoleSpec* target = g.role(ref.name);
+      if (!target) {
+        error(ref.where, ref.path,
+              "no role named '" + ref.name + "'" + did_you_mean(ref.name, robot_names));
+      } else if (target->kind != RoleKind::Robot) {
+        error(ref.where, ref.path, "role '" + ref.name + "' is not a robot");
+      }
+    }
+    std::map<std::string, int> servers;
+    for (const auto& r : g.roles) {
+      const std::string path = "roles." + r.name;
+      if (!r.serves_rcp.empty()) {
+        if (r.kind != RoleKind::Robot) {
+          error(r.where, path + ".serves", "only a robot role serves RCP");
+        }
+        if (++servers[r.serves_rcp] == 2) {
+          error(r.where, path + ".serves.rcp",
+                "link '" + r.serves_rcp + "' is already served by another role");
+        }
+      }
+      if (!r.connects_rcp.empty() && r.kind != RoleKind::Operator) {
+        error(r.where, path + ".connects", "only an operator role connects to a robot");
+      }
+      if (!r.teaches.empty() && r.kind != RoleKind::Teacher) {
+        error(r.where, path + ".teaches", "only a teacher role teaches");
+      }
+      if (r.kind == RoleKind::Robot) {
+        int plants = 0;
+        for (const auto& c : r.components) plants += c.slot_kind == sdk::Kind::Plant;
+        if (plants == 0) {
+          error(r.where, path + ".components",
+                "a robot role needs a plant (a component named 'plant' or with kind: plant)");
+        }
+      }
+    }
+    for (const auto& r : g.roles) {
+      if (!r.connects_rcp.empty() && g.link(r.connects_rcp) && servers[r.connects_rcp] == 0) {
+        error(r.where, "roles." + r.name + ".connects.rcp",
+              "no robot role serves link '" + r.connects_rcp + "'");
+      }
+    }
+    std::set<std::string> role_names;
+    for (const auto& r : g.roles) role_names.insert(r.name);
+  }
+
+ private:
+  struct Ref {
+    std::string name;
+    SourceLocation where;
+    std::string path;
+  };
+  fs::path file_;
+  std::vector<Ref> link_refs_;
+  std::vector<Ref> teach_refs_;
+};
+
+// First offending byte of text that is not a YAML text file, or npos.
+std::size_t find_binary(const std::string& text) {
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c == 0 || (c < 0x20 && c != '\n' && c != '\r' && c != '\t')) return i;
+  }
+  return std::string::npos;
+}
+
+}  // namespace
+
+Graph parse_graph_text(const std::string& text, const fs::path& file) {
+  SourceLocation whole{file.string(), 0, 0};
+  if (text.size() > kMaxGraphBytes) {
+    throw GraphError({{whole, "",
+                       "graph is " + std::to_string(text.size()) + " bytes; the limit is " +
+                           std::to_string(kMaxGraphBytes) + " (4 MiB)"}});
+  }
+  if (std::size_t at = find_binary(text); at != std::string::npos) {
+    std::size_t line = 1 + static_cast<std::size_t>(
+                               std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+    throw GraphError({{{file.string(), static_cast<int>(line), 0}, "",
+                       "not a text file: control byte 0x" +
+                           [&] {
+                             char buf[8];
+                             std::snprintf(buf, sizeof buf, "%02x",
+                                           static_cast<unsigned char>(text[at]));
+                             return std::string(buf);
+                           }() +
+                           " at byte " + std::to_string(at)}});
+  }
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
+    throw GraphError({{whole, "", "the graph file is empty"}});
+  }
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {
+    throw GraphError({{{file.string(), e.mark.line + 1, e.mark.column + 1}, "",
+                       "nesting is too deep (more than 2000 levels)"}});
+  } catch (const YAML::Exception& e) {
+    throw GraphError({{{file.string(), e.mark.line + 1, e.mark.column + 1}, "",
+                       "not valid YAML: " + e.msg}});
+  }
+  Parser p(file);
+  Graph g = p.parse(root);
+  if (!p.diags.empty()) throw GraphError(std::move(p.diags));
+  return g;
+}
+
+Graph parse_graph(const fs::path& file) {
+  SourceLocation whole{file.string(), 0, 0};
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw GraphError({{whole, "", "no such file"}});
+  if (!fs::is_regular_file(file, ec)) throw GraphError({{whole, "", "not a regular file"}});
+  auto size = fs::file_size(file, ec);
+  if (ec) throw GraphError({{whole, "", "cannot read: " + ec.message()}});
+  if (size > kMaxGraphBytes) {
+    throw GraphError({{whole, "",
+                       "graph is " + std::to_string(size) + " bytes; the limit is " +
+                           std::to_string(kMaxGraphBytes) + " (4 MiB)"}});
+  }
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw GraphError({{whole, "", "cannot open for reading"}});
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_graph_text(ss.str(), file);
+}
+
+namespace {
+
+// Converts a YAML value to the declared type; returns the problem or "".
+std::string convert(const YAML::Node& n, const sdk::ParamSpec& spec, sdk::ParamValue& out) {
+  using sdk::ParamType;
+  auto type_error = [&](const char* expected) {
+    return std::string("expected ") + expected + ", got " + node_type(n) +
+           (n.IsScalar() ? " '" + n.Scalar() + "'" : "");
+  };
+  switch (spec.type) {
+    case ParamType::Bool:
+      if (n.IsScalar() && (n.Scalar() == "true" || n.Scalar() == "false")) {
+        out = n.Scalar() == "true";
+        return {};
+      }
+      return type_error("true or false");
+    case ParamType::Int:
+      if (n.IsScalar()) {
+        if (auto v = parse_int(n.Scalar())) {
+          out = *v;
+          return {};
+        }
+      }
+      return type_error("an integer");
+    case ParamType::Double:
+      if (n.IsScalar()) {
+        if (auto v = parse_double(n.Scalar())) {
+          out = *v;
+          return {};
+        }
+      }
+      return type_error("a number");
+    case ParamType::String:
+      if (n.IsScalar()) {
+        out = n.Scalar();
+        return {};
+      }
+      return type_error("a string");
+    case ParamType::Vector: {
+      if (!n.IsSequence()) return type_error("a list of numbers");
+      std::vector<double> v;
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        auto d = n[i].IsScalar() ? parse_double(n[i].Scalar()) : std::nullopt;
+        if (!d) return "element " + std::to_string(i) + ": expected a number";
+        v.push_back(*d);
+      }
+      out = std::move(v);
+      return {};
+    }
+    case ParamType::StringList: {
+      if (!n.IsSequence()) return type_error("a list of strings");
+      std::vector<std::string> v;
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        if (!n[i].IsScalar()) return "element " + std::to_string(i) + ": expected a string";
+        v.push_back(n[i].Scalar());
+      }
+      out = std::move(v);
+      return {};
+    }
+  }
+  return "unsupported parameter type";
+}
+
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+}  // namespace
+
+void check_components(Graph& graph, const PluginLoader& loader) {
+  std::vector<Diagnostic> diags;
+  Parser locator(graph.file);
+  std::vector<ComponentSpec*> all;
+  if (graph.store) all.push_back(&*graph.store);
+  for (auto& l : graph.links) all.push_back(&l.transport);
+  for (auto& r : graph.roles) {
+    for (auto& c : r.components) all.push_back(&c);
+  }
+  const auto names = loader.catalog().names();
+  for (ComponentSpec* c : all) {
+    if (c->plugin.empty()) continue;
+    const SourceLocation plugin_at = c->plugin_node.IsDefined() ? locator.at(c->plugin_node) : c->where;
+    const std::string plugin_path = c->path + ".plugin";
+    ComponentInfo info;
+    try {
+      info = loader.describe(c->plugin);
+    } catch (const LoadError& e) {
+      if (e.code() == LoadErrorCode::NotFound) {
+        std::string where;
+        for (const auto& s : e.searched()) where += (where.empty() ? "" : ", ") + s.dir.string();
+        diags.push_back({plugin_at, plugin_path,
+                         "unknown plugin '" + c->plugin + "'" + did_you_mean(c->plugin, names) +
+                             " (searched: " + (where.empty() ? "nothing" : where) + ")"});
+      } else {
+        diags.push_back({plugin_at, plugin_path, first_line(e.what())});
+      }
+      continue;
+    }
+    if (c->slot_kind && info.kind != *c->slot_kind) {
+      diags.push_back({plugin_at, plugin_path,
+                       "plugin '" + c->plugin + "' is a " + sdk::to_string(info.kind) +
+                           "; this slot needs a " + sdk::to_string(*c->slot_kind)});
+      continue;
+    }
+    c->kind = info.kind;
+    std::vector<std::string> declared;
+    for (const auto& s : info.parameters) declared.push_back(s.name);
+    sdk::Params params;
+    for (const auto& [pname, node] : c->raw_params) {
+      const std::string ppath = c->path + ".params." + pname;
+      const sdk::ParamSpec* spec = nullptr;
+      for (const auto& s : info.parameters) {
+        if (s.name == pname) spec = &s;
+      }
+      if (!spec) {
+        diags.push_back({locator.at(node), ppath,
+                         "unknown parameter '" + pname + "' of plugin '" + c->plugin + "'" +
+                             did_you_mean(pname, declared)});
+        continue;
+      }
+      sdk::ParamValue v;
+      std::string problem = convert(node, *spec, v);
+      if (problem.empty()) problem = spec->check(v);
+      if (!problem.empty()) {
+        diags.push_back({locator.at(node), ppath, problem});
+        continue;
+      }
+      params.set(pname, std::move(v));
+    }
+    for (const auto& s : info.parameters) {
+      if (!s.default_value && c->raw_params.count(s.name) == 0) {
+        diags.push_back({c->where, c->path + ".params",
+                         "missing required parameter '" + s.name + "' (" + sdk::to_string(s.type) +
+                             (s.doc.empty() ? "" : ": " + s.doc) + ")"});
+      }
+    }
+    params.apply_defaults(info.parameters);
+    c->params = std::move(params);
+    if (c->rate_hz > 0 && c->rate_hz * graph.step_s > 1.0 + 1e-9) {
+      diags.push_back({c->where, c->path + ".rate_hz",
+                       "rate " + std::to_string(c->rate_hz) + " Hz is faster than the clock step (" +
+                           std::to_string(1.0 / graph.step_s) + " Hz)"});
+    }
+  }
+  if (!diags.empty()) throw GraphError(std::move(diags));
+}
+
+}  // namespace rhr::core

@@ -1,0 +1,335 @@
+#include "rhr/core/runtime/runtime.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include "rhr/core/roles/command_server.hpp"
+#include "rhr/core/runtime/delayed_link.hpp"
+#include "rhr/sdk/console.hpp"
+#include "rhr/sdk/locomotion.hpp"
+#include "rhr/sdk/plant.hpp"
+#include "rhr/sdk/transport.hpp"
+
+namespace rhr::core {
+
+namespace {
+
+std::shared_ptr<spdlog::logger> named_logger(const std::string& name) {
+  if (auto existing = spdlog::get(name)) return existing;
+  auto base = spdlog::default_logger();
+  auto logger = std::make_shared<spdlog::logger>(name, base->sinks().begin(), base->sinks().end());
+  logger->set_level(base->level());
+  spdlog::register_logger(logger);
+  return logger;
+}
+
+constexpr double kHostRateHz = 100;
+constexpr std::chrono::milliseconds kNoWait{0};
+
+}  // namespace
+
+struct Runtime::Link {
+  const LinkSpec* spec = nullptr;
+  ComponentHandle transport;
+  sdk::Transport* api = nullptr;
+};
+
+struct Runtime::Host {
+  const RoleSpec* spec = nullptr;
+  std::shared_ptr<spdlog::logger> log;
+  std::map<std::string, sdk::Component*> components;
+
+  // robot
+  sdk::Plant* plant = nullptr;
+  sdk::Locomotion* locomotion = nullptr;
+  std::unique_ptr<sdk::Listener> listener;
+  struct Session {
+    std::unique_ptr<sdk::Channel> channel;
+    std::unique_ptr<CommandServer> server;
+  };
+  std::vector<Session> sessions;
+
+  // operator
+  sdk::Console* console = nullptr;
+  std::unique_ptr<sdk::Channel> channel;
+  bool peer_closed = false;
+};
+
+Runtime::Runtime(const Graph& graph, const PluginLoader& loader, RunOptions options)
+    : graph_(graph), options_(std::move(options)) {
+  clock_ = std::make_unique<Clock>(
+      graph.clock_mode == ClockMode::Wall ? Clock::Mode::Wall : Clock::Mode::Simulated,
+      graph.step_s);
+  executor_ = std::make_unique<Executor>(*clock_);
+
+  std::vector<const RoleSpec*> roles;
+  if (!options_.role.empty()) {
+    const RoleSpec* r = graph.role(options_.role);
+    if (!r) {
+      std::string names;
+      for (const auto& x : graph.roles) names += (names.empty() ? "" : ", ") + x.name;
+      throw RuntimeError("no role named '" + options_.role + "' in " + graph.file.string() +
+                         " (roles: " + names + ")");
+    }
+    roles.push_back(r);
+  } else {
+    for (const auto& r : graph.roles) roles.push_back(&r);
+  }
+
+  auto create = [&](const ComponentSpec& spec, const std::string& label) {
+    try {
+      ComponentHandle h = loader.create(spec.plugin, spec.kind);
+      components_.emplace_back(label, std::move(h));
+      return components_.back().second.get();
+    } catch (const LoadError& e) {
+      throw RuntimeError(label + ": " + e.what());
+    }
+  };
+
+  for (const RoleSpec* r : roles) {
+    for (const std::string* link_name : {&r->serves_rcp, &r->connects_rcp}) {
+      if (link_name->empty() || links_.count(*link_name)) continue;
+      const LinkSpec* ls = graph.link(*link_name);
+      auto link = std::make_unique<Link>();
+      link->spec = ls;
+      const std::string label = "links." + ls->name;
+      ComponentHandle h;
+      try {
+        h = loader.create(ls->transport.plugin, sdk::Kind::Transport);
+      } catch (const LoadError& e) {
+        throw RuntimeError(label + ": " + e.what());
+      }
+      link->api = h.as<sdk::Transport>();
+      link->transport = std::move(h);
+      links_[ls->name] = std::move(link);
+    }
+  }
+  if (graph.store) create(*graph.store, "store");
+
+  for (const RoleSpec* r : roles) {
+    auto host = std::make_unique<Host>();
+    host->spec = r;
+    host->log = named_logger("rhr." + r->name);
+    for (const auto& c : r->components) {
+      sdk::Component* comp = create(c, r->name + "." + c.name);
+      host->components[c.name] = comp;
+      if (!host->plant) host->plant = dynamic_cast<sdk::Plant*>(comp);
+      if (!host->locomotion) host->locomotion = dynamic_cast<sdk::Locomotion*>(comp);
+      if (!host->console) host->console = dynamic_cast<sdk::Console*>(comp);
+    }
+    hosts_.push_back(std::move(host));
+  }
+}
+
+Runtime::~Runtime() {
+  stop();
+  // Sessions hold channels and reference components; channels belong to transports.
+  executor_.reset();
+  hosts_.clear();
+  components_.clear();
+  links_.clear();
+}
+
+sdk::Component* Runtime::component(const std::string& role, const std::string& name) const {
+  for (const auto& h : hosts_) {
+    if (h->spec->name != role) continue;
+    auto it = h->components.find(name);
+    return it == h->components.end() ? nullptr : it->second;
+  }
+  return nullptr;
+}
+
+void Runtime::start() {
+  // Configure everything first, so that no component starts before all are configured.
+  auto configure = [&](sdk::Component& c, const ComponentSpec& spec, const std::string& role,
+                       const std::string& label,
+                       std::function<sdk::Component*(const std::string&)> peers) {
+    sdk::ComponentContext ctx;
+    ctx.role = role;
+    ctx.name = spec.name;
+    ctx.logger = named_logger("rhr." + label);
+    ctx.base_dir = graph_.base_dir;
+    ctx.seed = graph_.seed;
+    ctx.find_peer = std::move(peers);
+    try {
+      c.configure(ctx, spec.params);
+    } catch (const std::exception& e) {
+      throw RuntimeError(label + " (plugin '" + spec.plugin + "'): configure failed: " + e.what());
+    }
+  };
+  if (graph_.store) {
+    for (auto& [label, h] : components_) {
+      if (label == "store") configure(*h.get(), *graph_.store, "", "store", nullptr);
+    }
+  }
+  for (auto& [name, link] : links_) {
+    configure(*link->transport.get(), link->spec->transport, "", "links." + name, nullptr);
+  }
+  for (auto& host : hosts_) {
+    Host* hp = host.get();
+    for (const auto& c : hp->spec->components) {
+      configure(*hp->components.at(c.name), c, hp->spec->name, hp->spec->name + "." + c.name,
+                [hp](const std::string& n) -> sdk::Component* {
+                  auto it = hp->components.find(n);
+                  return it == hp->components.end() ? nullptr : it->second;
+                });
+    }
+  }
+
+  auto start_one = [&](sdk::Component& c, const std::string& label) {
+    try {
+      c.start();
+    } catch (const std::exception& e) {
+      throw RuntimeError(label + ": start failed: " + e.what());
+    }
+    started_.push_back(&c);
+  };
+  for (auto& [label, h] : components_) {
+    if (label == "store") start_one(*h.get(), label);
+  }
+  for (auto& [name, link] : links_) start_one(*link->transport.get(), "links." + name);
+
+  // Robots, then teachers, then operators: a served link exists before anyone connects.
+  std::vector<Host*> order;
+  for (RoleKind k : {RoleKind::Robot, RoleKind::Teacher, RoleKind::Operator}) {
+    for (auto& h : hosts_) {
+      if (h->spec->kind == k) order.push_back(h.get());
+    }
+  }
+  for (Host* h : order) {
+    for (const auto& c : h->spec->components) {
+      sdk::Component* comp = h->components.at(c.name);
+      start_one(*comp, h->spec->name + "." + c.name);
+      double rate = c.rate_hz > 0 ? c.rate_hz : comp->default_rate_hz();
+      rate = std::min(rate, 1.0 / graph_.step_s);
+      executor_->add(h->spec->name + "." + c.name, *comp, rate);
+    }
+    const std::string role = h->spec->name;
+    if (h->spec->kind == RoleKind::Robot && !h->spec->serves_rcp.empty()) {
+      Link& link = *links_.at(h->spec->serves_rcp);
+      try {
+        h->listener = link.api->listen(link.spec->address);
+      } catch (const std::exception& e) {
+        throw RuntimeError("roles." + role + ": cannot serve RCP on link '" + link.spec->name +
+                           "' at '" + link.spec->address + "': " + e.what());
+      }
+      h->log->info("serving RCP on link '{}' at {}", link.spec->name, h->listener->address());
+      const LinkSpec* ls = link.spec;
+      executor_->add(
+          "roles." + role + ".command_server",
+          [this, h, ls](const sdk::TickContext& tc) {
+            if (auto ch = h->listener->accept(kNoWait)) {
+              std::unique_ptr<sdk::Channel> channel = std::move(ch);
+              if (ls->delay.active()) {
+                channel = std::make_unique<DelayedChannel>(
+                    std::move(channel), ls->delay, [this] { return clock_->now(); },
+                    graph_.seed ^ 0x5eed);
+              }
+              h->log->info("operator connected from {}", channel->peer());
+              Host::Session s;
+              sdk::Channel* raw = channel.get();
+              s.channel = std::move(channel);
+              s.server = std::make_unique<CommandServer>(
+                  *h->plant, h->locomotion, [raw, h](const std::string& line) {
+                    h->log->debug("> {}", line);
+                    raw->send(line);
+                  });
+              h->sessions.push_back(std::move(s));
+            }
+            for (auto& s : h->sessions) {
+              if (!s.channel) continue;
+              for (int n = 0; n < 64; ++n) {
+                sdk::Received r = s.channel->receive(kNoWait);
+                if (r.status != sdk::Received::Message) break;
+                h->log->debug("< {}", r.message);
+                s.server->on_line(r.message, tc.time_s);
+              }
+              s.server->tick(tc.time_s);
+              if (auto* d = dynamic_cast<DelayedChannel*>(s.channel.get())) d->pump();
+            }
+          },
+          std::min(kHostRateHz, 1.0 / graph_.step_s));
+    }
+    if (h->spec->kind == RoleKind::Operator && !h->spec->connects_rcp.empty()) {
+      Link& link = *links_.at(h->spec->connects_rcp);
+      std::unique_ptr<sdk::Channel> channel;
+      try {
+        channel = link.api->connect(link.spec->address, std::chrono::milliseconds(2000));
+      } catch (const std::exception& e) {
+        throw RuntimeError("roles." + role + ": cannot connect to link '" + link.spec->name +
+                           "' at '" + link.spec->address + "': " + e.what() +
+                           (options_.role.empty()
+                                ? ""
+                                : " (with --role, the serving robot must run in another "
+                                  "process and the link must use a socket transport)"));
+      }
+      if (link.spec->delay.active()) {
+        channel = std::make_unique<DelayedChannel>(std::move(channel), link.spec->delay,
+                                                   [this] { return clock_->now(); },
+                                                   graph_.seed ^ 0x0e47);
+      }
+      h->channel = std::move(channel);
+      h->log->info("connected to link '{}'", link.spec->name);
+      if (h->console) {
+        const double rate = std::min(h->console->default_rate_hz(), 1.0 / graph_.step_s);
+        executor_->add(
+            "roles." + role + ".session",
+            [h](const sdk::TickContext& tc) {
+              for (int n = 0; n < 256; ++n) {
+                sdk::Received r = h->channel->receive(kNoWait);
+                if (r.status == sdk::Received::Closed) {
+                  if (!h->peer_closed) h->log->info("robot closed the link");
+                  h->peer_closed = true;
+                }
+                if (r.status != sdk::Received::Message) break;
+                h->console->receive(r.message, tc.time_s);
+              }
+              for (const auto& line : h->console->outgoing(tc.time_s)) {
+                if (h->channel->send(line) != sdk::SendStatus::Sent) {
+                  h->log->warn("could not send '{}': link closed or full", line);
+                }
+              }
+              if (auto* d = dynamic_cast<DelayedChannel*>(h->channel.get())) d->pump();
+            },
+            rate > 0 ? rate : kHostRateHz);
+      }
+    }
+  }
+}
+
+Executor::Summary Runtime::run() {
+  Executor::Options opt;
+  opt.until_s = options_.until_s;
+  opt.stop = options_.stop;
+  std::vector<const Host*> operators;
+  for (const auto& h : hosts_) {
+    if (h->console) operators.push_back(h.get());
+  }
+  if (!operators.empty() && !std::isfinite(options_.until_s)) {
+    opt.done = [operators] {
+      return std::all_of(operators.begin(), operators.end(),
+                         [](const Host* h) { return h->console->finished(); });
+    };
+  }
+  return executor_->run(opt);
+}
+
+void Runtime::stop() noexcept {
+  if (stopped_) return;
+  stopped_ = true;
+  for (auto& h : hosts_) {
+    try {
+      if (h->channel) h->channel->close();
+      for (auto& s : h->sessions) s.channel->close();
+      if (h->listener) h->listener->close();
+    } catch (const std::exception& e) {
+      h->log->warn("closing links: {}", e.what());
+    }
+  }
+  for (auto it = started_.rbegin(); it != started_.rend(); ++it) (*it)->stop();
+  started_.clear();
+}
+
+}  // namespace rhr::core

@@ -1,0 +1,4 @@
+# One folder per plugin: CMakeLists.txt, src/, tests/, README.md.
+add_subdirectory(inproc)
+add_subdirectory(kinematic)
+add_subdirectory(scripted_operator)

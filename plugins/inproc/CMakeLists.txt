@@ -1,0 +1,5 @@
+rhr_add_plugin(rhr_inproc VERSION 1.0.0 COMPONENTS inproc:transport
+  SOURCES src/inproc_transport.cpp)
+if(RHR_BUILD_TESTS)
+  rhr_add_contract_test(rhr_inproc COMPONENT inproc KIND transport)
+endif()

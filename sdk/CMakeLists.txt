@@ -1,0 +1,48 @@
+# librhr_sdk: what plugin authors compile against. Never depends on core.
+add_library(rhr_sdk SHARED
+  src/component.cpp
+  src/descriptor.cpp
+  src/interfaces.cpp
+  src/kinematics.cpp
+  src/parameter.cpp
+  src/paths.cpp
+  src/plant.cpp
+)
+add_library(rhr::sdk ALIAS rhr_sdk)
+set_target_properties(rhr_sdk PROPERTIES OUTPUT_NAME rhr_sdk VERSION ${PROJECT_VERSION}
+                                         SOVERSION ${RHR_SDK_SOVERSION})
+target_include_directories(rhr_sdk PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(rhr_sdk PUBLIC cxx_std_17)
+# Boost.DLL is told to use std::filesystem, so plugins need no Boost library to link.
+target_compile_definitions(rhr_sdk PUBLIC BOOST_DLL_USE_STD_FS)
+target_link_libraries(rhr_sdk
+  PUBLIC Eigen3::Eigen opencv_core spdlog::spdlog Boost::headers
+  PRIVATE urdfdom::urdfdom_model)
+rhr_project_target(rhr_sdk)
+
+install(TARGETS rhr_sdk EXPORT rhrTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/rhr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+if(RHR_BUILD_TESTS)
+  add_subdirectory(testing)
+  add_subdirectory(tests)
+endif()
+
+# The package that `find_package(rhr)` finds.
+set(RHR_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/rhr)
+install(EXPORT rhrTargets NAMESPACE rhr:: DESTINATION ${RHR_CMAKE_INSTALL_DIR})
+configure_package_config_file(cmake/rhrConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/rhrConfig.cmake
+  INSTALL_DESTINATION ${RHR_CMAKE_INSTALL_DIR}
+  PATH_VARS RHR_PLUGIN_INSTALL_DIR)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/rhrConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES
+  ${CMAKE_CURRENT_BINARY_DIR}/rhrConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/rhrConfigVersion.cmake
+  cmake/rhrPluginHelpers.cmake
+  DESTINATION ${RHR_CMAKE_INSTALL_DIR})

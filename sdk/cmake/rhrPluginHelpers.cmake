@@ -1,0 +1,83 @@
+# rhr_add_plugin(<target> VERSION <v> COMPONENTS <name>:<kind> [...] SOURCES <files...>
+#                [LINK <libs...>] [OUTPUT_DIRECTORY <dir>] [NO_INSTALL])
+#
+# Builds a plugin library linked against the SDK only, defines RHR_PLUGIN_VERSION for its
+# sources, and writes the manifest <target>.rhr.yaml next to the library so the runtime
+# can list the plugin without loading it. The COMPONENTS given here must be the ones the
+# sources register with RHR_REGISTER_COMPONENT; the runtime cross-checks the two.
+function(rhr_add_plugin target)
+  cmake_parse_arguments(ARG "NO_INSTALL" "VERSION;OUTPUT_DIRECTORY" "COMPONENTS;SOURCES;LINK" ${ARGN})
+  if(NOT ARG_VERSION)
+    message(FATAL_ERROR "rhr_add_plugin(${target}): VERSION is required")
+  endif()
+  if(NOT ARG_COMPONENTS)
+    message(FATAL_ERROR "rhr_add_plugin(${target}): COMPONENTS <name>:<kind> is required")
+  endif()
+  add_library(${target} MODULE ${ARG_SOURCES})
+  if(RHR_IN_TREE)
+    target_link_libraries(${target} PRIVATE rhr_sdk ${ARG_LINK})
+    rhr_project_target(${target})
+    set(default_dir "${RHR_BUILD_PLUGIN_DIR}")
+  else()
+    target_link_libraries(${target} PRIVATE rhr::sdk ${ARG_LINK})
+    set(default_dir "${CMAKE_CURRENT_BINARY_DIR}/plugins")
+  endif()
+  if(NOT ARG_OUTPUT_DIRECTORY)
+    set(ARG_OUTPUT_DIRECTORY "${default_dir}")
+  endif()
+  target_compile_definitions(${target} PRIVATE RHR_PLUGIN_VERSION="${ARG_VERSION}")
+  set_target_properties(${target} PROPERTIES
+    PREFIX "lib"
+    LIBRARY_OUTPUT_DIRECTORY "${ARG_OUTPUT_DIRECTORY}"
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON
+    INSTALL_RPATH "$ORIGIN/../..")
+  # Every symbol a plugin uses must resolve when the library is linked, not when loaded.
+  target_link_options(${target} PRIVATE "LINKER:--no-undefined")
+
+  set(manifest "# Written by rhr_add_plugin; lists what ${target} exports.\n")
+  string(APPEND manifest "rhr_manifest: 1\n")
+  string(APPEND manifest "library: $<TARGET_FILE_NAME:${target}>\n")
+  string(APPEND manifest "plugin_version: \"${ARG_VERSION}\"\n")
+  string(APPEND manifest "components:\n")
+  foreach(entry IN LISTS ARG_COMPONENTS)
+    string(REPLACE ":" ";" parts "${entry}")
+    list(LENGTH parts n)
+    if(NOT n EQUAL 2)
+      message(FATAL_ERROR "rhr_add_plugin(${target}): component '${entry}' is not <name>:<kind>")
+    endif()
+    list(GET parts 0 cname)
+    list(GET parts 1 ckind)
+    string(APPEND manifest "  - { name: ${cname}, kind: ${ckind} }\n")
+  endforeach()
+  set(manifest_file "${ARG_OUTPUT_DIRECTORY}/${target}.rhr.yaml")
+  file(GENERATE OUTPUT "${manifest_file}" CONTENT "${manifest}")
+  set_property(TARGET ${target} PROPERTY RHR_MANIFEST "${manifest_file}")
+
+  if(NOT ARG_NO_INSTALL AND RHR_IN_TREE)
+    install(TARGETS ${target} LIBRARY DESTINATION ${RHR_PLUGIN_INSTALL_DIR})
+    install(FILES "${manifest_file}" DESTINATION ${RHR_PLUGIN_INSTALL_DIR})
+  endif()
+endfunction()
+
+# rhr_add_contract_test(<plugin target> COMPONENT <name> KIND <kind> [PLUGIN_PATH <dirs>])
+#
+# Registers a CTest test that loads component <name> through the runtime, from the
+# plugin's output directory, and runs the contract suite of <kind> on it.
+function(rhr_add_contract_test target)
+  cmake_parse_arguments(ARG "" "COMPONENT;KIND" "PLUGIN_PATH" ${ARGN})
+  if(NOT ARG_COMPONENT OR NOT ARG_KIND)
+    message(FATAL_ERROR "rhr_add_contract_test(${target}): COMPONENT and KIND are required")
+  endif()
+  if(RHR_IN_TREE)
+    set(runner $<TARGET_FILE:rhr_contract_runner>)
+  else()
+    set(runner $<TARGET_FILE:rhr::rhr-contract>)
+  endif()
+  set(path "$<TARGET_FILE_DIR:${target}>")
+  foreach(p IN LISTS ARG_PLUGIN_PATH)
+    string(APPEND path ":${p}")
+  endforeach()
+  add_test(NAME contract.${ARG_KIND}.${ARG_COMPONENT}
+           COMMAND ${runner} --path "${path}" --plugin ${ARG_COMPONENT} --kind ${ARG_KIND})
+endfunction()

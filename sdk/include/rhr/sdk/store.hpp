@@ -1,0 +1,128 @@
+#pragma once
+/// @file
+/// The shared knowledge store (seed chapter 5): objects, the skills to operate on them,
+/// behaviours, versions, notifications and acknowledgements.
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rhr/sdk/component.hpp"
+
+namespace rhr::sdk {
+
+/// A recognisable object of the world.
+struct ObjectRecord {
+  std::string id;    ///< unique, e.g. "spoon"
+  std::string name;  ///< for people
+  /// Characteristic attributes (tag, colour, size, shape, ...) used for recognition.
+  std::map<std::string, std::string> attributes;
+};
+
+/// Who taught a skill, where, and how well it trained.
+struct Provenance {
+  std::string taught_by;
+  std::string robot;
+  int demonstrations = 0;
+  std::map<std::string, std::string> figures;  ///< training figures, certificate
+};
+
+/// One version of one skill (a task operation on an object).
+struct SkillRecord {
+  std::string object_id;
+  std::string task;          ///< e.g. "feed", "stir"
+  std::int64_t version = 0;  ///< 1, 2, ... per (object, task), monotonic
+  std::string document;      ///< the skill model document (skill_io.hpp)
+  Provenance provenance;
+  double created_s = 0;  ///< seconds since the Unix epoch
+};
+
+/// One step of a behaviour: apply a task to an object.
+struct BehaviourStep {
+  std::string object_id;
+  std::string task;
+};
+
+/// An ordered list of steps that achieves a goal ("set the table").
+struct Behaviour {
+  std::string name;
+  std::string goal;
+  std::vector<BehaviourStep> steps;
+};
+
+/// A change to the store, in commit order. `sequence` increases by commit.
+struct StoreEvent {
+  std::int64_t sequence = 0;
+  std::string object_id;
+  std::string task;
+  std::int64_t version = 0;
+};
+
+/// Receipt of a skill version by a robot.
+struct Acknowledgement {
+  std::string robot;
+  std::string object_id;
+  std::string task;
+  std::int64_t version = 0;
+  double time_s = 0;
+};
+
+/// Raised for a request the store refuses: unknown object, malformed document, storage
+/// failure. Nothing of the request is written.
+class StoreError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Contract (checked by the store contract suite): objects round-trip; each upload of a
+/// (object, task) returns the next version and download without a version gives the
+/// latest; uploading for an unknown object throws StoreError; events_since(n) returns
+/// every event after n in order; subscribers see every new version.
+class Store : public Component {
+ public:
+  static constexpr Kind kind = Kind::Store;
+  static constexpr Version interface_version{1, 0};
+  static constexpr const char* interface_name = "rhr.store";
+  ~Store() override;
+
+  virtual void put_object(const ObjectRecord& object) = 0;
+  virtual std::optional<ObjectRecord> get_object(const std::string& id) const = 0;
+  /// Objects whose attributes include every given key with the given value.
+  virtual std::vector<ObjectRecord> find_objects(
+      const std::map<std::string, std::string>& attributes) const = 0;
+
+  /// Stores a new version of a skill atomically and returns its version.
+  virtual std::int64_t upload_skill(const std::string& object_id, const std::string& task,
+                                    const std::string& document,
+                                    const Provenance& provenance) = 0;
+  /// The given version, or the latest when version is nullopt; nullopt when absent.
+  virtual std::optional<SkillRecord> download_skill(
+      const std::string& object_id, const std::string& task,
+      std::optional<std::int64_t> version = std::nullopt) const = 0;
+  /// Latest version of each task of an object.
+  virtual std::vector<SkillRecord> list_skills(const std::string& object_id) const = 0;
+
+  virtual void put_behaviour(const Behaviour& behaviour) = 0;
+  virtual std::optional<Behaviour> get_behaviour(const std::string& name) const = 0;
+  virtual bool remove_behaviour(const std::string& name) = 0;
+  virtual std::vector<Behaviour> list_behaviours() const = 0;
+
+  /// Every skill event with sequence > `after`, oldest first (catch-up after offline).
+  virtual std::vector<StoreEvent> events_since(std::int64_t after) const = 0;
+  /// Delivers new events, from any process using the same store, to `callback` during
+  /// poll_notifications(). Returns a subscription id.
+  virtual int subscribe(std::function<void(const StoreEvent&)> callback) = 0;
+  virtual void unsubscribe(int subscription) = 0;
+  /// Delivers pending notifications to subscribers; returns how many were delivered.
+  virtual std::size_t poll_notifications() = 0;
+
+  virtual void acknowledge(const Acknowledgement& ack) = 0;
+  virtual std::vector<Acknowledgement> acknowledgements(const std::string& object_id,
+                                                        const std::string& task) const = 0;
+};
+
+}  // namespace rhr::sdk

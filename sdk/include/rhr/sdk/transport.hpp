@@ -1,0 +1,84 @@
+#pragma once
+/// @file
+/// Transports: the links between roles. A link carries whole messages (RCP lines, skill
+/// notifications), in order, in both directions.
+
+#include <chrono>
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "rhr/sdk/component.hpp"
+
+namespace rhr::sdk {
+
+/// Raised for a link that cannot be set up: unknown or malformed address, address in
+/// use, peer unreachable. The message names the address and the reason.
+class TransportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Outcome of Channel::send.
+enum class SendStatus {
+  Sent,    ///< queued for delivery, in order
+  Full,    ///< refused: the peer is not reading and the bounded queue is full
+  Closed,  ///< refused: this end or the peer has closed
+};
+
+/// Outcome of Channel::receive.
+struct Received {
+  enum Status { Message, Timeout, Closed } status = Timeout;
+  std::string message;  ///< valid when status == Message
+};
+
+/// One end of an established link.
+///
+/// Contract (checked by the transport contract suite): messages arrive whole and in the
+/// order sent, empty messages included; after the peer closes, messages already sent are
+/// still delivered, then receive reports Closed and send reports Closed; memory stays
+/// bounded when the peer does not read (send reports Full).
+class Channel {
+ public:
+  virtual ~Channel();
+  virtual SendStatus send(const std::string& message) = 0;
+  /// Waits up to `timeout` for a message (zero: just polls).
+  virtual Received receive(std::chrono::milliseconds timeout) = 0;
+  /// Closes this end; idempotent.
+  virtual void close() = 0;
+  /// False once either end has closed.
+  virtual bool is_open() const = 0;
+  /// A description of the other end, for logs.
+  virtual std::string peer() const = 0;
+};
+
+/// The listening end of a link, for the role that serves it.
+class Listener {
+ public:
+  virtual ~Listener();
+  /// Waits up to `timeout` for a peer; nullptr when none came.
+  virtual std::unique_ptr<Channel> accept(std::chrono::milliseconds timeout) = 0;
+  /// The address peers connect to (with any port chosen by the system filled in).
+  virtual std::string address() const = 0;
+  virtual void close() = 0;
+};
+
+/// A transport backend. The runtime makes one instance per link and process.
+class Transport : public Component {
+ public:
+  static constexpr Kind kind = Kind::Transport;
+  static constexpr Version interface_version{1, 0};
+  static constexpr const char* interface_name = "rhr.transport";
+  ~Transport() override;
+
+  /// Starts listening on `address` (format is the backend's; see its README).
+  virtual std::unique_ptr<Listener> listen(const std::string& address) = 0;
+  /// Connects to a listening address; TransportError when nobody listens there within
+  /// `timeout`.
+  virtual std::unique_ptr<Channel> connect(const std::string& address,
+                                           std::chrono::milliseconds timeout) = 0;
+};
+
+}  // namespace rhr::sdk

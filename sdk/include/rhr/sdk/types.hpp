@@ -1,0 +1,36 @@
+#pragma once
+/// @file
+/// Value types shared by several interfaces.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <string>
+
+namespace rhr::sdk {
+
+/// A force and torque applied at a point of a link, expressed in the world frame.
+struct Wrench {
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();   ///< N
+  Eigen::Vector3d torque = Eigen::Vector3d::Zero();  ///< N·m, about `point`
+};
+
+/// A planar pose with the estimate's confidence in [0, 1] (RCP's POSITION x y confidence).
+struct Pose2D {
+  double x = 0;      ///< m
+  double y = 0;      ///< m
+  double theta = 0;  ///< rad, counter-clockwise from +x
+  double confidence = 0;
+};
+
+/// Progress of a long action (walking, reaching, reproducing a skill).
+enum class MotionStatus {
+  Idle,       ///< nothing requested yet
+  Running,    ///< working on the current request
+  Completed,  ///< reached what was asked
+  Stopped,    ///< pre-empted by a stop request
+  Failed,     ///< cannot complete; see the component's log
+};
+
+const char* to_string(MotionStatus status);
+
+}  // namespace rhr::sdk

@@ -1,0 +1,27 @@
+// Out-of-line destructors give each interface one home for its vtable and type_info (in
+// librhr_sdk), so dynamic_cast works across plugin libraries loaded with RTLD_LOCAL.
+#include "rhr/sdk/console.hpp"
+#include "rhr/sdk/demonstrator.hpp"
+#include "rhr/sdk/learner.hpp"
+#include "rhr/sdk/locomotion.hpp"
+#include "rhr/sdk/manipulation.hpp"
+#include "rhr/sdk/perception.hpp"
+#include "rhr/sdk/plant.hpp"
+#include "rhr/sdk/store.hpp"
+#include "rhr/sdk/transport.hpp"
+
+namespace rhr::sdk {
+Component::~Component() = default;
+Plant::~Plant() = default;
+Perception::~Perception() = default;
+Locomotion::~Locomotion() = default;
+Manipulation::~Manipulation() = default;
+Learner::~Learner() = default;
+Policy::~Policy() = default;
+Store::~Store() = default;
+Transport::~Transport() = default;
+Channel::~Channel() = default;
+Listener::~Listener() = default;
+Demonstrator::~Demonstrator() = default;
+Console::~Console() = default;
+}  // namespace rhr::sdk

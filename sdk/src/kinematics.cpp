@@ -1,0 +1,308 @@
+#include "rhr/sdk/kinematics.hpp"
+
+#include <algorithm>
+#include <console_bridge/console.h>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <urdf_parser/urdf_parser.h>
+
+namespace rhr::sdk {
+
+namespace {
+
+// urdfdom reports parse errors through console_bridge, which prints to stderr. We route
+// them into the exception instead. console_bridge's handler is process-wide, hence the lock.
+class CapturingHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) {
+      if (!messages.empty()) messages += "; ";
+      messages += text;
+    }
+  }
+  std::string messages;
+};
+
+std::mutex& parse_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+Eigen::Isometry3d to_isometry(const urdf::Pose& p) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
+                   .normalized()
+                   .toRotationMatrix();
+  t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+  return t;
+}
+
+constexpr std::size_t kMaxUrdfBytes = 16u << 20;
+
+}  // namespace
+
+RobotModel RobotModel::from_urdf_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw KinematicsError(path.string() + ": robot description not found (not a regular file)");
+  }
+  auto size = std::filesystem::file_size(path, ec);
+  if (ec || size > kMaxUrdfBytes) {
+    throw KinematicsError(path.string() + ": robot description is larger than 16 MiB");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw KinematicsError(path.string() + ": cannot open robot description");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return from_urdf_string(ss.str(), path.string());
+}
+
+RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::string& source) {
+  if (xml.size() > kMaxUrdfBytes) {
+    throw KinematicsError(source + ": robot description is larger than 16 MiB");
+  }
+  urdf::ModelInterfaceSharedPtr urdf_model;
+  std::string parser_messages;
+  {
+    std::lock_guard<std::mutex> lock(parse_mutex());
+    CapturingHandler handler;
+    console_bridge::OutputHandler* previous = console_bridge::getOutputHandler();
+    console_bridge::useOutputHandler(&handler);
+    try {
+      urdf_model = urdf::parseURDF(xml);
+    } catch (const std::exception& e) {
+      handler.messages += std::string(handler.messages.empty() ? "" : "; ") + e.what();
+      urdf_model.reset();
+    }
+    console_bridge::useOutputHandler(previous);
+    parser_messages = handler.messages;
+  }
+  if (!urdf_model) {
+    throw KinematicsError(source + ": not a valid URDF" +
+                          (parser_messages.empty() ? "" : ": " + parser_messages));
+  }
+  auto root = urdf_model->getRoot();
+  if (!root) throw KinematicsError(source + ": URDF has no root link");
+
+  RobotModel model;
+  model.name_ = urdf_model->getName();
+
+  // Depth-first from the root, children ordered by joint name, so numbering depends on
+  // nothing but the description.
+  std::function<void(const urdf::LinkConstSharedPtr&, int)> visit =
+      [&](const urdf::LinkConstSharedPtr& link, int parent) {
+        Link l;
+        l.name = link->name;
+        l.parent = parent;
+        if (link->inertial) {
+          l.mass = link->inertial->mass;
+          l.com = to_isometry(link->inertial->origin).translation();
+        }
+        if (auto j = link->parent_joint) {
+          l.origin = to_isometry(j->parent_to_joint_origin_transform);
+          Eigen::Vector3d axis(j->axis.x, j->axis.y, j->axis.z);
+          switch (j->type) {
+            case urdf::Joint::FIXED:
+              break;
+            case urdf::Joint::REVOLUTE:
+            case urdf::Joint::CONTINUOUS:
+            case urdf::Joint::PRISMATIC: {
+              if (axis.norm() < 1e-12) {
+                throw KinematicsError(source + ": joint '" + j->name + "' has a zero axis");
+              }
+              l.axis = axis.normalized();
+              l.prismatic = j->type == urdf::Joint::PRISMATIC;
+              l.joint = static_cast<int>(model.joint_names_.size());
+              model.joint_names_.push_back(j->name);
+              JointLimits lim;
+              if (j->type == urdf::Joint::CONTINUOUS) {
+                lim.lower = -std::numeric_limits<double>::infinity();
+                lim.upper = std::numeric_limits<double>::infinity();
+              }
+              if (j->limits) {
+                if (j->type != urdf::Joint::CONTINUOUS) {
+                  lim.lower = j->limits->lower;
+                  lim.upper = j->limits->upper;
+                }
+                lim.velocity = j->limits->velocity;
+                lim.effort = j->limits->effort;
+              }
+              if (j->type != urdf::Joint::CONTINUOUS && !(lim.lower <= lim.upper)) {
+                throw KinematicsError(source + ": joint '" + j->name +
+                                      "' has lower limit above its upper limit");
+              }
+              model.limits_.push_back(lim);
+              model.joint_link_.push_back(static_cast<int>(model.links_.size()));
+              break;
+            }
+            default:
+              throw KinematicsError(source + ": joint '" + j->name +
+                                    "' is floating or planar; rhr models a fixed base");
+          }
+        }
+        int index = static_cast<int>(model.links_.size());
+        model.links_.push_back(l);
+        std::vector<urdf::JointSharedPtr> children = link->child_joints;
+        std::sort(children.begin(), children.end(),
+                  [](const auto& a, const auto& b) { return a->name < b->name; });
+        for (const auto& cj : children) {
+          visit(urdf_model->getLink(cj->child_link_name), index);
+        }
+      };
+  visit(root, -1);
+  return model;
+}
+
+std::vector<std::string> RobotModel::link_names() const {
+  std::vector<std::string> out;
+  out.reserve(links_.size());
+  for (const auto& l : links_) out.push_back(l.name);
+  return out;
+}
+
+std::optional<std::size_t> RobotModel::joint_index(const std::string& joint) const {
+  auto it = std::find(joint_names_.begin(), joint_names_.end(), joint);
+  if (it == joint_names_.end()) return std::nullopt;
+  return static_cast<std::size_t>(it - joint_names_.begin());
+}
+
+std::optional<std::size_t> RobotModel::link_index(const std::string& link) const {
+  for (std::size_t i = 0; i < links_.size(); ++i) {
+    if (links_[i].name == link) return i;
+  }
+  return std::nullopt;
+}
+
+std::size_t RobotModel::require_link(const std::string& link) const {
+  auto i = link_index(link);
+  if (!i) throw std::out_of_range("robot '" + name_ + "' has no link '" + link + "'");
+  return *i;
+}
+
+void RobotModel::check_size(const Eigen::VectorXd& q) const {
+  if (static_cast<std::size_t>(q.size()) != dof()) {
+    throw std::invalid_argument("joint vector has " + std::to_string(q.size()) +
+                                " entries; robot '" + name_ + "' has " + std::to_string(dof()) +
+                                " joints");
+  }
+}
+
+std::vector<Eigen::Isometry3d> RobotModel::forward_kinematics(const Eigen::VectorXd& q) const {
+  check_size(q);
+  std::vector<Eigen::Isometry3d> poses(links_.size(), Eigen::Isometry3d::Identity());
+  for (std::size_t i = 0; i < links_.size(); ++i) {
+    const Link& l = links_[i];
+    if (l.parent < 0) continue;
+    Eigen::Isometry3d t = poses[static_cast<std::size_t>(l.parent)] * l.origin;
+    if (l.joint >= 0) {
+      double v = q[l.joint];
+      if (l.prismatic) {
+        t.translate(l.axis * v);
+      } else {
+        t.rotate(Eigen::AngleAxisd(v, l.axis));
+      }
+    }
+    poses[i] = t;
+  }
+  return poses;
+}
+
+Eigen::Isometry3d RobotModel::link_pose(const Eigen::VectorXd& q, const std::string& link) const {
+  std::size_t target = require_link(link);
+  check_size(q);
+  // Only the chain to the link is needed.
+  std::vector<std::size_t> path;
+  for (int i = static_cast<int>(target); i >= 0; i = links_[static_cast<std::size_t>(i)].parent) {
+    path.push_back(static_cast<std::size_t>(i));
+  }
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  for (auto it = path.rbegin(); it != path.rend(); ++it) {
+    const Link& l = links_[*it];
+    if (l.parent < 0) continue;
+    t = t * l.origin;
+    if (l.joint >= 0) {
+      if (l.prismatic) {
+        t.translate(l.axis * q[l.joint]);
+      } else {
+        t.rotate(Eigen::AngleAxisd(q[l.joint], l.axis));
+      }
+    }
+  }
+  return t;
+}
+
+std::vector<std::size_t> RobotModel::chain(const std::string& link) const {
+  std::vector<std::size_t> joints;
+  for (int i = static_cast<int>(require_link(link)); i >= 0;
+       i = links_[static_cast<std::size_t>(i)].parent) {
+    if (links_[static_cast<std::size_t>(i)].joint >= 0) {
+      joints.push_back(static_cast<std::size_t>(links_[static_cast<std::size_t>(i)].joint));
+    }
+  }
+  std::reverse(joints.begin(), joints.end());
+  return joints;
+}
+
+Jacobian RobotModel::jacobian(const Eigen::VectorXd& q, const std::string& link,
+                              const Eigen::Vector3d& point) const {
+  std::size_t target = require_link(link);
+  auto poses = forward_kinematics(q);
+  Jacobian jac = Jacobian::Zero(6, static_cast<Eigen::Index>(dof()));
+  const Eigen::Vector3d p = poses[target] * point;
+  for (int i = static_cast<int>(target); i >= 0; i = links_[static_cast<std::size_t>(i)].parent) {
+    const Link& l = links_[static_cast<std::size_t>(i)];
+    if (l.joint < 0) continue;
+    // The link's frame is the joint frame moved by q; its axis and origin are unchanged
+    // by the joint's own motion for revolute joints, and the axis for prismatic ones.
+    const Eigen::Isometry3d& frame = poses[static_cast<std::size_t>(i)];
+    const Eigen::Vector3d axis = frame.linear() * l.axis;
+    if (l.prismatic) {
+      jac.block<3, 1>(0, l.joint) = axis;
+    } else {
+      jac.block<3, 1>(0, l.joint) = axis.cross(p - frame.translation());
+      jac.block<3, 1>(3, l.joint) = axis;
+    }
+  }
+  return jac;
+}
+
+Eigen::VectorXd RobotModel::clamp(const Eigen::VectorXd& q) const {
+  check_size(q);
+  Eigen::VectorXd out = q;
+  for (std::size_t i = 0; i < dof(); ++i) {
+    out[static_cast<Eigen::Index>(i)] =
+        std::clamp(out[static_cast<Eigen::Index>(i)], limits_[i].lower, limits_[i].upper);
+  }
+  return out;
+}
+
+bool RobotModel::within_limits(const Eigen::VectorXd& q, double tolerance) const {
+  check_size(q);
+  for (std::size_t i = 0; i < dof(); ++i) {
+    double v = q[static_cast<Eigen::Index>(i)];
+    if (!(v >= limits_[i].lower - tolerance && v <= limits_[i].upper + tolerance)) return false;
+  }
+  return true;
+}
+
+double RobotModel::total_mass() const {
+  double m = 0;
+  for (const auto& l : links_) m += l.mass;
+  return m;
+}
+
+Eigen::Vector3d RobotModel::center_of_mass(const Eigen::VectorXd& q) const {
+  auto poses = forward_kinematics(q);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double m = 0;
+  for (std::size_t i = 0; i < links_.size(); ++i) {
+    sum += links_[i].mass * (poses[i] * links_[i].com);
+    m += links_[i].mass;
+  }
+  return m > 0 ? Eigen::Vector3d(sum / m) : Eigen::Vector3d::Zero();
+}
+
+}  // namespace rhr::sdk

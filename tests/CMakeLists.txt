@@ -1,0 +1,2 @@
+# Integration, end-to-end and contract tests; benchmarks in bench/.
+add_subdirectory(contract)
