@@ -4,7 +4,7 @@ target_compile_definitions(rhr PRIVATE RHR_VERSION="${PROJECT_VERSION}")
 rhr_project_target(rhr)
 install(TARGETS rhr EXPORT rhrTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-if(RHR_BUILD_TESTS)
+if(RHR_BUILD_TESTS AND TARGET rhr_contract)
   add_executable(rhr_contract_runner contract/main.cpp)
   set_target_properties(rhr_contract_runner PROPERTIES OUTPUT_NAME rhr-contract
                                                        EXPORT_NAME rhr-contract)

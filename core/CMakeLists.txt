@@ -10,7 +10,7 @@ add_library(rhr_core SHARED
   src/roles/command_server.cpp
 )
 add_library(rhr::core ALIAS rhr_core)
-set_target_properties(rhr_core PROPERTIES OUTPUT_NAME rhr_core VERSION ${PROJECT_VERSION}
+set_target_properties(rhr_core PROPERTIES OUTPUT_NAME rhr_core EXPORT_NAME core VERSION ${PROJECT_VERSION}
                                           SOVERSION ${RHR_SDK_SOVERSION})
 target_include_directories(rhr_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -9,7 +9,7 @@ add_library(rhr_sdk SHARED
   src/plant.cpp
 )
 add_library(rhr::sdk ALIAS rhr_sdk)
-set_target_properties(rhr_sdk PROPERTIES OUTPUT_NAME rhr_sdk VERSION ${PROJECT_VERSION}
+set_target_properties(rhr_sdk PROPERTIES OUTPUT_NAME rhr_sdk EXPORT_NAME sdk VERSION ${PROJECT_VERSION}
                                          SOVERSION ${RHR_SDK_SOVERSION})
 target_include_directories(rhr_sdk PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -28,7 +28,9 @@ install(TARGETS rhr_sdk EXPORT rhrTargets
 install(DIRECTORY include/rhr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 if(RHR_BUILD_TESTS)
-  add_subdirectory(testing)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/testing/CMakeLists.txt)
+    add_subdirectory(testing)
+  endif()
   add_subdirectory(tests)
 endif()
 

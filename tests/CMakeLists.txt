@@ -1,2 +1,30 @@
 # Integration, end-to-end and contract tests; benchmarks in bench/.
-add_subdirectory(contract)
+include(GoogleTest)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/contract/CMakeLists.txt)
+  add_subdirectory(contract)
+endif()
+
+add_executable(rhr_cli_tests cli/rhr_cli_test.cpp)
+target_link_libraries(rhr_cli_tests PRIVATE GTest::gtest_main)
+target_compile_definitions(rhr_cli_tests PRIVATE
+  RHR_BINARY="$<TARGET_FILE:rhr>"
+  RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RHR_FIXTURE_DIR="${RHR_TEST_FIXTURE_DIR}")
+add_dependencies(rhr_cli_tests rhr rhr_inproc rhr_kinematic rhr_scripted_operator ${RHR_FIXTURE_TARGETS})
+rhr_project_target(rhr_cli_tests)
+gtest_discover_tests(rhr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# A plugin built out of tree against the installed SDK, loaded through the installed
+# runtime and checked by its kind's contract suite.
+set(oot_env "")
+if(RHR_SANITIZE)
+  set(oot_env "RHR_OOT_CXX_FLAGS=-fsanitize=address,undefined" "RHR_OOT_LINK_FLAGS=-fsanitize=address,undefined")
+endif()
+add_test(NAME out_of_tree.pendulum
+  COMMAND ${CMAKE_COMMAND} -E env ${oot_env}
+          ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree/run.sh ${CMAKE_BINARY_DIR} ${CMAKE_BINARY_DIR}/out_of_tree)
+set_tests_properties(out_of_tree.pendulum PROPERTIES TIMEOUT 600)
+
+if(RHR_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,1 +1,18 @@
+include(GoogleTest)
+add_subdirectory(fixtures)
 
+# Loader tests against the broken fixture plugins.
+add_executable(rhr_loader_tests loader_test.cpp)
+target_link_libraries(rhr_loader_tests PRIVATE rhr_core GTest::gtest_main)
+target_compile_definitions(rhr_loader_tests PRIVATE RHR_TEST_FIXTURE_DIR="${RHR_TEST_FIXTURE_DIR}")
+add_dependencies(rhr_loader_tests ${RHR_FIXTURE_TARGETS})
+rhr_project_target(rhr_loader_tests)
+gtest_discover_tests(rhr_loader_tests DISCOVERY_TIMEOUT 60)
+
+# The same registration macro, built into the executable instead of a plugin.
+add_executable(rhr_static_registration_tests static_registration_test.cpp fixtures/static_console.cpp)
+target_link_libraries(rhr_static_registration_tests PRIVATE rhr_core GTest::gtest_main)
+set_source_files_properties(fixtures/static_console.cpp PROPERTIES
+  COMPILE_DEFINITIONS RHR_STATIC_COMPONENTS)
+rhr_project_target(rhr_static_registration_tests)
+gtest_discover_tests(rhr_static_registration_tests DISCOVERY_TIMEOUT 60)

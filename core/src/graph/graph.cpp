@@ -256,7 +256,7 @@ class Parser {
       } else if (e.key == "params") {
         if (e.value.IsNull()) continue;
         if (!expect_map(e.value, sub, "'params'")) continue;
-        for (const auto& p : entries(e.value, sub, nullptr)) c.raw_params[p.key] = p.value;
+        for (const auto& p : entries(e.value, sub, nullptr)) c.raw_params.emplace_back(p.key, p.value);
       }
     }
     if (!has_plugin) error(n, path, "missing key 'plugin'");
@@ -705,7 +705,9 @@ void check_components(Graph& graph, const PluginLoader& loader) {
       params.set(pname, std::move(v));
     }
     for (const auto& s : info.parameters) {
-      if (!s.default_value && c->raw_params.count(s.name) == 0) {
+      const bool given = std::any_of(c->raw_params.begin(), c->raw_params.end(),
+                                     [&](const auto& kv) { return kv.first == s.name; });
+      if (!s.default_value && !given) {
         diags.push_back({c->where, c->path + ".params",
                          "missing required parameter '" + s.name + "' (" + sdk::to_string(s.type) +
                              (s.doc.empty() ? "" : ": " + s.doc) + ")"});

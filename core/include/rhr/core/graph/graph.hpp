@@ -60,7 +60,7 @@ struct ComponentSpec {
   sdk::Params params;                  ///< checked, defaults filled (after checking)
   SourceLocation where;
   std::string path;  ///< dotted path, for messages
-  std::map<std::string, YAML::Node> raw_params;  ///< as written
+  std::vector<std::pair<std::string, YAML::Node>> raw_params;  ///< as written, in file order
   YAML::Node plugin_node;
 };
 

@@ -1,0 +1,223 @@
+// The plugin loader against deliberately broken plugins: each break gives its own typed
+// error with a message that names the plugin, where the runtime looked and what it found.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <unistd.h>
+
+#include "rhr/core/plugin/loader.hpp"
+#include "rhr/sdk/console.hpp"
+#include "rhr/sdk/plant.hpp"
+
+namespace fs = std::filesystem;
+using rhr::core::LoadError;
+using rhr::core::LoadErrorCode;
+using rhr::core::PluginCatalog;
+using rhr::core::PluginLoader;
+using rhr::core::SearchPath;
+
+namespace {
+
+PluginLoader fixture_loader() {
+  SearchPath p;
+  p.add(RHR_TEST_FIXTURE_DIR, "fixtures");
+  return PluginLoader(PluginCatalog::discover(p));
+}
+
+LoadError expect_load_error(const PluginLoader& loader, const std::string& name,
+                            std::optional<rhr::sdk::Kind> kind = std::nullopt) {
+  try {
+    loader.create(name, kind);
+  } catch (const LoadError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "loading '" << name << "' did not fail";
+  return LoadError(LoadErrorCode::NotFound, name, "unexpected success");
+}
+
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
+}  // namespace
+
+TEST(Loader, LoadsAGoodComponentAndKeepsItsLibraryAlive) {
+  auto loader = fixture_loader();
+  rhr::core::ComponentHandle h = loader.create("fx_good", rhr::sdk::Kind::Console);
+  ASSERT_TRUE(h);
+  EXPECT_EQ(h.info().name, "fx_good");
+  EXPECT_EQ(h.info().kind, rhr::sdk::Kind::Console);
+  EXPECT_EQ(h.info().plugin_version, "1.0.0");
+  auto* console = h.as<rhr::sdk::Console>();
+  ASSERT_NE(console, nullptr);
+  EXPECT_TRUE(console->outgoing(0).empty());
+  EXPECT_EQ(h.as<rhr::sdk::Plant>(), nullptr);
+}
+
+TEST(Loader, NotFoundListsSearchPathAndSuggestsNearName) {
+  auto loader = fixture_loader();
+  LoadError e = expect_load_error(loader, "fx_goood");
+  EXPECT_EQ(e.code(), LoadErrorCode::NotFound);
+  EXPECT_TRUE(contains(e.what(), "did you mean 'fx_good'?")) << e.what();
+  EXPECT_TRUE(contains(e.what(), RHR_TEST_FIXTURE_DIR)) << e.what();
+  EXPECT_TRUE(contains(e.what(), "fixtures")) << e.what();
+  ASSERT_EQ(e.searched().size(), 1u);
+}
+
+TEST(Loader, NoFactorySymbol) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_no_factory");
+  EXPECT_EQ(e.code(), LoadErrorCode::NoFactory);
+  EXPECT_TRUE(contains(e.what(), "rhr_factory_fx_no_factory")) << e.what();
+  EXPECT_TRUE(contains(e.what(), "libfx_no_factory.so")) << e.what();
+}
+
+TEST(Loader, InterfaceMajorVersionMismatch) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_interface_major");
+  EXPECT_EQ(e.code(), LoadErrorCode::InterfaceMismatch);
+  EXPECT_TRUE(contains(e.what(), "rhr.console 99.0")) << e.what();
+  EXPECT_TRUE(contains(e.what(), "rhr.console 1.0")) << e.what();
+}
+
+TEST(Loader, SdkVersionMismatch) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_sdk_major");
+  EXPECT_EQ(e.code(), LoadErrorCode::SdkVersionMismatch);
+  EXPECT_TRUE(contains(e.what(), "SDK 0.")) << e.what();
+}
+
+TEST(Loader, AbiTagMismatch) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_abi");
+  EXPECT_EQ(e.code(), LoadErrorCode::AbiMismatch);
+  EXPECT_TRUE(contains(e.what(), "msvc143-debug")) << e.what();
+  EXPECT_TRUE(contains(e.what(), rhr::core::runtime_abi_tag())) << e.what();
+}
+
+TEST(Loader, ConstructorThatThrows) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_ctor_throws");
+  EXPECT_EQ(e.code(), LoadErrorCode::ConstructorThrew);
+  EXPECT_TRUE(contains(e.what(), "fixture camera is not connected")) << e.what();
+}
+
+TEST(Loader, UnresolvedSymbolCarriesTheDynamicLoadersMessage) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_unresolved");
+  EXPECT_EQ(e.code(), LoadErrorCode::UnresolvedSymbol);
+  EXPECT_TRUE(contains(e.loader_message(), "rhr_fixture_symbol_nobody_defines"))
+      << e.loader_message();
+  EXPECT_TRUE(contains(e.what(), "loader said:")) << e.what();
+}
+
+TEST(Loader, NotASharedLibrary) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_text");
+  EXPECT_EQ(e.code(), LoadErrorCode::NotALibrary);
+  EXPECT_TRUE(contains(e.what(), "libfx_text.so")) << e.what();
+  EXPECT_FALSE(e.loader_message().empty());
+}
+
+TEST(Loader, PlainLibraryWithoutDescriptor) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_plain");
+  EXPECT_EQ(e.code(), LoadErrorCode::NoDescriptor);
+  EXPECT_TRUE(contains(e.what(), "RHR_REGISTER_COMPONENT")) << e.what();
+}
+
+TEST(Loader, ManifestNamesAComponentTheBinaryDoesNotExport) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_ghost");
+  EXPECT_EQ(e.code(), LoadErrorCode::ManifestMismatch);
+  EXPECT_TRUE(contains(e.what(), "exports: fx_real_name")) << e.what();
+}
+
+TEST(Loader, ManifestKindDisagreesWithBinary) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_wrong_kind");
+  EXPECT_EQ(e.code(), LoadErrorCode::ManifestMismatch);
+  EXPECT_TRUE(contains(e.what(), "'transport'")) << e.what();
+  EXPECT_TRUE(contains(e.what(), "'console'")) << e.what();
+}
+
+TEST(Loader, TwoPluginsWithOneNameIsAnError) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_twin");
+  EXPECT_EQ(e.code(), LoadErrorCode::Duplicate);
+  EXPECT_TRUE(contains(e.what(), "libfx_twin_a.so")) << e.what();
+  EXPECT_TRUE(contains(e.what(), "libfx_twin_b.so")) << e.what();
+}
+
+TEST(Loader, LibraryNamedByManifestIsMissing) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_missing");
+  EXPECT_EQ(e.code(), LoadErrorCode::LibraryMissing);
+  EXPECT_TRUE(contains(e.what(), "libfx_missing.so")) << e.what();
+}
+
+TEST(Loader, WrongKindForTheCaller) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_good", rhr::sdk::Kind::Plant);
+  EXPECT_EQ(e.code(), LoadErrorCode::KindMismatch);
+  EXPECT_TRUE(contains(e.what(), "console, not a plant")) << e.what();
+}
+
+TEST(Loader, InvalidManifestIsRecordedNotFatal) {
+  auto loader = fixture_loader();
+  const auto& problems = loader.catalog().problems();
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].code(), LoadErrorCode::ManifestInvalid);
+  EXPECT_TRUE(contains(problems[0].what(), "fx_broken_manifest.rhr.yaml:")) << problems[0].what();
+  // The rest of the directory still loads.
+  EXPECT_NO_THROW(loader.describe("fx_good"));
+}
+
+TEST(Loader, EveryBrokenFixtureFailsWithItsOwnCodeAndNeverCrashes) {
+  auto loader = fixture_loader();
+  const std::vector<std::pair<std::string, LoadErrorCode>> cases = {
+      {"fx_no_factory", LoadErrorCode::NoFactory},
+      {"fx_interface_major", LoadErrorCode::InterfaceMismatch},
+      {"fx_sdk_major", LoadErrorCode::SdkVersionMismatch},
+      {"fx_abi", LoadErrorCode::AbiMismatch},
+      {"fx_ctor_throws", LoadErrorCode::ConstructorThrew},
+      {"fx_unresolved", LoadErrorCode::UnresolvedSymbol},
+      {"fx_text", LoadErrorCode::NotALibrary},
+      {"fx_plain", LoadErrorCode::NoDescriptor},
+      {"fx_ghost", LoadErrorCode::ManifestMismatch},
+      {"fx_twin", LoadErrorCode::Duplicate},
+      {"fx_missing", LoadErrorCode::LibraryMissing},
+  };
+  std::set<LoadErrorCode> seen;
+  for (int round = 0; round < 3; ++round) {  // repeated loads hit the library cache
+    for (const auto& [name, code] : cases) {
+      EXPECT_EQ(expect_load_error(loader, name).code(), code) << name;
+      seen.insert(code);
+    }
+  }
+  EXPECT_EQ(seen.size(), cases.size());
+  EXPECT_NO_THROW(loader.create("fx_good"));
+}
+
+TEST(Catalog, SearchPathReportsMissingAndNonDirectoryPlaces) {
+  const fs::path dir = fs::temp_directory_path() / ("rhr_catalog_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path file = dir / "not_a_dir";
+  std::ofstream(file) << "x";
+  SearchPath p;
+  p.add(dir / "nope", "test");
+  p.add(file, "test");
+  p.add(dir, "test");
+  p.add(dir, "again");
+  auto cat = PluginCatalog::discover(p);
+  ASSERT_EQ(cat.searched().size(), 4u);
+  EXPECT_EQ(cat.searched()[0].status, "does not exist");
+  EXPECT_EQ(cat.searched()[1].status, "not a directory");
+  EXPECT_EQ(cat.searched()[2].status, "0 manifests, 1 other files");
+  EXPECT_EQ(cat.searched()[3].status, "already searched");
+  EXPECT_TRUE(cat.entries().empty());
+  fs::remove_all(dir);
+}
+
+TEST(Catalog, ColonListAndEnvironment) {
+  SearchPath p;
+  p.add_list("/a:/b::/c", "list");
+  ASSERT_EQ(p.dirs.size(), 3u);
+  EXPECT_EQ(p.dirs[2].first, "/c");
+  ::setenv("RHR_PLUGIN_PATH", "/env1:/env2", 1);
+  auto s = SearchPath::standard({"/explicit"});
+  ::unsetenv("RHR_PLUGIN_PATH");
+  ASSERT_GE(s.dirs.size(), 4u);
+  EXPECT_EQ(s.dirs[0].first, "/explicit");
+  EXPECT_EQ(s.dirs[1].second, "RHR_PLUGIN_PATH");
+  EXPECT_EQ(s.dirs[3].second, "install prefix");
+}

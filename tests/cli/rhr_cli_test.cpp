@@ -1,0 +1,247 @@
+// The `rhr` command as a user runs it: real processes, real files, exit codes and output.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <thread>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("rhr_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Runs `rhr ARGS` in the test's directory, with a time limit so nothing can hang.
+  Result rhr(const std::string& args, int timeout_s = 60) {
+    const fs::path out = dir_ / "stdout", err = dir_ / "stderr";
+    const std::string cmd = "cd '" + dir_.string() + "' && timeout " + std::to_string(timeout_s) +
+                            " '" RHR_BINARY "' " + args + " >'" + out.string() + "' 2>'" +
+                            err.string() + "'";
+    int status = std::system(cmd.c_str());
+    Result r;
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    r.out = slurp(out);
+    r.err = slurp(err);
+    return r;
+  }
+
+  fs::path write(const std::string& name, const std::string& text) {
+    fs::path p = dir_ / name;
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+
+  fs::path dir_;
+};
+
+const std::string kHello = RHR_SOURCE_DIR "/config/examples/hello.yaml";
+
+bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+}  // namespace
+
+TEST_F(Cli, VersionAndHelp) {
+  auto v = rhr("--version");
+  EXPECT_EQ(v.exit_code, 0);
+  EXPECT_TRUE(has(v.out, "rhr 0.1.0 (SDK 1.0.0)")) << v.out;
+  for (const char* cmd : {"run", "validate", "plugins", "describe"}) {
+    auto h = rhr(std::string(cmd) + " --help");
+    EXPECT_EQ(h.exit_code, 0) << cmd;
+    EXPECT_TRUE(has(h.out, std::string("usage: rhr ") + cmd)) << h.out;
+  }
+  auto none = rhr("");
+  EXPECT_EQ(none.exit_code, 2);
+  auto bad = rhr("fly");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_TRUE(has(bad.err, "unknown command 'fly'"));
+  auto opt = rhr("run --until");
+  EXPECT_EQ(opt.exit_code, 2);
+  EXPECT_TRUE(has(opt.err, "--until needs a value"));
+  auto lvl = rhr("--log-level loud plugins");
+  EXPECT_EQ(lvl.exit_code, 2);
+}
+
+TEST_F(Cli, HelloRunsEndToEndAndWritesItsTranscript) {
+  auto r = rhr("run '" + kHello + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(has(r.out, "real time")) << r.out;
+  const std::string t = slurp(dir_ / "hello-transcript.txt");
+  EXPECT_TRUE(has(t, "> CONNECT operator")) << t;
+  EXPECT_TRUE(has(t, "< OK COMMAND 3 QUEUED")) << t;
+  EXPECT_TRUE(has(t, "< OK COMMAND 3 COMPLETED")) << t;
+  EXPECT_TRUE(has(t, "< POSITION 0.000 0.000 1.00")) << t;
+  EXPECT_TRUE(has(t, "< SENSOR encoders")) << t;
+  EXPECT_TRUE(has(t, "< KO COMMAND 7 502")) << t;
+  EXPECT_TRUE(has(t, "< OK COMMAND 9 COMPLETED")) << t;
+  // One named logger per component.
+  EXPECT_TRUE(has(r.err, "[rhr.robot.plant]")) << r.err;
+  EXPECT_TRUE(has(r.err, "[rhr.operator.console]")) << r.err;
+  // Simulated time is deterministic: a second run writes the same transcript.
+  ASSERT_EQ(rhr("run '" + kHello + "'").exit_code, 0);
+  EXPECT_EQ(slurp(dir_ / "hello-transcript.txt"), t);
+}
+
+TEST_F(Cli, OneRolePerProcess) {
+  auto robot = rhr("run '" + kHello + "' --role robot --until 0.5");
+  EXPECT_EQ(robot.exit_code, 0) << robot.err;
+  EXPECT_TRUE(has(robot.out, "ran 0.500 s")) << robot.out;
+  auto op = rhr("run '" + kHello + "' --role operator --until 0.5");
+  EXPECT_EQ(op.exit_code, 1);
+  EXPECT_TRUE(has(op.err, "roles.operator: cannot connect to link 'earth_robot'")) << op.err;
+  EXPECT_TRUE(has(op.err, "socket transport")) << op.err;
+  auto none = rhr("run '" + kHello + "' --role teacher");
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_TRUE(has(none.err, "no role named 'teacher'")) << none.err;
+}
+
+TEST_F(Cli, ValidateReportsEveryProblemWithItsPlace) {
+  const auto g = write("bad.yaml",
+                       "rhr: 1\n"
+                       "links:\n"
+                       "  l: { plugin: inproc }\n"
+                       "roles:\n"
+                       "  robot:\n"
+                       "    kind: robot\n"
+                       "    components:\n"
+                       "      plant: { plugin: kinematc, params: { model: x } }\n"
+                       "    serves: { rcp: k }\n"
+                       "  op:\n"
+                       "    kind: operater\n");
+  auto r = rhr("validate bad.yaml");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(has(r.err, "bad.yaml:9:20: roles.robot.serves.rcp: no link named 'k'")) << r.err;
+  EXPECT_TRUE(has(r.err, "bad.yaml:11:11: roles.op.kind: unknown role kind 'operater'")) << r.err;
+  EXPECT_TRUE(has(r.err, "did you mean 'operator'?")) << r.err;
+  EXPECT_TRUE(has(r.err, "nothing was started")) << r.err;
+  // Structure fixed, the plugin problems appear, all at once.
+  write("bad2.yaml",
+        "rhr: 1\n"
+        "roles:\n"
+        "  robot:\n"
+        "    kind: robot\n"
+        "    components:\n"
+        "      plant: { plugin: kinematc }\n"
+        "      other: { plugin: inproc, kind: plant }\n"
+        "      third: { plugin: kinematic, params: { speed_scal: 2, initial: 3 } }\n");
+  auto r2 = rhr("validate bad2.yaml");
+  EXPECT_EQ(r2.exit_code, 1);
+  EXPECT_TRUE(has(r2.err, "bad2.yaml:6:24: roles.robot.components.plant.plugin: unknown plugin "
+                          "'kinematc' (did you mean 'kinematic'?)"))
+      << r2.err;
+  EXPECT_TRUE(has(r2.err, "roles.robot.components.other.plugin: plugin 'inproc' is a transport; "
+                          "this slot needs a plant"))
+      << r2.err;
+  EXPECT_TRUE(has(r2.err, "unknown parameter 'speed_scal' of plugin 'kinematic' (did you mean "
+                          "'speed_scale'?)"))
+      << r2.err;
+  EXPECT_TRUE(has(r2.err, "roles.robot.components.third.params.initial: expected a list of numbers"))
+      << r2.err;
+  EXPECT_TRUE(has(r2.err, "4 problems")) << r2.err;
+  auto ok = rhr("validate '" + kHello + "'");
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_TRUE(has(ok.out, "valid: 2 roles, 2 components, 1 link")) << ok.out;
+}
+
+TEST_F(Cli, BadInputFilesGetAClearErrorNeverACrash) {
+  std::vector<std::pair<fs::path, std::string>> cases;
+  cases.push_back({write("empty.yaml", ""), "the graph file is empty"});
+  std::string garbage(4096, '\0');
+  std::mt19937 rng(7);
+  for (auto& c : garbage) c = static_cast<char>(rng());
+  cases.push_back({write("garbage.yaml", garbage), "not a text file"});
+  std::string big;
+  big.reserve(11u << 20);
+  big += "rhr: 1\nroles:\n";
+  for (int i = 0; big.size() < (10u << 20); ++i) {
+    big += "  r" + std::to_string(i) + ": { kind: robot, components: { plant: { plugin: kinematic } } }\n";
+  }
+  cases.push_back({write("big.yaml", big), "the limit is 4194304 (4 MiB)"});
+  cases.push_back({write("deep.yaml", "rhr: 1\nroles: " + std::string(10000, '[')), "too deep"});
+  cases.push_back({write("types.yaml", "rhr: 1\nroles: [1, 2]\nclock: 5\nlinks: x\n"),
+                   "'roles' must be a mapping"});
+  cases.push_back({dir_ / "missing.yaml", "no such file"});
+  cases.push_back({dir_, "not a regular file"});
+  for (const auto& [file, expected] : cases) {
+    auto r = rhr("validate '" + file.string() + "'");
+    EXPECT_EQ(r.exit_code, 1) << file;
+    EXPECT_TRUE(has(r.err, expected)) << file << ": " << r.err;
+    EXPECT_TRUE(has(r.err, file.string())) << r.err;
+    auto run = rhr("run '" + file.string() + "'");
+    EXPECT_EQ(run.exit_code, 1) << file;
+  }
+}
+
+TEST_F(Cli, PluginPathWithFilesAndBrokenLibraries) {
+  const auto text = write("notes.txt", "not a directory");
+  auto p = rhr("plugins --path '" + text.string() + ":/no/such/dir'");
+  EXPECT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_TRUE(has(p.out, text.string() + " (--path): not a directory")) << p.out;
+  EXPECT_TRUE(has(p.out, "/no/such/dir (--path): does not exist")) << p.out;
+  EXPECT_TRUE(has(p.out, "kinematic")) << p.out;
+  // The loader's fixture directory: every broken plugin listed with its own status.
+  auto f = rhr("plugins --path '" RHR_FIXTURE_DIR "'");
+  EXPECT_EQ(f.exit_code, 1);
+  for (const char* status : {"no factory symbol", "ABI mismatch", "unresolved symbol",
+                             "not a shared library", "constructor threw"}) {
+    if (std::string(status) == "constructor threw") continue;  // listing does not construct
+    EXPECT_TRUE(has(f.out, status)) << status << "\n" << f.out;
+  }
+  EXPECT_TRUE(has(f.err, "fx_broken_manifest.rhr.yaml")) << f.err;
+  auto d = rhr("describe no_such_plugin");
+  EXPECT_EQ(d.exit_code, 1);
+  EXPECT_TRUE(has(d.err, "cannot load plugin 'no_such_plugin': not found")) << d.err;
+  EXPECT_TRUE(has(d.err, "searched:")) << d.err;
+  auto k = rhr("describe kinematic");
+  EXPECT_EQ(k.exit_code, 0);
+  EXPECT_TRUE(has(k.out, "speed_scale")) << k.out;
+  EXPECT_TRUE(has(k.out, "range [0.001, 10]")) << k.out;
+}
+
+TEST_F(Cli, SigintStopsAWallClockRunCleanly) {
+  write("wall.yaml",
+        "rhr: 1\nclock: { mode: wall, step_s: 0.01 }\nroles:\n  robot:\n    kind: robot\n"
+        "    components: { plant: { plugin: kinematic } }\n");
+  const fs::path out = dir_ / "out";
+  pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    if (!std::freopen(out.c_str(), "w", stdout)) _exit(99);
+    if (!std::freopen((dir_ / "err").c_str(), "w", stderr)) _exit(99);
+    ::execl(RHR_BINARY, RHR_BINARY, "run", (dir_ / "wall.yaml").c_str(), nullptr);
+    _exit(98);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  ::kill(pid, SIGINT);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_TRUE(has(slurp(out), "stopped by signal")) << slurp(out) << slurp(dir_ / "err");
+}
