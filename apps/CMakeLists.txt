@@ -4,11 +4,11 @@ target_compile_definitions(rhr PRIVATE RHR_VERSION="${PROJECT_VERSION}")
 rhr_project_target(rhr)
 install(TARGETS rhr EXPORT rhrTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-if(RHR_BUILD_TESTS AND TARGET rhr_contract)
+if(RHR_BUILD_TESTS)
   add_executable(rhr_contract_runner contract/main.cpp)
   set_target_properties(rhr_contract_runner PROPERTIES OUTPUT_NAME rhr-contract
                                                        EXPORT_NAME rhr-contract)
-  target_link_libraries(rhr_contract_runner PRIVATE rhr_core rhr_contract GTest::gtest)
+  target_link_libraries(rhr_contract_runner PRIVATE rhr_core rhr_contract)
   # The suites live in librhr_contract; keep it linked although main names none of them.
   target_link_options(rhr_contract_runner PRIVATE "LINKER:--no-as-needed")
   rhr_project_target(rhr_contract_runner)

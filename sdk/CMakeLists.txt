@@ -28,9 +28,7 @@ install(TARGETS rhr_sdk EXPORT rhrTargets
 install(DIRECTORY include/rhr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 if(RHR_BUILD_TESTS)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/testing/CMakeLists.txt)
-    add_subdirectory(testing)
-  endif()
+  add_subdirectory(testing)
   add_subdirectory(tests)
 endif()
 

@@ -1,8 +1,6 @@
 # Integration, end-to-end and contract tests; benchmarks in bench/.
 include(GoogleTest)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/contract/CMakeLists.txt)
-  add_subdirectory(contract)
-endif()
+add_subdirectory(contract)
 
 add_executable(rhr_cli_tests cli/rhr_cli_test.cpp)
 target_link_libraries(rhr_cli_tests PRIVATE GTest::gtest_main)
@@ -28,3 +26,6 @@ set_tests_properties(out_of_tree.pendulum PROPERTIES TIMEOUT 600)
 if(RHR_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+add_test(NAME readme.shows_tested_plugin_code
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_check.cmake)

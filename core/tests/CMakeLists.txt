@@ -16,3 +16,19 @@ set_source_files_properties(fixtures/static_console.cpp PROPERTIES
   COMPILE_DEFINITIONS RHR_STATIC_COMPONENTS)
 rhr_project_target(rhr_static_registration_tests)
 gtest_discover_tests(rhr_static_registration_tests DISCOVERY_TIMEOUT 60)
+
+# Unit tests of the runtime: role graphs (checked against the in-tree plugins), the
+# executor, the delay stage of links and the RCP command server. The loader and static
+# registration tests above keep their own executables: one needs the broken fixtures, the
+# other a component linked into the executable, which would change what these tests see.
+add_executable(rhr_core_tests
+  graph_test.cpp
+  executor_test.cpp
+  delayed_link_test.cpp
+  command_server_test.cpp
+)
+target_link_libraries(rhr_core_tests PRIVATE rhr_core GTest::gtest_main)
+target_compile_definitions(rhr_core_tests PRIVATE RHR_TEST_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+add_dependencies(rhr_core_tests rhr_inproc rhr_kinematic rhr_scripted_operator)
+rhr_project_target(rhr_core_tests)
+gtest_discover_tests(rhr_core_tests DISCOVERY_TIMEOUT 60)

@@ -169,6 +169,37 @@ TEST_F(Cli, ValidateReportsEveryProblemWithItsPlace) {
   EXPECT_TRUE(has(ok.out, "valid: 2 roles, 2 components, 1 link")) << ok.out;
 }
 
+TEST_F(Cli, RequiredMistypedAndOutOfRangeParameters) {
+  write("params.yaml",
+        "rhr: 1\n"
+        "plugin_paths: ['" RHR_FIXTURE_DIR "']\n"
+        "roles:\n"
+        "  robot:\n"
+        "    kind: robot\n"
+        "    components:\n"
+        "      plant: { plugin: kinematic, params: { speed_scale: 100 } }\n"
+        "      a: { plugin: fx_params }\n"
+        "      b: { plugin: fx_params, params: { port: http, codec: h265 } }\n"
+        "      c: { plugin: fx_params, params: { port: 70000 } }\n");
+  auto r = rhr("validate params.yaml");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(has(r.err, "params.yaml:7:58: roles.robot.components.plant.params.speed_scale: "
+                         "value 100 is outside [0.001, 10]"))
+      << r.err;
+  EXPECT_TRUE(has(r.err, "params.yaml:8:7: roles.robot.components.a.params: missing required "
+                         "parameter 'port' (int: TCP port of the fixture server)"))
+      << r.err;
+  EXPECT_TRUE(has(r.err, "roles.robot.components.b.params.port: expected an integer, got a "
+                         "scalar 'http'"))
+      << r.err;
+  EXPECT_TRUE(has(r.err, "roles.robot.components.b.params.codec: 'h265' is not one of: h264, "
+                         "mjpeg"))
+      << r.err;
+  EXPECT_TRUE(has(r.err, "roles.robot.components.c.params.port: value 70000 is outside [1, 65535]"))
+      << r.err;
+  EXPECT_TRUE(has(r.err, "5 problems")) << r.err;
+}
+
 TEST_F(Cli, BadInputFilesGetAClearErrorNeverACrash) {
   std::vector<std::pair<fs::path, std::string>> cases;
   cases.push_back({write("empty.yaml", ""), "the graph file is empty"});

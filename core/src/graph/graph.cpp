@@ -237,10 +237,10 @@ class Parser {
       const std::string sub = path + "." + e.key;
       if (std::find(extra.begin(), extra.end(), e.key) != extra.end()) continue;
       if (e.key == "plugin") {
+        has_plugin = true;  // present; a wrong type is reported on its own
         if (auto s = scalar(e.value, sub, "'plugin'")) {
           c.plugin = *s;
           c.plugin_node = e.value;
-          has_plugin = true;
         }
       } else if (e.key == "kind") {
         if (auto s = scalar(e.value, sub, "'kind'")) {
@@ -256,7 +256,10 @@ class Parser {
       } else if (e.key == "params") {
         if (e.value.IsNull()) continue;
         if (!expect_map(e.value, sub, "'params'")) continue;
-        for (const auto& p : entries(e.value, sub, nullptr)) c.raw_params.emplace_back(p.key, p.value);
+        for (const auto& p : entries(e.value, sub, nullptr)) {
+          c.raw_params.emplace_back(p.key, p.value);
+          c.param_keys.push_back(p.key_node);
+        }
       }
     }
     if (!has_plugin) error(n, path, "missing key 'plugin'");
@@ -284,9 +287,14 @@ class Parser {
         if (auto s = scalar(e.value, "name", "'name'")) g.name = *s;
       } else if (e.key == "seed") {
         auto s = scalar(e.value, "seed", "'seed'");
-        auto v = s ? parse_int(*s) : std::nullopt;
-        if (s && (!v || *v < 0)) error(e.value, "seed", "expected a non-negative integer");
-        if (v && *v >= 0) g.seed = static_cast<std::uint64_t>(*v);
+        if (!s) continue;
+        std::uint64_t v = 0;
+        auto [ptr, ec] = std::from_chars(s->data(), s->data() + s->size(), v);
+        if (ec != std::errc() || ptr != s->data() + s->size() || s->empty()) {
+          error(e.value, "seed", "expected a non-negative integer below 2^64");
+        } else {
+          g.seed = v;
+        }
       } else if (e.key == "plugin_paths") {
         if (!e.value.IsSequence()) {
           error(e.value, "plugin_paths", "must be a list of directories");
@@ -433,6 +441,7 @@ class Parser {
       }
       if (!has_kind) {
         if (!e.value["kind"]) error(e.value, path, "missing key 'kind' (robot, teacher or operator)");
+        invalid_roles_.insert(r.name);  // reported already; references to it are not
         continue;
       }
       g.roles.push_back(std::move(r));
@@ -452,6 +461,7 @@ class Parser {
       }
     }
     for (const auto& ref : teach_refs_) {
+      if (invalid_roles_.count(ref.name)) continue;
       const RoleSpec* target = g.role(ref.name);
       if (!target) {
         error(ref.where, ref.path,
@@ -466,8 +476,7 @@ class Parser {
       if (!r.serves_rcp.empty()) {
         if (r.kind != RoleKind::Robot) {
           error(r.where, path + ".serves", "only a robot role serves RCP");
-        }
-        if (++servers[r.serves_rcp] == 2) {
+        } else if (++servers[r.serves_rcp] == 2) {
           error(r.where, path + ".serves.rcp",
                 "link '" + r.serves_rcp + "' is already served by another role");
         }
@@ -493,8 +502,6 @@ class Parser {
               "no robot role serves link '" + r.connects_rcp + "'");
       }
     }
-    std::set<std::string> role_names;
-    for (const auto& r : g.roles) role_names.insert(r.name);
   }
 
  private:
@@ -506,6 +513,7 @@ class Parser {
   fs::path file_;
   std::vector<Ref> link_refs_;
   std::vector<Ref> teach_refs_;
+  std::set<std::string> invalid_roles_;
 };
 
 // First offending byte of text that is not a YAML text file, or npos.
@@ -529,7 +537,9 @@ Graph parse_graph_text(const std::string& text, const fs::path& file) {
   if (std::size_t at = find_binary(text); at != std::string::npos) {
     std::size_t line = 1 + static_cast<std::size_t>(
                                std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
-    throw GraphError({{{file.string(), static_cast<int>(line), 0}, "",
+    const std::size_t line_start = text.rfind('\n', at == 0 ? 0 : at - 1);
+    const std::size_t column = line_start == std::string::npos || at == 0 ? at + 1 : at - line_start;
+    throw GraphError({{{file.string(), static_cast<int>(line), static_cast<int>(column)}, "",
                        "not a text file: control byte 0x" +
                            [&] {
                              char buf[8];
@@ -655,6 +665,12 @@ void check_components(Graph& graph, const PluginLoader& loader) {
   }
   const auto names = loader.catalog().names();
   for (ComponentSpec* c : all) {
+    if (c->rate_hz > 0 && c->rate_hz * graph.step_s > 1.0 + 1e-9) {
+      std::ostringstream os;
+      os << "rate " << c->rate_hz << " Hz is faster than the clock step allows ("
+         << 1.0 / graph.step_s << " Hz)";
+      diags.push_back({c->where, c->path + ".rate_hz", os.str()});
+    }
     if (c->plugin.empty()) continue;
     const SourceLocation plugin_at = c->plugin_node.IsDefined() ? locator.at(c->plugin_node) : c->where;
     const std::string plugin_path = c->path + ".plugin";
@@ -683,14 +699,16 @@ void check_components(Graph& graph, const PluginLoader& loader) {
     std::vector<std::string> declared;
     for (const auto& s : info.parameters) declared.push_back(s.name);
     sdk::Params params;
-    for (const auto& [pname, node] : c->raw_params) {
+    for (std::size_t pi = 0; pi < c->raw_params.size(); ++pi) {
+      const std::string& pname = c->raw_params[pi].first;
+      const YAML::Node& node = c->raw_params[pi].second;
       const std::string ppath = c->path + ".params." + pname;
       const sdk::ParamSpec* spec = nullptr;
       for (const auto& s : info.parameters) {
         if (s.name == pname) spec = &s;
       }
       if (!spec) {
-        diags.push_back({locator.at(node), ppath,
+        diags.push_back({locator.at(c->param_keys[pi]), ppath,
                          "unknown parameter '" + pname + "' of plugin '" + c->plugin + "'" +
                              did_you_mean(pname, declared)});
         continue;
@@ -715,11 +733,6 @@ void check_components(Graph& graph, const PluginLoader& loader) {
     }
     params.apply_defaults(info.parameters);
     c->params = std::move(params);
-    if (c->rate_hz > 0 && c->rate_hz * graph.step_s > 1.0 + 1e-9) {
-      diags.push_back({c->where, c->path + ".rate_hz",
-                       "rate " + std::to_string(c->rate_hz) + " Hz is faster than the clock step (" +
-                           std::to_string(1.0 / graph.step_s) + " Hz)"});
-    }
   }
   if (!diags.empty()) throw GraphError(std::move(diags));
 }

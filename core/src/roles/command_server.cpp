@@ -88,6 +88,7 @@ void CommandServer::on_line(const std::string& raw, double t_s) {
     return;
   }
   if (verb == "DISCONNECT") {
+    cancel_all("the operator disconnected (command " + std::to_string(id) + ")");
     ok(id, "COMPLETED");
     connected_ = false;
     in_control_ = false;
@@ -104,6 +105,7 @@ void CommandServer::on_line(const std::string& raw, double t_s) {
         ko(id, rcp_code::kNoControl, "control is not held");
         return;
       }
+      cancel_all("control ended by command " + std::to_string(id));
       in_control_ = false;
       ok(id, "COMPLETED");
     } else {
@@ -112,18 +114,7 @@ void CommandServer::on_line(const std::string& raw, double t_s) {
     return;
   }
   if (verb == "STOP") {
-    // Pre-empts everything: each running or queued command ends now.
-    const auto state = plant_.joint_state();
-    sdk::JointCommand hold;
-    for (const auto& r : queue_) {
-      for (std::size_t j : r.joints) {
-        hold.add(j, sdk::JointMode::Position, state.position[static_cast<Eigen::Index>(j)]);
-      }
-      ko(r.id, rcp_code::kBusy, "stopped by command " + std::to_string(id));
-    }
-    queue_.clear();
-    if (hold.size()) plant_.command(hold);
-    if (locomotion_) locomotion_->request({sdk::LocomotionRequest::Stop});
+    cancel_all("stopped by command " + std::to_string(id));
     ok(id, "COMPLETED");
     return;
   }
@@ -168,6 +159,21 @@ void CommandServer::on_line(const std::string& raw, double t_s) {
     return;
   }
   ko(id, rcp_code::kUnavailable, verb + " is not available in this graph");
+}
+
+void CommandServer::cancel_all(const std::string& reason) {
+  // Every running or queued motion ends now, holding the joints where they are.
+  const auto state = plant_.joint_state();
+  sdk::JointCommand hold;
+  for (const auto& r : queue_) {
+    for (std::size_t j : r.joints) {
+      hold.add(j, sdk::JointMode::Position, state.position[static_cast<Eigen::Index>(j)]);
+    }
+    ko(r.id, rcp_code::kBusy, reason);
+  }
+  queue_.clear();
+  if (hold.size()) plant_.command(hold);
+  if (locomotion_) locomotion_->request({sdk::LocomotionRequest::Stop});
 }
 
 void CommandServer::move_head(std::uint64_t id, const std::vector<std::string>& words) {
@@ -222,6 +228,9 @@ void CommandServer::query_sensor(std::uint64_t id, const std::vector<std::string
     if (c == '[' || c == ']' || c == ',') c = ' ';
   }
   std::vector<std::string> labels = split_words(rest);
+  for (auto& l : labels) {
+    for (char& c : l) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  }
   const auto readings = plant_.sensors();
   if (labels.empty()) labels = {"encoders", "contacts", "grips", "imu"};
   std::vector<std::string> lines;

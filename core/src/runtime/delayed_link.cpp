@@ -1,6 +1,8 @@
 #include "rhr/core/runtime/delayed_link.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <stdexcept>
 
 namespace rhr::core {
 
@@ -36,7 +38,12 @@ void DelayedChannel::pump() {
   std::lock_guard<std::mutex> lock(mutex_);
   const double t = now_();
   while (!pending_.empty() && pending_.front().release_s <= t) {
-    if (inner_->send(pending_.front().message) != sdk::SendStatus::Sent) break;
+    const sdk::SendStatus st = inner_->send(pending_.front().message);
+    if (st == sdk::SendStatus::Full) break;  // the peer is slow: retry on the next pump
+    if (st == sdk::SendStatus::Closed) {
+      pending_.clear();  // the peer is gone; nothing in flight can arrive any more
+      break;
+    }
     pending_.pop_front();
   }
   if (close_requested_ && pending_.empty()) inner_->close();
@@ -63,6 +70,10 @@ bool DelayedChannel::is_open() const {
 std::string DelayedChannel::peer() const { return inner_->peer() + " (delayed)"; }
 
 void DelayedChannel::set_delay(const DelaySpec& delay) {
+  auto valid = [](double v) { return std::isfinite(v) && v >= 0; };
+  if (!valid(delay.one_way_s) || !valid(delay.jitter_s) || !valid(delay.bandwidth_bps)) {
+    throw std::invalid_argument("delay figures must be finite and >= 0");
+  }
   std::lock_guard<std::mutex> lock(mutex_);
   delay_ = delay;
 }

@@ -49,28 +49,51 @@ Executor::Summary Executor::run(const Options& options) {
   for (auto& e : entries_) {
     e.next = std::max(e.next, start_tick);
   }
-  const double until_ticks_d = options.until_s / step;
+  const double until_ticks_d = std::max(0.0, options.until_s) / step;
   const std::uint64_t until_ticks =
       std::isfinite(until_ticks_d) ? static_cast<std::uint64_t>(std::llround(until_ticks_d))
                                    : std::numeric_limits<std::uint64_t>::max();
+  const bool bounded = until_ticks != std::numeric_limits<std::uint64_t>::max();
+  auto stop_requested = [&] {
+    return options.stop && options.stop->load(std::memory_order_relaxed);
+  };
+  // Wall clock: sleep until a tick, in slices, so a stop request is seen within 20 ms.
+  auto sleep_until_tick = [&](std::uint64_t tick) {
+    const auto target = wall_start + std::chrono::duration_cast<Steady::duration>(
+                                         std::chrono::duration<double>(
+                                             static_cast<double>(tick - start_tick) * step));
+    while (Steady::now() < target && !stop_requested()) {
+      std::this_thread::sleep_until(std::min(target, Steady::now() + std::chrono::milliseconds(20)));
+    }
+  };
   while (true) {
-    if (options.stop && options.stop->load(std::memory_order_relaxed)) {
+    if (stop_requested()) {
       s.stopped_by_signal = true;
       break;
     }
     std::uint64_t now = std::numeric_limits<std::uint64_t>::max();
     for (const auto& e : entries_) now = std::min(now, e.next);
-    if (entries_.empty()) now = until_ticks;
     if (now >= until_ticks) {
-      if (until_ticks != std::numeric_limits<std::uint64_t>::max()) {
+      if (bounded) {
+        if (clock_.mode() == Clock::Mode::Wall) sleep_until_tick(until_ticks);
+        if (stop_requested()) {
+          s.stopped_by_signal = true;
+          break;
+        }
         clock_.advance_to(std::max(clock_.ticks(), until_ticks));
+      } else if (entries_.empty()) {
+        // Nothing will ever be due: wait for a stop request instead of spinning.
+        while (!stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        s.stopped_by_signal = true;
       }
       break;
     }
     if (clock_.mode() == Clock::Mode::Wall) {
-      std::this_thread::sleep_until(
-          wall_start + std::chrono::duration_cast<Steady::duration>(std::chrono::duration<double>(
-                           static_cast<double>(now - start_tick) * step)));
+      sleep_until_tick(now);
+      if (stop_requested()) {
+        s.stopped_by_signal = true;
+        break;
+      }
     }
     clock_.advance_to(now);
     const double t = clock_.now();

@@ -151,8 +151,8 @@ class InprocTransport : public sdk::Transport {
     capacity_bytes_ = static_cast<std::size_t>(params.get_int("capacity_bytes"));
   }
 
-  std::unique_ptr<sdk::Listener> listen(const std::string& address) override {
-    check_address(address);
+  std::unique_ptr<sdk::Listener> listen(const std::string& given) override {
+    const std::string address = normalise(given);
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = endpoints_.find(address);
     if (it != endpoints_.end()) {
@@ -166,9 +166,9 @@ class InprocTransport : public sdk::Transport {
     });
   }
 
-  std::unique_ptr<sdk::Channel> connect(const std::string& address,
+  std::unique_ptr<sdk::Channel> connect(const std::string& given,
                                         std::chrono::milliseconds timeout) override {
-    check_address(address);
+    const std::string address = normalise(given);
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     std::shared_ptr<Endpoint> ep;
     while (true) {
@@ -197,10 +197,14 @@ class InprocTransport : public sdk::Transport {
   }
 
  private:
-  static void check_address(const std::string& address) {
+  // "name" and "inproc:name" (what Listener::address() reports) are the same address.
+  static std::string normalise(const std::string& given) {
+    const std::string prefix = "inproc:";
+    std::string address = given.rfind(prefix, 0) == 0 ? given.substr(prefix.size()) : given;
     if (address.empty() || address.size() > 256) {
-      throw sdk::TransportError("inproc address must be 1 to 256 characters");
+      throw sdk::TransportError("inproc address '" + given + "' must be 1 to 256 characters");
     }
+    return address;
   }
 
   std::size_t capacity_messages_ = 4096;

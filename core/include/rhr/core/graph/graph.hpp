@@ -60,7 +60,9 @@ struct ComponentSpec {
   sdk::Params params;                  ///< checked, defaults filled (after checking)
   SourceLocation where;
   std::string path;  ///< dotted path, for messages
-  std::vector<std::pair<std::string, YAML::Node>> raw_params;  ///< as written, in file order
+  /// Parameters as written, in file order: (name, value); keys for messages in param_keys.
+  std::vector<std::pair<std::string, YAML::Node>> raw_params;
+  std::vector<YAML::Node> param_keys;  ///< the key node of each raw_params entry
   YAML::Node plugin_node;
 };
 

@@ -59,6 +59,7 @@ class CommandServer {
   void reply(const std::string& line) { send_(line); }
   void ok(std::uint64_t id, const char* state);
   void ko(std::uint64_t id, int code, const std::string& reason);
+  void cancel_all(const std::string& reason);
   void move_head(std::uint64_t id, const std::vector<std::string>& words);
   void query_sensor(std::uint64_t id, const std::vector<std::string>& words);
 

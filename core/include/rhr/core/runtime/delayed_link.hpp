@@ -16,7 +16,8 @@
 namespace rhr::core {
 
 /// Wraps a Channel: each message sent is held until `now() >= sent + one_way + jitter +
-/// size / bandwidth`, and messages never overtake each other. Both directions of a link
+/// (size + 1) × 8 / bandwidth` (the +1 is the line's terminator), and messages never
+/// overtake each other; a message waits for the one before it to finish sending. Both directions of a link
 /// wrap their own end, so each direction is delayed once. The delay can change while
 /// running; messages already in flight keep their release time.
 class DelayedChannel : public sdk::Channel {
@@ -30,6 +31,7 @@ class DelayedChannel : public sdk::Channel {
   bool is_open() const override;
   std::string peer() const override;
 
+  /// Throws std::invalid_argument for negative or non-finite figures.
   void set_delay(const DelaySpec& delay);
   DelaySpec delay() const;
   /// Messages sent but not yet released to the inner channel.

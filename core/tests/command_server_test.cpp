@@ -1,0 +1,444 @@
+// The RCP command server driven line by line against a small in-test plant: ids,
+// connection and control, head moves through QUEUED / STARTED / COMPLETED, STOP,
+// queries, and the refusals with their codes.
+#include "rhr/core/roles/command_server.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+// Three joints; position targets are approached at each joint's velocity limit, or
+// reached at once when `instant`.
+class TestPlant : public rhr::sdk::Plant {
+ public:
+  explicit TestPlant(bool instant = false) : instant_(instant) {
+    q_ = Eigen::VectorXd::Zero(3);
+    qd_ = Eigen::VectorXd::Zero(3);
+    target_ = q_;
+  }
+
+  std::uint32_t capabilities() const override { return 0; }
+  std::string robot_description() const override { return "<robot name='test'/>"; }
+  const std::vector<std::string>& joint_names() const override { return names_; }
+  std::vector<rhr::sdk::JointLimits> joint_limits() const override {
+    return {{-90 * kDeg, 90 * kDeg, 1.0, 5.0},
+            {-45 * kDeg, 45 * kDeg, 1.0, 5.0},
+            {-2.0, 0.0, 2.0, 10.0}};
+  }
+  rhr::sdk::JointState joint_state() const override {
+    rhr::sdk::JointState s;
+    s.time_s = time_;
+    s.position = q_;
+    s.velocity = qd_;
+    s.effort = Eigen::VectorXd::Zero(3);
+    return s;
+  }
+  rhr::sdk::CommandReport command(const rhr::sdk::JointCommand& cmd) override {
+    const auto limits = joint_limits();
+    for (std::size_t k = 0; k < cmd.joints.size(); ++k) {
+      if (cmd.joints[k] >= 3) throw std::out_of_range("joint index out of range");
+      if (cmd.modes[k] != rhr::sdk::JointMode::Position) throw rhr::sdk::Unsupported("position only");
+      if (!std::isfinite(cmd.values[static_cast<Eigen::Index>(k)])) {
+        throw std::invalid_argument("not finite");
+      }
+    }
+    rhr::sdk::CommandReport report;
+    for (std::size_t k = 0; k < cmd.joints.size(); ++k) {
+      const std::size_t j = cmd.joints[k];
+      const double v = cmd.values[static_cast<Eigen::Index>(k)];
+      const double c = std::clamp(v, limits[j].lower, limits[j].upper);
+      if (c != v) report.clamped.push_back(j);
+      target_[static_cast<Eigen::Index>(j)] = c;
+    }
+    ++commands;
+    return report;
+  }
+  void step(double dt) override {
+    if (!std::isfinite(dt) || dt < 0) throw std::invalid_argument("bad dt");
+    const auto limits = joint_limits();
+    for (Eigen::Index i = 0; i < 3; ++i) {
+      const double max_step = instant_ ? 1e9 : limits[static_cast<std::size_t>(i)].velocity * dt;
+      const double delta = std::clamp(target_[i] - q_[i], -max_step, max_step);
+      q_[i] += delta;
+      qd_[i] = dt > 0 ? delta / dt : 0;
+    }
+    time_ += dt;
+  }
+  double time_s() const override { return time_; }
+  rhr::sdk::SensorReadings sensors() const override {
+    rhr::sdk::SensorReadings r;
+    r.time_s = time_;
+    r.encoders = q_;
+    r.contacts = {{"left_sole", true, 12.5}};
+    r.grips = {{"r_thumb", false, 0.25}};
+    return r;
+  }
+  rhr::sdk::GroundTruth ground_truth() const override {
+    rhr::sdk::GroundTruth g;
+    g.time_s = time_;
+    return g;
+  }
+  Eigen::Isometry3d ground_truth_link_pose(const std::string& link) const override {
+    if (link != "base") throw std::out_of_range("no link '" + link + "'");
+    return Eigen::Isometry3d::Identity();
+  }
+
+  double position(std::size_t j) const { return q_[static_cast<Eigen::Index>(j)]; }
+  double target(std::size_t j) const { return target_[static_cast<Eigen::Index>(j)]; }
+  int commands = 0;
+
+ private:
+  bool instant_;
+  std::vector<std::string> names_ = {"head_pan", "head_tilt", "r_elbow"};
+  Eigen::VectorXd q_, qd_, target_;
+  double time_ = 0;
+};
+
+// A server with its plant, the replies it sent, and a 1 kHz control loop.
+class CommandServerTest : public ::testing::Test {
+ protected:
+  explicit CommandServerTest(bool instant = false)
+      : plant_(instant), server_(plant_, nullptr, [this](const std::string& l) { replies_.push_back(l); }) {}
+
+  // Sends one line; returns the replies it produced at once.
+  std::vector<std::string> send(const std::string& line) {
+    const std::size_t before = replies_.size();
+    server_.on_line(line, t_);
+    return {replies_.begin() + static_cast<std::ptrdiff_t>(before), replies_.end()};
+  }
+  // One control tick: the server, then the plant.
+  void tick() {
+    server_.tick(t_);
+    plant_.step(kDt);
+    t_ += kDt;
+  }
+  // Ticks until a reply containing `needle` appears (or `max_ticks` pass); returns the
+  // number of ticks taken, -1 when it never appeared.
+  int tick_until(const std::string& needle, int max_ticks = 10000) {
+    for (int i = 1; i <= max_ticks; ++i) {
+      tick();
+      for (const auto& r : replies_) {
+        if (r.find(needle) != std::string::npos) return i;
+      }
+    }
+    return -1;
+  }
+  bool replied(const std::string& line) const {
+    return std::find(replies_.begin(), replies_.end(), line) != replies_.end();
+  }
+  std::ptrdiff_t index_of(const std::string& line) const {
+    auto it = std::find(replies_.begin(), replies_.end(), line);
+    return it == replies_.end() ? -1 : it - replies_.begin();
+  }
+  void connect_and_control() {
+    ASSERT_EQ(send("CONNECT operator"), (std::vector<std::string>{"OK COMMAND 1 COMPLETED"}));
+    ASSERT_EQ(send("CONTROL BEGIN"), (std::vector<std::string>{"OK COMMAND 2 COMPLETED"}));
+  }
+
+  static constexpr double kDt = 0.001;
+  TestPlant plant_;
+  std::vector<std::string> replies_;
+  rhr::core::CommandServer server_;
+  double t_ = 0;
+};
+
+using Lines = std::vector<std::string>;
+
+TEST_F(CommandServerTest, IdsIncreaseFromOneForEveryLine) {
+  EXPECT_EQ(send("QUERY POSITION"),
+            (Lines{"KO COMMAND 1 530 not connected; send CONNECT <profile> first"}));
+  EXPECT_EQ(send("xyzzy"), (Lines{"KO COMMAND 2 500 unknown command 'xyzzy'"}));
+  EXPECT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 3 COMPLETED"}));
+  EXPECT_EQ(send(""), (Lines{"KO COMMAND 4 500 empty command"}));
+  EXPECT_EQ(send("CONTROL BEGIN"), (Lines{"OK COMMAND 5 COMPLETED"}));
+  EXPECT_EQ(server_.commands_received(), 5u);
+}
+
+TEST_F(CommandServerTest, EverythingButConnectNeedsAConnection) {
+  for (const char* line : {"CONTROL BEGIN", "MOVE HEAD LEFT 10 DEGREES", "STOP", "QUERY POSITION",
+                           "QUERY SENSOR", "DISCONNECT", "GRAB"}) {
+    SCOPED_TRACE(line);
+    const auto r = send(line);
+    ASSERT_EQ(r.size(), 1u);
+    EXPECT_EQ(r[0].rfind("KO COMMAND ", 0), 0u) << r[0];
+    EXPECT_NE(r[0].find(" 530 "), std::string::npos) << r[0];
+  }
+  EXPECT_EQ(plant_.commands, 0) << "nothing reached the plant";
+}
+
+TEST_F(CommandServerTest, ConnectCompletes) {
+  EXPECT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("CONNECT"), (Lines{"KO COMMAND 2 500 usage: CONNECT <profile>"}));
+  EXPECT_FALSE(server_.disconnected());
+}
+
+TEST_F(CommandServerTest, MoveNeedsControl) {
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("MOVE HEAD LEFT 30 DEGREES"),
+            (Lines{"KO COMMAND 2 531 send CONTROL BEGIN before MOVE"}));
+  EXPECT_EQ(send("CONTROL END"), (Lines{"KO COMMAND 3 531 control is not held"}));
+  EXPECT_EQ(send("CONTROL BEGIN"), (Lines{"OK COMMAND 4 COMPLETED"}));
+  EXPECT_EQ(send("CONTROL END"), (Lines{"OK COMMAND 5 COMPLETED"}));
+  EXPECT_EQ(send("MOVE HEAD LEFT 30 DEGREES"),
+            (Lines{"KO COMMAND 6 531 send CONTROL BEGIN before MOVE"}));
+  EXPECT_EQ(send("CONTROL SOMETIMES"),
+            (Lines{"KO COMMAND 7 500 usage: CONTROL BEGIN | CONTROL END"}));
+  for (int i = 0; i < 10; ++i) tick();
+  EXPECT_EQ(plant_.commands, 0);
+  EXPECT_DOUBLE_EQ(plant_.position(0), 0);
+}
+
+TEST_F(CommandServerTest, MoveHeadLeftGoesThroughItsStates) {
+  connect_and_control();
+  EXPECT_EQ(send("MOVE HEAD LEFT 30 DEGREES"), (Lines{"OK COMMAND 3 QUEUED"}));
+  EXPECT_FALSE(replied("OK COMMAND 3 STARTED")) << "nothing starts before a tick";
+  tick();
+  EXPECT_TRUE(replied("OK COMMAND 3 STARTED"));
+  EXPECT_FALSE(replied("OK COMMAND 3 COMPLETED")) << "the head needs time to turn";
+  EXPECT_NEAR(plant_.target(0), 30 * kDeg, 1e-12);
+
+  // At 1 rad/s, 30 degrees take about 0.52 s.
+  const int ticks = tick_until("OK COMMAND 3 COMPLETED");
+  ASSERT_GT(ticks, 0) << "never completed";
+  EXPECT_NEAR(ticks * kDt, 30 * kDeg - 0.5 * kDeg, 0.01);
+  EXPECT_NEAR(plant_.position(0), 30 * kDeg, 0.5 * kDeg);
+  EXPECT_NEAR(plant_.position(1), 0, 1e-12) << "the tilt did not move";
+  EXPECT_LT(index_of("OK COMMAND 3 STARTED"), index_of("OK COMMAND 3 COMPLETED"));
+
+  // And the plant goes on to the exact target.
+  for (int i = 0; i < 50; ++i) tick();
+  EXPECT_NEAR(plant_.position(0), 30 * kDeg, 1e-9);
+  EXPECT_EQ(replies_.size(), 5u) << "no further replies";
+}
+
+TEST_F(CommandServerTest, HeadDirectionsAndJoints) {
+  connect_and_control();
+  send("MOVE HEAD RIGHT 20 DEGREES");
+  send("MOVE HEAD UP 10 DEGREES");
+  send("MOVE HEAD DOWN 4 DEGREES");
+  ASSERT_GT(tick_until("OK COMMAND 5 COMPLETED"), 0);
+  for (int i = 0; i < 50; ++i) tick();
+  EXPECT_NEAR(plant_.position(0), -20 * kDeg, 1e-9);
+  EXPECT_NEAR(plant_.position(1), 6 * kDeg, 1e-9) << "DOWN is relative to where UP ended";
+  EXPECT_NEAR(plant_.position(2), 0, 1e-12);
+}
+
+TEST_F(CommandServerTest, PipelinedMovesCompleteInOrder) {
+  connect_and_control();
+  EXPECT_EQ(send("MOVE HEAD LEFT 30 DEGREES"), (Lines{"OK COMMAND 3 QUEUED"}));
+  EXPECT_EQ(send("MOVE HEAD RIGHT 10 DEGREES"), (Lines{"OK COMMAND 4 QUEUED"}));
+  EXPECT_EQ(send("MOVE HEAD UP 10 DEGREES"), (Lines{"OK COMMAND 5 QUEUED"}));
+  ASSERT_GT(tick_until("OK COMMAND 5 COMPLETED"), 0);
+
+  const Lines expected_order = {
+      "OK COMMAND 3 STARTED", "OK COMMAND 3 COMPLETED", "OK COMMAND 4 STARTED",
+      "OK COMMAND 4 COMPLETED", "OK COMMAND 5 STARTED", "OK COMMAND 5 COMPLETED",
+  };
+  const Lines tail(replies_.end() - static_cast<std::ptrdiff_t>(expected_order.size()),
+                   replies_.end());
+  EXPECT_EQ(tail, expected_order);
+  // Each target is relative to where the previous queued move ends: 30 - 10 = 20 degrees.
+  for (int i = 0; i < 50; ++i) tick();
+  EXPECT_NEAR(plant_.position(0), 20 * kDeg, 1e-9);
+  EXPECT_NEAR(plant_.position(1), 10 * kDeg, 1e-9);
+}
+
+TEST_F(CommandServerTest, MovesAreClampedToTheLimits) {
+  connect_and_control();
+  send("MOVE HEAD UP 90 DEGREES");  // tilt limit is 45
+  ASSERT_GT(tick_until("OK COMMAND 3 COMPLETED"), 0);
+  for (int i = 0; i < 50; ++i) tick();
+  EXPECT_NEAR(plant_.position(1), 45 * kDeg, 1e-9);
+}
+
+TEST_F(CommandServerTest, BadMoveArguments) {
+  connect_and_control();
+  EXPECT_EQ(send("MOVE HEAD LEFT 30"),
+            (Lines{"KO COMMAND 3 500 usage: MOVE HEAD UP|DOWN|LEFT|RIGHT <count> DEGREES"}));
+  EXPECT_EQ(send("MOVE HEAD SIDEWAYS 30 DEGREES"),
+            (Lines{"KO COMMAND 4 500 direction must be UP, DOWN, LEFT or RIGHT"}));
+  EXPECT_EQ(send("MOVE HEAD LEFT -5 DEGREES"),
+            (Lines{"KO COMMAND 5 501 count must be a number of degrees in [0, 360]"}));
+  EXPECT_EQ(send("MOVE HEAD LEFT 361 DEGREES"),
+            (Lines{"KO COMMAND 6 501 count must be a number of degrees in [0, 360]"}));
+  EXPECT_EQ(send("MOVE HEAD LEFT lots DEGREES"),
+            (Lines{"KO COMMAND 7 501 count must be a number of degrees in [0, 360]"}));
+  EXPECT_EQ(send("MOVE HEAD LEFT inf DEGREES"),
+            (Lines{"KO COMMAND 8 501 count must be a number of degrees in [0, 360]"}));
+  for (int i = 0; i < 10; ++i) tick();
+  EXPECT_EQ(plant_.commands, 0) << "no refused move reached the plant";
+}
+
+TEST_F(CommandServerTest, StopPreemptsQueuedMoves) {
+  connect_and_control();
+  send("MOVE HEAD LEFT 60 DEGREES");   // 3
+  send("MOVE HEAD RIGHT 30 DEGREES");  // 4
+  send("MOVE HEAD UP 20 DEGREES");     // 5
+  for (int i = 0; i < 200; ++i) tick();  // the first move is under way
+  ASSERT_TRUE(replied("OK COMMAND 3 STARTED"));
+  ASSERT_FALSE(replied("OK COMMAND 3 COMPLETED"));
+  const double pan_at_stop = plant_.position(0);
+  EXPECT_GT(pan_at_stop, 5 * kDeg);
+
+  const auto r = send("STOP");
+  EXPECT_EQ(r, (Lines{
+                   "KO COMMAND 3 450 stopped by command 6",
+                   "KO COMMAND 4 450 stopped by command 6",
+                   "KO COMMAND 5 450 stopped by command 6",
+                   "OK COMMAND 6 COMPLETED",
+               }));
+  const std::size_t after_stop = replies_.size();
+  for (int i = 0; i < 1000; ++i) tick();
+  EXPECT_EQ(replies_.size(), after_stop) << "stopped moves say nothing more";
+  EXPECT_NEAR(plant_.position(0), pan_at_stop, 1e-9) << "the head holds where it was";
+  EXPECT_NEAR(plant_.position(1), 0, 1e-12) << "the queued tilt never ran";
+
+  // The server takes new moves after a STOP.
+  EXPECT_EQ(send("MOVE HEAD UP 5 DEGREES"), (Lines{"OK COMMAND 7 QUEUED"}));
+  ASSERT_GT(tick_until("OK COMMAND 7 COMPLETED"), 0);
+}
+
+TEST_F(CommandServerTest, StopWithNothingRunningCompletes) {
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("STOP"), (Lines{"OK COMMAND 2 COMPLETED"}));
+  EXPECT_EQ(plant_.commands, 0) << "nothing to hold";
+}
+
+TEST_F(CommandServerTest, QueryPosition) {
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("QUERY POSITION"), (Lines{"POSITION 0.000 0.000 1.00", "OK COMMAND 2 COMPLETED"}));
+  EXPECT_EQ(send("QUERY POSITION NOW"),
+            (Lines{"KO COMMAND 3 500 usage: QUERY POSITION | QUERY SENSOR [labels] | QUERY PARAM "
+                   "<name>"}));
+  EXPECT_EQ(send("QUERY"),
+            (Lines{"KO COMMAND 4 500 usage: QUERY POSITION | QUERY SENSOR [labels] | QUERY PARAM "
+                   "<name>"}));
+  const auto param = send("QUERY PARAM speed");
+  ASSERT_EQ(param.size(), 1u);
+  EXPECT_EQ(param[0].rfind("KO COMMAND 5 502 ", 0), 0u) << param[0];
+}
+
+TEST_F(CommandServerTest, QuerySensorEncoders) {
+  connect_and_control();
+  EXPECT_EQ(send("QUERY SENSOR [encoders]"),
+            (Lines{"SENSOR encoders 0.000000 0.000000 0.000000", "OK COMMAND 3 COMPLETED"}));
+  send("MOVE HEAD LEFT 30 DEGREES");
+  ASSERT_GT(tick_until("OK COMMAND 4 COMPLETED"), 0);
+  for (int i = 0; i < 50; ++i) tick();
+  EXPECT_EQ(send("QUERY SENSOR [encoders]"),
+            (Lines{"SENSOR encoders 0.523599 0.000000 0.000000", "OK COMMAND 5 COMPLETED"}));
+}
+
+TEST_F(CommandServerTest, QuerySensorSeveralAndAll) {
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("QUERY SENSOR [contacts, grips]"),
+            (Lines{"SENSOR contacts left_sole=12.500000", "SENSOR grips r_thumb=0.250000",
+                   "OK COMMAND 2 COMPLETED"}));
+  EXPECT_EQ(send("QUERY SENSOR"),
+            (Lines{"SENSOR encoders 0.000000 0.000000 0.000000",
+                   "SENSOR contacts left_sole=12.500000", "SENSOR grips r_thumb=0.250000",
+                   "SENSOR imu", "OK COMMAND 3 COMPLETED"}));
+}
+
+TEST_F(CommandServerTest, UnknownSensorLabel) {
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("QUERY SENSOR [encoders, sonar]"),
+            (Lines{"KO COMMAND 2 501 unknown sensor label 'sonar' (encoders, contacts, grips, imu)"}))
+      << "no partial answer before the refusal";
+}
+
+TEST_F(CommandServerTest, GarbageLine) {
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("!!garbage!! 42"), (Lines{"KO COMMAND 2 500 unknown command '!!garbage!!'"}));
+  EXPECT_EQ(send("   \t  "), (Lines{"KO COMMAND 3 500 empty command"}));
+  std::string binary("\x01\x02\xff", 3);
+  const auto r = send(binary);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].rfind("KO COMMAND 4 500 ", 0), 0u) << r[0];
+}
+
+TEST_F(CommandServerTest, OverlongLine) {
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  const std::string line = "QUERY SENSOR [" + std::string(2000 - 15, 'x') + "]";
+  ASSERT_EQ(line.size(), 2000u);
+  EXPECT_EQ(send(line), (Lines{"KO COMMAND 2 503 line is 2000 bytes; the limit is 1024"}));
+  // The limit itself is accepted (and the trailing CR is not counted).
+  const std::string at_limit = "QUERY POSITION" + std::string(1024 - 14, ' ') + "\r";
+  EXPECT_EQ(send(at_limit), (Lines{"POSITION 0.000 0.000 1.00", "OK COMMAND 3 COMPLETED"}));
+}
+
+TEST_F(CommandServerTest, OverlongLineBeforeConnect) {
+  EXPECT_EQ(send(std::string(2000, 'A')),
+            (Lines{"KO COMMAND 1 503 line is 2000 bytes; the limit is 1024"}));
+}
+
+TEST_F(CommandServerTest, WalkingWithoutLocomotion) {
+  connect_and_control();
+  EXPECT_EQ(send("MOVE WALKING FORWARD 3 STEPS"),
+            (Lines{"KO COMMAND 3 502 MOVE WALKING needs a locomotion component, which this graph "
+                   "does not have"}));
+}
+
+TEST_F(CommandServerTest, UnavailableCommands) {
+  connect_and_control();
+  EXPECT_EQ(send("GRAB OBJECT cup"), (Lines{"KO COMMAND 3 502 GRAB is not available in this graph"}));
+  EXPECT_EQ(send("goto 1 2"), (Lines{"KO COMMAND 4 502 GOTO is not available in this graph"}));
+}
+
+TEST_F(CommandServerTest, LowercaseCommandsAreAccepted) {
+  EXPECT_EQ(send("connect operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("Control Begin"), (Lines{"OK COMMAND 2 COMPLETED"}));
+  EXPECT_EQ(send("move head left 30 degrees"), (Lines{"OK COMMAND 3 QUEUED"}));
+  ASSERT_GT(tick_until("OK COMMAND 3 COMPLETED"), 0);
+  EXPECT_NEAR(plant_.position(0), 30 * kDeg, 0.5 * kDeg);
+  EXPECT_EQ(send("query position"), (Lines{"POSITION 0.000 0.000 1.00", "OK COMMAND 4 COMPLETED"}));
+  EXPECT_EQ(send("stop"), (Lines{"OK COMMAND 5 COMPLETED"}));
+}
+
+TEST_F(CommandServerTest, CarriageReturnIsStripped) {
+  EXPECT_EQ(send("CONNECT operator\r"), (Lines{"OK COMMAND 1 COMPLETED"}));
+}
+
+TEST_F(CommandServerTest, Disconnect) {
+  connect_and_control();
+  EXPECT_EQ(send("DISCONNECT"), (Lines{"OK COMMAND 3 COMPLETED"}));
+  EXPECT_TRUE(server_.disconnected());
+  EXPECT_EQ(send("QUERY POSITION"),
+            (Lines{"KO COMMAND 4 530 not connected; send CONNECT <profile> first"}));
+}
+
+// With a plant that reaches its targets at once, a move completes on the tick after it
+// started.
+class InstantPlantTest : public CommandServerTest {
+ protected:
+  InstantPlantTest() : CommandServerTest(true) {}
+};
+
+TEST_F(InstantPlantTest, MoveCompletesOnTheNextTick) {
+  connect_and_control();
+  EXPECT_EQ(send("MOVE HEAD LEFT 30 DEGREES"), (Lines{"OK COMMAND 3 QUEUED"}));
+  tick();
+  EXPECT_EQ(replies_.back(), "OK COMMAND 3 STARTED");
+  tick();
+  EXPECT_EQ(replies_.back(), "OK COMMAND 3 COMPLETED");
+  EXPECT_NEAR(plant_.position(0), 30 * kDeg, 1e-12);
+}
+
+TEST_F(InstantPlantTest, ZeroDegreesCompletesAtOnce) {
+  connect_and_control();
+  EXPECT_EQ(send("MOVE HEAD UP 0 DEGREES"), (Lines{"OK COMMAND 3 QUEUED"}));
+  tick();
+  const Lines tail(replies_.end() - 2, replies_.end());
+  EXPECT_EQ(tail, (Lines{"OK COMMAND 3 STARTED", "OK COMMAND 3 COMPLETED"}));
+}
+
+}  // namespace
