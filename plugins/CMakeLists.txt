@@ -1,4 +1,5 @@
 # One folder per plugin: CMakeLists.txt, src/, tests/, README.md.
+include(GoogleTest)
 add_subdirectory(inproc)
 add_subdirectory(kinematic)
 add_subdirectory(scripted_operator)

@@ -85,8 +85,7 @@ struct Args {
 
 std::optional<Args> parse(int argc, char** argv, std::string& error) {
   Args a;
-  static const std::vector<std::string> with_value = {"--role", "--until", "--path",
-                                                      "--log-level"};
+  static const std::vector<std::string> with_value = {"--role", "--until", "--path", "--log-level"};
   for (int i = 1; i < argc; ++i) {
     std::string s = argv[i];
     if (s == "--help" || s == "-h") {
@@ -168,10 +167,10 @@ int cmd_validate(const Args& a) {
   auto [g, loader] = load_checked(a, a.positional[0]);
   std::size_t components = 0;
   for (const auto& r : g.roles) components += r.components.size();
-  std::printf("%s: valid: %zu role%s, %zu component%s, %zu link%s%s\n",
-              a.positional[0].c_str(), g.roles.size(), g.roles.size() == 1 ? "" : "s",
-              components, components == 1 ? "" : "s", g.links.size(),
-              g.links.size() == 1 ? "" : "s", g.store ? ", a store" : "");
+  std::printf("%s: valid: %zu role%s, %zu component%s, %zu link%s%s\n", a.positional[0].c_str(),
+              g.roles.size(), g.roles.size() == 1 ? "" : "s", components,
+              components == 1 ? "" : "s", g.links.size(), g.links.size() == 1 ? "" : "s",
+              g.store ? ", a store" : "");
   return kOk;
 }
 
@@ -266,18 +265,19 @@ int cmd_describe(const Args& a) {
   for (const auto& p : info.parameters) {
     std::string constraint;
     if (p.min || p.max) {
-      constraint = " range [" + (p.min ? rhr::sdk::to_string(rhr::sdk::ParamValue{*p.min}) : "-inf") +
-                   ", " + (p.max ? rhr::sdk::to_string(rhr::sdk::ParamValue{*p.max}) : "inf") + "]";
+      constraint = " range [" +
+                   (p.min ? rhr::sdk::to_string(rhr::sdk::ParamValue{*p.min}) : "-inf") + ", " +
+                   (p.max ? rhr::sdk::to_string(rhr::sdk::ParamValue{*p.max}) : "inf") + "]";
     }
     if (!p.choices.empty()) {
       constraint = " one of:";
       for (const auto& c : p.choices) constraint += " " + c;
     }
     if (p.size) constraint += " length " + std::to_string(*p.size);
-    std::printf("    %-20s %-11s %s%s%s\n      %s\n", p.name.c_str(), rhr::sdk::to_string(p.type),
-                p.default_value ? ("default " + rhr::sdk::to_string(*p.default_value)).c_str()
-                                : "required",
-                p.unit.empty() ? "" : (" " + p.unit).c_str(), constraint.c_str(), p.doc.c_str());
+    std::printf(
+        "    %-20s %-11s %s%s%s\n      %s\n", p.name.c_str(), rhr::sdk::to_string(p.type),
+        p.default_value ? ("default " + rhr::sdk::to_string(*p.default_value)).c_str() : "required",
+        p.unit.empty() ? "" : (" " + p.unit).c_str(), constraint.c_str(), p.doc.c_str());
   }
   return kOk;
 }

@@ -46,7 +46,8 @@ class TestPlant : public rhr::sdk::Plant {
     const auto limits = joint_limits();
     for (std::size_t k = 0; k < cmd.joints.size(); ++k) {
       if (cmd.joints[k] >= 3) throw std::out_of_range("joint index out of range");
-      if (cmd.modes[k] != rhr::sdk::JointMode::Position) throw rhr::sdk::Unsupported("position only");
+      if (cmd.modes[k] != rhr::sdk::JointMode::Position)
+        throw rhr::sdk::Unsupported("position only");
       if (!std::isfinite(cmd.values[static_cast<Eigen::Index>(k)])) {
         throw std::invalid_argument("not finite");
       }
@@ -107,7 +108,8 @@ class TestPlant : public rhr::sdk::Plant {
 class CommandServerTest : public ::testing::Test {
  protected:
   explicit CommandServerTest(bool instant = false)
-      : plant_(instant), server_(plant_, nullptr, [this](const std::string& l) { replies_.push_back(l); }) {}
+      : plant_(instant),
+        server_(plant_, nullptr, [this](const std::string& l) { replies_.push_back(l); }) {}
 
   // Sends one line; returns the replies it produced at once.
   std::vector<std::string> send(const std::string& line) {
@@ -240,8 +242,8 @@ TEST_F(CommandServerTest, PipelinedMovesCompleteInOrder) {
   ASSERT_GT(tick_until("OK COMMAND 5 COMPLETED"), 0);
 
   const Lines expected_order = {
-      "OK COMMAND 3 STARTED", "OK COMMAND 3 COMPLETED", "OK COMMAND 4 STARTED",
-      "OK COMMAND 4 COMPLETED", "OK COMMAND 5 STARTED", "OK COMMAND 5 COMPLETED",
+      "OK COMMAND 3 STARTED",   "OK COMMAND 3 COMPLETED", "OK COMMAND 4 STARTED",
+      "OK COMMAND 4 COMPLETED", "OK COMMAND 5 STARTED",   "OK COMMAND 5 COMPLETED",
   };
   const Lines tail(replies_.end() - static_cast<std::ptrdiff_t>(expected_order.size()),
                    replies_.end());
@@ -280,9 +282,9 @@ TEST_F(CommandServerTest, BadMoveArguments) {
 
 TEST_F(CommandServerTest, StopPreemptsQueuedMoves) {
   connect_and_control();
-  send("MOVE HEAD LEFT 60 DEGREES");   // 3
-  send("MOVE HEAD RIGHT 30 DEGREES");  // 4
-  send("MOVE HEAD UP 20 DEGREES");     // 5
+  send("MOVE HEAD LEFT 60 DEGREES");     // 3
+  send("MOVE HEAD RIGHT 30 DEGREES");    // 4
+  send("MOVE HEAD UP 20 DEGREES");       // 5
   for (int i = 0; i < 200; ++i) tick();  // the first move is under way
   ASSERT_TRUE(replied("OK COMMAND 3 STARTED"));
   ASSERT_FALSE(replied("OK COMMAND 3 COMPLETED"));
@@ -343,16 +345,17 @@ TEST_F(CommandServerTest, QuerySensorSeveralAndAll) {
   EXPECT_EQ(send("QUERY SENSOR [contacts, grips]"),
             (Lines{"SENSOR contacts left_sole=12.500000", "SENSOR grips r_thumb=0.250000",
                    "OK COMMAND 2 COMPLETED"}));
-  EXPECT_EQ(send("QUERY SENSOR"),
-            (Lines{"SENSOR encoders 0.000000 0.000000 0.000000",
-                   "SENSOR contacts left_sole=12.500000", "SENSOR grips r_thumb=0.250000",
-                   "SENSOR imu", "OK COMMAND 3 COMPLETED"}));
+  EXPECT_EQ(
+      send("QUERY SENSOR"),
+      (Lines{"SENSOR encoders 0.000000 0.000000 0.000000", "SENSOR contacts left_sole=12.500000",
+             "SENSOR grips r_thumb=0.250000", "SENSOR imu", "OK COMMAND 3 COMPLETED"}));
 }
 
 TEST_F(CommandServerTest, UnknownSensorLabel) {
   ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
-  EXPECT_EQ(send("QUERY SENSOR [encoders, sonar]"),
-            (Lines{"KO COMMAND 2 501 unknown sensor label 'sonar' (encoders, contacts, grips, imu)"}))
+  EXPECT_EQ(
+      send("QUERY SENSOR [encoders, sonar]"),
+      (Lines{"KO COMMAND 2 501 unknown sensor label 'sonar' (encoders, contacts, grips, imu)"}))
       << "no partial answer before the refusal";
 }
 
@@ -390,7 +393,8 @@ TEST_F(CommandServerTest, WalkingWithoutLocomotion) {
 
 TEST_F(CommandServerTest, UnavailableCommands) {
   connect_and_control();
-  EXPECT_EQ(send("GRAB OBJECT cup"), (Lines{"KO COMMAND 3 502 GRAB is not available in this graph"}));
+  EXPECT_EQ(send("GRAB OBJECT cup"),
+            (Lines{"KO COMMAND 3 502 GRAB is not available in this graph"}));
   EXPECT_EQ(send("goto 1 2"), (Lines{"KO COMMAND 4 502 GOTO is not available in this graph"}));
 }
 

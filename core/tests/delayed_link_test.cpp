@@ -27,7 +27,8 @@ struct PipeState {
 
 class QueueChannel : public rhr::sdk::Channel {
  public:
-  QueueChannel(std::shared_ptr<PipeState> state, int side) : state_(std::move(state)), side_(side) {}
+  QueueChannel(std::shared_ptr<PipeState> state, int side)
+      : state_(std::move(state)), side_(side) {}
 
   SendStatus send(const std::string& message) override {
     std::lock_guard<std::mutex> lock(state_->mutex);
@@ -67,8 +68,8 @@ class QueueChannel : public rhr::sdk::Channel {
 // A delayed end `a` and a plain end `b`, on a clock the test moves by hand.
 struct Link {
   explicit Link(DelaySpec delay, std::uint64_t seed = 1) : state(std::make_shared<PipeState>()) {
-    a = std::make_unique<DelayedChannel>(std::make_unique<QueueChannel>(state, 0), delay,
-                                         [this] { return now; }, seed);
+    a = std::make_unique<DelayedChannel>(
+        std::make_unique<QueueChannel>(state, 0), delay, [this] { return now; }, seed);
     b = std::make_unique<QueueChannel>(state, 1);
   }
   // Everything b can read now.

@@ -170,12 +170,17 @@ TEST(Executor, EqualInstantsTickInInsertionOrder) {
   ex.add("c", c, 100);
   ex.add("a", a, 50);
   ex.add("b", b, 100);
-  ex.add("fn", [&log](const rhr::sdk::TickContext& t) { log.push_back({"fn", t.time_s, t.dt_s, t.count}); },
-         25);
+  ex.add(
+      "fn",
+      [&log](const rhr::sdk::TickContext& t) {
+        log.push_back({"fn", t.time_s, t.dt_s, t.count});
+      },
+      25);
   ex.run(until(0.08));
 
   std::vector<std::string> order;
-  for (const auto& t : log) order.push_back(t.who + "@" + std::to_string(std::lround(t.time_s * 100)));
+  for (const auto& t : log)
+    order.push_back(t.who + "@" + std::to_string(std::lround(t.time_s * 100)));
   const std::vector<std::string> expected = {
       "c@0", "a@0", "b@0", "fn@0",  //
       "c@1", "b@1",                 //
@@ -312,11 +317,12 @@ TEST(Executor, ThrowingTickBecomesRuntimeError) {
 TEST(Executor, ThrowingFunctionBecomesRuntimeError) {
   Clock clock(Clock::Mode::Simulated, 0.01);
   Executor ex(clock);
-  ex.add("host.robot",
-         [](const rhr::sdk::TickContext& t) {
-           if (t.count == 3) throw std::logic_error("bad state");
-         },
-         100);
+  ex.add(
+      "host.robot",
+      [](const rhr::sdk::TickContext& t) {
+        if (t.count == 3) throw std::logic_error("bad state");
+      },
+      100);
   try {
     ex.run(until(1.0));
     FAIL() << "no error";
@@ -341,7 +347,9 @@ TEST(Executor, RateFasterThanStepIsRefused) {
     EXPECT_NE(what.find("faster than the clock step"), std::string::npos) << what;
   }
   EXPECT_EQ(ex.size(), 0u);
-  EXPECT_THROW(ex.add("fn", [](const rhr::sdk::TickContext&) {}, 101), RuntimeError);
+  EXPECT_THROW(ex.add(
+                   "fn", [](const rhr::sdk::TickContext&) {}, 101),
+               RuntimeError);
   EXPECT_NO_THROW(ex.add("exact", r, 100));
   EXPECT_EQ(ex.period_of(0), 1u);
 }
@@ -361,7 +369,8 @@ TEST(Executor, WallClockFollowsRealTime) {
   ex.add("r", r, 100);
   const auto start = std::chrono::steady_clock::now();
   const auto s = ex.run(until(0.2));
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(r.ticks, 20u);
   EXPECT_GE(wall, 0.18);
   EXPECT_GE(s.wall_time_s, 0.18);
@@ -387,8 +396,12 @@ std::vector<Tick> recorded_run() {
   ex.add("a", a, 1000);
   ex.add("b", b, 333);  // does not divide the step: rounded to a whole number of steps
   ex.add("c", c, 7);
-  ex.add("fn", [&log](const rhr::sdk::TickContext& t) { log.push_back({"fn", t.time_s, t.dt_s, t.count}); },
-         50);
+  ex.add(
+      "fn",
+      [&log](const rhr::sdk::TickContext& t) {
+        log.push_back({"fn", t.time_s, t.dt_s, t.count});
+      },
+      50);
   ex.run(until(0.5));
   return log;
 }
@@ -399,9 +412,9 @@ TEST(Executor, IdenticalRunsAreIdentical) {
   ASSERT_FALSE(first.empty());
   ASSERT_EQ(first.size(), second.size());
   for (std::size_t i = 0; i < first.size(); ++i) {
-    ASSERT_TRUE(first[i] == second[i]) << "runs differ at tick " << i << ": " << first[i].who
-                                       << "@" << first[i].time_s << " vs " << second[i].who
-                                       << "@" << second[i].time_s;
+    ASSERT_TRUE(first[i] == second[i])
+        << "runs differ at tick " << i << ": " << first[i].who << "@" << first[i].time_s << " vs "
+        << second[i].who << "@" << second[i].time_s;
   }
 }
 

@@ -114,9 +114,8 @@ class TempDir {
   TempDir() {
     static std::atomic<unsigned> counter{0};
     std::random_device rd;
-    path_ = fs::temp_directory_path() /
-            ("rhr_core_graph_test_" + std::to_string(::getpid()) + "_" +
-             std::to_string(counter++) + "_" + std::to_string(rd()));
+    path_ = fs::temp_directory_path() / ("rhr_core_graph_test_" + std::to_string(::getpid()) + "_" +
+                                         std::to_string(counter++) + "_" + std::to_string(rd()));
     fs::create_directories(path_);
   }
   ~TempDir() {
@@ -158,32 +157,32 @@ const char* const kMinimal =
 // A valid graph
 
 const char* const kFullGraph =
-    "rhr: 1\n"                                                              // 1
-    "name: demo\n"                                                          // 2
-    "seed: 42\n"                                                            // 3
-    "plugin_paths: [plugins, /opt/rhr/plugins]\n"                           // 4
-    "clock: { mode: wall, step_s: 0.002 }\n"                                // 5
-    "links:\n"                                                              // 6
-    "  earth_robot:\n"                                                      // 7
-    "    plugin: inproc\n"                                                  // 8
-    "    address: mars1\n"                                                  // 9
-    "    delay: { one_way_s: 1.3, jitter_s: 0.25, bandwidth_bps: 8000 }\n"  // 10
-    "  lab: { plugin: inproc }\n"                                           // 11
-    "roles:\n"                                                              // 12
-    "  robot:\n"                                                            // 13
-    "    kind: robot\n"                                                     // 14
-    "    serves: { rcp: earth_robot }\n"                                    // 15
-    "    components:\n"                                                     // 16
+    "rhr: 1\n"                                                                          // 1
+    "name: demo\n"                                                                      // 2
+    "seed: 42\n"                                                                        // 3
+    "plugin_paths: [plugins, /opt/rhr/plugins]\n"                                       // 4
+    "clock: { mode: wall, step_s: 0.002 }\n"                                            // 5
+    "links:\n"                                                                          // 6
+    "  earth_robot:\n"                                                                  // 7
+    "    plugin: inproc\n"                                                              // 8
+    "    address: mars1\n"                                                              // 9
+    "    delay: { one_way_s: 1.3, jitter_s: 0.25, bandwidth_bps: 8000 }\n"              // 10
+    "  lab: { plugin: inproc }\n"                                                       // 11
+    "roles:\n"                                                                          // 12
+    "  robot:\n"                                                                        // 13
+    "    kind: robot\n"                                                                 // 14
+    "    serves: { rcp: earth_robot }\n"                                                // 15
+    "    components:\n"                                                                 // 16
     "      plant: { plugin: kinematic, rate_hz: 500, params: { speed_scale: 0.5 } }\n"  // 17
-    "      eyes: { plugin: camera, kind: perception }\n"                    // 18
-    "  coach:\n"                                                            // 19
-    "    kind: teacher\n"                                                   // 20
-    "    teaches: robot\n"                                                  // 21
-    "  operator:\n"                                                         // 22
-    "    kind: operator\n"                                                  // 23
-    "    connects: { rcp: earth_robot }\n"                                  // 24
-    "    components:\n"                                                     // 25
-    "      console: { plugin: scripted_operator }\n";                       // 26
+    "      eyes: { plugin: camera, kind: perception }\n"                                // 18
+    "  coach:\n"                                                                        // 19
+    "    kind: teacher\n"                                                               // 20
+    "    teaches: robot\n"                                                              // 21
+    "  operator:\n"                                                                     // 22
+    "    kind: operator\n"                                                              // 23
+    "    connects: { rcp: earth_robot }\n"                                              // 24
+    "    components:\n"                                                                 // 25
+    "      console: { plugin: scripted_operator }\n";                                   // 26
 
 TEST(GraphParse, ValidGraphFromFile) {
   TempDir tmp;
@@ -279,7 +278,8 @@ TEST(GraphParse, DefaultsAndBaseDirOfText) {
 
 TEST(GraphParse, StoreIsAStoreSlot) {
   const Graph g = rhr::core::parse_graph_text(
-      std::string(kMinimal) + "store: { plugin: sqlite_store, params: { path: x.db } }\n", "g.yaml");
+      std::string(kMinimal) + "store: { plugin: sqlite_store, params: { path: x.db } }\n",
+      "g.yaml");
   ASSERT_TRUE(g.store.has_value());
   EXPECT_EQ(g.store->plugin, "sqlite_store");
   EXPECT_EQ(g.store->slot_kind, rhr::sdk::Kind::Store);
@@ -319,23 +319,23 @@ TEST(GraphDiagnostics, StrFormat) {
 // Five independent mistakes: five diagnostics, each at its own place.
 TEST(GraphDiagnostics, AllProblemsReportedAtOnce) {
   const std::string text =
-      "rhr: 1\n"                                         // 1
-      "clock: { mode: simulatd, step_s: 0.001 }\n"       // 2  bad clock mode
-      "links:\n"                                         // 3
-      "  earth: { plugin: inproc }\n"                    // 4
-      "roles:\n"                                         // 5
-      "  robot:\n"                                       // 6
-      "    kind: robot\n"                                // 7
-      "    serves: { rcp: earth }\n"                     // 8
-      "    components:\n"                                // 9
+      "rhr: 1\n"                                            // 1
+      "clock: { mode: simulatd, step_s: 0.001 }\n"          // 2  bad clock mode
+      "links:\n"                                            // 3
+      "  earth: { plugin: inproc }\n"                       // 4
+      "roles:\n"                                            // 5
+      "  robot:\n"                                          // 6
+      "    kind: robot\n"                                   // 7
+      "    serves: { rcp: earth }\n"                        // 8
+      "    components:\n"                                   // 9
       "      plant: { plugin: kinematic, rate_hzz: 10 }\n"  // 10 unknown key
-      "  helper:\n"                                      // 11
-      "    kind: teachr\n"                               // 12 unknown role kind
-      "  operator:\n"                                    // 13
-      "    kind: operator\n"                             // 14
-      "    connects: { rcp: eart }\n"                    // 15 dangling link
-      "  bad-name:\n"                                    // 16 not an identifier
-      "    kind: teacher\n";                             // 17
+      "  helper:\n"                                         // 11
+      "    kind: teachr\n"                                  // 12 unknown role kind
+      "  operator:\n"                                       // 13
+      "    kind: operator\n"                                // 14
+      "    connects: { rcp: eart }\n"                       // 15 dangling link
+      "  bad-name:\n"                                       // 16 not an identifier
+      "    kind: teacher\n";                                // 17
   const auto diags = errors_of(text, "graphs/five.yaml");
   ASSERT_EQ(diags.size(), 5u) << dump(diags);
 
@@ -459,17 +459,17 @@ TEST(GraphDiagnostics, UnknownComponentKindWithSuggestion) {
 
 TEST(GraphDiagnostics, DuplicateKeys) {
   const auto diags = errors_of(
-      "rhr: 1\n"                                                 // 1
-      "roles:\n"                                                 // 2
-      "  robot:\n"                                               // 3
-      "    kind: robot\n"                                        // 4
-      "    components:\n"                                        // 5
-      "      plant:\n"                                           // 6
-      "        plugin: kinematic\n"                              // 7
-      "        params: { speed_scale: 1, speed_scale: 2 }\n"     // 8
-      "      plant: { plugin: kinematic }\n"                     // 9
-      "  robot:\n"                                               // 10
-      "    kind: operator\n");                                   // 11
+      "rhr: 1\n"                                              // 1
+      "roles:\n"                                              // 2
+      "  robot:\n"                                            // 3
+      "    kind: robot\n"                                     // 4
+      "    components:\n"                                     // 5
+      "      plant:\n"                                        // 6
+      "        plugin: kinematic\n"                           // 7
+      "        params: { speed_scale: 1, speed_scale: 2 }\n"  // 8
+      "      plant: { plugin: kinematic }\n"                  // 9
+      "  robot:\n"                                            // 10
+      "    kind: operator\n");                                // 11
   ASSERT_EQ(diags.size(), 3u) << dump(diags);
   std::vector<std::string> seen;
   for (const auto& d : diags) seen.push_back(d.str());
@@ -520,19 +520,19 @@ TEST(GraphDiagnostics, DanglingLinkWithoutAnyLinks) {
 
 TEST(GraphDiagnostics, TeachesMissingOrNonRobotRole) {
   const auto diags = errors_of(
-      "rhr: 1\n"                                               // 1
-      "roles:\n"                                               // 2
-      "  robot:\n"                                             // 3
-      "    kind: robot\n"                                      // 4
-      "    components: { plant: { plugin: kinematic } }\n"     // 5
-      "  coach:\n"                                             // 6
-      "    kind: teacher\n"                                    // 7
-      "    teaches: robt\n"                                    // 8
-      "  helper:\n"                                            // 9
-      "    kind: teacher\n"                                    // 10
-      "    teaches: op\n"                                      // 11
-      "  op:\n"                                                // 12
-      "    kind: operator\n");                                 // 13
+      "rhr: 1\n"                                            // 1
+      "roles:\n"                                            // 2
+      "  robot:\n"                                          // 3
+      "    kind: robot\n"                                   // 4
+      "    components: { plant: { plugin: kinematic } }\n"  // 5
+      "  coach:\n"                                          // 6
+      "    kind: teacher\n"                                 // 7
+      "    teaches: robt\n"                                 // 8
+      "  helper:\n"                                         // 9
+      "    kind: teacher\n"                                 // 10
+      "    teaches: op\n"                                   // 11
+      "  op:\n"                                             // 12
+      "    kind: operator\n");                              // 13
   ASSERT_EQ(diags.size(), 2u) << dump(diags);
   EXPECT_EQ(diags[0].str(),
             "g.yaml:8:14: roles.coach.teaches: no role named 'robt' (did you mean 'robot'?)");
@@ -541,18 +541,18 @@ TEST(GraphDiagnostics, TeachesMissingOrNonRobotRole) {
 
 TEST(GraphDiagnostics, OnlyTeachersTeachOnlyOperatorsConnect) {
   const auto diags = errors_of(
-      "rhr: 1\n"                                               // 1
-      "links: { earth: { plugin: inproc } }\n"                 // 2
-      "roles:\n"                                               // 3
-      "  robot:\n"                                             // 4
-      "    kind: robot\n"                                      // 5
-      "    serves: { rcp: earth }\n"                           // 6
-      "    connects: { rcp: earth }\n"                         // 7
-      "    components: { plant: { plugin: kinematic } }\n"     // 8
-      "  op:\n"                                                // 9
-      "    kind: operator\n"                                   // 10
-      "    teaches: robot\n"                                   // 11
-      "    serves: { rcp: earth }\n");                         // 12
+      "rhr: 1\n"                                            // 1
+      "links: { earth: { plugin: inproc } }\n"              // 2
+      "roles:\n"                                            // 3
+      "  robot:\n"                                          // 4
+      "    kind: robot\n"                                   // 5
+      "    serves: { rcp: earth }\n"                        // 6
+      "    connects: { rcp: earth }\n"                      // 7
+      "    components: { plant: { plugin: kinematic } }\n"  // 8
+      "  op:\n"                                             // 9
+      "    kind: operator\n"                                // 10
+      "    teaches: robot\n"                                // 11
+      "    serves: { rcp: earth }\n");                      // 12
   const auto* connects = find_diag(diags, "only an operator role connects");
   ASSERT_NE(connects, nullptr) << dump(diags);
   EXPECT_EQ(connects->path, "roles.robot.connects");
@@ -568,14 +568,14 @@ TEST(GraphDiagnostics, OnlyTeachersTeachOnlyOperatorsConnect) {
 
 TEST(GraphDiagnostics, RobotWithoutPlant) {
   const auto diags = errors_of(
-      "rhr: 1\n"                                               // 1
-      "roles:\n"                                               // 2
-      "  robot:\n"                                             // 3
-      "    kind: robot\n"                                      // 4
-      "    components:\n"                                      // 5
-      "      plant: { plugin: camera, kind: perception }\n"    // 6
-      "  bare:\n"                                              // 7
-      "    kind: robot\n");                                    // 8
+      "rhr: 1\n"                                             // 1
+      "roles:\n"                                             // 2
+      "  robot:\n"                                           // 3
+      "    kind: robot\n"                                    // 4
+      "    components:\n"                                    // 5
+      "      plant: { plugin: camera, kind: perception }\n"  // 6
+      "  bare:\n"                                            // 7
+      "    kind: robot\n");                                  // 8
   ASSERT_EQ(diags.size(), 2u) << dump(diags);
   EXPECT_EQ(diags[0].str(),
             "g.yaml:3:3: roles.robot.components: a robot role needs a plant (a component named "
@@ -600,17 +600,17 @@ TEST(GraphDiagnostics, PlantByKindKey) {
 
 TEST(GraphDiagnostics, TwoRolesServeOneLink) {
   const auto diags = errors_of(
-      "rhr: 1\n"                                               // 1
-      "links: { earth: { plugin: inproc } }\n"                 // 2
-      "roles:\n"                                               // 3
-      "  r1:\n"                                                // 4
-      "    kind: robot\n"                                      // 5
-      "    serves: { rcp: earth }\n"                           // 6
-      "    components: { plant: { plugin: kinematic } }\n"     // 7
-      "  r2:\n"                                                // 8
-      "    kind: robot\n"                                      // 9
-      "    serves: { rcp: earth }\n"                           // 10
-      "    components: { plant: { plugin: kinematic } }\n");   // 11
+      "rhr: 1\n"                                              // 1
+      "links: { earth: { plugin: inproc } }\n"                // 2
+      "roles:\n"                                              // 3
+      "  r1:\n"                                               // 4
+      "    kind: robot\n"                                     // 5
+      "    serves: { rcp: earth }\n"                          // 6
+      "    components: { plant: { plugin: kinematic } }\n"    // 7
+      "  r2:\n"                                               // 8
+      "    kind: robot\n"                                     // 9
+      "    serves: { rcp: earth }\n"                          // 10
+      "    components: { plant: { plugin: kinematic } }\n");  // 11
   ASSERT_EQ(diags.size(), 1u) << dump(diags);
   EXPECT_EQ(diags[0].str(),
             "g.yaml:8:3: roles.r2.serves.rcp: link 'earth' is already served by another role");
@@ -618,33 +618,33 @@ TEST(GraphDiagnostics, TwoRolesServeOneLink) {
 
 TEST(GraphDiagnostics, OperatorConnectsToUnservedLink) {
   const auto diags = errors_of(
-      "rhr: 1\n"                                               // 1
-      "links:\n"                                               // 2
-      "  earth: { plugin: inproc }\n"                          // 3
-      "  lab: { plugin: inproc }\n"                            // 4
-      "roles:\n"                                               // 5
-      "  robot:\n"                                             // 6
-      "    kind: robot\n"                                      // 7
-      "    serves: { rcp: earth }\n"                           // 8
-      "    components: { plant: { plugin: kinematic } }\n"     // 9
-      "  op:\n"                                                // 10
-      "    kind: operator\n"                                   // 11
-      "    connects: { rcp: lab }\n");                         // 12
+      "rhr: 1\n"                                            // 1
+      "links:\n"                                            // 2
+      "  earth: { plugin: inproc }\n"                       // 3
+      "  lab: { plugin: inproc }\n"                         // 4
+      "roles:\n"                                            // 5
+      "  robot:\n"                                          // 6
+      "    kind: robot\n"                                   // 7
+      "    serves: { rcp: earth }\n"                        // 8
+      "    components: { plant: { plugin: kinematic } }\n"  // 9
+      "  op:\n"                                             // 10
+      "    kind: operator\n"                                // 11
+      "    connects: { rcp: lab }\n");                      // 12
   ASSERT_EQ(diags.size(), 1u) << dump(diags);
   EXPECT_EQ(diags[0].str(), "g.yaml:10:3: roles.op.connects.rcp: no robot role serves link 'lab'");
 }
 
 TEST(GraphDiagnostics, NamesMustBeIdentifiers) {
   const auto diags = errors_of(
-      "rhr: 1\n"                                               // 1
-      "links:\n"                                               // 2
-      "  earth-link: { plugin: inproc }\n"                     // 3
-      "roles:\n"                                               // 4
-      "  1robot:\n"                                            // 5
-      "    kind: robot\n"                                      // 6
-      "    serves: { rcp: earth-link }\n"                      // 7
-      "    components:\n"                                      // 8
-      "      my plant: { plugin: kinematic, kind: plant }\n"); // 9
+      "rhr: 1\n"                                                // 1
+      "links:\n"                                                // 2
+      "  earth-link: { plugin: inproc }\n"                      // 3
+      "roles:\n"                                                // 4
+      "  1robot:\n"                                             // 5
+      "    kind: robot\n"                                       // 6
+      "    serves: { rcp: earth-link }\n"                       // 7
+      "    components:\n"                                       // 8
+      "      my plant: { plugin: kinematic, kind: plant }\n");  // 9
   ASSERT_EQ(diags.size(), 3u) << dump(diags);
   EXPECT_EQ(diags[0].str(),
             "g.yaml:3:3: links.earth-link: link name 'earth-link' must be an identifier "
@@ -700,7 +700,7 @@ TEST(GraphDiagnostics, MissingRoles) {
 
 TEST(GraphDiagnostics, BadClock) {
   auto diags = errors_of(std::string(kMinimal) +
-                         "clock:\n"       // 10
+                         "clock:\n"        // 10
                          "  mode: fast\n"  // 11
                          "  step_s: 0\n"   // 12
                          "  tick: 1\n");   // 13
@@ -728,7 +728,8 @@ TEST(GraphDiagnostics, BadClock) {
 
   // The extremes of the range are accepted.
   EXPECT_DOUBLE_EQ(
-      rhr::core::parse_graph_text(std::string(kMinimal) + "clock: { step_s: 1 }\n", "g.yaml").step_s,
+      rhr::core::parse_graph_text(std::string(kMinimal) + "clock: { step_s: 1 }\n", "g.yaml")
+          .step_s,
       1.0);
   EXPECT_DOUBLE_EQ(
       rhr::core::parse_graph_text(std::string(kMinimal) + "clock: { step_s: 1e-6 }\n", "g.yaml")
@@ -738,16 +739,16 @@ TEST(GraphDiagnostics, BadClock) {
 
 TEST(GraphDiagnostics, BadDelays) {
   const auto diags = errors_of(
-      "rhr: 1\n"                                                                    // 1
-      "links:\n"                                                                    // 2
-      "  earth:\n"                                                                  // 3
-      "    plugin: inproc\n"                                                        // 4
+      "rhr: 1\n"                                                                     // 1
+      "links:\n"                                                                     // 2
+      "  earth:\n"                                                                   // 3
+      "    plugin: inproc\n"                                                         // 4
       "    delay: { one_way_s: -1, jitter_s: soon, bandwidth_bps: 1e13, lag: 1 }\n"  // 5
-      "roles:\n"                                                                    // 6
-      "  robot:\n"                                                                  // 7
-      "    kind: robot\n"                                                           // 8
-      "    serves: { rcp: earth }\n"                                                // 9
-      "    components: { plant: { plugin: kinematic } }\n");                        // 10
+      "roles:\n"                                                                     // 6
+      "  robot:\n"                                                                   // 7
+      "    kind: robot\n"                                                            // 8
+      "    serves: { rcp: earth }\n"                                                 // 9
+      "    components: { plant: { plugin: kinematic } }\n");                         // 10
   ASSERT_EQ(diags.size(), 4u) << dump(diags);
   const auto* one_way = find_diag(diags, "value -1");
   ASSERT_NE(one_way, nullptr) << dump(diags);
@@ -869,8 +870,8 @@ TEST(GraphBadInput, TooBigText) {
   const std::string text = big_graph(10u << 20);
   const auto diags = errors_of(text);
   ASSERT_EQ(diags.size(), 1u) << dump(diags);
-  EXPECT_EQ(diags[0].message, "graph is " + std::to_string(text.size()) +
-                                  " bytes; the limit is 4194304 (4 MiB)");
+  EXPECT_EQ(diags[0].message,
+            "graph is " + std::to_string(text.size()) + " bytes; the limit is 4194304 (4 MiB)");
 }
 
 TEST(GraphBadInput, TooBigFile) {
@@ -987,9 +988,11 @@ TEST(GraphBadInput, WrongTypesEverywhere) {
        "'links' must be a mapping, not a scalar"},
       {"rhr: 1\nlinks: { earth: inproc }\nroles:\n  op:\n    kind: operator\n",
        "a link must be a mapping, not a scalar"},
-      {"rhr: 1\nlinks: { earth: { plugin: inproc, address: [a] } }\nroles:\n  op:\n    kind: operator\n",
+      {"rhr: 1\nlinks: { earth: { plugin: inproc, address: [a] } }\nroles:\n  op:\n    kind: "
+       "operator\n",
        "'address' must be a scalar, not a list"},
-      {"rhr: 1\nlinks: { earth: { plugin: inproc, delay: 5 } }\nroles:\n  op:\n    kind: operator\n",
+      {"rhr: 1\nlinks: { earth: { plugin: inproc, delay: 5 } }\nroles:\n  op:\n    kind: "
+       "operator\n",
        "'delay' must be a mapping, not a scalar"},
       {std::string(kMinimal) + "clock: [wall]\n", "'clock' must be a mapping, not a list"},
       {std::string(kMinimal) + "clock: { mode: [wall] }\n", "'mode' must be a scalar, not a list"},
@@ -1008,8 +1011,8 @@ TEST(GraphBadInput, WrongTypesEverywhere) {
   for (const auto& c : cases) {
     SCOPED_TRACE(c.text);
     const auto diags = errors_of(c.text);
-    EXPECT_NE(find_diag(diags, c.message), nullptr)
-        << "expected '" << c.message << "' among:\n" << dump(diags);
+    EXPECT_NE(find_diag(diags, c.message), nullptr) << "expected '" << c.message << "' among:\n"
+                                                    << dump(diags);
     for (const auto& d : diags) EXPECT_GT(d.where.line, 0) << d.str();
   }
 }
@@ -1022,8 +1025,9 @@ TEST(GraphBadInput, MessageOfWrongTypeNamesThePlace) {
       "    kind: robot\n"
       "    components:\n"
       "      plant: { plugin: kinematic, params: [1, 2] }\n");
-  EXPECT_TRUE(contains(msg, "g.yaml:6:43: roles.robot.components.plant.params: 'params' must be "
-                            "a mapping, not a list"))
+  EXPECT_TRUE(contains(msg,
+                       "g.yaml:6:43: roles.robot.components.plant.params: 'params' must be "
+                       "a mapping, not a list"))
       << msg;
 }
 
@@ -1105,15 +1109,16 @@ std::unique_ptr<rhr::core::PluginLoader> CheckComponents::loader_;
 
 // A graph with one robot whose plant is `plant_line` (the text after "plant: ").
 std::string robot_graph(const std::string& plant_value, const std::string& extra = "") {
-  return "rhr: 1\n"                               // 1
-         "links:\n"                               // 2
-         "  earth: { plugin: inproc }\n"          // 3
-         "roles:\n"                               // 4
-         "  robot:\n"                             // 5
-         "    kind: robot\n"                      // 6
-         "    serves: { rcp: earth }\n"           // 7
-         "    components:\n"                      // 8
-         "      plant: " + plant_value + "\n" +   // 9
+  return "rhr: 1\n"                       // 1
+         "links:\n"                       // 2
+         "  earth: { plugin: inproc }\n"  // 3
+         "roles:\n"                       // 4
+         "  robot:\n"                     // 5
+         "    kind: robot\n"              // 6
+         "    serves: { rcp: earth }\n"   // 7
+         "    components:\n"              // 8
+         "      plant: " +
+         plant_value + "\n" +  // 9
          extra;
 }
 
@@ -1148,7 +1153,8 @@ TEST_F(CheckComponents, ValidGraphPassesAndFillsDefaults) {
 }
 
 TEST_F(CheckComponents, GivenParamsAreKeptAndIntegersWidened) {
-  Graph g = parse(robot_graph("{ plugin: kinematic, params: { speed_scale: 2, initial: [0.1, -0.2] } }"));
+  Graph g =
+      parse(robot_graph("{ plugin: kinematic, params: { speed_scale: 2, initial: [0.1, -0.2] } }"));
   ASSERT_NO_THROW(rhr::core::check_components(g, *loader_));
   const auto& params = role_of(g, "robot").components.at(0).params;
   EXPECT_TRUE(std::holds_alternative<double>(params.value("speed_scale")))
@@ -1219,7 +1225,8 @@ TEST_F(CheckComponents, UnknownParameterWithSuggestion) {
 }
 
 TEST_F(CheckComponents, MistypedParameters) {
-  auto diags = component_errors(robot_graph("{ plugin: kinematic, params: { speed_scale: fast } }"));
+  auto diags =
+      component_errors(robot_graph("{ plugin: kinematic, params: { speed_scale: fast } }"));
   ASSERT_EQ(diags.size(), 1u) << dump(diags);
   EXPECT_EQ(diags[0].path, "roles.robot.components.plant.params.speed_scale");
   EXPECT_EQ(diags[0].message, "expected a number, got a scalar 'fast'");
@@ -1236,13 +1243,13 @@ TEST_F(CheckComponents, MistypedParameters) {
   ASSERT_EQ(diags.size(), 1u) << dump(diags);
   EXPECT_EQ(diags[0].message, "expected a string, got a list");
 
-  diags = component_errors(robot_graph(
-      "{ plugin: kinematic }",
-      "  operator:\n"
-      "    kind: operator\n"
-      "    connects: { rcp: earth }\n"
-      "    components:\n"
-      "      console: { plugin: scripted_operator, params: { script: 5, wait_for_reply: yes } }\n"));
+  diags = component_errors(robot_graph("{ plugin: kinematic }",
+                                       "  operator:\n"
+                                       "    kind: operator\n"
+                                       "    connects: { rcp: earth }\n"
+                                       "    components:\n"
+                                       "      console: { plugin: scripted_operator, params: { "
+                                       "script: 5, wait_for_reply: yes } }\n"));
   ASSERT_EQ(diags.size(), 2u) << dump(diags);
   const auto* script = find_diag(diags, "list of strings");
   ASSERT_NE(script, nullptr) << dump(diags);
@@ -1283,13 +1290,13 @@ TEST_F(CheckComponents, OutOfRangeParameter) {
 
 TEST_F(CheckComponents, RateFasterThanClock) {
   const auto diags = component_errors(
-      "rhr: 1\n"                                                   // 1
-      "clock: { step_s: 0.01 }\n"                                  // 2
-      "roles:\n"                                                   // 3
-      "  robot:\n"                                                 // 4
-      "    kind: robot\n"                                          // 5
-      "    components:\n"                                          // 6
-      "      plant: { plugin: kinematic, rate_hz: 1000 }\n");      // 7
+      "rhr: 1\n"                                               // 1
+      "clock: { step_s: 0.01 }\n"                              // 2
+      "roles:\n"                                               // 3
+      "  robot:\n"                                             // 4
+      "    kind: robot\n"                                      // 5
+      "    components:\n"                                      // 6
+      "      plant: { plugin: kinematic, rate_hz: 1000 }\n");  // 7
   ASSERT_EQ(diags.size(), 1u) << dump(diags);
   EXPECT_EQ(diags[0].path, "roles.robot.components.plant.rate_hz");
   EXPECT_EQ(diags[0].where.line, 7);
@@ -1311,26 +1318,26 @@ TEST_F(CheckComponents, RateFasterThanClock) {
 
 TEST_F(CheckComponents, SeveralProblemsTogether) {
   const auto diags = component_errors(
-      "rhr: 1\n"                                                                    // 1
-      "links:\n"                                                                    // 2
-      "  earth: { plugin: inproc, params: { capacity_mesages: 10 } }\n"             // 3
-      "roles:\n"                                                                    // 4
-      "  robot:\n"                                                                  // 5
-      "    kind: robot\n"                                                           // 6
-      "    serves: { rcp: earth }\n"                                                // 7
-      "    components:\n"                                                           // 8
-      "      plant:\n"                                                              // 9
-      "        plugin: kinematic\n"                                                 // 10
-      "        params:\n"                                                           // 11
-      "          speed_scale: fast\n"                                               // 12
-      "          initial: 3\n"                                                      // 13
-      "          speed_scal: 2\n"                                                   // 14
-      "  operator:\n"                                                               // 15
-      "    kind: operator\n"                                                        // 16
-      "    connects: { rcp: earth }\n"                                              // 17
-      "    components:\n"                                                           // 18
-      "      console: { plugin: scripted_operator, params: { script: 5 } }\n"       // 19
-      "      helper: { plugin: kinematc }\n");                                      // 20
+      "rhr: 1\n"                                                               // 1
+      "links:\n"                                                               // 2
+      "  earth: { plugin: inproc, params: { capacity_mesages: 10 } }\n"        // 3
+      "roles:\n"                                                               // 4
+      "  robot:\n"                                                             // 5
+      "    kind: robot\n"                                                      // 6
+      "    serves: { rcp: earth }\n"                                           // 7
+      "    components:\n"                                                      // 8
+      "      plant:\n"                                                         // 9
+      "        plugin: kinematic\n"                                            // 10
+      "        params:\n"                                                      // 11
+      "          speed_scale: fast\n"                                          // 12
+      "          initial: 3\n"                                                 // 13
+      "          speed_scal: 2\n"                                              // 14
+      "  operator:\n"                                                          // 15
+      "    kind: operator\n"                                                   // 16
+      "    connects: { rcp: earth }\n"                                         // 17
+      "    components:\n"                                                      // 18
+      "      console: { plugin: scripted_operator, params: { script: 5 } }\n"  // 19
+      "      helper: { plugin: kinematc }\n");                                 // 20
   ASSERT_EQ(diags.size(), 6u) << dump(diags);
   struct Expect {
     const char* needle;
@@ -1338,7 +1345,8 @@ TEST_F(CheckComponents, SeveralProblemsTogether) {
     const char* path;
   };
   const Expect expected[] = {
-      {"unknown parameter 'capacity_mesages' of plugin 'inproc' (did you mean 'capacity_messages'?)",
+      {"unknown parameter 'capacity_mesages' of plugin 'inproc' (did you mean "
+       "'capacity_messages'?)",
        3, "links.earth.params.capacity_mesages"},
       {"expected a number, got a scalar 'fast'", 12,
        "roles.robot.components.plant.params.speed_scale"},

@@ -2,10 +2,10 @@
 // error with a message that names the plugin, where the runtime looked and what it found.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <unistd.h>
 
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/sdk/console.hpp"

@@ -8,23 +8,32 @@
 namespace rhr::sdk {
 
 const std::vector<Kind>& all_kinds() {
-  static const std::vector<Kind> kinds = {
-      Kind::Plant,   Kind::Perception, Kind::Locomotion,   Kind::Manipulation, Kind::Learner,
-      Kind::Store,   Kind::Transport,  Kind::Demonstrator, Kind::Console};
+  static const std::vector<Kind> kinds = {Kind::Plant,        Kind::Perception,   Kind::Locomotion,
+                                          Kind::Manipulation, Kind::Learner,      Kind::Store,
+                                          Kind::Transport,    Kind::Demonstrator, Kind::Console};
   return kinds;
 }
 
 const char* to_string(Kind kind) {
   switch (kind) {
-    case Kind::Plant: return "plant";
-    case Kind::Perception: return "perception";
-    case Kind::Locomotion: return "locomotion";
-    case Kind::Manipulation: return "manipulation";
-    case Kind::Learner: return "learner";
-    case Kind::Store: return "store";
-    case Kind::Transport: return "transport";
-    case Kind::Demonstrator: return "demonstrator";
-    case Kind::Console: return "console";
+    case Kind::Plant:
+      return "plant";
+    case Kind::Perception:
+      return "perception";
+    case Kind::Locomotion:
+      return "locomotion";
+    case Kind::Manipulation:
+      return "manipulation";
+    case Kind::Learner:
+      return "learner";
+    case Kind::Store:
+      return "store";
+    case Kind::Transport:
+      return "transport";
+    case Kind::Demonstrator:
+      return "demonstrator";
+    case Kind::Console:
+      return "console";
   }
   return "?";
 }
@@ -38,11 +47,16 @@ std::optional<Kind> kind_from_string(std::string_view name) {
 
 const char* to_string(MotionStatus status) {
   switch (status) {
-    case MotionStatus::Idle: return "idle";
-    case MotionStatus::Running: return "running";
-    case MotionStatus::Completed: return "completed";
-    case MotionStatus::Stopped: return "stopped";
-    case MotionStatus::Failed: return "failed";
+    case MotionStatus::Idle:
+      return "idle";
+    case MotionStatus::Running:
+      return "running";
+    case MotionStatus::Completed:
+      return "completed";
+    case MotionStatus::Stopped:
+      return "stopped";
+    case MotionStatus::Failed:
+      return "failed";
   }
   return "?";
 }

@@ -1,13 +1,13 @@
 #include "rhr/sdk/kinematics.hpp"
 
-#include <algorithm>
 #include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+#include <algorithm>
 #include <fstream>
 #include <functional>
 #include <map>
 #include <mutex>
 #include <sstream>
-#include <urdf_parser/urdf_parser.h>
 
 namespace rhr::sdk {
 

@@ -7,12 +7,18 @@ namespace rhr::sdk {
 
 const char* to_string(ParamType type) {
   switch (type) {
-    case ParamType::Bool: return "bool";
-    case ParamType::Int: return "int";
-    case ParamType::Double: return "double";
-    case ParamType::String: return "string";
-    case ParamType::Vector: return "vector";
-    case ParamType::StringList: return "string list";
+    case ParamType::Bool:
+      return "bool";
+    case ParamType::Int:
+      return "int";
+    case ParamType::Double:
+      return "double";
+    case ParamType::String:
+      return "string";
+    case ParamType::Vector:
+      return "vector";
+    case ParamType::StringList:
+      return "string list";
   }
   return "?";
 }

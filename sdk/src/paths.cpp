@@ -21,7 +21,9 @@ std::vector<fs::path> data_search_path(const ComponentContext& context) {
   }
   std::error_code ec;
   fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) dirs.push_back((exe.parent_path().parent_path() / "share" / "rhr" / "models").lexically_normal());
+  if (!ec)
+    dirs.push_back(
+        (exe.parent_path().parent_path() / "share" / "rhr" / "models").lexically_normal());
   return dirs;
 }
 

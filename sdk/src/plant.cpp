@@ -4,10 +4,14 @@ namespace rhr::sdk {
 
 const char* to_string(JointMode mode) {
   switch (mode) {
-    case JointMode::Position: return "position";
-    case JointMode::Velocity: return "velocity";
-    case JointMode::Torque: return "torque";
-    case JointMode::Passive: return "passive";
+    case JointMode::Position:
+      return "position";
+    case JointMode::Velocity:
+      return "velocity";
+    case JointMode::Torque:
+      return "torque";
+    case JointMode::Passive:
+      return "passive";
   }
   return "?";
 }
@@ -39,8 +43,7 @@ cv::Mat Plant::render(const std::string& camera) const {
 }
 
 void Plant::apply_wrench(const ExternalWrench& wrench) {
-  throw Unsupported("plant cannot apply external wrenches (asked for link '" + wrench.link +
-                    "')");
+  throw Unsupported("plant cannot apply external wrenches (asked for link '" + wrench.link + "')");
 }
 
 std::size_t Plant::joint_index(const std::string& name) const {

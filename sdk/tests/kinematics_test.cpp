@@ -72,7 +72,8 @@ TEST(RobotModel, JacobianMatchesFiniteDifferences) {
     Eigen::VectorXd qp = q, qm = q;
     qp[j] += h;
     qm[j] -= h;
-    Eigen::Vector3d dp = (m.link_pose(qp, "tool") * point - m.link_pose(qm, "tool") * point) / (2 * h);
+    Eigen::Vector3d dp =
+        (m.link_pose(qp, "tool") * point - m.link_pose(qm, "tool") * point) / (2 * h);
     EXPECT_NEAR((jac.block<3, 1>(0, j) - dp).norm(), 0, 1e-6) << "joint " << j;
   }
   // The slide is off the tool's chain.

@@ -4,10 +4,10 @@
 
 #include "rhr/sdk/parameter.hpp"
 
+using rhr::sdk::Params;
 using rhr::sdk::ParamSpec;
 using rhr::sdk::ParamType;
 using rhr::sdk::ParamValue;
-using rhr::sdk::Params;
 
 TEST(ParamSpec, ChecksTypeRangeChoicesAndSize) {
   auto rate = ParamSpec::real("rate_hz", 100).range(1, 1000);
@@ -23,8 +23,7 @@ TEST(ParamSpec, ChecksTypeRangeChoicesAndSize) {
 
   auto gravity = ParamSpec::vector("gravity", {0, 0, -9.81}).length(3);
   EXPECT_EQ(gravity.check(ParamValue{std::vector<double>{0, 0, -1.62}}), "");
-  EXPECT_EQ(gravity.check(ParamValue{std::vector<double>{0, -1.62}}),
-            "expected 3 numbers, got 2");
+  EXPECT_EQ(gravity.check(ParamValue{std::vector<double>{0, -1.62}}), "expected 3 numbers, got 2");
 
   auto k = ParamSpec::integer("k", 6).range(1, 64);
   EXPECT_EQ(k.check(ParamValue{2.5}), "expected an int");

@@ -1,5 +1,6 @@
 // `rhr validate` and load time of a 20-component graph, against the peer every graph pays
 // anyway: yaml-cpp parsing the same file.
+#include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
@@ -13,6 +14,7 @@
 namespace fs = std::filesystem;
 
 int main() {
+  spdlog::set_level(spdlog::level::warn);  // the figures, not the components' logs
   // 8 robots (a plant each), 6 of them served to 6 operators (a console each) over 6
   // links (a transport each): 8 + 6 + 6 = 20 components.
   const fs::path file = fs::temp_directory_path() / "rhr_bench_graph20.yaml";

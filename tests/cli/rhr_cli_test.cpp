@@ -63,7 +63,9 @@ class Cli : public ::testing::Test {
 
 const std::string kHello = RHR_SOURCE_DIR "/config/examples/hello.yaml";
 
-bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+bool has(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
 
 }  // namespace
 
@@ -152,16 +154,20 @@ TEST_F(Cli, ValidateReportsEveryProblemWithItsPlace) {
         "      third: { plugin: kinematic, params: { speed_scal: 2, initial: 3 } }\n");
   auto r2 = rhr("validate bad2.yaml");
   EXPECT_EQ(r2.exit_code, 1);
-  EXPECT_TRUE(has(r2.err, "bad2.yaml:6:24: roles.robot.components.plant.plugin: unknown plugin "
-                          "'kinematc' (did you mean 'kinematic'?)"))
+  EXPECT_TRUE(has(r2.err,
+                  "bad2.yaml:6:24: roles.robot.components.plant.plugin: unknown plugin "
+                  "'kinematc' (did you mean 'kinematic'?)"))
       << r2.err;
-  EXPECT_TRUE(has(r2.err, "roles.robot.components.other.plugin: plugin 'inproc' is a transport; "
-                          "this slot needs a plant"))
+  EXPECT_TRUE(has(r2.err,
+                  "roles.robot.components.other.plugin: plugin 'inproc' is a transport; "
+                  "this slot needs a plant"))
       << r2.err;
-  EXPECT_TRUE(has(r2.err, "unknown parameter 'speed_scal' of plugin 'kinematic' (did you mean "
-                          "'speed_scale'?)"))
+  EXPECT_TRUE(has(r2.err,
+                  "unknown parameter 'speed_scal' of plugin 'kinematic' (did you mean "
+                  "'speed_scale'?)"))
       << r2.err;
-  EXPECT_TRUE(has(r2.err, "roles.robot.components.third.params.initial: expected a list of numbers"))
+  EXPECT_TRUE(
+      has(r2.err, "roles.robot.components.third.params.initial: expected a list of numbers"))
       << r2.err;
   EXPECT_TRUE(has(r2.err, "4 problems")) << r2.err;
   auto ok = rhr("validate '" + kHello + "'");
@@ -172,7 +178,8 @@ TEST_F(Cli, ValidateReportsEveryProblemWithItsPlace) {
 TEST_F(Cli, RequiredMistypedAndOutOfRangeParameters) {
   write("params.yaml",
         "rhr: 1\n"
-        "plugin_paths: ['" RHR_FIXTURE_DIR "']\n"
+        "plugin_paths: ['" RHR_FIXTURE_DIR
+        "']\n"
         "roles:\n"
         "  robot:\n"
         "    kind: robot\n"
@@ -183,17 +190,21 @@ TEST_F(Cli, RequiredMistypedAndOutOfRangeParameters) {
         "      c: { plugin: fx_params, params: { port: 70000 } }\n");
   auto r = rhr("validate params.yaml");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(has(r.err, "params.yaml:7:58: roles.robot.components.plant.params.speed_scale: "
-                         "value 100 is outside [0.001, 10]"))
+  EXPECT_TRUE(has(r.err,
+                  "params.yaml:7:58: roles.robot.components.plant.params.speed_scale: "
+                  "value 100 is outside [0.001, 10]"))
       << r.err;
-  EXPECT_TRUE(has(r.err, "params.yaml:8:7: roles.robot.components.a.params: missing required "
-                         "parameter 'port' (int: TCP port of the fixture server)"))
+  EXPECT_TRUE(has(r.err,
+                  "params.yaml:8:7: roles.robot.components.a.params: missing required "
+                  "parameter 'port' (int: TCP port of the fixture server)"))
       << r.err;
-  EXPECT_TRUE(has(r.err, "roles.robot.components.b.params.port: expected an integer, got a "
-                         "scalar 'http'"))
+  EXPECT_TRUE(has(r.err,
+                  "roles.robot.components.b.params.port: expected an integer, got a "
+                  "scalar 'http'"))
       << r.err;
-  EXPECT_TRUE(has(r.err, "roles.robot.components.b.params.codec: 'h265' is not one of: h264, "
-                         "mjpeg"))
+  EXPECT_TRUE(has(r.err,
+                  "roles.robot.components.b.params.codec: 'h265' is not one of: h264, "
+                  "mjpeg"))
       << r.err;
   EXPECT_TRUE(has(r.err, "roles.robot.components.c.params.port: value 70000 is outside [1, 65535]"))
       << r.err;
@@ -211,7 +222,8 @@ TEST_F(Cli, BadInputFilesGetAClearErrorNeverACrash) {
   big.reserve(11u << 20);
   big += "rhr: 1\nroles:\n";
   for (int i = 0; big.size() < (10u << 20); ++i) {
-    big += "  r" + std::to_string(i) + ": { kind: robot, components: { plant: { plugin: kinematic } } }\n";
+    big += "  r" + std::to_string(i) +
+           ": { kind: robot, components: { plant: { plugin: kinematic } } }\n";
   }
   cases.push_back({write("big.yaml", big), "the limit is 4194304 (4 MiB)"});
   cases.push_back({write("deep.yaml", "rhr: 1\nroles: " + std::string(10000, '[')), "too deep"});
@@ -253,6 +265,19 @@ TEST_F(Cli, PluginPathWithFilesAndBrokenLibraries) {
   EXPECT_EQ(k.exit_code, 0);
   EXPECT_TRUE(has(k.out, "speed_scale")) << k.out;
   EXPECT_TRUE(has(k.out, "range [0.001, 10]")) << k.out;
+}
+
+TEST_F(Cli, AFailingComponentIsNamedAndNothingElseRuns) {
+  write("fail.yaml",
+        "rhr: 1\nroles:\n  moon_robot:\n    kind: robot\n    components:\n"
+        "      plant: { plugin: kinematic, params: { model: no/such/robot.urdf } }\n");
+  auto r = rhr("run fail.yaml --until 1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(has(r.err,
+                  "moon_robot.plant (plugin 'kinematic'): configure failed: cannot find "
+                  "'no/such/robot.urdf'; tried:"))
+      << r.err;
+  EXPECT_FALSE(has(r.out, "ran ")) << r.out;
 }
 
 TEST_F(Cli, SigintStopsAWallClockRunCleanly) {

@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -42,9 +42,12 @@ GraphError::GraphError(std::vector<Diagnostic> diagnostics)
 
 const char* to_string(RoleKind kind) {
   switch (kind) {
-    case RoleKind::Robot: return "robot";
-    case RoleKind::Teacher: return "teacher";
-    case RoleKind::Operator: return "operator";
+    case RoleKind::Robot:
+      return "robot";
+    case RoleKind::Teacher:
+      return "teacher";
+    case RoleKind::Operator:
+      return "operator";
   }
   return "?";
 }
@@ -67,11 +70,16 @@ namespace {
 
 const char* node_type(const YAML::Node& n) {
   switch (n.Type()) {
-    case YAML::NodeType::Null: return "null";
-    case YAML::NodeType::Scalar: return "a scalar";
-    case YAML::NodeType::Sequence: return "a list";
-    case YAML::NodeType::Map: return "a mapping";
-    default: return "nothing";
+    case YAML::NodeType::Null:
+      return "null";
+    case YAML::NodeType::Scalar:
+      return "a scalar";
+    case YAML::NodeType::Sequence:
+      return "a list";
+    case YAML::NodeType::Map:
+      return "a mapping";
+    default:
+      return "nothing";
   }
 }
 
@@ -192,8 +200,7 @@ class Parser {
     return std::nullopt;
   }
 
-  std::optional<double> number(const YAML::Node& n, const std::string& path, double lo,
-                               double hi) {
+  std::optional<double> number(const YAML::Node& n, const std::string& path, double lo, double hi) {
     auto s = scalar(n, path, "the value");
     if (!s) return std::nullopt;
     auto v = parse_double(*s);
@@ -282,7 +289,8 @@ class Parser {
       if (e.key == "rhr") {
         has_version = true;
         auto s = scalar(e.value, "rhr", "'rhr'");
-        if (s && *s != "1") error(e.value, "rhr", "unsupported graph version '" + *s + "' (this rhr reads 1)");
+        if (s && *s != "1")
+          error(e.value, "rhr", "unsupported graph version '" + *s + "' (this rhr reads 1)");
       } else if (e.key == "name") {
         if (auto s = scalar(e.value, "name", "'name'")) g.name = *s;
       } else if (e.key == "seed") {
@@ -417,8 +425,8 @@ class Parser {
           if (!expect_map(f.value, sub, "'components'")) continue;
           for (const auto& c : entries(f.value, sub, nullptr)) {
             const std::string cp = sub + "." + c.key;
-            ComponentSpec spec = component(name(c.key_node, cp, c.key, "component"), c.key_node,
-                                           c.value, cp, true);
+            ComponentSpec spec =
+                component(name(c.key_node, cp, c.key, "component"), c.key_node, c.value, cp, true);
             // A component named after a kind ("plant", "store") must be of that kind.
             if (!spec.slot_kind) spec.slot_kind = sdk::kind_from_string(c.key);
             r.components.push_back(std::move(spec));
@@ -440,7 +448,8 @@ class Parser {
         }
       }
       if (!has_kind) {
-        if (!e.value["kind"]) error(e.value, path, "missing key 'kind' (robot, teacher or operator)");
+        if (!e.value["kind"])
+          error(e.value, path, "missing key 'kind' (robot, teacher or operator)");
         invalid_roles_.insert(r.name);  // reported already; references to it are not
         continue;
       }
@@ -535,11 +544,13 @@ Graph parse_graph_text(const std::string& text, const fs::path& file) {
                            std::to_string(kMaxGraphBytes) + " (4 MiB)"}});
   }
   if (std::size_t at = find_binary(text); at != std::string::npos) {
-    std::size_t line = 1 + static_cast<std::size_t>(
-                               std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+    std::size_t line = 1 + static_cast<std::size_t>(std::count(
+                               text.begin(), text.begin() + static_cast<long>(at), '\n'));
     const std::size_t line_start = text.rfind('\n', at == 0 ? 0 : at - 1);
-    const std::size_t column = line_start == std::string::npos || at == 0 ? at + 1 : at - line_start;
-    throw GraphError({{{file.string(), static_cast<int>(line), static_cast<int>(column)}, "",
+    const std::size_t column =
+        line_start == std::string::npos || at == 0 ? at + 1 : at - line_start;
+    throw GraphError({{{file.string(), static_cast<int>(line), static_cast<int>(column)},
+                       "",
                        "not a text file: control byte 0x" +
                            [&] {
                              char buf[8];
@@ -556,11 +567,12 @@ Graph parse_graph_text(const std::string& text, const fs::path& file) {
   try {
     root = YAML::Load(text);
   } catch (const YAML::DeepRecursion& e) {
-    throw GraphError({{{file.string(), e.mark.line + 1, e.mark.column + 1}, "",
+    throw GraphError({{{file.string(), e.mark.line + 1, e.mark.column + 1},
+                       "",
                        "nesting is too deep (more than 2000 levels)"}});
   } catch (const YAML::Exception& e) {
-    throw GraphError({{{file.string(), e.mark.line + 1, e.mark.column + 1}, "",
-                       "not valid YAML: " + e.msg}});
+    throw GraphError(
+        {{{file.string(), e.mark.line + 1, e.mark.column + 1}, "", "not valid YAML: " + e.msg}});
   }
   Parser p(file);
   Graph g = p.parse(root);
@@ -672,7 +684,8 @@ void check_components(Graph& graph, const PluginLoader& loader) {
       diags.push_back({c->where, c->path + ".rate_hz", os.str()});
     }
     if (c->plugin.empty()) continue;
-    const SourceLocation plugin_at = c->plugin_node.IsDefined() ? locator.at(c->plugin_node) : c->where;
+    const SourceLocation plugin_at =
+        c->plugin_node.IsDefined() ? locator.at(c->plugin_node) : c->where;
     const std::string plugin_path = c->path + ".plugin";
     ComponentInfo info;
     try {

@@ -74,8 +74,7 @@ std::vector<CatalogEntry> read_manifest(const fs::path& file) {
   }
   std::vector<CatalogEntry> out;
   for (const auto& c : components) {
-    if (!c.IsMap() || !c["name"] || !c["kind"] || !c["name"].IsScalar() ||
-        !c["kind"].IsScalar()) {
+    if (!c.IsMap() || !c["name"] || !c["kind"] || !c["name"].IsScalar() || !c["kind"].IsScalar()) {
       throw invalid(where(file, c), "each component needs 'name' and 'kind'");
     }
     CatalogEntry e;

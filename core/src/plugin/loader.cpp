@@ -23,22 +23,38 @@ using sdk::detail::ComponentDescriptor;
 
 const char* to_string(LoadErrorCode code) {
   switch (code) {
-    case LoadErrorCode::NotFound: return "not found";
-    case LoadErrorCode::Duplicate: return "duplicate plugin name";
-    case LoadErrorCode::ManifestInvalid: return "invalid manifest";
-    case LoadErrorCode::LibraryMissing: return "library missing";
-    case LoadErrorCode::NotALibrary: return "not a shared library";
-    case LoadErrorCode::UnresolvedSymbol: return "unresolved symbol";
-    case LoadErrorCode::LoaderFailed: return "dynamic loader failed";
-    case LoadErrorCode::NoDescriptor: return "no component descriptor";
-    case LoadErrorCode::NoFactory: return "no factory symbol";
-    case LoadErrorCode::DescriptorInvalid: return "invalid descriptor";
-    case LoadErrorCode::SdkVersionMismatch: return "SDK version mismatch";
-    case LoadErrorCode::AbiMismatch: return "ABI mismatch";
-    case LoadErrorCode::InterfaceMismatch: return "interface version mismatch";
-    case LoadErrorCode::KindMismatch: return "wrong kind";
-    case LoadErrorCode::ManifestMismatch: return "manifest disagrees with binary";
-    case LoadErrorCode::ConstructorThrew: return "constructor threw";
+    case LoadErrorCode::NotFound:
+      return "not found";
+    case LoadErrorCode::Duplicate:
+      return "duplicate plugin name";
+    case LoadErrorCode::ManifestInvalid:
+      return "invalid manifest";
+    case LoadErrorCode::LibraryMissing:
+      return "library missing";
+    case LoadErrorCode::NotALibrary:
+      return "not a shared library";
+    case LoadErrorCode::UnresolvedSymbol:
+      return "unresolved symbol";
+    case LoadErrorCode::LoaderFailed:
+      return "dynamic loader failed";
+    case LoadErrorCode::NoDescriptor:
+      return "no component descriptor";
+    case LoadErrorCode::NoFactory:
+      return "no factory symbol";
+    case LoadErrorCode::DescriptorInvalid:
+      return "invalid descriptor";
+    case LoadErrorCode::SdkVersionMismatch:
+      return "SDK version mismatch";
+    case LoadErrorCode::AbiMismatch:
+      return "ABI mismatch";
+    case LoadErrorCode::InterfaceMismatch:
+      return "interface version mismatch";
+    case LoadErrorCode::KindMismatch:
+      return "wrong kind";
+    case LoadErrorCode::ManifestMismatch:
+      return "manifest disagrees with binary";
+    case LoadErrorCode::ConstructorThrew:
+      return "constructor threw";
   }
   return "?";
 }
@@ -76,30 +92,48 @@ LoadError::LoadError(LoadErrorCode code, std::string plugin, std::string reason,
 
 sdk::Version interface_version(sdk::Kind kind) {
   switch (kind) {
-    case sdk::Kind::Plant: return sdk::Plant::interface_version;
-    case sdk::Kind::Perception: return sdk::Perception::interface_version;
-    case sdk::Kind::Locomotion: return sdk::Locomotion::interface_version;
-    case sdk::Kind::Manipulation: return sdk::Manipulation::interface_version;
-    case sdk::Kind::Learner: return sdk::Learner::interface_version;
-    case sdk::Kind::Store: return sdk::Store::interface_version;
-    case sdk::Kind::Transport: return sdk::Transport::interface_version;
-    case sdk::Kind::Demonstrator: return sdk::Demonstrator::interface_version;
-    case sdk::Kind::Console: return sdk::Console::interface_version;
+    case sdk::Kind::Plant:
+      return sdk::Plant::interface_version;
+    case sdk::Kind::Perception:
+      return sdk::Perception::interface_version;
+    case sdk::Kind::Locomotion:
+      return sdk::Locomotion::interface_version;
+    case sdk::Kind::Manipulation:
+      return sdk::Manipulation::interface_version;
+    case sdk::Kind::Learner:
+      return sdk::Learner::interface_version;
+    case sdk::Kind::Store:
+      return sdk::Store::interface_version;
+    case sdk::Kind::Transport:
+      return sdk::Transport::interface_version;
+    case sdk::Kind::Demonstrator:
+      return sdk::Demonstrator::interface_version;
+    case sdk::Kind::Console:
+      return sdk::Console::interface_version;
   }
   return {};
 }
 
 const char* interface_name(sdk::Kind kind) {
   switch (kind) {
-    case sdk::Kind::Plant: return sdk::Plant::interface_name;
-    case sdk::Kind::Perception: return sdk::Perception::interface_name;
-    case sdk::Kind::Locomotion: return sdk::Locomotion::interface_name;
-    case sdk::Kind::Manipulation: return sdk::Manipulation::interface_name;
-    case sdk::Kind::Learner: return sdk::Learner::interface_name;
-    case sdk::Kind::Store: return sdk::Store::interface_name;
-    case sdk::Kind::Transport: return sdk::Transport::interface_name;
-    case sdk::Kind::Demonstrator: return sdk::Demonstrator::interface_name;
-    case sdk::Kind::Console: return sdk::Console::interface_name;
+    case sdk::Kind::Plant:
+      return sdk::Plant::interface_name;
+    case sdk::Kind::Perception:
+      return sdk::Perception::interface_name;
+    case sdk::Kind::Locomotion:
+      return sdk::Locomotion::interface_name;
+    case sdk::Kind::Manipulation:
+      return sdk::Manipulation::interface_name;
+    case sdk::Kind::Learner:
+      return sdk::Learner::interface_name;
+    case sdk::Kind::Store:
+      return sdk::Store::interface_name;
+    case sdk::Kind::Transport:
+      return sdk::Transport::interface_name;
+    case sdk::Kind::Demonstrator:
+      return sdk::Demonstrator::interface_name;
+    case sdk::Kind::Console:
+      return sdk::Console::interface_name;
   }
   return "?";
 }
@@ -190,8 +224,8 @@ void check_descriptor(const ComponentDescriptor* d, const std::string& name,
   const sdk::Version built_sdk{d->sdk_major, d->sdk_minor};
   if (!sdk::kSdkVersion.accepts(built_sdk)) {
     fail(LoadErrorCode::SdkVersionMismatch, "built against SDK " + built_sdk.str() +
-                                                 "; this runtime provides SDK " +
-                                                 sdk::kSdkVersion.str());
+                                                "; this runtime provides SDK " +
+                                                sdk::kSdkVersion.str());
   }
   if (std::strcmp(d->abi_tag, runtime_abi_tag()) != 0) {
     fail(LoadErrorCode::AbiMismatch, std::string("built with ABI '") + d->abi_tag +
@@ -207,9 +241,9 @@ void check_descriptor(const ComponentDescriptor* d, const std::string& name,
   const sdk::Version have_iface = interface_version(*kind);
   if (std::strcmp(d->interface_name, interface_name(*kind)) != 0 ||
       !have_iface.accepts(built_iface)) {
-    fail(LoadErrorCode::InterfaceMismatch,
-         std::string("implements ") + d->interface_name + " " + built_iface.str() +
-             "; this runtime provides " + interface_name(*kind) + " " + have_iface.str());
+    fail(LoadErrorCode::InterfaceMismatch, std::string("implements ") + d->interface_name + " " +
+                                               built_iface.str() + "; this runtime provides " +
+                                               interface_name(*kind) + " " + have_iface.str());
   }
   info.name = d->name;
   info.kind = *kind;
@@ -275,8 +309,8 @@ PluginLoader::Resolved PluginLoader::resolve(const std::string& name,
         auto lib = std::make_shared<detail::LoadedLibrary>();
         lib->path = entry.library;
         try {
-          lib->library.load(entry.library, boost::dll::load_mode::rtld_now |
-                                               boost::dll::load_mode::rtld_local);
+          lib->library.load(entry.library,
+                            boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
         } catch (const std::exception& e) {
           std::string msg = dl_message(e);
           throw LoadError(classify_dl_failure(msg), name,
@@ -321,8 +355,7 @@ PluginLoader::Resolved PluginLoader::resolve(const std::string& name,
     if (!entry.plugin_version.empty() && entry.plugin_version != d->plugin_version) {
       throw LoadError(LoadErrorCode::ManifestMismatch, name,
                       "manifest " + entry.manifest.string() + " says version '" +
-                          entry.plugin_version + "'; the binary says '" + d->plugin_version +
-                          "'",
+                          entry.plugin_version + "'; the binary says '" + d->plugin_version + "'",
                       {}, where);
     }
     const std::string factory_symbol = RHR_DETAIL_FACTORY_PREFIX + name;
@@ -336,16 +369,15 @@ PluginLoader::Resolved PluginLoader::resolve(const std::string& name,
     r.info.library = entry.library;
   }
   if (kind && r.info.kind != *kind) {
-    throw LoadError(LoadErrorCode::KindMismatch, name,
-                    std::string("it is a ") + sdk::to_string(r.info.kind) + ", not a " +
-                        sdk::to_string(*kind),
-                    {}, r.info.library.empty() ? "linked" : r.info.library.string());
+    throw LoadError(
+        LoadErrorCode::KindMismatch, name,
+        std::string("it is a ") + sdk::to_string(r.info.kind) + ", not a " + sdk::to_string(*kind),
+        {}, r.info.library.empty() ? "linked" : r.info.library.string());
   }
   // Only now, with the ABI checked, may C++ types cross the boundary.
-  const ComponentDescriptor* d =
-      linked ? linked->describe()
-             : r.library->library.get_alias<sdk::detail::DescribeFn>(
-                   RHR_DETAIL_DESCRIPTOR_PREFIX + name)();
+  const ComponentDescriptor* d = linked ? linked->describe()
+                                        : r.library->library.get_alias<sdk::detail::DescribeFn>(
+                                              RHR_DETAIL_DESCRIPTOR_PREFIX + name)();
   try {
     r.info.parameters = d->parameters();
   } catch (const std::exception& e) {
@@ -356,25 +388,21 @@ PluginLoader::Resolved PluginLoader::resolve(const std::string& name,
   return r;
 }
 
-ComponentInfo PluginLoader::describe(const std::string& name,
-                                     std::optional<sdk::Kind> kind) const {
+ComponentInfo PluginLoader::describe(const std::string& name, std::optional<sdk::Kind> kind) const {
   return resolve(name, kind).info;
 }
 
-ComponentHandle PluginLoader::create(const std::string& name,
-                                     std::optional<sdk::Kind> kind) const {
+ComponentHandle PluginLoader::create(const std::string& name, std::optional<sdk::Kind> kind) const {
   Resolved r = resolve(name, kind);
   sdk::Component* c = nullptr;
   try {
     c = r.factory();
   } catch (const std::exception& e) {
     throw LoadError(LoadErrorCode::ConstructorThrew, name,
-                    std::string("its constructor threw: ") + e.what(), {},
-                    r.info.library.string());
+                    std::string("its constructor threw: ") + e.what(), {}, r.info.library.string());
   } catch (...) {
     throw LoadError(LoadErrorCode::ConstructorThrew, name,
-                    "its constructor threw a non-standard exception", {},
-                    r.info.library.string());
+                    "its constructor threw a non-standard exception", {}, r.info.library.string());
   }
   if (!c) {
     throw LoadError(LoadErrorCode::ConstructorThrew, name, "its factory returned null", {},

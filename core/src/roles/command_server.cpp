@@ -34,8 +34,8 @@ constexpr double kHeadTolerance = 0.5 * kPi / 180.0;  // a head move is done wit
 
 bool is_known(const std::string& verb) {
   static const std::vector<std::string> verbs = {
-      "CONNECT", "DISCONNECT", "CONTROL", "MOVE", "STOP",     "DIRECT", "QUERY", "SET",
-      "POSITION", "GOTO",     "GRAB",    "USE",  "DROP",     "SELECT", "NOTIFY"};
+      "CONNECT",  "DISCONNECT", "CONTROL", "MOVE", "STOP", "DIRECT", "QUERY", "SET",
+      "POSITION", "GOTO",       "GRAB",    "USE",  "DROP", "SELECT", "NOTIFY"};
   return std::find(verbs.begin(), verbs.end(), verb) != verbs.end();
 }
 
@@ -279,9 +279,8 @@ void CommandServer::tick(double t_s) {
   const auto state = plant_.joint_state();
   bool reached = true;
   for (std::size_t k = 0; k < r.joints.size(); ++k) {
-    reached = reached &&
-              std::abs(state.position[static_cast<Eigen::Index>(r.joints[k])] - r.targets[k]) <
-                  kHeadTolerance;
+    reached = reached && std::abs(state.position[static_cast<Eigen::Index>(r.joints[k])] -
+                                  r.targets[k]) < kHeadTolerance;
   }
   if (reached) {
     ok(r.id, "COMPLETED");

@@ -50,20 +50,21 @@ Executor::Summary Executor::run(const Options& options) {
     e.next = std::max(e.next, start_tick);
   }
   const double until_ticks_d = std::max(0.0, options.until_s) / step;
-  const std::uint64_t until_ticks =
-      std::isfinite(until_ticks_d) ? static_cast<std::uint64_t>(std::llround(until_ticks_d))
-                                   : std::numeric_limits<std::uint64_t>::max();
+  const std::uint64_t until_ticks = std::isfinite(until_ticks_d)
+                                        ? static_cast<std::uint64_t>(std::llround(until_ticks_d))
+                                        : std::numeric_limits<std::uint64_t>::max();
   const bool bounded = until_ticks != std::numeric_limits<std::uint64_t>::max();
   auto stop_requested = [&] {
     return options.stop && options.stop->load(std::memory_order_relaxed);
   };
   // Wall clock: sleep until a tick, in slices, so a stop request is seen within 20 ms.
   auto sleep_until_tick = [&](std::uint64_t tick) {
-    const auto target = wall_start + std::chrono::duration_cast<Steady::duration>(
-                                         std::chrono::duration<double>(
-                                             static_cast<double>(tick - start_tick) * step));
+    const auto target =
+        wall_start + std::chrono::duration_cast<Steady::duration>(std::chrono::duration<double>(
+                         static_cast<double>(tick - start_tick) * step));
     while (Steady::now() < target && !stop_requested()) {
-      std::this_thread::sleep_until(std::min(target, Steady::now() + std::chrono::milliseconds(20)));
+      std::this_thread::sleep_until(
+          std::min(target, Steady::now() + std::chrono::milliseconds(20)));
     }
   };
   while (true) {
@@ -107,7 +108,8 @@ Executor::Summary Executor::run(const Options& options) {
           e.fn(tc);
         }
       } catch (const std::exception& ex) {
-        throw RuntimeError(e.label + ": tick at t=" + std::to_string(t) + " s failed: " + ex.what());
+        throw RuntimeError(e.label + ": tick at t=" + std::to_string(t) +
+                           " s failed: " + ex.what());
       }
       e.next = now + e.period;
       ++e.count;

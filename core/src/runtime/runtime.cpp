@@ -231,11 +231,11 @@ void Runtime::start() {
               Host::Session s;
               sdk::Channel* raw = channel.get();
               s.channel = std::move(channel);
-              s.server = std::make_unique<CommandServer>(
-                  *h->plant, h->locomotion, [raw, h](const std::string& line) {
-                    h->log->debug("> {}", line);
-                    raw->send(line);
-                  });
+              s.server = std::make_unique<CommandServer>(*h->plant, h->locomotion,
+                                                         [raw, h](const std::string& line) {
+                                                           h->log->debug("> {}", line);
+                                                           raw->send(line);
+                                                         });
               h->sessions.push_back(std::move(s));
             }
             for (auto& s : h->sessions) {
@@ -266,9 +266,9 @@ void Runtime::start() {
                                   "process and the link must use a socket transport)"));
       }
       if (link.spec->delay.active()) {
-        channel = std::make_unique<DelayedChannel>(std::move(channel), link.spec->delay,
-                                                   [this] { return clock_->now(); },
-                                                   graph_.seed ^ 0x0e47);
+        channel = std::make_unique<DelayedChannel>(
+            std::move(channel), link.spec->delay, [this] { return clock_->now(); },
+            graph_.seed ^ 0x0e47);
       }
       h->channel = std::move(channel);
       h->log->info("connected to link '{}'", link.spec->name);

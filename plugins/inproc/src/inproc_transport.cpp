@@ -92,8 +92,7 @@ struct Endpoint {
 
 class InprocListener : public sdk::Listener {
  public:
-  InprocListener(std::shared_ptr<Endpoint> ep, std::string address,
-                 std::function<void()> on_close)
+  InprocListener(std::shared_ptr<Endpoint> ep, std::string address, std::function<void()> on_close)
       : ep_(std::move(ep)), address_(std::move(address)), on_close_(std::move(on_close)) {}
   ~InprocListener() override { close(); }
 

@@ -15,8 +15,7 @@ class ScriptedOperator : public sdk::Console {
  public:
   static std::vector<sdk::ParamSpec> parameters() {
     return {
-        sdk::ParamSpec::texts("script", {})
-            .describe("RCP lines to send, in order"),
+        sdk::ParamSpec::texts("script", {}).describe("RCP lines to send, in order"),
         sdk::ParamSpec::boolean("wait_for_reply", true)
             .describe("send the next line only after the previous command's final reply"),
         sdk::ParamSpec::real("reply_timeout_s", 60)
@@ -70,8 +69,8 @@ class ScriptedOperator : public sdk::Console {
   bool finished() const override { return next_ >= script_.size() && !waiting_; }
 
   void stop() noexcept override {
-    log().info("session over: {} of {} lines sent, {} refused, {} timed out", next_,
-               script_.size(), refused_, timeouts_);
+    log().info("session over: {} of {} lines sent, {} refused, {} timed out", next_, script_.size(),
+               refused_, timeouts_);
     if (transcript_path_.empty()) return;
     std::ofstream out(transcript_path_);
     out << transcript_;

@@ -11,8 +11,8 @@
 namespace rhr::sdk {
 
 /// Contract (checked by the console contract suite): receive() accepts any line without
-/// throwing (a console shows what it cannot parse); outgoing() returns each line once;
-/// finished() never turns back to false.
+/// throwing (a console shows what it cannot parse); outgoing() returns non-empty lines
+/// without CR or LF, each to be sent once; finished() never turns back to false.
 class Console : public Component {
  public:
   static constexpr Kind kind = Kind::Console;

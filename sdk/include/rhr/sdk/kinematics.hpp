@@ -37,8 +37,7 @@ class RobotModel {
   /// Reads a URDF file. KinematicsError names the file and what is wrong.
   static RobotModel from_urdf_file(const std::filesystem::path& path);
   /// Parses URDF XML; `source` names it in errors.
-  static RobotModel from_urdf_string(const std::string& xml,
-                                     const std::string& source = "<urdf>");
+  static RobotModel from_urdf_string(const std::string& xml, const std::string& source = "<urdf>");
 
   const std::string& name() const { return name_; }
   const std::string& root_link() const { return links_.front().name; }

@@ -23,13 +23,14 @@ class Policy {
 
 /// Progress of a learning run, reported through the callback.
 struct LearnProgress {
-  std::string stage;       ///< "init", "em", "optimise", ...
+  std::string stage;  ///< "init", "em", "optimise", ...
   int iteration = 0;
-  double fraction = 0;     ///< of the whole run, in [0, 1]
-  double objective = 0;    ///< the stage's figure (log-likelihood, cost)
+  double fraction = 0;   ///< of the whole run, in [0, 1]
+  double objective = 0;  ///< the stage's figure (log-likelihood, cost)
 };
 
 /// Return false to cancel the run (learn then throws std::runtime_error "cancelled").
+/// An empty callback is allowed: the run reports to nobody.
 using ProgressCallback = std::function<bool(const LearnProgress&)>;
 
 /// Contract (checked by the learner contract suite): learning converging demonstrations

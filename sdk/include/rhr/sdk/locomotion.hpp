@@ -14,9 +14,9 @@ namespace rhr::sdk {
 /// What the robot is asked to do with its legs (RCP MOVE WALKING / TURNING, GOTO, STOP).
 struct LocomotionRequest {
   enum Type { Walk, Turn, GoTo, Stop } type = Stop;
-  int steps = 0;        ///< Walk: > 0 forward, < 0 backward
-  double angle_rad = 0; ///< Turn: > 0 left (counter-clockwise)
-  double x = 0, y = 0;  ///< GoTo: target in the odometry frame, m
+  int steps = 0;         ///< Walk: > 0 forward, < 0 backward
+  double angle_rad = 0;  ///< Turn: > 0 left (counter-clockwise)
+  double x = 0, y = 0;   ///< GoTo: target in the odometry frame, m
 };
 
 /// Contract (checked by the locomotion contract suite): a request moves status() to
@@ -37,7 +37,7 @@ class Locomotion : public Component {
   virtual JointCommand update(const JointState& state,
                               const std::vector<std::string>& joint_names) = 0;
   virtual MotionStatus status() const = 0;
-  /// Dead-reckoned pose since start, with its confidence.
+  /// Dead-reckoned pose, starting at (0, 0, 0) facing +x, with its confidence.
   virtual Pose2D odometry() const = 0;
 };
 

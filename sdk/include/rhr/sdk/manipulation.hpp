@@ -23,9 +23,11 @@ struct ManipulationRequest {
   std::shared_ptr<const Policy> policy;  ///< Reproduce only
 };
 
-/// Contract (checked by the manipulation contract suite): like Locomotion's -- requests
-/// run to Completed or Stopped; a Reproduce without a policy, or an unknown arm, throws
-/// std::invalid_argument; update() only commands controlled_joints().
+/// Contract (checked by the manipulation contract suite): requests run to Completed,
+/// Stopped (by a Stop request) or Failed (e.g. an unreachable target); a Reproduce without
+/// a policy, or an unknown arm, throws std::invalid_argument; update() only commands
+/// controlled_joints(). A Reproduce policy's state is the hand position in the target
+/// frame (3-D) or position and axis-angle orientation (7-D, seed §4.2.3).
 class Manipulation : public Component {
  public:
   static constexpr Kind kind = Kind::Manipulation;

@@ -27,9 +27,8 @@ enum class ParamType {
 const char* to_string(ParamType type);
 
 /// A parameter value. The alternative always matches the declared ParamType.
-using ParamValue =
-    std::variant<bool, std::int64_t, double, std::string, std::vector<double>,
-                 std::vector<std::string>>;
+using ParamValue = std::variant<bool, std::int64_t, double, std::string, std::vector<double>,
+                                std::vector<std::string>>;
 
 /// Renders a value the way YAML would write it (for listings and messages).
 std::string to_string(const ParamValue& value);
@@ -58,15 +57,31 @@ struct ParamSpec {
   /// A parameter of `type` with no default: the graph must set it.
   static ParamSpec required(std::string name, ParamType type);
 
-  ParamSpec& range(double lo, double hi) & { min = lo; max = hi; return *this; }
+  ParamSpec& range(double lo, double hi) & {
+    min = lo;
+    max = hi;
+    return *this;
+  }
   ParamSpec&& range(double lo, double hi) && { return std::move(range(lo, hi)); }
-  ParamSpec& at_least(double lo) & { min = lo; return *this; }
+  ParamSpec& at_least(double lo) & {
+    min = lo;
+    return *this;
+  }
   ParamSpec&& at_least(double lo) && { return std::move(at_least(lo)); }
-  ParamSpec& length(std::size_t n) & { size = n; return *this; }
+  ParamSpec& length(std::size_t n) & {
+    size = n;
+    return *this;
+  }
   ParamSpec&& length(std::size_t n) && { return std::move(length(n)); }
-  ParamSpec& in(std::string u) & { unit = std::move(u); return *this; }
+  ParamSpec& in(std::string u) & {
+    unit = std::move(u);
+    return *this;
+  }
   ParamSpec&& in(std::string u) && { return std::move(in(std::move(u))); }
-  ParamSpec& describe(std::string text) & { doc = std::move(text); return *this; }
+  ParamSpec& describe(std::string text) & {
+    doc = std::move(text);
+    return *this;
+  }
   ParamSpec&& describe(std::string text) && { return std::move(describe(std::move(text))); }
 
   /// Checks a value against type, range, choices and size. Returns an empty string when

@@ -22,7 +22,7 @@ struct StereoFrame {
 
 /// An object seen in a frame.
 struct Detection {
-  std::string label;  ///< what it looks like ("red", "antenna")
+  std::string label;                                   ///< what it looks like ("red", "antenna")
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< in the left camera's frame, m
   cv::Rect box_left, box_right;                        ///< px
   double confidence = 0;                               ///< [0, 1]

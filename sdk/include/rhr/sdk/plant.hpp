@@ -131,9 +131,10 @@ class Unsupported : public std::runtime_error {
 /// - step(dt) advances time_s() by exactly dt; dt < 0 or not finite throws
 ///   std::invalid_argument and changes nothing;
 /// - command() clamps values outside the limits and reports the clamped joints; a joint
-///   index out of range throws std::out_of_range, a non-finite value
-///   std::invalid_argument, a mode the plant lacks Unsupported -- and nothing of that
-///   command is applied;
+///   index out of range throws std::out_of_range, a non-finite value or lists of unequal
+///   lengths std::invalid_argument, a mode the plant lacks Unsupported -- and nothing of
+///   that command is applied;
+/// - sensors().imu is set when capabilities() has kImu;
 /// - the default tick steps the plant by the tick's dt.
 class Plant : public Component {
  public:
@@ -144,9 +145,9 @@ class Plant : public Component {
 
   /// Capabilities a plant may have beyond the kinematic minimum.
   enum Capability : std::uint32_t {
-    kDynamics = 1u << 0,      ///< forces, gravity and contact are simulated
-    kTorqueMode = 1u << 1,    ///< JointMode::Torque
-    kPassiveMode = 1u << 2,   ///< JointMode::Passive
+    kDynamics = 1u << 0,     ///< forces, gravity and contact are simulated
+    kTorqueMode = 1u << 1,   ///< JointMode::Torque
+    kPassiveMode = 1u << 2,  ///< JointMode::Passive
     kExternalWrench = 1u << 3,
     kCameras = 1u << 4,
     kSceneObjects = 1u << 5,  ///< GroundTruth::objects is filled

@@ -28,48 +28,46 @@
 #include "rhr/sdk/detail/descriptor.hpp"
 #include "rhr/sdk/version.hpp"
 
-#define RHR_DETAIL_DESCRIBE_BODY(CLASS, NAME, VERSION)                                      \
-  static_assert(std::is_base_of_v<::rhr::sdk::Component, CLASS>,                            \
-                #CLASS " must derive from an rhr::sdk interface");                          \
-  static_assert(std::is_default_constructible_v<CLASS>,                                     \
-                #CLASS " must be default-constructible");                                   \
-  inline ::rhr::sdk::Component* create() { return new CLASS(); }                            \
-  inline void destroy(::rhr::sdk::Component* c) noexcept { delete c; }                      \
-  inline std::vector<::rhr::sdk::ParamSpec> parameters() { return CLASS::parameters(); }    \
-  inline const ::rhr::sdk::detail::ComponentDescriptor* describe() {                        \
-    static const ::rhr::sdk::detail::ComponentDescriptor d{                                 \
-        ::rhr::sdk::detail::kDescriptorLayout,                                              \
-        sizeof(::rhr::sdk::detail::ComponentDescriptor),                                    \
-        RHR_SDK_VERSION_MAJOR,                                                              \
-        RHR_SDK_VERSION_MINOR,                                                              \
-        CLASS::interface_version.major,                                                     \
-        CLASS::interface_version.minor,                                                     \
-        RHR_ABI_TAG,                                                                        \
-        ::rhr::sdk::to_string(CLASS::kind),                                                 \
-        CLASS::interface_name,                                                              \
-        #NAME,                                                                              \
-        VERSION,                                                                            \
-        &parameters,                                                                        \
-        &destroy};                                                                          \
-    return &d;                                                                              \
+#define RHR_DETAIL_DESCRIBE_BODY(CLASS, NAME, VERSION)                                            \
+  static_assert(std::is_base_of_v<::rhr::sdk::Component, CLASS>,                                  \
+                #CLASS " must derive from an rhr::sdk interface");                                \
+  static_assert(std::is_default_constructible_v<CLASS>, #CLASS " must be default-constructible"); \
+  inline ::rhr::sdk::Component* create() { return new CLASS(); }                                  \
+  inline void destroy(::rhr::sdk::Component* c) noexcept { delete c; }                            \
+  inline std::vector<::rhr::sdk::ParamSpec> parameters() { return CLASS::parameters(); }          \
+  inline const ::rhr::sdk::detail::ComponentDescriptor* describe() {                              \
+    static const ::rhr::sdk::detail::ComponentDescriptor d{                                       \
+        ::rhr::sdk::detail::kDescriptorLayout,                                                    \
+        sizeof(::rhr::sdk::detail::ComponentDescriptor),                                          \
+        RHR_SDK_VERSION_MAJOR,                                                                    \
+        RHR_SDK_VERSION_MINOR,                                                                    \
+        CLASS::interface_version.major,                                                           \
+        CLASS::interface_version.minor,                                                           \
+        RHR_ABI_TAG,                                                                              \
+        ::rhr::sdk::to_string(CLASS::kind),                                                       \
+        CLASS::interface_name,                                                                    \
+        #NAME,                                                                                    \
+        VERSION,                                                                                  \
+        &parameters,                                                                              \
+        &destroy};                                                                                \
+    return &d;                                                                                    \
   }
 
 #if defined(RHR_STATIC_COMPONENTS)
-#define RHR_REGISTER_COMPONENT(CLASS, NAME, VERSION)                                   \
-  namespace rhr_component_##NAME {                                                     \
-  RHR_DETAIL_DESCRIBE_BODY(CLASS, NAME, VERSION)                                       \
-  static const ::rhr::sdk::detail::StaticRegistrar registrar{&describe, &create};      \
+#define RHR_REGISTER_COMPONENT(CLASS, NAME, VERSION)                                \
+  namespace rhr_component_##NAME {                                                  \
+    RHR_DETAIL_DESCRIBE_BODY(CLASS, NAME, VERSION)                                  \
+    static const ::rhr::sdk::detail::StaticRegistrar registrar{&describe, &create}; \
   }
 #else
 // The non-weak marker turns two registrations of one NAME in a library into a link error.
-#define RHR_REGISTER_COMPONENT(CLASS, NAME, VERSION)                                   \
-  namespace rhr_component_##NAME {                                                     \
-  RHR_DETAIL_DESCRIBE_BODY(CLASS, NAME, VERSION)                                       \
-  }                                                                                    \
-  extern "C" BOOST_SYMBOL_EXPORT const int rhr_component_marker_##NAME;                \
-  const int rhr_component_marker_##NAME = 1;                                           \
-  BOOST_DLL_ALIAS_SECTIONED(rhr_component_##NAME::describe, rhr_descriptor_##NAME,     \
-                            RHR_DETAIL_SECTION)                                        \
-  BOOST_DLL_ALIAS_SECTIONED(rhr_component_##NAME::create, rhr_factory_##NAME,          \
-                            RHR_DETAIL_SECTION)
+#define RHR_REGISTER_COMPONENT(CLASS, NAME, VERSION)                               \
+  namespace rhr_component_##NAME {                                                 \
+    RHR_DETAIL_DESCRIBE_BODY(CLASS, NAME, VERSION)                                 \
+  }                                                                                \
+  extern "C" BOOST_SYMBOL_EXPORT const int rhr_component_marker_##NAME;            \
+  const int rhr_component_marker_##NAME = 1;                                       \
+  BOOST_DLL_ALIAS_SECTIONED(rhr_component_##NAME::describe, rhr_descriptor_##NAME, \
+                            RHR_DETAIL_SECTION)                                    \
+  BOOST_DLL_ALIAS_SECTIONED(rhr_component_##NAME::create, rhr_factory_##NAME, RHR_DETAIL_SECTION)
 #endif

@@ -30,12 +30,12 @@ struct DemonstrationSet {
 /// attractor `target` in `frame`. `method` names the learner's algorithm ("gmr", "seds").
 struct SkillModel {
   std::string method;
-  std::vector<std::string> state_names;         ///< D names
-  std::string frame;                            ///< frame of the states
-  Eigen::VectorXd target;                       ///< D, the attractor
-  Eigen::VectorXd priors;                       ///< K, sum to 1
-  std::vector<Eigen::VectorXd> means;           ///< K × (2D)
-  std::vector<Eigen::MatrixXd> covariances;     ///< K × (2D × 2D)
+  std::vector<std::string> state_names;      ///< D names
+  std::string frame;                         ///< frame of the states
+  Eigen::VectorXd target;                    ///< D, the attractor
+  Eigen::VectorXd priors;                    ///< K, sum to 1
+  std::vector<Eigen::VectorXd> means;        ///< K × (2D)
+  std::vector<Eigen::MatrixXd> covariances;  ///< K × (2D × 2D)
   /// Stability certificate: per component, the largest eigenvalue of A_k + A_kᵀ
   /// (negative for a certified model). Empty when the method gives none.
   std::vector<double> stability_margins;

@@ -89,6 +89,7 @@ class Store : public Component {
   static constexpr const char* interface_name = "rhr.store";
   ~Store() override;
 
+  /// Inserts or replaces the object with this id.
   virtual void put_object(const ObjectRecord& object) = 0;
   virtual std::optional<ObjectRecord> get_object(const std::string& id) const = 0;
   /// Objects whose attributes include every given key with the given value.
@@ -97,8 +98,7 @@ class Store : public Component {
 
   /// Stores a new version of a skill atomically and returns its version.
   virtual std::int64_t upload_skill(const std::string& object_id, const std::string& task,
-                                    const std::string& document,
-                                    const Provenance& provenance) = 0;
+                                    const std::string& document, const Provenance& provenance) = 0;
   /// The given version, or the latest when version is nullopt; nullopt when absent.
   virtual std::optional<SkillRecord> download_skill(
       const std::string& object_id, const std::string& task,
@@ -106,6 +106,7 @@ class Store : public Component {
   /// Latest version of each task of an object.
   virtual std::vector<SkillRecord> list_skills(const std::string& object_id) const = 0;
 
+  /// Inserts or replaces the behaviour with this name.
   virtual void put_behaviour(const Behaviour& behaviour) = 0;
   virtual std::optional<Behaviour> get_behaviour(const std::string& name) const = 0;
   virtual bool remove_behaviour(const std::string& name) = 0;
@@ -113,11 +114,12 @@ class Store : public Component {
 
   /// Every skill event with sequence > `after`, oldest first (catch-up after offline).
   virtual std::vector<StoreEvent> events_since(std::int64_t after) const = 0;
-  /// Delivers new events, from any process using the same store, to `callback` during
-  /// poll_notifications(). Returns a subscription id.
+  /// Delivers events committed after this call, from any process using the same store, to
+  /// `callback` during poll_notifications() (earlier ones: events_since()). Returns a
+  /// subscription id.
   virtual int subscribe(std::function<void(const StoreEvent&)> callback) = 0;
   virtual void unsubscribe(int subscription) = 0;
-  /// Delivers pending notifications to subscribers; returns how many were delivered.
+  /// Delivers pending notifications to subscribers; returns how many callback calls it made.
   virtual std::size_t poll_notifications() = 0;
 
   virtual void acknowledge(const Acknowledgement& ack) = 0;

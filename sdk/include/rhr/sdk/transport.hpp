@@ -66,6 +66,10 @@ class Listener {
 };
 
 /// A transport backend. The runtime makes one instance per link and process.
+///
+/// Threads: listen(), connect() and Listener::accept() may be called from different
+/// threads at once; a Channel is used by one thread at a time, except close(), which any
+/// thread may call.
 class Transport : public Component {
  public:
   static constexpr Kind kind = Kind::Transport;

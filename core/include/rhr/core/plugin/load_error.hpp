@@ -11,22 +11,22 @@ namespace rhr::core {
 
 /// Why a plugin could not be found, loaded or instantiated.
 enum class LoadErrorCode {
-  NotFound,             ///< no manifest in the search path names the plugin
-  Duplicate,            ///< two libraries provide the same name
-  ManifestInvalid,      ///< a manifest is not a valid rhr manifest
-  LibraryMissing,       ///< the manifest names a library file that does not exist
-  NotALibrary,          ///< the file is not a loadable shared library
-  UnresolvedSymbol,     ///< the library needs a symbol nothing provides
-  LoaderFailed,         ///< the dynamic loader refused it for another reason
-  NoDescriptor,         ///< the library exports no descriptor for the plugin
-  NoFactory,            ///< the descriptor is there but the factory symbol is not
-  DescriptorInvalid,    ///< the descriptor's layout or fields are unusable
-  SdkVersionMismatch,   ///< built against an incompatible SDK
-  AbiMismatch,          ///< built with another standard library / Eigen / OpenCV ABI
-  InterfaceMismatch,    ///< built against an incompatible version of its interface
-  KindMismatch,         ///< it is not of the kind the caller asked for
-  ManifestMismatch,     ///< the manifest and the binary disagree
-  ConstructorThrew,     ///< creating the component raised an exception
+  NotFound,            ///< no manifest in the search path names the plugin
+  Duplicate,           ///< two libraries provide the same name
+  ManifestInvalid,     ///< a manifest is not a valid rhr manifest
+  LibraryMissing,      ///< the manifest names a library file that does not exist
+  NotALibrary,         ///< the file is not a loadable shared library
+  UnresolvedSymbol,    ///< the library needs a symbol nothing provides
+  LoaderFailed,        ///< the dynamic loader refused it for another reason
+  NoDescriptor,        ///< the library exports no descriptor for the plugin
+  NoFactory,           ///< the descriptor is there but the factory symbol is not
+  DescriptorInvalid,   ///< the descriptor's layout or fields are unusable
+  SdkVersionMismatch,  ///< built against an incompatible SDK
+  AbiMismatch,         ///< built with another standard library / Eigen / OpenCV ABI
+  InterfaceMismatch,   ///< built against an incompatible version of its interface
+  KindMismatch,        ///< it is not of the kind the caller asked for
+  ManifestMismatch,    ///< the manifest and the binary disagree
+  ConstructorThrew,    ///< creating the component raised an exception
 };
 
 const char* to_string(LoadErrorCode code);

@@ -22,13 +22,13 @@ namespace rhr::core {
 
 /// Reply codes: the first digit says whether retrying can help (4: later, 5: not as sent).
 namespace rcp_code {
-inline constexpr int kSyntax = 500;         ///< the line is not a command
-inline constexpr int kUnavailable = 502;    ///< known command, no component does it here
-inline constexpr int kBadArgument = 501;    ///< arguments out of range or malformed
-inline constexpr int kNotConnected = 530;   ///< CONNECT first
-inline constexpr int kNoControl = 531;      ///< CONTROL BEGIN first
-inline constexpr int kBusy = 450;           ///< a conflicting command is running
-inline constexpr int kLineTooLong = 503;    ///< line exceeds the maximum length
+inline constexpr int kSyntax = 500;        ///< the line is not a command
+inline constexpr int kUnavailable = 502;   ///< known command, no component does it here
+inline constexpr int kBadArgument = 501;   ///< arguments out of range or malformed
+inline constexpr int kNotConnected = 530;  ///< CONNECT first
+inline constexpr int kNoControl = 531;     ///< CONTROL BEGIN first
+inline constexpr int kBusy = 450;          ///< a conflicting command is running
+inline constexpr int kLineTooLong = 503;   ///< line exceeds the maximum length
 }  // namespace rcp_code
 
 /// Longest accepted command line, bytes (without the newline).

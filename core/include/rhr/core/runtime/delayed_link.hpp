@@ -17,13 +17,13 @@ namespace rhr::core {
 
 /// Wraps a Channel: each message sent is held until `now() >= sent + one_way + jitter +
 /// (size + 1) × 8 / bandwidth` (the +1 is the line's terminator), and messages never
-/// overtake each other; a message waits for the one before it to finish sending. Both directions of a link
-/// wrap their own end, so each direction is delayed once. The delay can change while
+/// overtake each other; a message waits for the one before it to finish sending. Both directions of
+/// a link wrap their own end, so each direction is delayed once. The delay can change while
 /// running; messages already in flight keep their release time.
 class DelayedChannel : public sdk::Channel {
  public:
-  DelayedChannel(std::unique_ptr<sdk::Channel> inner, DelaySpec delay,
-                 std::function<double()> now, std::uint64_t seed);
+  DelayedChannel(std::unique_ptr<sdk::Channel> inner, DelaySpec delay, std::function<double()> now,
+                 std::uint64_t seed);
 
   sdk::SendStatus send(const std::string& message) override;
   sdk::Received receive(std::chrono::milliseconds timeout) override;

@@ -19,7 +19,7 @@
 #define RHR_DETAIL_STDLIB "unknown-stdlib"
 #endif
 
-#define RHR_ABI_TAG                                                              \
+#define RHR_ABI_TAG                                                                  \
   RHR_DETAIL_STDLIB "-eigen" RHR_DETAIL_STR(EIGEN_WORLD_VERSION) "." RHR_DETAIL_STR( \
-      EIGEN_MAJOR_VERSION) "-align" RHR_DETAIL_STR(EIGEN_MAX_ALIGN_BYTES) "-opencv" \
-      RHR_DETAIL_STR(CV_VERSION_MAJOR)
+      EIGEN_MAJOR_VERSION) "-align" RHR_DETAIL_STR(EIGEN_MAX_ALIGN_BYTES) "-openc"   \
+                                                                          "v" RHR_DETAIL_STR(CV_VERSION_MAJOR)

@@ -35,7 +35,7 @@ struct Subject {
   /// The component's declared parameters.
   std::vector<sdk::ParamSpec> parameters;
 
-  /// make() cast to the kind's interface; fails the current test when the cast fails.
+  /// make() cast to the kind's interface; null when the component is of another kind.
   template <class T>
   std::shared_ptr<T> make_as(const sdk::Params& overrides = {}) const {
     return std::dynamic_pointer_cast<T>(make(overrides));
