@@ -74,6 +74,11 @@ if(RHR_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+# `rhr` and every shipped plugin: what the main job needs, without the tests.
+get_property(shipped GLOBAL PROPERTY RHR_SHIPPED_PLUGINS)
+add_custom_target(rhr_runtime)
+add_dependencies(rhr_runtime rhr ${shipped})
+
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rhr/models)
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rhr/config)
 

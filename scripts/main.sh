@@ -4,7 +4,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/install-deps.sh"
-"$root/scripts/build.sh"
+"$root/scripts/build.sh" --runtime
 mkdir -p "$root/out"
 cd "$root/out"
 "$root/build/bin/rhr" run "$root/config/examples/hello.yaml"

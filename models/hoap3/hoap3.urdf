@@ -96,7 +96,7 @@
     <axis xyz="0 -1 0"/>
     <limit lower="-0.785398" upper="0.261799" effort="1.5" velocity="5.5"/>
   </joint>
-  <!-- tilt-roll bracket (no published mass; small placeholder mass) -->
+  <!-- tilt-roll bracket (no published mass; a small plausible mass keeps the dynamics sound) -->
   <link name="head_tilt_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>

@@ -55,6 +55,7 @@ function(rhr_add_plugin target)
   set_property(TARGET ${target} PROPERTY RHR_MANIFEST "${manifest_file}")
 
   if(NOT ARG_NO_INSTALL AND RHR_IN_TREE)
+    set_property(GLOBAL APPEND PROPERTY RHR_SHIPPED_PLUGINS ${target})
     install(TARGETS ${target} LIBRARY DESTINATION ${RHR_PLUGIN_INSTALL_DIR})
     install(FILES "${manifest_file}" DESTINATION ${RHR_PLUGIN_INSTALL_DIR})
   endif()
@@ -83,4 +84,23 @@ function(rhr_add_contract_test target)
   endforeach()
   add_test(NAME contract.${ARG_KIND}.${ARG_COMPONENT}
            COMMAND ${runner} --path "${path}" --plugin ${ARG_COMPONENT} --kind ${ARG_KIND})
+endfunction()
+
+# rhr_add_static_plugin_test(<test target> TESTS <files...> SOURCES <plugin sources...>
+#                            [VERSION <v>] [DEFINITIONS <defs...>])
+#
+# Builds a GoogleTest executable with the plugin's own sources compiled in and registered
+# statically (RHR_STATIC_COMPONENTS), so the tests load the component by name through the
+# runtime without a library. In-tree only: it links the runtime.
+function(rhr_add_static_plugin_test target)
+  cmake_parse_arguments(ARG "" "VERSION" "TESTS;SOURCES;DEFINITIONS" ${ARGN})
+  if(NOT ARG_VERSION)
+    set(ARG_VERSION "0.0.0")
+  endif()
+  add_executable(${target} ${ARG_TESTS} ${ARG_SOURCES})
+  target_compile_definitions(${target} PRIVATE RHR_STATIC_COMPONENTS
+    RHR_PLUGIN_VERSION="${ARG_VERSION}" ${ARG_DEFINITIONS})
+  target_link_libraries(${target} PRIVATE rhr_core GTest::gtest_main)
+  rhr_project_target(${target})
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60)
 endfunction()
