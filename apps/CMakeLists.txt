@@ -1,5 +1,5 @@
-add_executable(rhr rhr/main.cpp)
-target_link_libraries(rhr PRIVATE rhr_core spdlog::spdlog)
+add_executable(rhr rhr/main.cpp rhr/skill_command.cpp rhr/figure.cpp)
+target_link_libraries(rhr PRIVATE rhr_core spdlog::spdlog opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(rhr PRIVATE RHR_VERSION="${PROJECT_VERSION}")
 rhr_project_target(rhr)
 install(TARGETS rhr EXPORT rhrTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -3,7 +3,22 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$root/build}
+# Peers (../shared/bench/peers beside the repository, as CI lays it out).
+peers=${RHR_PEERS_DIR:-$root/../shared/bench/peers}
+learning_args=()
+if [ -d "$peers" ]; then
+  [ -f "$peers/sklearn_gmm.py" ] && /usr/bin/python3 -c 'import sklearn' 2>/dev/null &&
+    learning_args+=(--sklearn "$peers/sklearn_gmm.py")
+  if [ -f "$peers/opencv_em.cpp" ]; then
+    mkdir -p "$build/peers"
+    g++ -O2 -std=c++17 "$peers/opencv_em.cpp" -o "$build/peers/opencv_em" \
+      $(pkg-config --cflags --libs opencv4) && learning_args+=(--opencv-em "$build/peers/opencv_em")
+  fi
+fi
 for b in "$build"/bin/rhr_bench_*; do
   [ -x "$b" ] || continue
-  "$b"
+  case "$(basename "$b")" in
+    rhr_bench_learning) "$b" "${learning_args[@]}" ;;
+    *) "$b" ;;
+  esac
 done

@@ -1,12 +1,14 @@
 # librhr_sdk: what plugin authors compile against. Never depends on core.
 add_library(rhr_sdk SHARED
   src/component.cpp
+  src/demonstration_io.cpp
   src/descriptor.cpp
   src/interfaces.cpp
   src/kinematics.cpp
   src/parameter.cpp
   src/paths.cpp
   src/plant.cpp
+  src/skill_io.cpp
 )
 add_library(rhr::sdk ALIAS rhr_sdk)
 set_target_properties(rhr_sdk PROPERTIES OUTPUT_NAME rhr_sdk EXPORT_NAME sdk VERSION ${PROJECT_VERSION}
@@ -19,7 +21,7 @@ target_compile_features(rhr_sdk PUBLIC cxx_std_17)
 target_compile_definitions(rhr_sdk PUBLIC BOOST_DLL_USE_STD_FS)
 target_link_libraries(rhr_sdk
   PUBLIC Eigen3::Eigen opencv_core spdlog::spdlog Boost::headers
-  PRIVATE urdfdom::urdfdom_model)
+  PRIVATE urdfdom::urdfdom_model yaml-cpp)
 rhr_project_target(rhr_sdk)
 
 install(TARGETS rhr_sdk EXPORT rhrTargets

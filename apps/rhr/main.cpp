@@ -17,6 +17,7 @@
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/core/runtime/runtime.hpp"
 #include "rhr/sdk/version.hpp"
+#include "skill_command.hpp"
 
 namespace {
 
@@ -40,6 +41,7 @@ commands:
   validate GRAPH   check a role graph without starting anything
   plugins          list the plugins on the search path
   describe PLUGIN  show a plugin's kind, versions and parameters
+  skill ...        learn, reproduce and plot skills (`rhr skill --help`)
 
 options:
   --log-level LEVEL  trace, debug, info, warn, error, off (default: info)
@@ -285,6 +287,18 @@ int cmd_describe(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // `rhr [--log-level L] skill ...` has its own options.
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "skill") {
+      if (i > 1 && std::string(argv[1]) == "--log-level" && i == 3) {
+        spdlog::set_level(spdlog::level::from_str(argv[2]));
+      } else if (i != 1) {
+        break;
+      }
+      return rhr::apps::run_skill_command(std::vector<std::string>(argv + i + 1, argv + argc));
+    }
+    if (std::string(argv[i]) == "--log-level") ++i;
+  }
   std::string error;
   auto args = parse(argc, argv, error);
   if (!args) {

@@ -9,3 +9,7 @@ target_compile_definitions(rhr_bench_graph_load PRIVATE
   RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}" RHR_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 add_dependencies(rhr_bench_graph_load rhr_inproc rhr_kinematic rhr_scripted_operator)
 rhr_project_target(rhr_bench_graph_load)
+
+add_executable(rhr_bench_learning learning_bench.cpp)
+target_link_libraries(rhr_bench_learning PRIVATE rhr_learn)
+rhr_project_target(rhr_bench_learning)

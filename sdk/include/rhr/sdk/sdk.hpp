@@ -4,6 +4,7 @@
 
 #include "rhr/sdk/component.hpp"
 #include "rhr/sdk/console.hpp"
+#include "rhr/sdk/demonstration_io.hpp"
 #include "rhr/sdk/demonstrator.hpp"
 #include "rhr/sdk/kinematics.hpp"
 #include "rhr/sdk/learner.hpp"
@@ -15,6 +16,7 @@
 #include "rhr/sdk/plant.hpp"
 #include "rhr/sdk/plugin.hpp"
 #include "rhr/sdk/skill.hpp"
+#include "rhr/sdk/skill_io.hpp"
 #include "rhr/sdk/store.hpp"
 #include "rhr/sdk/transport.hpp"
 #include "rhr/sdk/types.hpp"

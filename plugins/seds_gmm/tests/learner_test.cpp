@@ -1,0 +1,142 @@
+// The seds_gmm learner through the runtime: learning, certificates, and the reproduction
+// of seed §4.3 under spatial and temporal perturbations.
+#include <gtest/gtest.h>
+
+#include "rhr/core/plugin/loader.hpp"
+#include "rhr/sdk/learner.hpp"
+
+namespace {
+
+rhr::sdk::DemonstrationSet spiral_demos(bool with_velocity) {
+  rhr::sdk::DemonstrationSet set;
+  set.state_names = {"x", "y"};
+  set.frame = "target";
+  for (int d = 0; d < 4; ++d) {
+    rhr::sdk::Demonstration demo;
+    demo.id = d;
+    const int n = 200;
+    demo.time_s.resize(n);
+    demo.position.resize(2, n);
+    if (with_velocity) demo.velocity.resize(2, n);
+    const double a = 0.5 + 0.15 * d, phase0 = 0.2 * d;
+    for (int i = 0; i < n; ++i) {
+      const double t = 4.0 * i / (n - 1);
+      // Decays to exactly zero at t = 4: the demonstrations end on the target.
+      const double e4 = std::exp(-4.8);
+      const double s = a * (std::exp(-1.2 * t) - e4) / (1 - e4);
+      const double ds = a * (-1.2 * std::exp(-1.2 * t)) / (1 - e4);
+      demo.time_s[i] = t;
+      demo.position.col(i) << s * std::cos(1.5 * t + phase0), s * std::sin(1.5 * t + phase0);
+      if (with_velocity) {
+        demo.velocity.col(i) << ds * std::cos(1.5 * t + phase0) -
+                                    1.5 * s * std::sin(1.5 * t + phase0),
+            ds * std::sin(1.5 * t + phase0) + 1.5 * s * std::cos(1.5 * t + phase0);
+      }
+    }
+    set.demos.push_back(demo);
+  }
+  return set;
+}
+
+struct Fixture {
+  rhr::core::PluginLoader loader{rhr::core::PluginCatalog::discover({})};
+  rhr::core::ComponentHandle handle;
+  rhr::sdk::Learner* learner = nullptr;
+  explicit Fixture(rhr::sdk::Params p = {}) {
+    handle = loader.create("seds_gmm", rhr::sdk::Kind::Learner);
+    learner = handle.as<rhr::sdk::Learner>();
+    p.apply_defaults(handle.info().parameters);
+    learner->configure({}, p);
+  }
+};
+
+Eigen::VectorXd integrate(const rhr::sdk::Policy& p, Eigen::VectorXd x, double dt, int steps) {
+  for (int i = 0; i < steps; ++i) x += dt * p.velocity(x);
+  return x;
+}
+
+}  // namespace
+
+TEST(SedsGmmLearner, LearnsACertifiedModelThatReachesTheTarget) {
+  Fixture f;
+  int reports = 0;
+  const auto model = f.learner->learn(spiral_demos(false), [&](const rhr::sdk::LearnProgress& p) {
+    EXPECT_GE(p.fraction, 0);
+    EXPECT_LE(p.fraction, 1);
+    ++reports;
+    return true;
+  });
+  EXPECT_GT(reports, 2);
+  EXPECT_EQ(model.method, "seds");
+  ASSERT_EQ(model.stability_margins.size(), model.components());
+  for (double m : model.stability_margins) EXPECT_LT(m, 0);
+  EXPECT_NEAR(model.target.norm(), 0, 1e-9);
+  EXPECT_NEAR(model.priors.sum(), 1, 1e-9);
+  EXPECT_EQ(model.metadata.at("demonstrations"), "4");
+  auto policy = f.learner->policy(model);
+  const auto set = spiral_demos(false);
+  for (const auto& d : set.demos) {
+    const Eigen::VectorXd start = d.position.col(0);
+    const Eigen::VectorXd end = integrate(*policy, start, 0.002, 10000);
+    EXPECT_LT(end.norm(), 1e-3 * start.norm()) << "from " << start.transpose();
+  }
+}
+
+TEST(SedsGmmLearner, ConvergesUnderSpatialAndTemporalPerturbations) {
+  Fixture f;
+  const auto model = f.learner->learn(spiral_demos(true), nullptr);
+  auto policy = f.learner->policy(model);
+  // Spatial: the target moves by (0.2, -0.1) half-way; the robot follows the field in the
+  // new target's frame and still arrives.
+  Eigen::Vector2d target(0, 0), x(0.6, 0.1);
+  for (int i = 0; i < 12000; ++i) {
+    if (i == 1000) target << 0.2, -0.1;
+    const Eigen::VectorXd rel = x - target;
+    x += 0.002 * policy->velocity(rel);
+  }
+  EXPECT_LT((x - target).norm(), 1e-3);
+  // Temporal: the robot is held still for 2 s, then released; the model has no clock.
+  Eigen::VectorXd y(2);
+  y << 0.6, 0.1;
+  for (int i = 0; i < 500; ++i) y += 0.002 * policy->velocity(y);
+  const Eigen::VectorXd held = y;
+  for (int i = 0; i < 1000; ++i) (void)policy->velocity(y);  // time passes, nothing moves
+  EXPECT_EQ(y, held);
+  y = integrate(*policy, y, 0.002, 12000);
+  EXPECT_LT(y.norm(), 1e-3);
+}
+
+TEST(SedsGmmLearner, GmrModelsAreRefusedUnlessAllowed) {
+  rhr::sdk::Params p;
+  p.set("method", std::string("gmr"));
+  Fixture f(p);
+  const auto model = f.learner->learn(spiral_demos(true), nullptr);
+  EXPECT_EQ(model.method, "gmr");
+  EXPECT_TRUE(model.stability_margins.empty());
+  EXPECT_THROW(f.learner->policy(model), std::invalid_argument);
+  p.set("allow_uncertified", true);
+  Fixture g(p);
+  EXPECT_NO_THROW(g.learner->policy(model));
+}
+
+TEST(SedsGmmLearner, BadDemonstrationsAreClearErrors) {
+  Fixture f;
+  rhr::sdk::DemonstrationSet empty;
+  empty.state_names = {"x"};
+  EXPECT_THROW(f.learner->learn(empty, nullptr), std::invalid_argument);
+  auto set = spiral_demos(false);
+  set.demos[1].position(0, 5) = std::nan("");
+  EXPECT_THROW(f.learner->learn(set, nullptr), std::invalid_argument);
+  set = spiral_demos(false);
+  set.demos[2].time_s[10] = set.demos[2].time_s[9];
+  try {
+    f.learner->learn(set, nullptr);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("demonstration 2: time is not increasing at sample 10"),
+              std::string::npos);
+  }
+  rhr::sdk::SkillModel other;
+  other.method = "dmp";
+  EXPECT_THROW(f.learner->policy(other), std::invalid_argument);
+}
