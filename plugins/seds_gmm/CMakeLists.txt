@@ -5,6 +5,8 @@ add_library(rhr_learn STATIC src/gmm.cpp src/gmr.cpp src/lbfgs.cpp src/seds.cpp
 target_include_directories(rhr_learn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(rhr_learn PUBLIC Eigen3::Eigen)
 rhr_project_target(rhr_learn)
+# The EM and GMR inner loops are written for the optimiser to unroll and vectorise.
+target_compile_options(rhr_learn PRIVATE -O3)
 
 rhr_add_plugin(rhr_seds_gmm VERSION 1.0.0 COMPONENTS seds_gmm:learner
   SOURCES src/seds_gmm_learner.cpp LINK rhr_learn)

@@ -104,8 +104,13 @@ int main(int argc, char** argv) {
                                  "fit_s_median", &ll);
     rhr::bench::emit("em_7000x4_k6", "fit_time", em_s * 1e3, "ms", "scikit-learn GaussianMixture",
                      s * 1e3);
-    rhr::bench::emit("em_7000x4_k6", "mean_log_likelihood", ours_ll, "nats/point",
-                     "scikit-learn GaussianMixture", ll);
+    // Log-likelihoods are negative, so the figure is the gap (ours - peer; >= -0.01 is
+    // "equal or better") and the ratio compares the two magnitudes.
+    std::printf(
+        "{\"bench\":\"em_7000x4_k6\",\"metric\":\"mean_log_likelihood_gap\","
+        "\"value\":%.6g,\"unit\":\"nats/point\",\"peer\":\"scikit-learn "
+        "GaussianMixture (%.6g)\",\"ratio\":%.6g}\n",
+        ours_ll - ll, ll, ll != 0 ? ours_ll / ll : 0.0);
   }
   if (!opencv.empty()) {
     double ll = std::nan("");

@@ -22,21 +22,111 @@ void check_data(const Eigen::MatrixXd& X, int k) {
   }
 }
 
-// log N(x; mu, Sigma) for every column of X, into row k of `out` (K × N), using the
-// Cholesky factor of Sigma. Returns false when Sigma is not positive definite.
+// out[i] = c - |Linv (x_i - mu)|^2 / 2 over the columns of X, with D known at compile time
+// for the common small dimensions: the loops unroll and nothing is packed or allocated.
+template <int D>
+void log_gauss_kernel(const double* X, Eigen::Index n, const double* linv, const double* mu,
+                      double c, double* out, Eigen::Index out_stride) {
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double* x = X + i * D;
+    double diff[D];
+    for (int r = 0; r < D; ++r) diff[r] = x[r] - mu[r];
+    double q = 0;
+    for (int r = 0; r < D; ++r) {
+      double s = 0;
+      for (int j = 0; j <= r; ++j) s += linv[r * D + j] * diff[j];
+      q += s * s;
+    }
+    out[i * out_stride] = c - 0.5 * q;
+  }
+}
+
+// log N(x; mu, Sigma) for every column of X, into `out`. Returns false when Sigma is not
+// positive definite.
 bool log_gauss_rows(const Eigen::MatrixXd& X, const Eigen::VectorXd& mu, const Eigen::MatrixXd& cov,
                     Eigen::MatrixXd& work,
                     Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> out) {
   Eigen::LLT<Eigen::MatrixXd> llt(cov);
   if (llt.info() != Eigen::Success) return false;
   const Eigen::MatrixXd& L = llt.matrixLLT();
+  const Eigen::Index d = L.rows();
   double log_det = 0;
-  for (Eigen::Index i = 0; i < L.rows(); ++i) log_det += 2 * std::log(L(i, i));
-  work = X.colwise() - mu;
-  llt.matrixL().solveInPlace(work);
-  const double c = -0.5 * (static_cast<double>(X.rows()) * kLog2Pi + log_det);
+  for (Eigen::Index i = 0; i < d; ++i) log_det += 2 * std::log(L(i, i));
+  const double c = -0.5 * (static_cast<double>(d) * kLog2Pi + log_det);
+  // Row-major inverse factor, for the kernels.
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> linv =
+      llt.matrixL().solve(Eigen::MatrixXd::Identity(d, d));
+  const Eigen::Index n = X.cols(), stride = out.innerStride();
+  switch (d) {
+#define RHR_GMM_KERNEL(DIM)                                                            \
+  case DIM:                                                                            \
+    log_gauss_kernel<DIM>(X.data(), n, linv.data(), mu.data(), c, out.data(), stride); \
+    return true;
+    RHR_GMM_KERNEL(1)
+    RHR_GMM_KERNEL(2)
+    RHR_GMM_KERNEL(3)
+    RHR_GMM_KERNEL(4)
+    RHR_GMM_KERNEL(5)
+    RHR_GMM_KERNEL(6)
+    RHR_GMM_KERNEL(7)
+    RHR_GMM_KERNEL(8)
+    RHR_GMM_KERNEL(14)
+#undef RHR_GMM_KERNEL
+    default:
+      break;
+  }
+  work.noalias() = linv * X;
+  work.colwise() -= linv * mu;
   out = (c - 0.5 * work.colwise().squaredNorm().array()).matrix();
   return true;
+}
+
+// Weighted first and second moments of the columns of X: s1 = sum w x, s2 = sum w x x^T.
+template <int D>
+void moments_kernel(const double* X, Eigen::Index n, const double* w, double* s1, double* s2) {
+  double a[D] = {};
+  double b[D * D] = {};
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double* x = X + i * D;
+    const double wi = w[i];
+    for (int r = 0; r < D; ++r) {
+      const double wx = wi * x[r];
+      a[r] += wx;
+      for (int j = 0; j <= r; ++j) b[r * D + j] += wx * x[j];
+    }
+  }
+  for (int r = 0; r < D; ++r) {
+    s1[r] = a[r];
+    for (int j = 0; j <= r; ++j) s2[r * D + j] = s2[j * D + r] = b[r * D + j];
+  }
+}
+
+void weighted_moments(const Eigen::MatrixXd& X, const double* w, Eigen::MatrixXd& weighted,
+                      Eigen::VectorXd& s1, Eigen::MatrixXd& s2) {
+  const Eigen::Index d = X.rows(), n = X.cols();
+  s1.resize(d);
+  s2.resize(d, d);
+  switch (d) {
+#define RHR_GMM_MOMENTS(DIM)                                   \
+  case DIM:                                                    \
+    moments_kernel<DIM>(X.data(), n, w, s1.data(), s2.data()); \
+    return;
+    RHR_GMM_MOMENTS(1)
+    RHR_GMM_MOMENTS(2)
+    RHR_GMM_MOMENTS(3)
+    RHR_GMM_MOMENTS(4)
+    RHR_GMM_MOMENTS(5)
+    RHR_GMM_MOMENTS(6)
+    RHR_GMM_MOMENTS(7)
+    RHR_GMM_MOMENTS(8)
+    RHR_GMM_MOMENTS(14)
+#undef RHR_GMM_MOMENTS
+    default:
+      break;
+  }
+  weighted = X.array().rowwise() * Eigen::Map<const Eigen::RowVectorXd>(w, n).array();
+  s1 = weighted.rowwise().sum();
+  s2 = weighted * X.transpose();
 }
 
 }  // namespace
@@ -141,12 +231,17 @@ EmResult fit_gmm(const Eigen::MatrixXd& X, const EmOptions& opt, const Eigen::Ve
   } else {
     labels = kmeans(X, opt.k, opt.kmeans_iter, opt.seed);
   }
-  Eigen::MatrixXd resp = Eigen::MatrixXd::Zero(K, N);
+  // Responsibilities and log-densities are K × N, row-major so that each component's
+  // row is contiguous for the M-step's weighted sums.
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  RowMajor resp = RowMajor::Zero(K, N);
   for (Eigen::Index i = 0; i < N; ++i) resp(labels[static_cast<std::size_t>(i)], i) = 1;
 
+  // Centred once on the data's mean, so the one-pass weighted moments below stay accurate.
+  const Eigen::VectorXd centre = X.rowwise().mean();
+  const Eigen::MatrixXd Xc = X.colwise() - centre;
+  const Eigen::VectorXd spread = Xc.rowwise().squaredNorm() / static_cast<double>(N);
   // Scale-aware floor, so constant columns and repeated points keep a usable covariance.
-  const Eigen::VectorXd spread =
-      ((X.colwise() - X.rowwise().mean()).rowwise().squaredNorm() / static_cast<double>(N));
   const double floor = std::max(opt.reg, 1e-10 * std::max(spread.maxCoeff(), 1e-300));
 
   EmResult r;
@@ -154,52 +249,70 @@ EmResult fit_gmm(const Eigen::MatrixXd& X, const EmOptions& opt, const Eigen::Ve
   g.priors.resize(K);
   g.means.resize(D, K);
   g.covs.assign(static_cast<std::size_t>(K), Eigen::MatrixXd::Identity(D, D));
-  Eigen::MatrixXd logp(K, N), work, centred;
+  RowMajor logp(K, N);
   std::mt19937_64 rng(opt.seed ^ 0x9e3779b97f4a7c15ull);
   double previous = -std::numeric_limits<double>::infinity();
+
+  std::vector<Eigen::VectorXd> s1(static_cast<std::size_t>(K));
+  std::vector<Eigen::MatrixXd> s2(static_cast<std::size_t>(K)),
+      scratch(static_cast<std::size_t>(K));
+  std::vector<Eigen::MatrixXd> work(static_cast<std::size_t>(K));
 
   auto m_step = [&] {
     const Eigen::VectorXd nk = resp.rowwise().sum();
     for (Eigen::Index k = 0; k < K; ++k) {
+      const auto kk = static_cast<std::size_t>(k);
+      if (nk[k] >= 1e-8 * static_cast<double>(N) + 1e-12) {
+        weighted_moments(Xc, resp.row(k).data(), scratch[kk], s1[kk], s2[kk]);
+      }
+    }
+    for (Eigen::Index k = 0; k < K; ++k) {
+      const auto kk = static_cast<std::size_t>(k);
       if (nk[k] < 1e-8 * static_cast<double>(N) + 1e-12) {
         // A collapsed component restarts on a random point with the data's spread.
         const Eigen::Index i = std::uniform_int_distribution<Eigen::Index>(0, N - 1)(rng);
         g.means.col(k) = X.col(i);
-        g.covs[static_cast<std::size_t>(k)] =
-            Eigen::MatrixXd((spread.array() + floor).matrix().asDiagonal());
+        g.covs[kk] = Eigen::MatrixXd((spread.array() + floor).matrix().asDiagonal());
         g.priors[k] = 1.0 / static_cast<double>(N);
         continue;
       }
       g.priors[k] = nk[k] / static_cast<double>(N);
-      g.means.col(k) = X * resp.row(k).transpose() / nk[k];
-      centred = X.colwise() - g.means.col(k);
-      Eigen::MatrixXd cov =
-          (centred.array().rowwise() * resp.row(k).array()).matrix() * centred.transpose() / nk[k];
+      const Eigen::VectorXd m = s1[kk] / nk[k];
+      Eigen::MatrixXd cov = s2[kk] / nk[k] - m * m.transpose();
+      cov = 0.5 * (cov + cov.transpose());
       cov.diagonal().array() += floor;
-      g.covs[static_cast<std::size_t>(k)] = cov;
+      g.covs[kk] = cov;
+      g.means.col(k) = m + centre;
     }
     g.priors /= g.priors.sum();
   };
 
+  Eigen::RowVectorXd mx(N), total(N), inv_total(N);
   m_step();
   for (int it = 1; it <= opt.max_iter; ++it) {
     // E-step with log-sum-exp.
     for (Eigen::Index k = 0; k < K; ++k) {
-      auto& cov = g.covs[static_cast<std::size_t>(k)];
-      if (!log_gauss_rows(X, g.means.col(k), cov, work, logp.row(k))) {
+      const auto kk = static_cast<std::size_t>(k);
+      auto& cov = g.covs[kk];
+      const Eigen::VectorXd mk = g.means.col(k) - centre;
+      if (!log_gauss_rows(Xc, mk, cov, work[kk], logp.row(k))) {
         cov.diagonal().array() += std::max(floor, 1e-6 * cov.diagonal().cwiseAbs().maxCoeff());
-        if (!log_gauss_rows(X, g.means.col(k), cov, work, logp.row(k))) {
+        if (!log_gauss_rows(Xc, mk, cov, work[kk], logp.row(k))) {
           cov = Eigen::MatrixXd((spread.array() + floor).matrix().asDiagonal());
-          log_gauss_rows(X, g.means.col(k), cov, work, logp.row(k));
+          log_gauss_rows(Xc, mk, cov, work[kk], logp.row(k));
         }
       }
       logp.row(k).array() += std::log(g.priors[k]);
     }
-    const Eigen::RowVectorXd mx = logp.colwise().maxCoeff();
-    resp = (logp.rowwise() - mx).array().exp();
-    const Eigen::RowVectorXd total = resp.colwise().sum();
+    // Row by row: each row is contiguous, so every pass streams through memory.
+    mx = logp.row(0);
+    for (Eigen::Index k = 1; k < K; ++k) mx = mx.cwiseMax(logp.row(k));
+    for (Eigen::Index k = 0; k < K; ++k) resp.row(k) = (logp.row(k) - mx).array().exp().matrix();
+    total = resp.row(0);
+    for (Eigen::Index k = 1; k < K; ++k) total += resp.row(k);
     const double ll = (mx.array() + total.array().log()).mean();
-    resp.array().rowwise() /= total.array();
+    inv_total = total.cwiseInverse();
+    for (Eigen::Index k = 0; k < K; ++k) resp.row(k).array() *= inv_total.array();
     r.iterations = it;
     r.mean_log_likelihood = ll;
     if (progress && !progress(it, ll)) throw std::runtime_error("cancelled");
