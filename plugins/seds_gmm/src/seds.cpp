@@ -108,84 +108,101 @@ class SedsCost {
       : X_(X), Xd_(Xd), lay_(lay), eps_(eps), kind_(kind) {}
 
   double operator()(const Eigen::VectorXd& th, Eigen::VectorXd& grad) const {
+    // One pass over the points, all per-point work in small fixed buffers: no temporaries
+    // of the data's size, no packing for tiny matrix products.
     const Eigen::Index d = lay_.d, K = lay_.k, N = X_.cols();
     const double n = static_cast<double>(N);
+    const bool lik = kind_ == SedsObjective::Likelihood;
     const Unpacked u = unpack(th, lay_, eps_);
     grad.setZero(th.size());
-    Eigen::MatrixXd logg(K, N);
-    std::vector<Eigen::MatrixXd> V(static_cast<std::size_t>(K)), Y(static_cast<std::size_t>(K)),
-        Vs(static_cast<std::size_t>(K));
-    std::vector<double> logdet(static_cast<std::size_t>(K));
+    const auto ks = static_cast<std::size_t>(K);
+    std::vector<Eigen::MatrixXd> linv(ks), lsinv(ks);
+    std::vector<double> cst(ks);
     for (Eigen::Index c = 0; c < K; ++c) {
       const auto cc = static_cast<std::size_t>(c);
       const Eigen::MatrixXd& L = u.L[cc];
-      Eigen::MatrixXd Z = X_.colwise() - u.mu.col(c);
-      L.triangularView<Eigen::Lower>().solveInPlace(Z);
+      linv[cc] = L.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(d, d));
       double ld = 0;
       for (Eigen::Index i = 0; i < d; ++i) ld += 2 * std::log(L(i, i));
-      logdet[cc] = ld;
-      logg.row(c) = (u.log_prior[c] - 0.5 * (static_cast<double>(d) * kLog2Pi + ld) -
-                     0.5 * Z.colwise().squaredNorm().array())
-                        .matrix();
-      V[cc] = L.transpose().triangularView<Eigen::Upper>().solve(Z);  // Sigma^-1 (x - mu)
-      Y[cc] = u.A[cc] * X_;
-      if (kind_ == SedsObjective::Likelihood) {
+      cst[cc] = u.log_prior[c] - 0.5 * (static_cast<double>(d) * kLog2Pi + ld);
+      if (lik) {
         const Eigen::MatrixXd& Ls = u.Ls[cc];
-        Eigen::MatrixXd Zs = Xd_ - Y[cc];
-        Ls.triangularView<Eigen::Lower>().solveInPlace(Zs);
+        lsinv[cc] = Ls.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(d, d));
         double lds = 0;
         for (Eigen::Index i = 0; i < d; ++i) lds += 2 * std::log(Ls(i, i));
-        logg.row(c).array() += -0.5 * (static_cast<double>(d) * kLog2Pi + lds) -
-                               0.5 * Zs.colwise().squaredNorm().array();
-        Vs[cc] = Ls.transpose().triangularView<Eigen::Upper>().solve(Zs);  // S^-1 (xdot - A x)
+        cst[cc] += -0.5 * (static_cast<double>(d) * kLog2Pi + lds);
       }
     }
-    const Eigen::RowVectorXd mx = logg.colwise().maxCoeff();
-    Eigen::MatrixXd h = (logg.rowwise() - mx).array().exp();
-    const Eigen::RowVectorXd total = h.colwise().sum();
-    h.array().rowwise() /= total.array();
-
-    // w(c, n) = dJ/d log g_c at point n, times N.
-    Eigen::MatrixXd w(K, N);
+    // Accumulated per component: dJ/dA, dJ/dmu, the Sigma and S gradient sums, sum of w.
+    std::vector<Eigen::MatrixXd> GA(ks, Eigen::MatrixXd::Zero(d, d)),
+        VV(ks, Eigen::MatrixXd::Zero(d, d)), SS(ks, Eigen::MatrixXd::Zero(d, d));
+    std::vector<Eigen::VectorXd> Gmu(ks, Eigen::VectorXd::Zero(d));
+    Eigen::VectorXd W = Eigen::VectorXd::Zero(K), Wh = Eigen::VectorXd::Zero(K);
+    Eigen::MatrixXd V(d, K), Y(d, K), Vs(d, K);
+    Eigen::VectorXd lg(K), h(K), f(d), e(d), diff(d), z(d), r(d);
     double J = 0;
-    std::vector<Eigen::MatrixXd> GA(static_cast<std::size_t>(K));
-    if (kind_ == SedsObjective::Mse) {
-      Eigen::MatrixXd f = Eigen::MatrixXd::Zero(d, N);
-      for (Eigen::Index c = 0; c < K; ++c) {
-        f += (Y[static_cast<std::size_t>(c)].array().rowwise() * h.row(c).array()).matrix();
-      }
-      const Eigen::MatrixXd e = f - Xd_;
-      J = 0.5 * e.squaredNorm() / n;
+    for (Eigen::Index i = 0; i < N; ++i) {
+      const auto x = X_.col(i);
+      const auto xd = Xd_.col(i);
       for (Eigen::Index c = 0; c < K; ++c) {
         const auto cc = static_cast<std::size_t>(c);
-        const Eigen::MatrixXd eh = e.array().rowwise() * h.row(c).array();
-        GA[cc] = eh * X_.transpose() / n;
-        w.row(c) = ((Y[cc] - f).array() * eh.array()).colwise().sum().matrix();
+        diff = x - u.mu.col(c);
+        z.noalias() = linv[cc].triangularView<Eigen::Lower>() * diff;
+        lg[c] = cst[cc] - 0.5 * z.squaredNorm();
+        V.col(c).noalias() = linv[cc].transpose().triangularView<Eigen::Upper>() * z;
+        Y.col(c).noalias() = u.A[cc] * x;
+        if (lik) {
+          r = xd - Y.col(c);
+          z.noalias() = lsinv[cc].triangularView<Eigen::Lower>() * r;
+          lg[c] -= 0.5 * z.squaredNorm();
+          Vs.col(c).noalias() = lsinv[cc].transpose().triangularView<Eigen::Upper>() * z;
+        }
       }
-    } else {
-      J = -(mx.array() + total.array().log()).sum() / n;
-      w = -h;
+      const double mx = lg.maxCoeff();
+      h = (lg.array() - mx).exp();
+      const double total = h.sum();
+      h /= total;
+      if (!lik) {
+        f.noalias() = Y * h;
+        e = f - xd;
+        J += 0.5 * e.squaredNorm();
+      } else {
+        J -= mx + std::log(total);
+      }
       for (Eigen::Index c = 0; c < K; ++c) {
         const auto cc = static_cast<std::size_t>(c);
-        const Eigen::MatrixXd vh = Vs[cc].array().rowwise() * h.row(c).array();
-        GA[cc] = -vh * X_.transpose() / n;
-        // Noise covariance S: dJ/dS = -1/(2N) [ (Vs h) Vs^T - (sum h) S^-1 ].
-        const Eigen::MatrixXd Sinv = (u.Ls[cc] * u.Ls[cc].transpose()).inverse();
-        const Eigen::MatrixXd GS = -0.5 / n * (vh * Vs[cc].transpose() - h.row(c).sum() * Sinv);
-        pack_lower_grad(2 * GS * u.Ls[cc], u.Ls[cc], true, grad.data() + lay_.S(c));
+        double w;
+        if (!lik) {
+          w = h[c] * e.dot(Y.col(c) - f);
+          GA[cc].noalias() += (h[c] * e) * x.transpose();
+        } else {
+          w = -h[c];
+          GA[cc].noalias() -= (h[c] * Vs.col(c)) * x.transpose();
+          SS[cc].noalias() += h[c] * Vs.col(c) * Vs.col(c).transpose();
+          Wh[c] += h[c];
+        }
+        W[c] += w;
+        Gmu[cc] += w * V.col(c);
+        VV[cc].noalias() += w * V.col(c) * V.col(c).transpose();
       }
     }
-    const Eigen::VectorXd W = w.rowwise().sum() / n;
+    J /= n;
+    W /= n;
     const Eigen::VectorXd prior = u.log_prior.array().exp();
     for (Eigen::Index c = 0; c < K; ++c) {
       const auto cc = static_cast<std::size_t>(c);
       grad[lay_.alpha(c)] = W[c] - prior[c] * W.sum();
-      grad.segment(lay_.mu(c), d) = V[cc] * w.row(c).transpose() / n;
-      const Eigen::MatrixXd vw = V[cc].array().rowwise() * w.row(c).array();
-      const Eigen::MatrixXd Sinv = (u.L[cc] * u.L[cc].transpose()).inverse();
-      const Eigen::MatrixXd GSigma = 0.5 / n * (vw * V[cc].transpose() - w.row(c).sum() * Sinv);
+      grad.segment(lay_.mu(c), d) = Gmu[cc] / n;
+      const Eigen::MatrixXd Sinv = linv[cc].transpose() * linv[cc];
+      const Eigen::MatrixXd GSigma = 0.5 / n * VV[cc] - 0.5 * W[c] * Sinv;
       pack_lower_grad(2 * GSigma * u.L[cc], u.L[cc], true, grad.data() + lay_.L(c));
-      a_gradient(GA[cc], u.B[cc], lay_, c, grad);
+      a_gradient(GA[cc] / n, u.B[cc], lay_, c, grad);
+      if (lik) {
+        // dJ/dS = -1/(2N) [ sum h Vs Vs^T - (sum h) S^-1 ].
+        const Eigen::MatrixXd Sninv = lsinv[cc].transpose() * lsinv[cc];
+        const Eigen::MatrixXd GS = -0.5 / n * (SS[cc] - Wh[c] * Sninv);
+        pack_lower_grad(2 * GS * u.Ls[cc], u.Ls[cc], true, grad.data() + lay_.S(c));
+      }
     }
     return J;
   }
