@@ -82,6 +82,14 @@ get_property(shipped GLOBAL PROPERTY RHR_SHIPPED_PLUGINS)
 add_custom_target(rhr_runtime)
 add_dependencies(rhr_runtime rhr ${shipped})
 
+# What CI runs under the sanitizers: the runtime and the tests of bad input (graphs, plugin
+# libraries, skill documents, demonstration files, protocol lines), labelled `sanitize`.
+if(RHR_BUILD_TESTS)
+  add_custom_target(rhr_sanitize_set)
+  add_dependencies(rhr_sanitize_set rhr_runtime rhr_sdk_tests rhr_core_tests rhr_loader_tests
+                   rhr_cli_tests ${RHR_FIXTURE_TARGETS})
+endif()
+
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rhr/models)
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rhr/config)
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Configures and builds rhr. Usage: build.sh [--sanitize] [--runtime] [BUILD_DIR]
+# Configures and builds rhr. Usage: build.sh [--sanitize] [--runtime | --target T] [BUILD_DIR]
 # --sanitize builds with AddressSanitizer + UndefinedBehaviorSanitizer (default dir build-asan);
 # --runtime builds only `rhr` and the shipped plugins (no tests).
 set -euo pipefail
@@ -10,6 +10,7 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --sanitize) sanitize=ON; shift ;;
     --runtime) target=(--target rhr_runtime); shift ;;
+    --target) target=(--target "$2"); shift 2 ;;
     *) break ;;
   esac
 done

@@ -1,20 +1,35 @@
 #!/usr/bin/env bash
 # Installs what is needed, builds, and runs every test (unit, contract, end-to-end,
 # out-of-tree plugin), then the benchmarks, which print JSON lines.
-# Usage: test.sh [--sanitize]   (--sanitize: the same under ASan + UBSan, in build-asan/)
+# Usage: test.sh [--sanitize] [--all]
+#   --sanitize: under ASan + UBSan, in build-asan/: the runtime and the bad-input tests
+#               (ctest label `sanitize`); with --all, every test.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/install-deps.sh"
-if [ "${1:-}" = "--sanitize" ]; then
+sanitize=0
+all=0
+for a in "$@"; do
+  case "$a" in
+    --sanitize) sanitize=1 ;;
+    --all) all=1 ;;
+    *) echo "test.sh: unknown option $a" >&2; exit 2 ;;
+  esac
+done
+if [ "$sanitize" = 1 ]; then
   build=$root/build-asan
-  "$root/scripts/build.sh" --sanitize "$build"
   export ASAN_OPTIONS=detect_leaks=1
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  if [ "$all" = 1 ]; then
+    "$root/scripts/build.sh" --sanitize "$build"
+    ctest --test-dir "$build" --output-on-failure -j2 --timeout 600
+  else
+    "$root/scripts/build.sh" --sanitize --target rhr_sanitize_set "$build"
+    ctest --test-dir "$build" --output-on-failure -j2 --timeout 600 -L sanitize
+  fi
 else
   build=$root/build
   "$root/scripts/build.sh" "$build"
-fi
-ctest --test-dir "$build" --output-on-failure -j2 --timeout 600
-if [ "${1:-}" != "--sanitize" ]; then
+  ctest --test-dir "$build" --output-on-failure -j2 --timeout 600
   "$root/scripts/bench.sh" "$build"
 fi

@@ -10,7 +10,7 @@ target_compile_definitions(rhr_cli_tests PRIVATE
   RHR_FIXTURE_DIR="${RHR_TEST_FIXTURE_DIR}")
 add_dependencies(rhr_cli_tests rhr rhr_inproc rhr_kinematic rhr_scripted_operator ${RHR_FIXTURE_TARGETS})
 rhr_project_target(rhr_cli_tests)
-gtest_discover_tests(rhr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+gtest_discover_tests(rhr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS sanitize)
 
 # A plugin built out of tree against the installed SDK, loaded through the installed
 # runtime and checked by its kind's contract suite.
