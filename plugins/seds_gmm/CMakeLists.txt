@@ -14,6 +14,7 @@ if(RHR_BUILD_TESTS)
   rhr_add_contract_test(rhr_seds_gmm COMPONENT seds_gmm KIND learner)
   rhr_add_static_plugin_test(rhr_seds_gmm_tests
     TESTS tests/gmm_test.cpp tests/seds_test.cpp tests/learner_test.cpp
-    SOURCES src/seds_gmm_learner.cpp VERSION 1.0.0)
+    SOURCES src/seds_gmm_learner.cpp VERSION 1.0.0
+    DEFINITIONS RHR_TEST_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   target_link_libraries(rhr_seds_gmm_tests PRIVATE rhr_learn)
 endif()

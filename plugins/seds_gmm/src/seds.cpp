@@ -10,6 +10,10 @@ namespace rhr::learn {
 namespace {
 
 constexpr double kLog2Pi = 1.8378770664093454835606594728112;
+// The smallest contraction rate, in scaled units (sv/sx, about one over the motion's
+// duration): large enough that reproductions arrive within a few motion durations even
+// where the demonstrations slow to a stop, small enough not to bias the fit.
+constexpr double kMargin = 0.05;
 
 // Lower-triangular matrices packed row by row; `log_diag` stores the diagonal as logs so
 // the factor stays a valid Cholesky factor for any parameter value.
@@ -281,7 +285,7 @@ double seds_objective(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xd, Eigen
   lay.d = X.rows();
   lay.k = components;
   lay.with_noise = objective == SedsObjective::Likelihood;
-  return SedsCost(X, Xd, lay, 1e-3, objective)(theta, grad);
+  return SedsCost(X, Xd, lay, kMargin, objective)(theta, grad);
 }
 }  // namespace detail
 
@@ -303,7 +307,7 @@ SedsModel fit_seds(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xd,
   const double sx = std::max(1e-12, std::sqrt(Xc.squaredNorm() / static_cast<double>(N * d)));
   const double sv = std::max(1e-12, std::sqrt(Xd.squaredNorm() / static_cast<double>(N * d)));
   const Eigen::MatrixXd Xs = Xc / sx, Xds = Xd / sv;
-  const double eps = 1e-3;  // the stability margin, in scaled units (rate sv/sx)
+  const double eps = kMargin;
 
   Layout lay;
   lay.d = d;

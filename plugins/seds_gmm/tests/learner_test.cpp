@@ -4,6 +4,7 @@
 
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/sdk/learner.hpp"
+#include "rhr/sdk/task_space.hpp"
 
 namespace {
 
@@ -139,4 +140,85 @@ TEST(SedsGmmLearner, BadDemonstrationsAreClearErrors) {
   rhr::sdk::SkillModel other;
   other.method = "dmp";
   EXPECT_THROW(f.learner->policy(other), std::invalid_argument);
+}
+
+namespace {
+
+// Four demonstrations of the HOAP-3 right hand moving to a goal, from varied starts, as
+// joint trajectories mapped to [x, s, phi] in the goal's frame (seed §4.2.3).
+rhr::sdk::DemonstrationSet hoap3_reaches() {
+  const auto model = rhr::sdk::RobotModel::from_urdf_file(RHR_TEST_MODELS_DIR "/hoap3/hoap3.urdf");
+  const Eigen::VectorXd rest =
+      model.clamp(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.dof())));
+  const char* joints[] = {"r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow",
+                          "r_wrist"};
+  const double goal[] = {0.9, -0.3, 0.2, -0.9, 0.3};
+  Eigen::VectorXd q_goal = rest;
+  for (int j = 0; j < 5; ++j)
+    q_goal[static_cast<Eigen::Index>(*model.joint_index(joints[j]))] = goal[j];
+  const Eigen::Isometry3d target = model.link_pose(q_goal, "r_hand_tip");
+  std::vector<rhr::sdk::JointTrajectory> trs;
+  for (int d = 0; d < 4; ++d) {
+    rhr::sdk::JointTrajectory tr;
+    tr.id = d;
+    const int n = 150;
+    tr.time_s = Eigen::VectorXd::LinSpaced(n, 0, 2);
+    tr.q.resize(static_cast<Eigen::Index>(model.dof()), n);
+    Eigen::VectorXd q0 = rest;
+    q0[static_cast<Eigen::Index>(*model.joint_index("r_shoulder_pitch"))] = 0.1 * d;
+    q0[static_cast<Eigen::Index>(*model.joint_index("r_shoulder_roll"))] = -0.1 - 0.05 * d;
+    q0[static_cast<Eigen::Index>(*model.joint_index("r_elbow"))] = -0.2;
+    for (int i = 0; i < n; ++i) {
+      const double u = static_cast<double>(i) / (n - 1);
+      const double s = 1 - (1 - u) * (1 - u) * (1 - u);  // smooth arrival
+      tr.q.col(i) = q0 + s * (q_goal - q0);
+    }
+    trs.push_back(tr);
+  }
+  return rhr::sdk::to_task_space(model, "r_hand_tip", trs, target, rhr::sdk::TaskSpaceParts::Both,
+                                 rhr::sdk::OrientationCoordinates::AxisAngle);
+}
+
+rhr::sdk::DemonstrationSet rows(const rhr::sdk::DemonstrationSet& set, Eigen::Index from,
+                                Eigen::Index count) {
+  rhr::sdk::DemonstrationSet out;
+  out.frame = set.frame;
+  for (Eigen::Index i = 0; i < count; ++i) {
+    out.state_names.push_back(set.state_names[static_cast<std::size_t>(from + i)]);
+  }
+  for (const auto& d : set.demos) {
+    rhr::sdk::Demonstration c = d;
+    c.position = d.position.middleRows(from, count);
+    out.demos.push_back(c);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(SedsGmmLearner, CoupledAndDecoupledPositionAndOrientationModelsReachTheGoal) {
+  const auto set = hoap3_reaches();
+  ASSERT_EQ(set.state_names.size(), 7u);
+  rhr::sdk::Params p;
+  p.set("k", std::int64_t{3});
+  Fixture f(p);
+  // Coupled: one 7-D system over [x, s, phi].
+  const auto coupled = f.learner->learn(set, nullptr);
+  auto coupled_policy = f.learner->policy(coupled);
+  // Decoupled: position (3-D) and orientation (4-D) learned apart, run side by side.
+  const auto pos = f.learner->learn(rows(set, 0, 3), nullptr);
+  const auto ori = f.learner->learn(rows(set, 3, 4), nullptr);
+  const rhr::sdk::DecoupledPolicy decoupled(f.learner->policy(pos), f.learner->policy(ori));
+  Eigen::VectorXd target(7);
+  target << pos.target, ori.target;
+  for (const auto& d : set.demos) {
+    const Eigen::VectorXd start = d.position.col(0);
+    const double size = (start - coupled.target).norm();
+    const Eigen::VectorXd end_c = integrate(*coupled_policy, start, 0.002, 50000);
+    EXPECT_LT((end_c - coupled.target).norm(), 1e-3 * size) << "coupled, demo " << d.id;
+    const Eigen::VectorXd end_d = integrate(decoupled, start, 0.002, 50000);
+    EXPECT_LT((end_d - target).norm(), 1e-3 * size) << "decoupled, demo " << d.id;
+    // The hand arrives at the goal pose: position at the origin of the goal frame.
+    EXPECT_LT(end_c.head<3>().norm(), 1e-3) << d.id;
+  }
 }
