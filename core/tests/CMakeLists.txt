@@ -30,5 +30,6 @@ add_executable(rhr_core_tests
 target_link_libraries(rhr_core_tests PRIVATE rhr_core GTest::gtest_main)
 target_compile_definitions(rhr_core_tests PRIVATE RHR_TEST_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
 add_dependencies(rhr_core_tests rhr_inproc rhr_kinematic rhr_scripted_operator)
+target_include_directories(rhr_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 rhr_project_target(rhr_core_tests)
 gtest_discover_tests(rhr_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sanitize)

@@ -1,6 +1,7 @@
 // Role graphs: parsing, structural checks with file:line:col diagnostics, hostile input,
 // and checking components against the in-tree plugins.
 #include "rhr/core/graph/graph.hpp"
+#include "rhr_test/temp_dir.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -108,37 +109,10 @@ const rhr::core::LinkSpec& link_of(const Graph& g, const std::string& name) {
   return *l;
 }
 
-// A fresh directory under the system temp dir, removed with its contents at the end.
-class TempDir {
+// Each test's files live in their own temporary directory.
+class TempDir : public rhr_test::TempDir {
  public:
-  TempDir() {
-    static std::atomic<unsigned> counter{0};
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("rhr_core_graph_test_" + std::to_string(::getpid()) + "_" +
-                                         std::to_string(counter++) + "_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  const fs::path& path() const { return path_; }
-
-  fs::path write(const fs::path& relative, const std::string& content) const {
-    const fs::path p = path_ / relative;
-    fs::create_directories(p.parent_path());
-    std::ofstream out(p, std::ios::binary);
-    out << content;
-    out.close();
-    EXPECT_TRUE(out.good()) << "cannot write " << p;
-    return p;
-  }
-
- private:
-  fs::path path_;
+  TempDir() : rhr_test::TempDir("rhr_core_graph_test") {}
 };
 
 // A minimal valid graph to build variants from.

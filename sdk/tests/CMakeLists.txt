@@ -3,5 +3,6 @@ add_executable(rhr_sdk_tests parameter_test.cpp kinematics_test.cpp skill_io_tes
                              demonstration_io_test.cpp)
 target_link_libraries(rhr_sdk_tests PRIVATE rhr_sdk GTest::gtest_main)
 target_compile_definitions(rhr_sdk_tests PRIVATE RHR_TEST_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+target_include_directories(rhr_sdk_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 rhr_project_target(rhr_sdk_tests)
 gtest_discover_tests(rhr_sdk_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sanitize)

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "rhr/sdk/demonstration_io.hpp"
+#include "rhr_test/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using rhr::sdk::Demonstration;
@@ -24,37 +25,10 @@ using rhr::sdk::write_demonstrations;
 
 namespace {
 
-// A fresh directory under the system temp dir, removed with its contents at the end.
-class TempDir {
+// Each test's files live in their own temporary directory.
+class TempDir : public rhr_test::TempDir {
  public:
-  TempDir() {
-    static std::atomic<unsigned> counter{0};
-    std::random_device rd;
-    path_ =
-        fs::temp_directory_path() / ("rhr_demonstration_io_test_" + std::to_string(::getpid()) +
-                                     "_" + std::to_string(counter++) + "_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  const fs::path& path() const { return path_; }
-
-  fs::path write(const std::string& name, const std::string& content) const {
-    const fs::path p = path_ / name;
-    std::ofstream out(p, std::ios::binary);
-    out << content;
-    out.close();
-    EXPECT_TRUE(out.good()) << "cannot write " << p;
-    return p;
-  }
-
- private:
-  fs::path path_;
+  TempDir() : rhr_test::TempDir("rhr_demonstration_io_test") {}
 };
 
 std::uint64_t bits(double v) {

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "rhr/sdk/skill_io.hpp"
+#include "rhr_test/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using rhr::sdk::from_document;
@@ -21,27 +22,10 @@ using rhr::sdk::to_document;
 
 namespace {
 
-// A fresh directory under the system temp dir, removed with its contents at the end.
-class TempDir {
+// Each test's files live in their own temporary directory.
+class TempDir : public rhr_test::TempDir {
  public:
-  TempDir() {
-    static std::atomic<unsigned> counter{0};
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("rhr_skill_io_test_" + std::to_string(::getpid()) + "_" +
-                                         std::to_string(counter++) + "_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+  TempDir() : rhr_test::TempDir("rhr_skill_io_test") {}
 };
 
 std::uint64_t bits(double v) {
