@@ -2,8 +2,13 @@
 // suite of its kind on it (GoogleTest; extra arguments go to GoogleTest).
 #include <gtest/gtest.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
 #include <string>
 
 #include "rhr/core/plugin/loader.hpp"
@@ -11,20 +16,83 @@
 
 namespace {
 
+constexpr int kSkipped = 77;  // CTest's SKIP_RETURN_CODE for contract tests
+
 void usage() {
   std::fprintf(stderr,
-               "usage: rhr-contract --plugin NAME --kind KIND [--path DIRS] [gtest options]\n");
+               "usage: rhr-contract --plugin NAME --kind KIND [--path DIRS] [--param NAME=VALUE]\n"
+               "                    [--param-env NAME=VAR] [--skip-if-unavailable] "
+               "[gtest options]\n");
 }
+
+// A parameter given on the command line, typed by the component's declaration.
+rhr::sdk::ParamValue typed(const rhr::sdk::ParamSpec& spec, const std::string& text) {
+  using rhr::sdk::ParamType;
+  switch (spec.type) {
+    case ParamType::Bool:
+      return text == "true" || text == "1";
+    case ParamType::Int:
+      return static_cast<std::int64_t>(std::stoll(text));
+    case ParamType::Double:
+      return std::stod(text);
+    default:
+      return text;
+  }
+}
+
+// A fresh directory for {tmp} in parameter values, removed when the run ends.
+struct RunDir {
+  std::filesystem::path path;
+  const std::filesystem::path& get() {
+    if (path.empty()) {
+      path =
+          std::filesystem::temp_directory_path() / ("rhr_contract_" + std::to_string(::getpid()) +
+                                                    "_" + std::to_string(std::random_device{}()));
+      std::filesystem::create_directories(path);
+    }
+    return path;
+  }
+  ~RunDir() {
+    std::error_code ec;
+    if (!path.empty()) std::filesystem::remove_all(path, ec);
+  }
+};
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string plugin, kind_name, path;
+  std::vector<std::pair<std::string, std::string>> given;  // NAME, VALUE
+  bool skip_if_unavailable = false;
+  RunDir run_dir;
   std::vector<char*> rest = {argv[0]};
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if ((a == "--plugin" || a == "--kind" || a == "--path") && i + 1 < argc) {
       (a == "--plugin" ? plugin : a == "--kind" ? kind_name : path) = argv[++i];
+    } else if ((a == "--param" || a == "--param-env") && i + 1 < argc) {
+      const std::string item = argv[++i];
+      const auto eq = item.find('=');
+      if (eq == std::string::npos) {
+        usage();
+        return 2;
+      }
+      std::string name = item.substr(0, eq), value = item.substr(eq + 1);
+      if (a == "--param-env") {
+        const char* env = std::getenv(value.c_str());
+        if (!env || !*env) {
+          std::printf("skipped: %s is not set, so '%s' has no %s to test against\n", value.c_str(),
+                      plugin.c_str(), name.c_str());
+          return kSkipped;
+        }
+        value = env;
+      }
+      for (auto at = value.find("{tmp}"); at != std::string::npos; at = value.find("{tmp}")) {
+        value.replace(at, 5, run_dir.get().string());
+      }
+      given.emplace_back(std::move(name), std::move(value));
+    } else if (a == "--skip-if-unavailable") {
+      skip_if_unavailable = true;
     } else {
       rest.push_back(argv[i]);
     }
@@ -47,17 +115,46 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", e.what());
     return 1;
   }
+  rhr::sdk::Params fixed;
+  for (const auto& [name, value] : given) {
+    auto spec = std::find_if(info.parameters.begin(), info.parameters.end(),
+                             [&](const rhr::sdk::ParamSpec& p) { return p.name == name; });
+    if (spec == info.parameters.end()) {
+      std::fprintf(stderr, "rhr-contract: '%s' has no parameter '%s'\n", plugin.c_str(),
+                   name.c_str());
+      return 2;
+    }
+    try {
+      fixed.set(name, typed(*spec, value));
+    } catch (const std::exception&) {
+      std::fprintf(stderr, "rhr-contract: --param %s: '%s' is not a %s\n", name.c_str(),
+                   value.c_str(), rhr::sdk::to_string(spec->type));
+      return 2;
+    }
+  }
   rhr::testing::Subject s;
   s.name = plugin;
   s.kind = *kind;
   s.parameters = info.parameters;
-  s.make = [loader, plugin, kind, specs = info.parameters](const rhr::sdk::Params& overrides) {
+  s.make = [loader, plugin, kind, specs = info.parameters,
+            fixed](const rhr::sdk::Params& overrides) {
     auto handle = std::make_shared<rhr::core::ComponentHandle>(loader->create(plugin, *kind));
     rhr::sdk::Component* c = handle->get();
-    c->configure(rhr::testing::test_context(plugin), rhr::testing::with_defaults(specs, overrides));
+    // The command line's parameters, then the suite's own overrides.
+    rhr::sdk::Params p = fixed;
+    for (const auto& [name, value] : overrides.values()) p.set(name, value);
+    c->configure(rhr::testing::test_context(plugin), rhr::testing::with_defaults(specs, p));
     // The shared_ptr owns the handle, which owns the component and its library.
     return std::shared_ptr<rhr::sdk::Component>(handle, c);
   };
+  if (skip_if_unavailable) {
+    try {
+      s.make({});
+    } catch (const std::exception& e) {
+      std::printf("skipped: '%s' cannot be configured here: %s\n", plugin.c_str(), e.what());
+      return kSkipped;
+    }
+  }
   rhr::testing::register_subject(std::move(s));
   int gargc = static_cast<int>(rest.size());
   ::testing::InitGoogleTest(&gargc, rest.data());

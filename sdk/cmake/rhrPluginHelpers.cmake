@@ -61,12 +61,18 @@ function(rhr_add_plugin target)
   endif()
 endfunction()
 
-# rhr_add_contract_test(<plugin target> COMPONENT <name> KIND <kind> [PLUGIN_PATH <dirs>])
+# rhr_add_contract_test(<plugin target> COMPONENT <name> KIND <kind> [PLUGIN_PATH <dirs>]
+#                       [ARGS <runner options...>])
 #
 # Registers a CTest test that loads component <name> through the runtime, from the
-# plugin's output directory, and runs the contract suite of <kind> on it.
+# plugin's output directory, and runs the contract suite of <kind> on it. ARGS go to the
+# runner before the GoogleTest options: `--param NAME=VALUE` sets a parameter ({tmp} in
+# VALUE is a fresh directory of the run), `--param-env NAME=VAR` takes it from the
+# environment and skips the test when VAR is unset, `--skip-if-unavailable` skips it when
+# the component cannot be configured (a server that is not there). Skips exit with 77,
+# which CTest reports as skipped.
 function(rhr_add_contract_test target)
-  cmake_parse_arguments(ARG "" "COMPONENT;KIND" "PLUGIN_PATH" ${ARGN})
+  cmake_parse_arguments(ARG "" "COMPONENT;KIND" "PLUGIN_PATH;ARGS" ${ARGN})
   if(NOT ARG_COMPONENT OR NOT ARG_KIND)
     message(FATAL_ERROR "rhr_add_contract_test(${target}): COMPONENT and KIND are required")
   endif()
@@ -83,7 +89,9 @@ function(rhr_add_contract_test target)
     string(APPEND path ":${p}")
   endforeach()
   add_test(NAME contract.${ARG_KIND}.${ARG_COMPONENT}
-           COMMAND ${runner} --path "${path}" --plugin ${ARG_COMPONENT} --kind ${ARG_KIND})
+           COMMAND ${runner} --path "${path}" --plugin ${ARG_COMPONENT} --kind ${ARG_KIND}
+                   ${ARG_ARGS})
+  set_tests_properties(contract.${ARG_KIND}.${ARG_COMPONENT} PROPERTIES SKIP_RETURN_CODE 77)
 endfunction()
 
 # rhr_add_static_plugin_test(<test target> TESTS <files...> SOURCES <plugin sources...>

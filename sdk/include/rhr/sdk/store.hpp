@@ -82,10 +82,15 @@ class StoreError : public std::runtime_error {
 /// (object, task) returns the next version and download without a version gives the
 /// latest; uploading for an unknown object throws StoreError; events_since(n) returns
 /// every event after n in order; subscribers see every new version.
+///
+/// Interface 1.1 added remove_object(), skill_versions() and restore_skill(), with
+/// defaults that refuse or fall back on the 1.0 calls. A caller holding a component built
+/// against 1.0 (ComponentInfo::interface_version) must not call them: its vtable has no
+/// such entries.
 class Store : public Component {
  public:
   static constexpr Kind kind = Kind::Store;
-  static constexpr Version interface_version{1, 0};
+  static constexpr Version interface_version{1, 1};
   static constexpr const char* interface_name = "rhr.store";
   ~Store() override;
 
@@ -125,6 +130,35 @@ class Store : public Component {
   virtual void acknowledge(const Acknowledgement& ack) = 0;
   virtual std::vector<Acknowledgement> acknowledgements(const std::string& object_id,
                                                         const std::string& task) const = 0;
+
+  /// (1.1) Removes the object with its attributes, every version of its skills and their
+  /// acknowledgements. Version numbers are not reused: if the object comes back, its
+  /// skills continue from the last version they had. False when there was no such
+  /// object. The default refuses with StoreError.
+  virtual bool remove_object(const std::string& id) {
+    throw StoreError("this store cannot remove objects ('" + id + "')");
+  }
+  /// (1.1) Every stored version of a skill, oldest first; empty when there is none. The
+  /// default asks download_skill() for each version up to the latest.
+  virtual std::vector<std::int64_t> skill_versions(const std::string& object_id,
+                                                   const std::string& task) const {
+    std::vector<std::int64_t> out;
+    const auto latest = download_skill(object_id, task);
+    if (!latest) return out;
+    for (std::int64_t v = 1; v < latest->version; ++v) {
+      if (download_skill(object_id, task, v)) out.push_back(v);
+    }
+    out.push_back(latest->version);
+    return out;
+  }
+  /// (1.1) Stores a version exactly as given (version, document, provenance, created_s),
+  /// to move a store without loss; subscribers are notified as for an upload. Refused
+  /// with StoreError, writing nothing, when the object is unknown or the version is not
+  /// above the skill's latest. The default refuses.
+  virtual void restore_skill(const SkillRecord& record) {
+    throw StoreError("this store cannot restore skill versions ('" + record.object_id + "/" +
+                     record.task + "')");
+  }
 };
 
 }  // namespace rhr::sdk
