@@ -8,6 +8,7 @@ add_library(rhr_sdk SHARED
   src/parameter.cpp
   src/paths.cpp
   src/plant.cpp
+  src/rcp.cpp
   src/task_space.cpp
   src/skill_io.cpp
 )

@@ -6,3 +6,9 @@ target_compile_definitions(rhr_sdk_tests PRIVATE RHR_TEST_MODELS_DIR="${PROJECT_
 target_include_directories(rhr_sdk_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 rhr_project_target(rhr_sdk_tests)
 gtest_discover_tests(rhr_sdk_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sanitize)
+
+# The RCP codec on its own: parse/format of every command, generated round trips, bad input.
+add_executable(rhr_sdk_rcp_tests rcp_test.cpp)
+target_link_libraries(rhr_sdk_rcp_tests PRIVATE rhr_sdk GTest::gtest_main)
+rhr_project_target(rhr_sdk_rcp_tests)
+gtest_discover_tests(rhr_sdk_rcp_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sanitize)
