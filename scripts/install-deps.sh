@@ -15,6 +15,7 @@ packages=(
   liburdfdom-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libsqlite3-dev sqlite3
+  libpq-dev postgresql
   clang-format
   python3-sklearn
 )
