@@ -420,6 +420,51 @@ TEST_F(CommandServerTest, Disconnect) {
             (Lines{"KO COMMAND 4 530 not connected; send CONNECT <profile> first"}));
 }
 
+TEST_F(CommandServerTest, EveryCommandItCannotDoIsRefusedWith502) {
+  connect_and_control();
+  const std::vector<std::pair<std::string, std::string>> lines = {
+      {"MOVE TURNING LEFT 90 DEGREES",
+       "MOVE TURNING needs a locomotion component, which this graph does not have"},
+      {"MOVE BOWING DOWN 20 DEGREES", "MOVE BOWING: no component of this graph moves so"},
+      {"DIRECT locomotion gait slow", "DIRECT is not available in this graph"},
+      {"QUERY PARAM speed", "this robot declares no runtime parameters"},
+      {"SET speed 2", "SET is not available in this graph"},
+      {"GOTO OBJECT(cup)", "GOTO is not available in this graph"},
+      {"GOTO 1 2", "GOTO is not available in this graph"},
+      {"GRAB OBJECT(cup)", "GRAB is not available in this graph"},
+      {"USE OBJECT(cup)", "USE is not available in this graph"},
+      {"DROP OBJECT(cup)", "DROP is not available in this graph"},
+      {"USE STRATEGY FOR 3 pour", "USE is not available in this graph"},
+      {"POSITION 1 2 0.5", "POSITION is a line the robot sends, not one it takes"},
+      {"SELECT STRATEGY FOR 3 [a, b]", "SELECT is a line the robot sends, not one it takes"},
+      {"OK COMMAND 3 COMPLETED", "OK is a line the robot sends, not one it takes"},
+      {"NOTIFY MESSAGE hello", "NOTIFY is a line the robot sends, not one it takes"},
+  };
+  std::uint64_t id = 3;
+  for (const auto& [line, reason] : lines) {
+    SCOPED_TRACE(line);
+    EXPECT_EQ(send(line), (Lines{"KO COMMAND " + std::to_string(id++) + " 502 " + reason}));
+  }
+  EXPECT_EQ(plant_.commands, 0);
+}
+
+TEST_F(CommandServerTest, MalformedLinesGetTheCodecsCode) {
+  connect_and_control();
+  EXPECT_EQ(send("MOVE HEAD LEFT 30 DEGREES NOW"),
+            (Lines{"KO COMMAND 3 500 usage: MOVE HEAD UP|DOWN|LEFT|RIGHT <count> DEGREES"}));
+  EXPECT_EQ(send("QUERY SENSOR [encoders"), (Lines{"KO COMMAND 4 500 expected ',' or ']'"}));
+  EXPECT_EQ(send(std::string("STOP\0", 5)),
+            (Lines{"KO COMMAND 5 500 control byte 0x00 at column 5 is not allowed in a line"}));
+  EXPECT_EQ(send("CONNECT \xff"),
+            (Lines{"KO COMMAND 6 500 byte 0xFF at column 9 is not valid UTF-8"}));
+  EXPECT_EQ(send("MOVE WALKING FORWARD 2.5 STEPS"),
+            (Lines{"KO COMMAND 7 501 count must be a whole number of steps in [0, 1000]"}));
+  EXPECT_EQ(send(std::string(1 << 20, 'x')),
+            (Lines{"KO COMMAND 8 503 line is 1048576 bytes; the limit is 1024"}));
+  EXPECT_EQ(send("query position"), (Lines{"POSITION 0.000 0.000 1.00", "OK COMMAND 9 COMPLETED"}))
+      << "the session is unharmed";
+}
+
 // With a plant that reaches its targets at once, a move completes on the tick after it
 // started.
 class InstantPlantTest : public CommandServerTest {

@@ -185,16 +185,18 @@ const char* const kNameRule = "(letters, digits and _-.:/@, at most 128 bytes)";
 // ---- numbers ---------------------------------------------------------------------------
 
 // `["-"] 1*DIGIT ["." 1*DIGIT]`, at most kMaxNumber characters.
-std::optional<double> parse_decimal(std::string_view t) {
+std::optional<Number> parse_decimal(std::string_view t) {
   if (t.empty() || t.size() > kMaxNumber) return std::nullopt;
   std::size_t i = t[0] == '-' ? 1 : 0;
   const std::size_t int_begin = i;
   while (i < t.size() && is_digit(t[i])) ++i;
   if (i == int_begin) return std::nullopt;
+  int decimals = 0;
   if (i < t.size() && t[i] == '.') {
     const std::size_t frac_begin = ++i;
     while (i < t.size() && is_digit(t[i])) ++i;
     if (i == frac_begin) return std::nullopt;
+    decimals = static_cast<int>(i - frac_begin);
   }
   if (i != t.size()) return std::nullopt;
   double v = 0;
@@ -202,7 +204,7 @@ std::optional<double> parse_decimal(std::string_view t) {
   if (r.ec != std::errc() || r.ptr != t.data() + t.size() || !std::isfinite(v)) {
     return std::nullopt;
   }
-  return v;
+  return Number{v, decimals};
 }
 
 // 1*20DIGIT that fits 64 bits.
@@ -217,8 +219,17 @@ std::optional<std::uint64_t> parse_id(std::string_view t) {
   return v;
 }
 
-void append_number(std::string& out, double v) {
+constexpr int kMaxDecimals = 30;
+
+void append_number(std::string& out, const Number& number) {
+  const double v = number.value;
   char buf[400];
+  if (number.decimals >= 0) {
+    const auto r =
+        std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, number.decimals);
+    out.append(buf, static_cast<std::size_t>(r.ptr - buf));
+    return;
+  }
   auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed);
   std::size_t n = r.ec == std::errc() ? static_cast<std::size_t>(r.ptr - buf) : sizeof buf;
   if (n > kMaxNumber) {
@@ -412,7 +423,7 @@ ParseResult parse_move(Cursor& c) {
         rule ? rule->direction_message : "direction " + quoted(w[1]) + " is not a keyword");
   }
   const auto count = parse_decimal(w[2]);
-  if (!count || !count_allowed(rule, *count)) {
+  if (!count || !count_allowed(rule, count->value)) {
     return error(code::kBadArgument, col[2], rule ? rule->count_message : kOpenCountMessage);
   }
   if (rule ? !iequals(w[3], rule->unit) : !is_keyword(w[3])) {
@@ -485,7 +496,7 @@ ParseResult parse_label_words(Cursor& c, const char* usage) {
 }
 
 // Reads `n` coordinates, each within ±kMaxCoordinate.
-bool coordinates(Cursor& c, std::size_t n, double* out, ParseError* err, const char* usage,
+bool coordinates(Cursor& c, std::size_t n, Number* out, ParseError* err, const char* usage,
                  const char* const* names, std::size_t* last_column = nullptr) {
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t col = c.column();
@@ -496,7 +507,7 @@ bool coordinates(Cursor& c, std::size_t n, double* out, ParseError* err, const c
       return false;
     }
     const auto v = parse_decimal(w);
-    if (!v || std::abs(*v) > kMaxCoordinate) {
+    if (!v || std::abs(v->value) > kMaxCoordinate) {
       *err = error(code::kBadArgument, col,
                    std::string(names[k]) + " must be a decimal number in [-1e9, 1e9]");
       return false;
@@ -513,11 +524,11 @@ bool coordinates(Cursor& c, std::size_t n, double* out, ParseError* err, const c
 ParseResult parse_position(Cursor& c) {
   const char* usage = "usage: POSITION <x> <y> <confidence>";
   static const char* const names[] = {"x", "y", "confidence"};
-  double v[3] = {0, 0, 0};
+  Number v[3];
   ParseError err;
   std::size_t col = 1;
   if (!coordinates(c, 3, v, &err, usage, names, &col)) return err;
-  if (!(v[2] >= 0 && v[2] <= 1)) {
+  if (!(v[2].value >= 0 && v[2].value <= 1)) {
     return error(code::kBadArgument, col, "confidence must be in [0, 1]");
   }
   return Command{Position{v[0], v[1], v[2]}};
@@ -532,7 +543,7 @@ ParseResult parse_goto(Cursor& c) {
     return Command{GotoObject{std::move(std::get<0>(id))}};
   }
   static const char* const names[] = {"x", "y"};
-  double v[2] = {0, 0};
+  Number v[2];
   ParseError err;
   if (!coordinates(c, 2, v, &err, usage, names)) return err;
   return Command{GotoPoint{v[0], v[1]}};
@@ -728,6 +739,12 @@ bool is_word(std::string_view s) {
   return true;
 }
 
+// A number format would write as something parse reads back (finite, short enough).
+bool formattable(const Number& n) {
+  return std::isfinite(n.value) && n.decimals >= -1 && n.decimals <= kMaxDecimals &&
+         std::abs(n.value) <= kMaxCoordinate * 10;
+}
+
 class Formatter {
  public:
   explicit Formatter(std::string& out) : out_(out) {}
@@ -745,7 +762,7 @@ class Formatter {
     if (rule ? !direction_allowed(*rule, dir) : !is_keyword(dir)) {
       invalid("MOVE " + type + " direction " + quoted(m.direction) + " is not allowed");
     }
-    if (!count_allowed(rule, m.count)) {
+    if (!formattable(m.count) || !count_allowed(rule, m.count.value)) {
       invalid("MOVE " + type + " " + (rule ? rule->count_message : kOpenCountMessage));
     }
     if (rule ? unit != rule->unit : !is_keyword(unit)) {
@@ -767,7 +784,9 @@ class Formatter {
   }
   void operator()(const QueryPosition&) { lit("QUERY POSITION"); }
   void operator()(const Position& m) {
-    if (!(m.confidence >= 0 && m.confidence <= 1)) invalid("POSITION confidence not in [0, 1]");
+    if (!formattable(m.confidence) || !(m.confidence.value >= 0 && m.confidence.value <= 1)) {
+      invalid("POSITION confidence not in [0, 1]");
+    }
     lit("POSITION ").coordinate(m.x, "POSITION x").lit(" ").coordinate(m.y, "POSITION y");
     lit(" ");
     append_number(out_, m.confidence);
@@ -842,8 +861,10 @@ class Formatter {
     out_ += std::to_string(v);
     return *this;
   }
-  Formatter& coordinate(double v, const char* what) {
-    if (!(std::abs(v) <= kMaxCoordinate)) invalid(std::string(what) + " not in [-1e9, 1e9]");
+  Formatter& coordinate(const Number& v, const char* what) {
+    if (!formattable(v) || !(std::abs(v.value) <= kMaxCoordinate)) {
+      invalid(std::string(what) + " not in [-1e9, 1e9] or not finite");
+    }
     append_number(out_, v);
     return *this;
   }

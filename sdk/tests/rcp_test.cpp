@@ -140,14 +140,14 @@ TEST(Rcp, KeywordsAreCaseInsensitiveAndBlanksFlexible) {
       {"connect Operator", "CONNECT Operator"},
       {"  Control\tBegin  ", "CONTROL BEGIN"},
       {"move head left 30 degrees", "MOVE HEAD LEFT 30 DEGREES"},
-      {"MOVE bowing Down 020.50 degrees", "MOVE BOWING DOWN 20.5 DEGREES"},
+      {"MOVE bowing Down 020.50 degrees", "MOVE BOWING DOWN 20.50 DEGREES"},
       {"query sensor [ encoders ,grips ]", "QUERY SENSOR [encoders, grips]"},
       {"query sensor encoders, grips", "QUERY SENSOR [encoders, grips]"},
       {"QUERY SENSOR []", "QUERY SENSOR"},
       {"grab object ( Cup-1 )", "GRAB OBJECT(Cup-1)"},
       {"GRAB OBJECT (cup)", "GRAB OBJECT(cup)"},
       {"goto object(cup)", "GOTO OBJECT(cup)"},
-      {"GOTO -0.0 1.50", "GOTO -0 1.5"},
+      {"GOTO -0.0 1.50", "GOTO -0.0 1.50"},
       {"select strategy for 007 [a,b]", "SELECT STRATEGY FOR 7 [a, b]"},
       {"DIRECT   two  spaces\tkept   ", "DIRECT two  spaces\tkept"},
       {"ok command 5 completed\r\n", "OK COMMAND 5 COMPLETED"},
@@ -329,12 +329,20 @@ TEST(Rcp, FormatRefusesWhatCouldNotBeReadBack) {
       << "keywords are written in upper case";
 }
 
+TEST(Rcp, NumbersKeepTheirWrittenDecimals) {
+  EXPECT_EQ(format(parsed("POSITION 0.000 -0.500 1.00")), "POSITION 0.000 -0.500 1.00");
+  EXPECT_EQ(format(Command{Position{{0, 3}, {0.12345, 3}, {1, 2}}}), "POSITION 0.000 0.123 1.00");
+  EXPECT_EQ(format(Command{GotoPoint{{2.5, 0}, {-0.25, -1}}}), "GOTO 2 -0.25") << "rounded";
+  EXPECT_EQ(parsed("GOTO 1.50 2"), (Command{GotoPoint{1.5, 2}})) << "equal by value";
+  EXPECT_THROW(format(Command{GotoPoint{{1, 31}, 0}}), std::invalid_argument);
+}
+
 TEST(Rcp, NumbersReadBackExactly) {
   for (double v : {0.1, 1.0 / 3, -123456.789, 1e-7, 999999999.5, -0.0, 5e-324, 1e-20}) {
     const std::string line = format(Command{GotoPoint{v, 0}});
     const ParseResult r = parse(line);
     ASSERT_TRUE(r) << line;
-    const double back = std::get<GotoPoint>(r.value()).x;
+    const double back = std::get<GotoPoint>(r.value()).x.value;
     if (std::abs(v) >= 1e-15) {
       EXPECT_EQ(back, v) << line;
     } else {

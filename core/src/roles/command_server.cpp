@@ -1,42 +1,38 @@
 #include "rhr/core/roles/command_server.hpp"
 
 #include <algorithm>
-#include <charconv>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
-#include <sstream>
 
 namespace rhr::core {
 
+namespace rcp = sdk::rcp;
+
 namespace {
-
-std::vector<std::string> split_words(const std::string& line) {
-  std::vector<std::string> words;
-  std::istringstream is(line);
-  for (std::string w; is >> w;) words.push_back(w);
-  return words;
-}
-
-std::string upper(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  return s;
-}
-
-std::optional<double> parse_count(const std::string& s) {
-  double v = 0;
-  auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || p != s.data() + s.size() || !std::isfinite(v)) return std::nullopt;
-  return v;
-}
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kHeadTolerance = 0.5 * kPi / 180.0;  // a head move is done within 0.5°
 
-bool is_known(const std::string& verb) {
-  static const std::vector<std::string> verbs = {
-      "CONNECT",  "DISCONNECT", "CONTROL", "MOVE", "STOP", "DIRECT", "QUERY", "SET",
-      "POSITION", "GOTO",       "GRAB",    "USE",  "DROP", "SELECT", "NOTIFY"};
-  return std::find(verbs.begin(), verbs.end(), verb) != verbs.end();
+// The verbs this server carries out; every other known verb is refused with 502.
+bool served(rcp::Verb verb) {
+  switch (verb) {
+    case rcp::Verb::Connect:
+    case rcp::Verb::Disconnect:
+    case rcp::Verb::Control:
+    case rcp::Verb::Move:
+    case rcp::Verb::Stop:
+    case rcp::Verb::Query:
+      return true;
+    default:
+      return false;
+  }
+}
+
+std::string_view strip_terminator(std::string_view line) {
+  if (!line.empty() && line.back() == '\n') line.remove_suffix(1);
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  return line;
 }
 
 }  // namespace
@@ -45,120 +41,113 @@ CommandServer::CommandServer(sdk::Plant& plant, sdk::Locomotion* locomotion,
                              std::function<void(const std::string&)> send)
     : plant_(plant), locomotion_(locomotion), send_(std::move(send)) {}
 
-void CommandServer::ok(std::uint64_t id, const char* state) {
-  reply("OK COMMAND " + std::to_string(id) + " " + state);
-}
+void CommandServer::reply(const rcp::Command& line) { send_(rcp::format(line)); }
+
+void CommandServer::ok(std::uint64_t id, rcp::Progress progress) { reply(rcp::Ok{id, progress}); }
 
 void CommandServer::ko(std::uint64_t id, int code, const std::string& reason) {
-  reply("KO COMMAND " + std::to_string(id) + " " + std::to_string(code) + " " + reason);
+  reply(rcp::Ko{id, code, rcp::sanitize(reason, 512)});
 }
 
 void CommandServer::on_line(const std::string& raw, double t_s) {
   (void)t_s;
   const std::uint64_t id = next_id_++;
-  std::string line = raw;
-  if (!line.empty() && line.back() == '\r') line.pop_back();
-  if (line.size() > kMaxRcpLine) {
-    ko(id, rcp_code::kLineTooLong,
-       "line is " + std::to_string(line.size()) + " bytes; the limit is " +
-           std::to_string(kMaxRcpLine));
+  const rcp::ParseResult parsed = rcp::parse(raw, kMaxRcpLine);
+  if (!parsed && parsed.error().code == rcp_code::kLineTooLong) {
+    ko(id, parsed.error().code, parsed.error().message);
     return;
   }
-  const auto words = split_words(line);
-  if (words.empty()) {
-    ko(id, rcp_code::kSyntax, "empty command");
+  // The session and availability rules come before the arguments: a line that names a
+  // known command is refused for the session's state (530) or for a missing capability
+  // (502) even when its arguments are wrong, as SMTP servers answer 502 unread.
+  const std::optional<rcp::Verb> verb =
+      parsed ? rcp::verb_of(parsed.value()) : rcp::verb_of(strip_terminator(raw));
+  if (!verb) {
+    ko(id, parsed.error().code, parsed.error().message);
     return;
   }
-  const std::string verb = upper(words[0]);
-  if (!is_known(verb)) {
-    ko(id, rcp_code::kSyntax, "unknown command '" + words[0] + "'");
-    return;
-  }
-  if (verb == "CONNECT") {
-    if (words.size() != 2) {
-      ko(id, rcp_code::kSyntax, "usage: CONNECT <profile>");
-      return;
-    }
-    connected_ = true;
-    ok(id, "COMPLETED");
-    return;
-  }
-  if (!connected_) {
+  if (*verb != rcp::Verb::Connect && !connected_) {
     ko(id, rcp_code::kNotConnected, "not connected; send CONNECT <profile> first");
     return;
   }
-  if (verb == "DISCONNECT") {
+  if (!served(*verb)) {
+    const std::string name(rcp::to_string(*verb));
+    const bool robot_line = parsed && rcp::origin_of(parsed.value()) == rcp::Origin::Robot;
+    ko(id, rcp_code::kUnavailable,
+       robot_line ? name + " is a line the robot sends, not one it takes"
+                  : name + " is not available in this graph");
+    return;
+  }
+  if (!parsed) {
+    ko(id, parsed.error().code, parsed.error().message);
+    return;
+  }
+  execute(id, parsed.value());
+}
+
+void CommandServer::execute(std::uint64_t id, const rcp::Command& command) {
+  if (std::holds_alternative<rcp::Connect>(command)) {
+    connected_ = true;
+    ok(id, rcp::Progress::Completed);
+  } else if (std::holds_alternative<rcp::Disconnect>(command)) {
     cancel_all("the operator disconnected (command " + std::to_string(id) + ")");
-    ok(id, "COMPLETED");
+    ok(id, rcp::Progress::Completed);
     connected_ = false;
     in_control_ = false;
     disconnected_ = true;
-    return;
-  }
-  if (verb == "CONTROL") {
-    const std::string what = words.size() == 2 ? upper(words[1]) : "";
-    if (what == "BEGIN") {
-      in_control_ = true;
-      ok(id, "COMPLETED");
-    } else if (what == "END") {
-      if (!in_control_) {
-        ko(id, rcp_code::kNoControl, "control is not held");
-        return;
-      }
-      cancel_all("control ended by command " + std::to_string(id));
-      in_control_ = false;
-      ok(id, "COMPLETED");
-    } else {
-      ko(id, rcp_code::kSyntax, "usage: CONTROL BEGIN | CONTROL END");
-    }
-    return;
-  }
-  if (verb == "STOP") {
-    cancel_all("stopped by command " + std::to_string(id));
-    ok(id, "COMPLETED");
-    return;
-  }
-  if (verb == "MOVE") {
+  } else if (std::holds_alternative<rcp::ControlBegin>(command)) {
+    in_control_ = true;
+    ok(id, rcp::Progress::Completed);
+  } else if (std::holds_alternative<rcp::ControlEnd>(command)) {
     if (!in_control_) {
-      ko(id, rcp_code::kNoControl, "send CONTROL BEGIN before MOVE");
+      ko(id, rcp_code::kNoControl, "control is not held");
       return;
     }
-    if (words.size() >= 2 && upper(words[1]) == "HEAD") {
-      move_head(id, words);
-      return;
-    }
+    cancel_all("control ended by command " + std::to_string(id));
+    in_control_ = false;
+    ok(id, rcp::Progress::Completed);
+  } else if (std::holds_alternative<rcp::Stop>(command)) {
+    cancel_all("stopped by command " + std::to_string(id));
+    ok(id, rcp::Progress::Completed);
+  } else if (const auto* m = std::get_if<rcp::Move>(&command)) {
+    move(id, *m);
+  } else if (std::holds_alternative<rcp::QueryPosition>(command)) {
+    query_position(id);
+  } else if (const auto* q = std::get_if<rcp::QuerySensor>(&command)) {
+    query_sensor(id, q->labels);
+  } else if (std::holds_alternative<rcp::QueryParam>(command)) {
+    ko(id, rcp_code::kUnavailable, "this robot declares no runtime parameters");
+  } else {
     ko(id, rcp_code::kUnavailable,
-       "MOVE " + (words.size() > 1 ? upper(words[1]) : std::string("")) +
-           " needs a locomotion component, which this graph does not have");
+       std::string(rcp::to_string(rcp::verb_of(command))) + " is not available in this graph");
+  }
+}
+
+void CommandServer::move(std::uint64_t id, const rcp::Move& m) {
+  if (!in_control_) {
+    ko(id, rcp_code::kNoControl, "send CONTROL BEGIN before MOVE");
     return;
   }
-  if (verb == "QUERY") {
-    const std::string what = words.size() >= 2 ? upper(words[1]) : "";
-    if (what == "POSITION" && words.size() == 2) {
-      sdk::Pose2D p;
-      if (locomotion_) {
-        p = locomotion_->odometry();
-      } else {
-        p.confidence = 1.0;  // the robot has not moved since start
-      }
-      char buf[128];
-      std::snprintf(buf, sizeof buf, "POSITION %.3f %.3f %.2f", p.x, p.y, p.confidence);
-      reply(buf);
-      ok(id, "COMPLETED");
-      return;
-    }
-    if (what == "SENSOR") {
-      query_sensor(id, words);
-      return;
-    }
-    if (what == "PARAM") {
-      ko(id, rcp_code::kUnavailable, "this robot declares no runtime parameters");
-      return;
-    }
-    ko(id, rcp_code::kSyntax, "usage: QUERY POSITION | QUERY SENSOR [labels] | QUERY PARAM <name>");
-    return;
+  if (m.type == "HEAD") {
+    move_head(id, m);
+  } else if (m.type == "WALKING" || m.type == "TURNING") {
+    ko(id, rcp_code::kUnavailable,
+       "MOVE " + m.type + " needs a locomotion component, which this graph does not have");
+  } else {
+    ko(id, rcp_code::kUnavailable, "MOVE " + m.type + ": no component of this graph moves so");
   }
-  ko(id, rcp_code::kUnavailable, verb + " is not available in this graph");
+}
+
+void CommandServer::query_position(std::uint64_t id) {
+  sdk::Pose2D p;
+  if (locomotion_) {
+    p = locomotion_->odometry();
+  } else {
+    p.confidence = 1.0;  // the robot has not moved since start
+  }
+  // Millimetres and hundredths of confidence are all an operator can use.
+  reply(rcp::Position{{p.x, 3}, {p.y, 3}, {std::clamp(p.confidence, 0.0, 1.0), 2}});
+  ok(id, rcp::Progress::Completed);
 }
 
 void CommandServer::cancel_all(const std::string& reason) {
@@ -176,29 +165,17 @@ void CommandServer::cancel_all(const std::string& reason) {
   if (locomotion_) locomotion_->request({sdk::LocomotionRequest::Stop});
 }
 
-void CommandServer::move_head(std::uint64_t id, const std::vector<std::string>& words) {
-  // MOVE HEAD <UP|DOWN|LEFT|RIGHT> <count> DEGREES
-  if (words.size() != 5 || upper(words[4]) != "DEGREES") {
-    ko(id, rcp_code::kSyntax, "usage: MOVE HEAD UP|DOWN|LEFT|RIGHT <count> DEGREES");
-    return;
-  }
-  const std::string dir = upper(words[2]);
-  auto count = parse_count(words[3]);
-  if (!count || *count < 0 || *count > 360) {
-    ko(id, rcp_code::kBadArgument, "count must be a number of degrees in [0, 360]");
-    return;
-  }
+void CommandServer::move_head(std::uint64_t id, const rcp::Move& m) {
+  // The codec has checked the shape: UP|DOWN|LEFT|RIGHT, [0, 360], DEGREES.
+  const double count = m.count.value;
   std::string joint;
   double sign = 1;
-  if (dir == "LEFT" || dir == "RIGHT") {
+  if (m.direction == "LEFT" || m.direction == "RIGHT") {
     joint = "head_pan";
-    sign = dir == "LEFT" ? 1 : -1;
-  } else if (dir == "UP" || dir == "DOWN") {
-    joint = "head_tilt";
-    sign = dir == "UP" ? 1 : -1;
+    sign = m.direction == "LEFT" ? 1 : -1;
   } else {
-    ko(id, rcp_code::kSyntax, "direction must be UP, DOWN, LEFT or RIGHT");
-    return;
+    joint = "head_tilt";
+    sign = m.direction == "UP" ? 1 : -1;
   }
   std::size_t index = 0;
   try {
@@ -215,52 +192,62 @@ void CommandServer::move_head(std::uint64_t id, const std::vector<std::string>& 
     }
   }
   const auto limits = plant_.joint_limits()[index];
-  const double target = std::clamp(from + sign * *count * kPi / 180.0, limits.lower, limits.upper);
+  const double target = std::clamp(from + sign * count * kPi / 180.0, limits.lower, limits.upper);
   queue_.push_back({id, {index}, {target}, false});
-  ok(id, "QUEUED");
+  ok(id, rcp::Progress::Queued);
 }
 
-void CommandServer::query_sensor(std::uint64_t id, const std::vector<std::string>& words) {
+void CommandServer::query_sensor(std::uint64_t id, std::vector<std::string> labels) {
   // QUERY SENSOR [<label>, ..., <label>]; no labels: every sensor.
-  std::string rest;
-  for (std::size_t i = 2; i < words.size(); ++i) rest += words[i] + " ";
-  for (char& c : rest) {
-    if (c == '[' || c == ']' || c == ',') c = ' ';
-  }
-  std::vector<std::string> labels = split_words(rest);
   for (auto& l : labels) {
     for (char& c : l) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   }
   const auto readings = plant_.sensors();
   if (labels.empty()) labels = {"encoders", "contacts", "grips", "imu"};
-  std::vector<std::string> lines;
+  auto number = [](double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.6f", v);
+    return std::string(buf);
+  };
+  // A plant's contact or grip name with a blank would split the word.
+  auto word = [](const std::string& name) {
+    std::string w = rcp::sanitize(name, 64);
+    for (char& c : w) {
+      if (c == ' ') c = '_';
+    }
+    return w.empty() ? std::string("?") : w;
+  };
+  std::vector<rcp::SensorData> lines;
   for (const auto& label : labels) {
-    std::ostringstream os;
-    os.precision(6);
-    os << std::fixed;
-    os << "SENSOR " << label;
+    rcp::SensorData d{label, {}};
     if (label == "encoders") {
-      for (Eigen::Index i = 0; i < readings.encoders.size(); ++i) os << ' ' << readings.encoders[i];
+      for (Eigen::Index i = 0; i < readings.encoders.size(); ++i) {
+        d.values.push_back(number(readings.encoders[i]));
+      }
     } else if (label == "contacts") {
-      for (const auto& c : readings.contacts) os << ' ' << c.name << '=' << c.normal_force_n;
+      for (const auto& c : readings.contacts)
+        d.values.push_back(word(c.name) + '=' + number(c.normal_force_n));
     } else if (label == "grips") {
-      for (const auto& g : readings.grips) os << ' ' << g.name << '=' << g.force_n;
+      for (const auto& g : readings.grips)
+        d.values.push_back(word(g.name) + '=' + number(g.force_n));
     } else if (label == "imu") {
       if (readings.imu) {
         const auto& m = *readings.imu;
-        os << " gyro=" << m.angular_velocity.x() << ',' << m.angular_velocity.y() << ','
-           << m.angular_velocity.z() << " accel=" << m.linear_acceleration.x() << ','
-           << m.linear_acceleration.y() << ',' << m.linear_acceleration.z();
+        d.values.push_back("gyro=" + number(m.angular_velocity.x()) + ',' +
+                           number(m.angular_velocity.y()) + ',' + number(m.angular_velocity.z()));
+        d.values.push_back("accel=" + number(m.linear_acceleration.x()) + ',' +
+                           number(m.linear_acceleration.y()) + ',' +
+                           number(m.linear_acceleration.z()));
       }
     } else {
       ko(id, rcp_code::kBadArgument,
          "unknown sensor label '" + label + "' (encoders, contacts, grips, imu)");
       return;
     }
-    lines.push_back(os.str());
+    lines.push_back(std::move(d));
   }
   for (const auto& l : lines) reply(l);
-  ok(id, "COMPLETED");
+  ok(id, rcp::Progress::Completed);
 }
 
 void CommandServer::tick(double t_s) {
@@ -274,7 +261,7 @@ void CommandServer::tick(double t_s) {
     }
     plant_.command(cmd);
     r.started = true;
-    ok(r.id, "STARTED");
+    ok(r.id, rcp::Progress::Started);
   }
   const auto state = plant_.joint_state();
   bool reached = true;
@@ -283,7 +270,7 @@ void CommandServer::tick(double t_s) {
                                   r.targets[k]) < kHeadTolerance;
   }
   if (reached) {
-    ok(r.id, "COMPLETED");
+    ok(r.id, rcp::Progress::Completed);
     queue_.pop_front();
   }
 }

@@ -53,6 +53,18 @@ inline constexpr int kNoSuchItem = 550;    ///< no such object, parameter or com
 /// True when a KO code says that retrying the same command later may succeed.
 constexpr bool is_transient(int ko_code) { return ko_code >= 400 && ko_code < 500; }
 
+/// A decimal number as a line writes it. Equality compares the value only: the number of
+/// decimals is presentation (a robot may answer `POSITION 0.000 0.000 1.00`).
+struct Number {
+  double value = 0;
+  /// Digits after the point: as many as written when parsed; -1 formats the shortest
+  /// decimal that reads back as the same double; 0..30 rounds to that many.
+  int decimals = -1;
+  Number(double v = 0, int d = -1) : value(v), decimals(d) {}  // NOLINT: implicit on purpose
+  friend bool operator==(const Number& a, const Number& b) { return a.value == b.value; }
+  friend bool operator!=(const Number& a, const Number& b) { return !(a == b); }
+};
+
 /// The progress a successful reply reports.
 enum class Progress { Queued, Started, Completed };
 
@@ -82,7 +94,7 @@ struct ControlEnd {
 struct Move {
   std::string type;       ///< WALKING, TURNING, HEAD, or a plugin's keyword
   std::string direction;  ///< keyword
-  double count = 0;       ///< >= 0; whole steps for WALKING, degrees in [0, 360] for the others
+  Number count;           ///< >= 0; whole steps for WALKING, degrees in [0, 360] for the others
   std::string unit;       ///< STEPS, DEGREES, or a plugin's keyword
   friend bool operator==(const Move& a, const Move& b) {
     return std::tie(a.type, a.direction, a.count, a.unit) ==
@@ -130,8 +142,8 @@ struct GotoObject {
 };
 /// `GOTO <x> <y>` — metres in the robot's odometry frame.
 struct GotoPoint {
-  double x = 0;
-  double y = 0;
+  Number x;
+  Number y;
   friend bool operator==(const GotoPoint& a, const GotoPoint& b) {
     return a.x == b.x && a.y == b.y;
   }
@@ -164,9 +176,9 @@ struct UseStrategy {
 
 /// `POSITION <x> <y> <confidence>` — the answer to QUERY POSITION; confidence in [0, 1].
 struct Position {
-  double x = 0;
-  double y = 0;
-  double confidence = 0;
+  Number x;
+  Number y;
+  Number confidence;
   friend bool operator==(const Position& a, const Position& b) {
     return a.x == b.x && a.y == b.y && a.confidence == b.confidence;
   }
@@ -341,8 +353,10 @@ class ParseResult {
 ParseResult parse(std::string_view line, std::size_t max_line = kMaxLine);
 
 /// The canonical line for a command, without terminator: keywords in upper case, one
-/// space between words, numbers as the shortest decimal that reads back as the same double
-/// (rounded only below ~1e-20). parse(format(c)) == c for every valid c. Throws
+/// space between words, numbers with their Number::decimals (by default the shortest
+/// decimal that reads back as the same double, rounded only below ~1e-20).
+/// parse(format(c)) == c for every valid c with default decimals, and format(parse(l)) == l
+/// for every line l written this way. Throws
 /// std::invalid_argument, naming the field, when a field could not be read back (a name
 /// with a space, a keyword that is not one, a number out of range, text with a control
 /// character or with spaces at either end, a line over kMaxLine).

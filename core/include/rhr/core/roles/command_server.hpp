@@ -4,8 +4,9 @@
 /// gives every command an id, replies in order, tracks long commands through QUEUED,
 /// STARTED and COMPLETED, and carries them out through the robot's components.
 ///
-/// This first version serves the connection, control, head-movement, STOP, positioning
-/// and sensor-reading sub-protocols; every other command of Table 3.2 is refused with
+/// Lines are read and written with the SDK's codec (rhr/sdk/rcp.hpp, docs/rcp.md). This
+/// version serves the connection, control, head-movement, STOP, positioning and
+/// sensor-reading sub-protocols; every other command of Table 3.2 is refused with
 /// `KO COMMAND <id> 502 ...` until the component that does it exists in the graph.
 
 #include <cstdint>
@@ -17,21 +18,24 @@
 
 #include "rhr/sdk/locomotion.hpp"
 #include "rhr/sdk/plant.hpp"
+#include "rhr/sdk/rcp.hpp"
 
 namespace rhr::core {
 
-/// Reply codes: the first digit says whether retrying can help (4: later, 5: not as sent).
+/// Reply codes (the codec's table, sdk::rcp::code): the first digit says whether retrying
+/// can help (4: later, 5: not as sent).
 namespace rcp_code {
-inline constexpr int kSyntax = 500;        ///< the line is not a command
-inline constexpr int kUnavailable = 502;   ///< known command, no component does it here
-inline constexpr int kBadArgument = 501;   ///< arguments out of range or malformed
-inline constexpr int kNotConnected = 530;  ///< CONNECT first
-inline constexpr int kNoControl = 531;     ///< CONTROL BEGIN first
-inline constexpr int kBusy = 450;          ///< a conflicting command is running
-inline constexpr int kLineTooLong = 503;   ///< line exceeds the maximum length
+inline constexpr int kSyntax = sdk::rcp::code::kSyntax;              ///< not a command
+inline constexpr int kUnavailable = sdk::rcp::code::kUnavailable;    ///< no component does it
+inline constexpr int kBadArgument = sdk::rcp::code::kBadArgument;    ///< argument malformed
+inline constexpr int kNotConnected = sdk::rcp::code::kNotConnected;  ///< CONNECT first
+inline constexpr int kNoControl = sdk::rcp::code::kNoControl;        ///< CONTROL BEGIN first
+inline constexpr int kBusy = sdk::rcp::code::kBusy;                  ///< pre-empted or busy
+inline constexpr int kLineTooLong = sdk::rcp::code::kLineTooLong;    ///< line too long
 }  // namespace rcp_code
 
-/// Longest accepted command line, bytes (without the newline).
+/// Longest command line the server takes, bytes (without the newline); tighter than the
+/// protocol's sdk::rcp::kMaxLine because commands are short and the robot is small.
 inline constexpr std::size_t kMaxRcpLine = 1024;
 
 class CommandServer {
@@ -56,12 +60,15 @@ class CommandServer {
     std::vector<double> targets;
     bool started = false;
   };
-  void reply(const std::string& line) { send_(line); }
-  void ok(std::uint64_t id, const char* state);
+  void reply(const sdk::rcp::Command& line);
+  void ok(std::uint64_t id, sdk::rcp::Progress progress);
   void ko(std::uint64_t id, int code, const std::string& reason);
+  void execute(std::uint64_t id, const sdk::rcp::Command& command);
   void cancel_all(const std::string& reason);
-  void move_head(std::uint64_t id, const std::vector<std::string>& words);
-  void query_sensor(std::uint64_t id, const std::vector<std::string>& words);
+  void move(std::uint64_t id, const sdk::rcp::Move& move);
+  void move_head(std::uint64_t id, const sdk::rcp::Move& move);
+  void query_position(std::uint64_t id);
+  void query_sensor(std::uint64_t id, std::vector<std::string> labels);
 
   sdk::Plant& plant_;
   sdk::Locomotion* locomotion_;
