@@ -1,4 +1,4 @@
-add_executable(rhr rhr/main.cpp rhr/skill_command.cpp rhr/figure.cpp)
+add_executable(rhr rhr/main.cpp rhr/skill_command.cpp rhr/store_command.cpp rhr/figure.cpp)
 target_link_libraries(rhr PRIVATE rhr_core spdlog::spdlog opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(rhr PRIVATE RHR_VERSION="${PROJECT_VERSION}")
 rhr_project_target(rhr)

@@ -12,6 +12,19 @@ add_dependencies(rhr_cli_tests rhr rhr_inproc rhr_kinematic rhr_scripted_operato
 rhr_project_target(rhr_cli_tests)
 gtest_discover_tests(rhr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS sanitize)
 
+# `rhr store`: import, export, ls, show and rm on real stores (and on the PostgreSQL server
+# of RHR_TEST_POSTGRES_URL when there is one).
+add_executable(rhr_store_cli_tests cli/store_cli_test.cpp)
+target_link_libraries(rhr_store_cli_tests PRIVATE rhr_sdk GTest::gtest_main)
+target_include_directories(rhr_store_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(rhr_store_cli_tests PRIVATE RHR_BINARY="$<TARGET_FILE:rhr>")
+add_dependencies(rhr_store_cli_tests rhr rhr_sqlite)
+if(TARGET rhr_postgres)
+  add_dependencies(rhr_store_cli_tests rhr_postgres)
+endif()
+rhr_project_target(rhr_store_cli_tests)
+gtest_discover_tests(rhr_store_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
 # A plugin built out of tree against the installed SDK, loaded through the installed
 # runtime and checked by its kind's contract suite.
 set(oot_env "")

@@ -18,6 +18,7 @@
 #include "rhr/core/runtime/runtime.hpp"
 #include "rhr/sdk/version.hpp"
 #include "skill_command.hpp"
+#include "store_command.hpp"
 
 namespace {
 
@@ -42,6 +43,7 @@ commands:
   plugins          list the plugins on the search path
   describe PLUGIN  show a plugin's kind, versions and parameters
   skill ...        learn, reproduce and plot skills (`rhr skill --help`)
+  store ...        list, show, export, import and remove store contents (`rhr store --help`)
 
 options:
   --log-level LEVEL  trace, debug, info, warn, error, off (default: info)
@@ -287,15 +289,17 @@ int cmd_describe(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // `rhr [--log-level L] skill ...` has its own options.
+  // `rhr [--log-level L] skill|store ...` have their own options.
   for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "skill") {
+    if (std::string(argv[i]) == "skill" || std::string(argv[i]) == "store") {
       if (i > 1 && std::string(argv[1]) == "--log-level" && i == 3) {
         spdlog::set_level(spdlog::level::from_str(argv[2]));
       } else if (i != 1) {
         break;
       }
-      return rhr::apps::run_skill_command(std::vector<std::string>(argv + i + 1, argv + argc));
+      const std::vector<std::string> rest(argv + i + 1, argv + argc);
+      return std::string(argv[i]) == "skill" ? rhr::apps::run_skill_command(rest)
+                                             : rhr::apps::run_store_command(rest);
     }
     if (std::string(argv[i]) == "--log-level") ++i;
   }
