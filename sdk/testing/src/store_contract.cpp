@@ -432,6 +432,99 @@ TEST_P(StoreContract, AcknowledgementsRoundTrip) {
   EXPECT_TRUE(store.acknowledgements(spoon.id, "pour").empty());
 }
 
+TEST_P(StoreContract, InjectionLookingIdsAndTasksAreKeptVerbatim) {
+  Store& store = *subject_;
+  ObjectRecord o = object("x'); DROP TABLE objects; --");
+  o.name = kHostile;
+  store.put_object(o);
+  const std::string task = "feed\"; DELETE FROM skills; --";
+  EXPECT_EQ(store.upload_skill(o.id, task, "v1", provenance("t")), 1);
+  const auto got = store.download_skill(o.id, task);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->object_id, o.id);
+  EXPECT_EQ(got->task, task);
+  expect_same_object(*store.get_object(o.id), o);
+  const auto skills = store.list_skills(o.id);
+  ASSERT_EQ(skills.size(), 1u);
+  EXPECT_EQ(skills[0].task, task);
+  EXPECT_TRUE(store.list_skills(id("x")).empty()) << "ids match exactly, not by pattern";
+}
+
+TEST_P(StoreContract, AnOfflineSubscriberCatchesUpBySequence) {
+  Store& store = *subject_;
+  const ObjectRecord spoon = object("spoon");
+  store.put_object(spoon);
+  store.upload_skill(spoon.id, "feed", "v1", provenance("t"));
+  // The subscriber saw everything up to here, then went offline.
+  const std::int64_t seen = last_sequence(store);
+  for (int v = 2; v <= 4; ++v) store.upload_skill(spoon.id, "feed", "v", provenance("t"));
+  std::vector<std::int64_t> missed;
+  for (const auto& e : store.events_since(seen)) {
+    if (e.object_id == spoon.id) missed.push_back(e.version);
+  }
+  EXPECT_EQ(missed, (std::vector<std::int64_t>{2, 3, 4}));
+  // Subscribing again delivers only what comes after, so catch-up plus subscription
+  // gives each version once.
+  auto heard = std::make_shared<std::vector<std::int64_t>>();
+  const std::string watched = spoon.id;
+  const int sub = store.subscribe([heard, watched](const StoreEvent& e) {
+    if (e.object_id == watched) heard->push_back(e.version);
+  });
+  store.upload_skill(spoon.id, "feed", "v5", provenance("t"));
+  poll_until(
+      store, [&] { return !heard->empty(); }, 5000ms);
+  EXPECT_EQ(*heard, (std::vector<std::int64_t>{5}));
+  store.unsubscribe(sub);
+}
+
+// Stores whose instances share their data (a file, a server) must notify across them;
+// instances that do not share (memory) are skipped.
+TEST_P(StoreContract, InstancesOnOneStoreHearEachOther) {
+  Store& writer = *subject_;
+  std::shared_ptr<Store> reader = fresh();
+  ASSERT_NE(reader, nullptr);
+  const ObjectRecord spoon = object("spoon");
+  writer.put_object(spoon);
+  if (!reader->get_object(spoon.id)) GTEST_SKIP() << "instances of this store do not share data";
+  auto heard = std::make_shared<std::vector<StoreEvent>>();
+  const std::string watched = spoon.id;
+  const int sub = reader->subscribe([heard, watched](const StoreEvent& e) {
+    if (e.object_id == watched) heard->push_back(e);
+  });
+  writer.upload_skill(spoon.id, "feed", "v1", provenance("t"));
+  writer.upload_skill(spoon.id, "feed", "v2", provenance("t"));
+  poll_until(
+      *reader, [&] { return heard->size() >= 2; }, 5000ms);
+  ASSERT_EQ(heard->size(), 2u);
+  EXPECT_EQ((*heard)[0].version, 1);
+  EXPECT_EQ((*heard)[1].version, 2);
+  EXPECT_EQ(reader->download_skill(spoon.id, "feed")->document, "v2");
+  reader->unsubscribe(sub);
+}
+
+TEST_P(StoreContract, ConcurrentUploadsThroughTwoInstancesGetDistinctVersions) {
+  std::shared_ptr<Store> other = fresh();
+  ASSERT_NE(other, nullptr);
+  const ObjectRecord spoon = object("spoon");
+  subject_->put_object(spoon);
+  if (!other->get_object(spoon.id)) GTEST_SKIP() << "instances of this store do not share data";
+  std::vector<std::int64_t> a, b;
+  std::thread t([&] {
+    for (int i = 0; i < 20; ++i)
+      a.push_back(other->upload_skill(spoon.id, "feed", "a", provenance("a")));
+  });
+  for (int i = 0; i < 20; ++i)
+    b.push_back(subject_->upload_skill(spoon.id, "feed", "b", provenance("b")));
+  t.join();
+  std::set<std::int64_t> all(a.begin(), a.end());
+  all.insert(b.begin(), b.end());
+  EXPECT_EQ(all.size(), 40u) << "no version given twice";
+  EXPECT_EQ(*all.begin(), 1);
+  EXPECT_EQ(*all.rbegin(), 40);
+  EXPECT_TRUE(std::is_sorted(a.begin(), a.end()));
+  EXPECT_TRUE(std::is_sorted(b.begin(), b.end())) << "versions are monotonic for each writer";
+}
+
 }  // namespace
 
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(StoreContract);
