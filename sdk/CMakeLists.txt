@@ -36,6 +36,11 @@ if(RHR_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+option(RHR_BUILD_FUZZ "Build the libFuzzer targets (needs clang++)" OFF)
+if(RHR_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
 # The package that `find_package(rhr)` finds.
 set(RHR_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/rhr)
 install(EXPORT rhrTargets NAMESPACE rhr:: DESTINATION ${RHR_CMAKE_INSTALL_DIR})
