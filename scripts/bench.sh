@@ -19,6 +19,8 @@ for b in "$build"/bin/rhr_bench_*; do
   [ -x "$b" ] || continue
   case "$(basename "$b")" in
     rhr_bench_learning) "$b" "${learning_args[@]}" ;;
+    # SQLite always; PostgreSQL too when RHR_TEST_POSTGRES_URL names a server (.ci/run).
+    rhr_bench_store) "$b" ;;
     *) "$b" ;;
   esac
 done

@@ -1,7 +1,7 @@
 # Built when libpq is found (Debian: libpq-dev), or on request with RHR_WITH_POSTGRES=ON.
 find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)
-  pkg_check_modules(LIBPQ QUIET IMPORTED_TARGET libpq)
+  pkg_check_modules(LIBPQ QUIET IMPORTED_TARGET GLOBAL libpq)
 endif()
 set(postgres_default OFF)
 if(LIBPQ_FOUND)
