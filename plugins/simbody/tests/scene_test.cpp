@@ -1,0 +1,107 @@
+// The scene format: the shipped scenes load, and every malformed scene is an error that
+// names the file, the line and the problem.
+#include <gtest/gtest.h>
+
+#include "scene.hpp"
+
+namespace {
+
+using rhr::plugins::simbody::load_scene;
+using rhr::plugins::simbody::parse_scene;
+using rhr::plugins::simbody::SceneError;
+using rhr::plugins::simbody::ShapeType;
+
+TEST(Scene, TheShippedMoonAndLabScenesLoad) {
+  const auto moon = load_scene(RHR_TEST_MODELS_DIR "/scenes/moon.yaml");
+  EXPECT_EQ(moon.name, "moon");
+  EXPECT_NEAR(moon.gravity.z(), -1.62, 1e-12);
+  EXPECT_GE(moon.ground.craters.size(), 2u);
+  std::set<std::string> ids;
+  for (const auto& o : moon.objects) ids.insert(o.id);
+  for (const auto& o : moon.statics) ids.insert(o.id);
+  for (const char* id : {"antenna", "antenna_site", "spoon", "cup", "cliff_left", "cliff_right"}) {
+    EXPECT_EQ(ids.count(id), 1u) << id;
+  }
+  const auto lab = load_scene(RHR_TEST_MODELS_DIR "/scenes/lab.yaml");
+  EXPECT_NEAR(lab.gravity.z(), -9.81, 1e-12);
+  EXPECT_EQ(lab.objects.size(), 2u);
+  EXPECT_EQ(lab.objects[1].parts[0].type, ShapeType::Cylinder);
+  EXPECT_EQ(lab.objects[0].attributes.at("shape"), "spoon");
+}
+
+TEST(Scene, CompositesColoursAndPosesAreRead) {
+  const auto s = parse_scene(R"(rhr_scene: 1
+objects:
+  - id: t
+    mass: 1
+    shape: composite
+    colour: [255, 0, 0]
+    at: [1, 2, 3]
+    rpy_deg: [0, 0, 90]
+    parts:
+      - { shape: box, size: [0.2, 0.4, 0.6] }
+      - { shape: sphere, size: [0.1], at: [0, 0, 0.5], colour: [0, 0, 255] }
+)",
+                             "t.yaml");
+  ASSERT_EQ(s.objects.size(), 1u);
+  const auto& o = s.objects[0];
+  EXPECT_EQ(o.parts[0].half, Eigen::Vector3d(0.1, 0.2, 0.3));
+  EXPECT_EQ(o.parts[0].colour.r, 255);
+  EXPECT_EQ(o.parts[1].colour.b, 255);
+  EXPECT_NEAR((o.pose.linear() * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 0,
+              1e-12);
+  EXPECT_NEAR(o.parts[1].pose.translation().z(), 0.5, 1e-12);
+}
+
+void expect_error(const std::string& yaml, const std::string& fragment, int line) {
+  try {
+    parse_scene(yaml, "bad.yaml");
+    ADD_FAILURE() << "accepted; expected an error with '" << fragment << "'";
+  } catch (const SceneError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(fragment), std::string::npos) << what;
+    EXPECT_EQ(what.rfind("bad.yaml:" + std::to_string(line) + ":", 0), 0u) << what;
+  }
+}
+
+TEST(Scene, BadScenesNameTheFileLineAndProblem) {
+  expect_error("rhr_scene: 1\nobjects:\n  - { id: a, mass: 1, shape: cone, size: [1] }\n",
+               "unknown shape 'cone'", 3);
+  expect_error("rhr_scene: 1\nobjects:\n  - { id: a, mass: 1, shape: box, size: [1, -2, 1] }\n",
+               "sizes must be positive", 3);
+  expect_error("rhr_scene: 1\nobjects:\n  - { id: a, shape: box, size: [1, 1, 1] }\n",
+               "needs 'mass'", 3);
+  expect_error("rhr_scene: 1\nobjects:\n  - { id: a, mass: 0, shape: box, size: [1, 1, 1] }\n",
+               "mass must be positive", 3);
+  expect_error("rhr_scene: 1\nstatic:\n  - { id: a, shape: box, size: [1, 1] }\n",
+               "expected 3 numbers", 3);
+  expect_error(
+      "rhr_scene: 1\nstatic:\n  - { id: a, shape: box, size: [1, 1, 1] }\n  - { id: a, shape: "
+      "sphere, size: [1] }\n",
+      "repeats", 4);
+  expect_error("rhr_scene: 2\n", "not supported", 1);
+  expect_error("name: x\n", "rhr_scene", 1);
+  expect_error("rhr_scene: 1\ngravty: [0, 0, -1]\n", "unknown key 'gravty'", 2);
+  expect_error("rhr_scene: 1\ngravity: [0, 0, .nan]\n", "finite", 2);
+  expect_error("rhr_scene: 1\ngravity: [0, 0, x]\n", "is not a number", 2);
+  expect_error("rhr_scene: 1\nground: { craters: [ { at: [0, 0], radius: -1, depth: 1 } ] }\n",
+               "positive", 2);
+  expect_error(
+      "rhr_scene: 1\nobjects: [ {id: a, mass: 1, shape: box, size: [1,1,1], colour: "
+      "[300, 0, 0]} ]\n",
+      "0..255", 2);
+  expect_error("rhr_scene: [1\n", "not valid YAML", 2);
+}
+
+TEST(Scene, FilesThatAreNotScenesAreRefused) {
+  EXPECT_THROW(load_scene("/no/such/scene.yaml"), SceneError);
+  EXPECT_THROW(load_scene(RHR_TEST_MODELS_DIR), SceneError);
+  try {
+    load_scene(RHR_TEST_MODELS_DIR "/hoap3/hoap3.urdf");
+    ADD_FAILURE() << "a URDF was read as a scene";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("hoap3.urdf"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
