@@ -12,9 +12,10 @@ build=${RHR_FUZZ_BUILD_DIR:-$root/build-fuzz}
 cxx=${RHR_FUZZ_CXX:-clang++}
 command -v "$cxx" >/dev/null || { echo "fuzz.sh: $cxx not found (apt-get install clang libclang-rt-14-dev)" >&2; exit 2; }
 
+mkdir -p "$build"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DRHR_BUILD_FUZZ=ON -DRHR_BUILD_TESTS=OFF -DRHR_BUILD_BENCH=OFF >"$build.configure.log" 2>&1 ||
-  { cat "$build.configure.log" >&2; exit 1; }
+  -DRHR_BUILD_FUZZ=ON -DRHR_BUILD_TESTS=OFF -DRHR_BUILD_BENCH=OFF >"$build/configure.log" 2>&1 ||
+  { cat "$build/configure.log" >&2; exit 1; }
 cmake --build "$build" -j1 --target rhr_rcp_fuzz
 
 mkdir -p "$build/corpus/rcp"
