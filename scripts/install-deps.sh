@@ -16,6 +16,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libsqlite3-dev sqlite3
   libpq-dev postgresql
+  libsodium-dev libedit-dev
+  clang libclang-rt-14-dev
   clang-format
   python3-sklearn
 )
