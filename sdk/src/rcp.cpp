@@ -377,15 +377,25 @@ bool failed(const std::variant<T, ParseError>& v) {
 }
 
 ParseResult parse_connect(Cursor& c) {
-  const char* usage = "usage: CONNECT <profile>";
+  const char* usage = "usage: CONNECT <profile> [<user> <password>]";
   const std::size_t col = c.column();
   const std::string_view profile = c.word();
-  if (profile.empty() || !c.at_end()) return error(code::kSyntax, c.column(), usage);
+  if (profile.empty()) return error(code::kSyntax, c.column(), usage);
   if (!is_name(profile)) {
     return error(code::kBadArgument, col,
                  "profile " + quoted(profile) + " is not a name " + kNameRule);
   }
-  return Command{Connect{std::string(profile)}};
+  if (c.at_end()) return Command{Connect{std::string(profile), {}, {}}};
+  const std::size_t user_col = c.column();
+  const std::string_view user = c.word();
+  // The password is free text, so a password is never echoed in an error.
+  const std::string_view password = c.rest();
+  if (password.empty()) return error(code::kSyntax, c.column(), usage);
+  if (!is_name(user)) {
+    return error(code::kBadArgument, user_col,
+                 "user " + quoted(user) + " is not a name " + kNameRule);
+  }
+  return Command{Connect{std::string(profile), std::string(user), std::string(password)}};
 }
 
 template <class T>
@@ -749,7 +759,11 @@ class Formatter {
  public:
   explicit Formatter(std::string& out) : out_(out) {}
 
-  void operator()(const Connect& m) { lit("CONNECT ").name(m.profile, "CONNECT profile"); }
+  void operator()(const Connect& m) {
+    lit("CONNECT ").name(m.profile, "CONNECT profile");
+    if (m.user.empty() && m.password.empty()) return;
+    lit(" ").name(m.user, "CONNECT user").lit(" ").text(m.password, "CONNECT password");
+  }
   void operator()(const Disconnect&) { lit("DISCONNECT"); }
   void operator()(const ControlBegin&) { lit("CONTROL BEGIN"); }
   void operator()(const ControlEnd&) { lit("CONTROL END"); }

@@ -56,7 +56,9 @@ struct Example {
 
 const std::vector<Example>& examples() {
   static const std::vector<Example> all = {
-      {"CONNECT operator", Connect{"operator"}},
+      {"CONNECT operator", Connect{"operator", {}, {}}},
+      {"CONNECT operator alice s3cret", Connect{"operator", "alice", "s3cret"}},
+      {"CONNECT observer bob pass with blanks", Connect{"observer", "bob", "pass with blanks"}},
       {"DISCONNECT", Disconnect{}},
       {"CONTROL BEGIN", ControlBegin{}},
       {"CONTROL END", ControlEnd{}},
@@ -177,8 +179,9 @@ TEST(Rcp, BadInputIsRefusedWithCodeAndColumn) {
       {" \t ", 500, 1, "empty command"},
       {"xyzzy 42", 500, 1, "unknown command 'xyzzy'"},
       {"  FLY AWAY", 500, 3, "unknown command 'FLY'"},
-      {"CONNECT", 500, 8, "usage: CONNECT <profile>"},
-      {"CONNECT a b", 500, 11, "usage: CONNECT <profile>"},
+      {"CONNECT", 500, 8, "usage: CONNECT <profile> [<user> <password>]"},
+      {"CONNECT a b", 500, 12, "usage: CONNECT <profile> [<user> <password>]"},
+      {"CONNECT a b!c pw", 501, 11, "user 'b!c' is not a name"},
       {"CONNECT bad!name", 501, 9, "is not a name"},
       {"DISCONNECT now", 500, 12, "usage: DISCONNECT"},
       {"CONTROL", 500, 8, "usage: CONTROL BEGIN | CONTROL END"},
@@ -296,9 +299,11 @@ TEST(Rcp, MessagesAreAlwaysPrintable) {
 
 TEST(Rcp, FormatRefusesWhatCouldNotBeReadBack) {
   const std::vector<Command> bad = {
-      Connect{""},
-      Connect{"two words"},
-      Connect{std::string(129, 'a')},
+      Connect{"", {}, {}},
+      Connect{"two words", {}, {}},
+      Connect{"operator", "alice", ""},
+      Connect{"operator", "", "pw"},
+      Connect{std::string(129, 'a'), {}, {}},
       Move{"HEAD", "SIDEWAYS", 1, "DEGREES"},
       Move{"HEAD", "UP", 400, "DEGREES"},
       Move{"HEAD", "UP", -1, "DEGREES"},
@@ -440,7 +445,8 @@ class Generator {
   Command command(std::size_t kind) {
     switch (kind) {
       case 0:
-        return Connect{name()};
+        if (pick(2)) return Connect{name(), {}, {}};
+        return Connect{name(), name(), name()};
       case 1:
         return Disconnect{};
       case 2:

@@ -70,10 +70,16 @@ enum class Progress { Queued, Started, Completed };
 
 // ---- Table 3.2, operator to robot ------------------------------------------------------
 
-/// `CONNECT <profile>` — opens a session with a profile (user) name.
+/// `CONNECT <profile> [<user> <password>]` — opens a session with a profile (operator,
+/// observer, ...). A robot with a user list needs the credentials (rhr, docs/rcp.md); the
+/// password is the rest of the line, so it may hold blanks inside.
 struct Connect {
   std::string profile;
-  friend bool operator==(const Connect& a, const Connect& b) { return a.profile == b.profile; }
+  std::string user;      ///< empty: no credentials
+  std::string password;  ///< non-empty exactly when user is
+  friend bool operator==(const Connect& a, const Connect& b) {
+    return std::tie(a.profile, a.user, a.password) == std::tie(b.profile, b.user, b.password);
+  }
 };
 /// `DISCONNECT` — ends the session.
 struct Disconnect {
