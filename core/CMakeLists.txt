@@ -8,6 +8,7 @@ add_library(rhr_core SHARED
   src/runtime/delayed_link.cpp
   src/runtime/runtime.cpp
   src/roles/command_server.cpp
+  src/roles/users.cpp
 )
 add_library(rhr::core ALIAS rhr_core)
 set_target_properties(rhr_core PROPERTIES OUTPUT_NAME rhr_core EXPORT_NAME core VERSION ${PROJECT_VERSION}
@@ -15,7 +16,12 @@ set_target_properties(rhr_core PROPERTIES OUTPUT_NAME rhr_core EXPORT_NAME core 
 target_include_directories(rhr_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(rhr_core PUBLIC rhr_sdk yaml-cpp Threads::Threads PRIVATE ${CMAKE_DL_LIBS})
+# libsodium (Debian's libsodium-dev) hashes and checks the users' passwords.
+find_path(SODIUM_INCLUDE_DIR sodium.h REQUIRED)
+find_library(SODIUM_LIBRARY sodium REQUIRED)
+target_include_directories(rhr_core PRIVATE ${SODIUM_INCLUDE_DIR})
+target_link_libraries(rhr_core PUBLIC rhr_sdk yaml-cpp Threads::Threads PRIVATE ${CMAKE_DL_LIBS}
+                                                                        ${SODIUM_LIBRARY})
 rhr_project_target(rhr_core)
 install(TARGETS rhr_core EXPORT rhrTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

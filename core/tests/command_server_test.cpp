@@ -5,10 +5,16 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -109,12 +115,13 @@ class CommandServerTest : public ::testing::Test {
  protected:
   explicit CommandServerTest(bool instant = false)
       : plant_(instant),
-        server_(plant_, nullptr, [this](const std::string& l) { replies_.push_back(l); }) {}
+        server_(plant_, nullptr),
+        session_(server_.open([this](const std::string& l) { replies_.push_back(l); })) {}
 
   // Sends one line; returns the replies it produced at once.
   std::vector<std::string> send(const std::string& line) {
     const std::size_t before = replies_.size();
-    server_.on_line(line, t_);
+    server_.on_line(session_, line, t_);
     return {replies_.begin() + static_cast<std::ptrdiff_t>(before), replies_.end()};
   }
   // One control tick: the server, then the plant.
@@ -150,6 +157,7 @@ class CommandServerTest : public ::testing::Test {
   TestPlant plant_;
   std::vector<std::string> replies_;
   rhr::core::CommandServer server_;
+  rhr::core::CommandServer::SessionId session_;
   double t_ = 0;
 };
 
@@ -162,7 +170,7 @@ TEST_F(CommandServerTest, IdsIncreaseFromOneForEveryLine) {
   EXPECT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 3 COMPLETED"}));
   EXPECT_EQ(send(""), (Lines{"KO COMMAND 4 500 empty command"}));
   EXPECT_EQ(send("CONTROL BEGIN"), (Lines{"OK COMMAND 5 COMPLETED"}));
-  EXPECT_EQ(server_.commands_received(), 5u);
+  EXPECT_EQ(server_.commands_received(session_), 5u);
 }
 
 TEST_F(CommandServerTest, EverythingButConnectNeedsAConnection) {
@@ -179,8 +187,9 @@ TEST_F(CommandServerTest, EverythingButConnectNeedsAConnection) {
 
 TEST_F(CommandServerTest, ConnectCompletes) {
   EXPECT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
-  EXPECT_EQ(send("CONNECT"), (Lines{"KO COMMAND 2 500 usage: CONNECT <profile>"}));
-  EXPECT_FALSE(server_.disconnected());
+  EXPECT_EQ(send("CONNECT"),
+            (Lines{"KO COMMAND 2 500 usage: CONNECT <profile> [<user> <password>]"}));
+  EXPECT_FALSE(server_.finished(session_));
 }
 
 TEST_F(CommandServerTest, MoveNeedsControl) {
@@ -326,7 +335,7 @@ TEST_F(CommandServerTest, QueryPosition) {
                    "<name>"}));
   const auto param = send("QUERY PARAM speed");
   ASSERT_EQ(param.size(), 1u);
-  EXPECT_EQ(param[0].rfind("KO COMMAND 5 502 ", 0), 0u) << param[0];
+  EXPECT_EQ(param[0].rfind("KO COMMAND 5 550 no parameter 'speed'", 0), 0u) << param[0];
 }
 
 TEST_F(CommandServerTest, QuerySensorEncoders) {
@@ -415,7 +424,7 @@ TEST_F(CommandServerTest, CarriageReturnIsStripped) {
 TEST_F(CommandServerTest, Disconnect) {
   connect_and_control();
   EXPECT_EQ(send("DISCONNECT"), (Lines{"OK COMMAND 3 COMPLETED"}));
-  EXPECT_TRUE(server_.disconnected());
+  EXPECT_TRUE(server_.finished(session_));
   EXPECT_EQ(send("QUERY POSITION"),
             (Lines{"KO COMMAND 4 530 not connected; send CONNECT <profile> first"}));
 }
@@ -427,8 +436,6 @@ TEST_F(CommandServerTest, EveryCommandItCannotDoIsRefusedWith502) {
        "MOVE TURNING needs a locomotion component, which this graph does not have"},
       {"MOVE BOWING DOWN 20 DEGREES", "MOVE BOWING: no component of this graph moves so"},
       {"DIRECT locomotion gait slow", "DIRECT is not available in this graph"},
-      {"QUERY PARAM speed", "this robot declares no runtime parameters"},
-      {"SET speed 2", "SET is not available in this graph"},
       {"GOTO OBJECT(cup)", "GOTO is not available in this graph"},
       {"GOTO 1 2", "GOTO is not available in this graph"},
       {"GRAB OBJECT(cup)", "GRAB is not available in this graph"},
@@ -491,3 +498,329 @@ TEST_F(InstantPlantTest, ZeroDegreesCompletesAtOnce) {
 }
 
 }  // namespace
+
+// ---- the executive: parameters, command states, sessions, control, watchdog, users ----
+
+namespace {
+
+using rhr::core::CommandServer;
+using rhr::core::CommandServerOptions;
+
+// A second (third, ...) console on the same server.
+struct Console {
+  CommandServer::SessionId id = 0;
+  Lines lines;
+  Console(CommandServer& server) {  // NOLINT: implicit for brevity
+    id = server.open([this](const std::string& l) { lines.push_back(l); });
+  }
+  bool saw(const std::string& l) const {
+    return std::find(lines.begin(), lines.end(), l) != lines.end();
+  }
+};
+
+}  // namespace
+
+TEST_F(CommandServerTest, StopHaltsALongMoveWithinOneTickAndCancelsTheQueue) {
+  connect_and_control();
+  send("MOVE HEAD LEFT 80 DEGREES");  // 3: ~1.4 s at 1 rad/s
+  send("MOVE HEAD UP 10 DEGREES");    // 4
+  send("QUERY POSITION");             // 5: not a motion, answered at once
+  send("MOVE HEAD DOWN 10 DEGREES");  // 6
+  for (int i = 0; i < 300; ++i) tick();
+  ASSERT_TRUE(replied("OK COMMAND 3 STARTED"));
+  const auto r = send("STOP");
+  EXPECT_EQ(r,
+            (Lines{"KO COMMAND 3 450 stopped by command 7", "KO COMMAND 4 450 stopped by command 7",
+                   "KO COMMAND 6 450 stopped by command 7", "OK COMMAND 7 COMPLETED"}));
+  const double at_stop = plant_.position(0);
+  tick();  // one control tick later the head stands
+  EXPECT_NEAR(plant_.position(0), at_stop, 1e-12);
+  EXPECT_NEAR(plant_.target(0), at_stop, 1e-12);
+  EXPECT_EQ(send("QUERY PARAM command.3"),
+            (Lines{"PARAM command.3 FAILED 450 stopped by command 7", "OK COMMAND 8 COMPLETED"}));
+  EXPECT_EQ(send("QUERY PARAM command.5"),
+            (Lines{"PARAM command.5 COMPLETED", "OK COMMAND 9 COMPLETED"}));
+}
+
+TEST_F(CommandServerTest, RuntimeParameters) {
+  connect_and_control();
+  EXPECT_EQ(send("QUERY PARAM head_speed"),
+            (Lines{"PARAM head_speed 0", "OK COMMAND 3 COMPLETED"}));
+  EXPECT_EQ(send("QUERY PARAM watchdog_s"),
+            (Lines{"PARAM watchdog_s 0.5", "OK COMMAND 4 COMPLETED"}));
+  EXPECT_EQ(send("SET head_speed 20"), (Lines{"OK COMMAND 5 COMPLETED"}));
+  EXPECT_EQ(send("QUERY PARAM head_speed"),
+            (Lines{"PARAM head_speed 20", "OK COMMAND 6 COMPLETED"}));
+  EXPECT_EQ(send("SET head_speed 400"),
+            (Lines{"KO COMMAND 7 501 head_speed must be a number in [0, 360] (degrees/s; 0: the "
+                   "joints' limits)"}));
+  EXPECT_EQ(send("SET head_speed fast"),
+            (Lines{"KO COMMAND 8 501 head_speed must be a number in [0, 360] (degrees/s; 0: the "
+                   "joints' limits)"}));
+  EXPECT_EQ(send("SET control alice"),
+            (Lines{"KO COMMAND 9 501 parameter 'control' is read-only"}));
+  const auto unknown = send("SET warp 9");
+  ASSERT_EQ(unknown.size(), 1u);
+  EXPECT_EQ(unknown[0].rfind("KO COMMAND 10 550 no parameter 'warp'", 0), 0u) << unknown[0];
+  const auto unknown_q = send("QUERY PARAM warp");
+  ASSERT_EQ(unknown_q.size(), 1u);
+  EXPECT_EQ(unknown_q[0].rfind("KO COMMAND 11 550 no parameter 'warp'", 0), 0u);
+  EXPECT_EQ(send("QUERY PARAM control"),
+            (Lines{"PARAM control operator", "OK COMMAND 12 COMPLETED"}));
+
+  // head_speed paces the move: 20 degrees at 20 degrees/s take about a second.
+  send("MOVE HEAD LEFT 20 DEGREES");  // 13
+  const int ticks = tick_until("OK COMMAND 13 COMPLETED");
+  EXPECT_NEAR(ticks * kDt, 1.0, 0.05);
+}
+
+TEST_F(CommandServerTest, CommandStates) {
+  connect_and_control();
+  send("MOVE HEAD LEFT 10 DEGREES");  // 3
+  EXPECT_EQ(send("QUERY PARAM command.3"),
+            (Lines{"PARAM command.3 QUEUED", "OK COMMAND 4 COMPLETED"}));
+  tick();
+  EXPECT_EQ(send("QUERY PARAM command.3"),
+            (Lines{"PARAM command.3 STARTED", "OK COMMAND 5 COMPLETED"}));
+  ASSERT_GT(tick_until("OK COMMAND 3 COMPLETED"), 0);
+  EXPECT_EQ(send("QUERY PARAM command.3"),
+            (Lines{"PARAM command.3 COMPLETED", "OK COMMAND 6 COMPLETED"}));
+  EXPECT_EQ(send("QUERY PARAM command.99"),
+            (Lines{"KO COMMAND 7 550 no command 99 in this session"}));
+  EXPECT_EQ(send("QUERY PARAM command.x"),
+            (Lines{"KO COMMAND 8 550 no command x in this session"}));
+}
+
+TEST_F(CommandServerTest, ControlBelongsToOneSession) {
+  connect_and_control();  // session 1 is "operator"
+  Console bob(server_), eve(server_);
+  server_.on_line(bob.id, "CONNECT pilot", t_);
+  server_.on_line(eve.id, "CONNECT observer", t_);
+  server_.on_line(bob.id, "CONTROL BEGIN", t_);
+  server_.on_line(bob.id, "MOVE HEAD LEFT 10 DEGREES", t_);
+  server_.on_line(bob.id, "QUERY POSITION", t_);
+  server_.on_line(bob.id, "SET head_speed 5", t_);
+  EXPECT_EQ(bob.lines,
+            (Lines{"OK COMMAND 1 COMPLETED", "KO COMMAND 2 453 control is held by operator",
+                   "KO COMMAND 3 453 control is held by operator", "POSITION 0.000 0.000 1.00",
+                   "OK COMMAND 4 COMPLETED", "KO COMMAND 5 453 control is held by operator"}));
+  server_.on_line(eve.id, "MOVE HEAD LEFT 10 DEGREES", t_);
+  server_.on_line(eve.id, "CONTROL BEGIN", t_);
+  server_.on_line(eve.id, "QUERY SENSOR [grips]", t_);
+  server_.on_line(eve.id, "STOP", t_);
+  EXPECT_EQ(
+      eve.lines,
+      (Lines{"OK COMMAND 1 COMPLETED", "KO COMMAND 2 531 observer observes; observers may not MOVE",
+             "KO COMMAND 3 531 profile of observer observes; it may not take control",
+             "SENSOR grips r_thumb=0.250000", "OK COMMAND 4 COMPLETED", "OK COMMAND 5 COMPLETED"}));
+  EXPECT_EQ(plant_.commands, 0) << "no other session moved the robot";
+
+  // Control passes when its holder ends it; the others are told.
+  EXPECT_EQ(send("CONTROL END"), (Lines{"OK COMMAND 3 COMPLETED"}));
+  EXPECT_TRUE(bob.saw("NOTIFY STATE CONTROL none"));
+  server_.on_line(bob.id, "CONTROL BEGIN", t_);
+  EXPECT_EQ(bob.lines.back(), "OK COMMAND 6 COMPLETED");
+  EXPECT_TRUE(eve.saw("NOTIFY STATE CONTROL pilot"));
+  EXPECT_EQ(send("MOVE HEAD UP 5 DEGREES"), (Lines{"KO COMMAND 4 453 control is held by pilot"}));
+  EXPECT_EQ(server_.controller(), "pilot");
+}
+
+TEST_F(CommandServerTest, LocalOverrideTakesControlBack) {
+  connect_and_control();
+  send("MOVE HEAD LEFT 60 DEGREES");  // 3
+  for (int i = 0; i < 100; ++i) tick();
+  server_.take_local_control(t_);
+  EXPECT_TRUE(replied("KO COMMAND 3 450 control taken back by the local console"));
+  EXPECT_TRUE(replied("NOTIFY STATE CONTROL local"));
+  const double held = plant_.position(0);
+  for (int i = 0; i < 100; ++i) tick();
+  EXPECT_NEAR(plant_.position(0), held, 1e-12);
+  EXPECT_EQ(send("MOVE HEAD LEFT 5 DEGREES"),
+            (Lines{"KO COMMAND 4 453 control is held by the local console"}));
+  EXPECT_EQ(send("CONTROL BEGIN"),
+            (Lines{"KO COMMAND 5 453 control is held by the local console"}));
+  server_.release_local_control(t_);
+  EXPECT_EQ(send("CONTROL BEGIN"), (Lines{"OK COMMAND 6 COMPLETED"}));
+}
+
+TEST_F(CommandServerTest, WatchdogStopsTheRobotWhenTheControllingLinkIsLost) {
+  connect_and_control();
+  send("MOVE HEAD LEFT 80 DEGREES");  // 3
+  send("MOVE HEAD UP 10 DEGREES");    // 4
+  for (int i = 0; i < 200; ++i) tick();
+  ASSERT_TRUE(replied("OK COMMAND 3 STARTED"));
+  Console other(server_);
+  server_.on_line(other.id, "CONNECT pilot", t_);
+  const double lost_at = t_;
+  server_.link_lost(session_, t_);
+  EXPECT_TRUE(other.saw("NOTIFY STATE CONTROL operator (link lost)"));
+  server_.on_line(other.id, "CONTROL BEGIN", t_);
+  EXPECT_EQ(other.lines.back(), "KO COMMAND 2 453 control is held by operator (link lost)");
+
+  // The motion goes on for watchdog_s (0.5 s), then the head stops within a tick.
+  double stopped_at = -1, pan = plant_.position(0);
+  for (int i = 0; i < 1000 && stopped_at < 0; ++i) {
+    tick();
+    if (std::abs(plant_.position(0) - pan) < 1e-12) stopped_at = t_;
+    pan = plant_.position(0);
+  }
+  ASSERT_GT(stopped_at, 0) << "the head never stopped";
+  EXPECT_GE(stopped_at - lost_at, 0.5 - 1e-9);
+  EXPECT_LE(stopped_at - lost_at, 0.5 + 2 * kDt);
+  EXPECT_LT(plant_.position(0), 79 * kDeg) << "stopped before the end of the move";
+  EXPECT_TRUE(other.saw("NOTIFY STATE CONTROL none"));
+  EXPECT_EQ(server_.controller(), "");
+
+  // The same user connects again: the session resumes, its commands can be asked for.
+  Console back(server_);
+  server_.on_line(back.id, "CONNECT operator", t_);
+  EXPECT_EQ(back.lines, (Lines{"OK COMMAND 1 COMPLETED", "NOTIFY STATE SESSION resumed 4"}));
+  server_.on_line(back.id, "QUERY PARAM command.3", t_);
+  server_.on_line(back.id, "QUERY PARAM command.4", t_);
+  EXPECT_EQ(back.lines.at(2),
+            "PARAM command.3 FAILED 451 link lost; stopped after watchdog_s = 0.5 s");
+  EXPECT_EQ(back.lines.at(3), "OK COMMAND 5 COMPLETED") << "ids continue the lost connection's";
+  EXPECT_EQ(back.lines.at(4),
+            "PARAM command.4 FAILED 451 link lost; stopped after watchdog_s = 0.5 s");
+  server_.on_line(back.id, "CONTROL BEGIN", t_);
+  EXPECT_EQ(back.lines.back(), "OK COMMAND 7 COMPLETED");
+}
+
+TEST_F(CommandServerTest, ReconnectingWithinTheWatchdogKeepsTheMotion) {
+  connect_and_control();
+  send("MOVE HEAD LEFT 40 DEGREES");  // 3
+  for (int i = 0; i < 100; ++i) tick();
+  server_.link_lost(session_, t_);
+  for (int i = 0; i < 100; ++i) tick();
+  Console back(server_);
+  server_.on_line(back.id, "CONNECT operator", t_);
+  EXPECT_TRUE(back.saw("NOTIFY STATE SESSION resumed 3"));
+  EXPECT_TRUE(back.saw("NOTIFY STATE CONTROL operator"));
+  for (int i = 0; i < 2000 && !back.saw("OK COMMAND 3 COMPLETED"); ++i) tick();
+  EXPECT_TRUE(back.saw("OK COMMAND 3 COMPLETED")) << "the resumed session hears the end";
+  EXPECT_NEAR(plant_.position(0), 40 * kDeg, 0.5 * kDeg);
+  EXPECT_EQ(server_.controller(), "operator");
+}
+
+TEST_F(CommandServerTest, LoginTimeout) {
+  Console idle(server_);
+  server_.tick(0);
+  server_.tick(29.9);
+  EXPECT_FALSE(server_.finished(idle.id));
+  server_.tick(30.0);
+  EXPECT_TRUE(server_.finished(idle.id));
+  EXPECT_EQ(idle.lines, (Lines{"KO 421 no CONNECT within 30 s; closing"}));
+}
+
+// A robot with a user list; hashes of the cheapest cost, so the tests stay fast.
+class AuthenticatedServerTest : public ::testing::Test {
+ protected:
+  static CommandServerOptions options() {
+    CommandServerOptions o;
+    rhr::core::UserDirectory d;
+    d.profiles = {{"operator", rhr::core::ProfileRole::Operator},
+                  {"observer", rhr::core::ProfileRole::Observer}};
+    d.users["alice"] = {"alice",
+                        rhr::core::hash_password("correct horse", rhr::core::HashCost::Minimal),
+                        {"operator", "observer"}};
+    d.users["bob"] = {
+        "bob", rhr::core::hash_password("b0b", rhr::core::HashCost::Minimal), {"observer"}};
+    o.users = std::move(d);
+    return o;
+  }
+  AuthenticatedServerTest() : server_(plant_, nullptr, options()) {}
+  // Sends a line and ticks until `n` more lines arrived (or 5 s of wall time).
+  Lines exchange(Console& c, const std::string& line, std::size_t n = 1) {
+    const std::size_t before = c.lines.size();
+    server_.on_line(c.id, line, t_);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (c.lines.size() < before + n && std::chrono::steady_clock::now() < until) {
+      server_.tick(t_ += 0.001);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return {c.lines.begin() + static_cast<std::ptrdiff_t>(before), c.lines.end()};
+  }
+  TestPlant plant_;
+  CommandServer server_;
+  double t_ = 0;
+};
+
+TEST_F(AuthenticatedServerTest, PasswordsAreChecked) {
+  Console c(server_);
+  EXPECT_EQ(exchange(c, "CONNECT operator"),
+            (Lines{"KO COMMAND 1 535 this robot needs credentials: CONNECT <profile> <user> "
+                   "<password>"}));
+  EXPECT_EQ(exchange(c, "CONNECT pilot alice correct horse"),
+            (Lines{"KO COMMAND 2 535 unknown profile 'pilot'"}));
+  EXPECT_EQ(exchange(c, "CONNECT operator alice wrong"),
+            (Lines{"KO COMMAND 3 535 bad user, password or profile"}));
+  EXPECT_EQ(exchange(c, "CONNECT operator mallory correct horse"),
+            (Lines{"KO COMMAND 4 535 bad user, password or profile"}))
+      << "an unknown user is answered as a wrong password";
+  EXPECT_EQ(exchange(c, "CONNECT operator bob b0b"),
+            (Lines{"KO COMMAND 5 535 bad user, password or profile"}))
+      << "bob may only observe";
+  EXPECT_EQ(exchange(c, "QUERY POSITION"),
+            (Lines{"KO COMMAND 6 530 not connected; send CONNECT <profile> first"}));
+  EXPECT_EQ(exchange(c, "CONNECT operator alice correct horse"), (Lines{"OK COMMAND 7 COMPLETED"}));
+  EXPECT_EQ(exchange(c, "CONTROL BEGIN"), (Lines{"OK COMMAND 8 COMPLETED"}));
+  EXPECT_EQ(server_.controller(), "alice");
+
+  Console b(server_);
+  EXPECT_EQ(exchange(b, "CONNECT observer bob b0b"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(exchange(b, "MOVE HEAD UP 3 DEGREES"),
+            (Lines{"KO COMMAND 2 531 bob observes; observers may not MOVE"}));
+}
+
+TEST_F(AuthenticatedServerTest, LinesAfterConnectWaitForTheCheckAndKeepTheirOrder) {
+  Console c(server_);
+  server_.on_line(c.id, "CONNECT operator alice correct horse", t_);
+  server_.on_line(c.id, "CONTROL BEGIN", t_);
+  server_.on_line(c.id, "QUERY POSITION", t_);
+  EXPECT_TRUE(c.lines.empty()) << "nothing is answered before the password is checked";
+  EXPECT_EQ(exchange(c, "STOP", 4),
+            (Lines{"OK COMMAND 1 COMPLETED", "OK COMMAND 2 COMPLETED", "POSITION 0.000 0.000 1.00",
+                   "OK COMMAND 3 COMPLETED", "OK COMMAND 4 COMPLETED"}));
+}
+
+TEST(Users, HashesAreSaltedAndVerify) {
+  const std::string a = rhr::core::hash_password("pw", rhr::core::HashCost::Minimal);
+  const std::string b = rhr::core::hash_password("pw", rhr::core::HashCost::Minimal);
+  EXPECT_EQ(a.rfind("$argon2id$", 0), 0u) << a;
+  EXPECT_NE(a, b) << "two hashes of one password differ (salt)";
+  EXPECT_TRUE(rhr::core::verify_password(a, "pw"));
+  EXPECT_FALSE(rhr::core::verify_password(a, "pW"));
+  EXPECT_FALSE(rhr::core::verify_password("not a hash", "pw"));
+  EXPECT_FALSE(rhr::core::verify_password("", ""));
+}
+
+TEST(Users, LoadsAndChecksTheFile) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("rhr-users-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto write = [&](const std::string& text) {
+    std::ofstream(dir / "users.yaml") << text;
+    return dir / "users.yaml";
+  };
+  const std::string hash = rhr::core::hash_password("pw", rhr::core::HashCost::Minimal);
+  const auto good = rhr::core::UserDirectory::load(
+      write("profiles: { operator: operator, observer: observer }\nusers:\n  alice: { hash: '" +
+            hash + "', profiles: [operator] }\n"));
+  EXPECT_EQ(good.users.at("alice").profiles, (std::vector<std::string>{"operator"}));
+  auto fails = [&](const std::string& text, const std::string& needle) {
+    try {
+      rhr::core::UserDirectory::load(write(text));
+      ADD_FAILURE() << "loaded: " << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  fails("profiles: { operator: pilot }\nusers: {}\n", "role must be operator or observer");
+  fails("profiles: { operator: operator }\nusers:\n  a: { hash: plain, profiles: [operator] }\n",
+        "not a crypto_pwhash_str line");
+  fails(
+      "profiles: { operator: operator }\nusers:\n  a: { hash: '" + hash + "', profiles: [root] }\n",
+      "no profile 'root'");
+  fails("[1, 2", "users.yaml");
+  std::filesystem::remove_all(dir);
+}

@@ -433,8 +433,14 @@ class Parser {
           }
         } else if (f.key == "serves" || f.key == "connects") {
           static const std::vector<std::string> link_keys = {"rcp"};
+          static const std::vector<std::string> serve_keys = {"rcp", "users"};
           if (!expect_map(f.value, sub, "'" + f.key + "'")) continue;
-          for (const auto& l : entries(f.value, sub, &link_keys)) {
+          for (const auto& l :
+               entries(f.value, sub, f.key == "serves" ? &serve_keys : &link_keys)) {
+            if (l.key == "users") {
+              if (auto s = scalar(l.value, sub + ".users", "the users file")) r.users_file = *s;
+              continue;
+            }
             if (auto s = scalar(l.value, sub + ".rcp", "the link name")) {
               (f.key == "serves" ? r.serves_rcp : r.connects_rcp) = *s;
               link_refs_.push_back({*s, at(l.value), sub + ".rcp"});

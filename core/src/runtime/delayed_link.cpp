@@ -36,7 +36,9 @@ sdk::SendStatus DelayedChannel::send(const std::string& message) {
 
 void DelayedChannel::pump() {
   std::lock_guard<std::mutex> lock(mutex_);
-  const double t = now_();
+  // A nanosecond of slack: clock times are step multiples in floating point, and 2.6 + 0.2
+  // must be due at the tick that reads 2.8.
+  const double t = now_() + 1e-9;
   while (!pending_.empty() && pending_.front().release_s <= t) {
     const sdk::SendStatus st = inner_->send(pending_.front().message);
     if (st == sdk::SendStatus::Full) break;  // the peer is slow: retry on the next pump

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 
 #include "rhr/core/roles/command_server.hpp"
 #include "rhr/core/runtime/delayed_link.hpp"
@@ -26,6 +27,8 @@ std::shared_ptr<spdlog::logger> named_logger(const std::string& name) {
 }
 
 constexpr double kHostRateHz = 100;
+constexpr std::size_t kMaxSessions = 256;  // connections a robot serves at once
+constexpr int kAcceptsPerTick = 32;        // a burst of 1,000 is taken in ~0.3 s
 constexpr std::chrono::milliseconds kNoWait{0};
 
 }  // namespace
@@ -45,15 +48,16 @@ struct Runtime::Host {
   sdk::Plant* plant = nullptr;
   sdk::Locomotion* locomotion = nullptr;
   std::unique_ptr<sdk::Listener> listener;
+  std::unique_ptr<CommandServer> server;
   struct Session {
-    std::unique_ptr<sdk::Channel> channel;
-    std::unique_ptr<CommandServer> server;
+    std::unique_ptr<DelayedChannel> channel;
+    CommandServer::SessionId id = 0;
   };
   std::vector<Session> sessions;
 
   // operator
   sdk::Console* console = nullptr;
-  std::unique_ptr<sdk::Channel> channel;
+  std::unique_ptr<DelayedChannel> channel;
   bool peer_closed = false;
 };
 
@@ -198,6 +202,10 @@ void Runtime::start() {
       if (h->spec->kind == k) order.push_back(h.get());
     }
   }
+  // The delay stages release messages on every clock step, before any role ticks, not only
+  // when the roles at either end tick, so arrival times are exact to the step.
+  executor_->add(
+      "links.delay", [this](const sdk::TickContext&) { pump_links(); }, 1.0 / graph_.step_s);
   for (Host* h : order) {
     for (const auto& c : h->spec->components) {
       sdk::Component* comp = h->components.at(c.name);
@@ -216,40 +224,23 @@ void Runtime::start() {
                            "' at '" + link.spec->address + "': " + e.what());
       }
       h->log->info("serving RCP on link '{}' at {}", link.spec->name, h->listener->address());
+      CommandServerOptions so;
+      if (!h->spec->users_file.empty()) {
+        const auto file = std::filesystem::path(h->spec->users_file).is_absolute()
+                              ? std::filesystem::path(h->spec->users_file)
+                              : graph_.base_dir / h->spec->users_file;
+        try {
+          so.users = UserDirectory::load(file);
+        } catch (const std::exception& e) {
+          throw RuntimeError("roles." + role + ".serves.users: " + e.what());
+        }
+        h->log->info("{} users from {}", so.users->users.size(), file.string());
+      }
+      h->server = std::make_unique<CommandServer>(*h->plant, h->locomotion, std::move(so));
       const LinkSpec* ls = link.spec;
       executor_->add(
           "roles." + role + ".command_server",
-          [this, h, ls](const sdk::TickContext& tc) {
-            if (auto ch = h->listener->accept(kNoWait)) {
-              std::unique_ptr<sdk::Channel> channel = std::move(ch);
-              if (ls->delay.active()) {
-                channel = std::make_unique<DelayedChannel>(
-                    std::move(channel), ls->delay, [this] { return clock_->now(); },
-                    graph_.seed ^ 0x5eed);
-              }
-              h->log->info("operator connected from {}", channel->peer());
-              Host::Session s;
-              sdk::Channel* raw = channel.get();
-              s.channel = std::move(channel);
-              s.server = std::make_unique<CommandServer>(*h->plant, h->locomotion,
-                                                         [raw, h](const std::string& line) {
-                                                           h->log->debug("> {}", line);
-                                                           raw->send(line);
-                                                         });
-              h->sessions.push_back(std::move(s));
-            }
-            for (auto& s : h->sessions) {
-              if (!s.channel) continue;
-              for (int n = 0; n < 64; ++n) {
-                sdk::Received r = s.channel->receive(kNoWait);
-                if (r.status != sdk::Received::Message) break;
-                h->log->debug("< {}", r.message);
-                s.server->on_line(r.message, tc.time_s);
-              }
-              s.server->tick(tc.time_s);
-              if (auto* d = dynamic_cast<DelayedChannel*>(s.channel.get())) d->pump();
-            }
-          },
+          [this, h, ls](const sdk::TickContext& tc) { serve(*h, *ls, tc.time_s); },
           std::min(kHostRateHz, 1.0 / graph_.step_s));
     }
     if (h->spec->kind == RoleKind::Operator && !h->spec->connects_rcp.empty()) {
@@ -265,12 +256,10 @@ void Runtime::start() {
                                 : " (with --role, the serving robot must run in another "
                                   "process and the link must use a socket transport)"));
       }
-      if (link.spec->delay.active()) {
-        channel = std::make_unique<DelayedChannel>(
-            std::move(channel), link.spec->delay, [this] { return clock_->now(); },
-            graph_.seed ^ 0x0e47);
-      }
-      h->channel = std::move(channel);
+      // Every link has a delay stage (zero by default) so it can be changed while running.
+      h->channel = std::make_unique<DelayedChannel>(
+          std::move(channel), delay_of(link.spec->name), [this] { return clock_->now(); },
+          graph_.seed ^ 0x0e47);
       h->log->info("connected to link '{}'", link.spec->name);
       if (h->console) {
         const double rate = std::min(h->console->default_rate_hz(), 1.0 / graph_.step_s);
@@ -291,7 +280,7 @@ void Runtime::start() {
                   h->log->warn("could not send '{}': link closed or full", line);
                 }
               }
-              if (auto* d = dynamic_cast<DelayedChannel*>(h->channel.get())) d->pump();
+              h->channel->pump();
             },
             rate > 0 ? rate : kHostRateHz);
       }
@@ -299,9 +288,107 @@ void Runtime::start() {
   }
 }
 
-Executor::Summary Runtime::run() {
+DelaySpec Runtime::delay_of(const std::string& link) const {
+  auto it = delays_.find(link);
+  if (it != delays_.end()) return it->second;
+  const LinkSpec* ls = graph_.link(link);
+  return ls ? ls->delay : DelaySpec{};
+}
+
+void Runtime::set_link_delay(const std::string& link, const DelaySpec& delay) {
+  if (!graph_.link(link)) throw RuntimeError("no link named '" + link + "'");
+  auto valid = [](double v) { return std::isfinite(v) && v >= 0; };
+  if (!valid(delay.one_way_s) || !valid(delay.jitter_s) || !valid(delay.bandwidth_bps)) {
+    throw RuntimeError("links." + link + ".delay: figures must be finite and >= 0");
+  }
+  delays_[link] = delay;
+  // Both ends this process holds; messages already in flight keep their release time.
+  for (auto& h : hosts_) {
+    if (h->spec->connects_rcp == link && h->channel) h->channel->set_delay(delay);
+    if (h->spec->serves_rcp == link) {
+      for (auto& s : h->sessions) s.channel->set_delay(delay);
+    }
+  }
+}
+
+CommandServer* Runtime::command_server(const std::string& role) const {
+  for (const auto& h : hosts_) {
+    if (h->spec->name == role) return h->server.get();
+  }
+  return nullptr;
+}
+
+void Runtime::serve(Host& h, const LinkSpec& ls, double t_s) {
+  for (int n = 0; n < kAcceptsPerTick; ++n) {
+    std::unique_ptr<sdk::Channel> ch = h.listener->accept(kNoWait);
+    if (!ch) break;
+    if (h.sessions.size() >= kMaxSessions) {
+      // The codec's KO without an id: no command was refused, the connection was.
+      ch->send(sdk::rcp::format(
+          sdk::rcp::Ko{std::nullopt, sdk::rcp::code::kServiceUnavailable, "the server is full"}));
+      ch->close();
+      continue;
+    }
+    Host::Session s;
+    s.channel = std::make_unique<DelayedChannel>(
+        std::move(ch), delay_of(ls.name), [this] { return clock_->now(); },
+        graph_.seed ^ 0x5eed ^ h.sessions.size());
+    h.log->debug("operator connected from {}", s.channel->peer());
+    DelayedChannel* raw = s.channel.get();
+    Host* hp = &h;
+    // A CONNECT needs the link's delay to arrive on top of the login timeout.
+    const DelaySpec d = delay_of(ls.name);
+    s.id = h.server->open(
+        [raw, hp](const std::string& line) {
+          hp->log->debug("> {}", line);
+          if (raw->send(line) == sdk::SendStatus::Full) hp->log->warn("reply dropped: link full");
+        },
+        d.one_way_s + d.jitter_s);
+    h.sessions.push_back(std::move(s));
+  }
+  for (auto& s : h.sessions) {
+    for (int n = 0; n < 64; ++n) {
+      sdk::Received r = s.channel->receive(kNoWait);
+      if (r.status == sdk::Received::Closed) {
+        if (!h.server->finished(s.id)) h.log->info("link of session {} lost", s.id);
+        h.server->link_lost(s.id, t_s);
+        s.id = 0;
+        break;
+      }
+      if (r.status != sdk::Received::Message) break;
+      h.log->debug("< {}", r.message);
+      h.server->on_line(s.id, r.message, t_s);
+    }
+  }
+  h.server->tick(t_s);
+  for (auto& s : h.sessions) {
+    if (s.id != 0 && h.server->finished(s.id)) {
+      h.server->link_lost(s.id, t_s);  // forgets the finished session
+      s.channel->close();              // what was sent still arrives
+      s.id = 0;
+    }
+    s.channel->pump();
+  }
+  // Closed channels go once nothing of theirs is in flight.
+  h.sessions.erase(std::remove_if(h.sessions.begin(), h.sessions.end(),
+                                  [](const Host::Session& s) {
+                                    return s.id == 0 && s.channel->in_flight() == 0;
+                                  }),
+                   h.sessions.end());
+}
+
+void Runtime::pump_links() {
+  for (auto& h : hosts_) {
+    if (h->channel) h->channel->pump();
+    for (auto& s : h->sessions) s.channel->pump();
+  }
+}
+
+Executor::Summary Runtime::run() { return run_until(options_.until_s); }
+
+Executor::Summary Runtime::run_until(double until_s) {
   Executor::Options opt;
-  opt.until_s = options_.until_s;
+  opt.until_s = std::min(until_s, options_.until_s);
   opt.stop = options_.stop;
   std::vector<const Host*> operators;
   for (const auto& h : hosts_) {
@@ -323,6 +410,7 @@ void Runtime::stop() noexcept {
     try {
       if (h->channel) h->channel->close();
       for (auto& s : h->sessions) s.channel->close();
+      h->sessions.clear();
       if (h->listener) h->listener->close();
     } catch (const std::exception& e) {
       h->log->warn("closing links: {}", e.what());

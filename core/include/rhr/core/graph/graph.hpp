@@ -88,6 +88,7 @@ struct RoleSpec {
   std::vector<ComponentSpec> components;
   std::string serves_rcp;    ///< robot: the link it serves RCP on
   std::string connects_rcp;  ///< operator: the link it connects to
+  std::string users_file;    ///< robot: `serves: { users: FILE }`, relative to the graph
   std::string teaches;       ///< teacher: the robot role it teaches
   SourceLocation where;
 };

@@ -1,21 +1,28 @@
 #pragma once
 /// @file
-/// The robot's RCP command server (seed §2.1.1.3, Table 3.2) for one operator session:
-/// gives every command an id, replies in order, tracks long commands through QUEUED,
-/// STARTED and COMPLETED, and carries them out through the robot's components.
+/// The robot's RCP command server (seed §2.1.1.3, §6.2.1, Table 3.2): one executive for
+/// the robot, any number of operator sessions. It gives every command of a session an id,
+/// replies in order, runs long commands through QUEUED, STARTED and COMPLETED, queues
+/// pipelined motions, lets STOP pre-empt everything at once, arbitrates control between
+/// sessions (CONTROL BEGIN, observers, a local override), authenticates users against a
+/// UserDirectory, and stops the robot when the controlling link is lost.
 ///
-/// Lines are read and written with the SDK's codec (rhr/sdk/rcp.hpp, docs/rcp.md). This
-/// version serves the connection, control, head-movement, STOP, positioning and
-/// sensor-reading sub-protocols; every other command of Table 3.2 is refused with
-/// `KO COMMAND <id> 502 ...` until the component that does it exists in the graph.
+/// Lines are read and written with the SDK's codec (rhr/sdk/rcp.hpp); the protocol rhr
+/// speaks, codes included, is docs/rcp.md.
 
+#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "rhr/core/roles/users.hpp"
 #include "rhr/sdk/locomotion.hpp"
 #include "rhr/sdk/plant.hpp"
 #include "rhr/sdk/rcp.hpp"
@@ -25,59 +32,140 @@ namespace rhr::core {
 /// Reply codes (the codec's table, sdk::rcp::code): the first digit says whether retrying
 /// can help (4: later, 5: not as sent).
 namespace rcp_code {
+inline constexpr int kServiceUnavailable = sdk::rcp::code::kServiceUnavailable;
 inline constexpr int kSyntax = sdk::rcp::code::kSyntax;              ///< not a command
 inline constexpr int kUnavailable = sdk::rcp::code::kUnavailable;    ///< no component does it
 inline constexpr int kBadArgument = sdk::rcp::code::kBadArgument;    ///< argument malformed
 inline constexpr int kNotConnected = sdk::rcp::code::kNotConnected;  ///< CONNECT first
 inline constexpr int kNoControl = sdk::rcp::code::kNoControl;        ///< CONTROL BEGIN first
 inline constexpr int kBusy = sdk::rcp::code::kBusy;                  ///< pre-empted or busy
+inline constexpr int kLinkLost = sdk::rcp::code::kLinkLost;          ///< controlling link lost
+inline constexpr int kControlHeld = sdk::rcp::code::kControlHeld;    ///< another session holds it
 inline constexpr int kLineTooLong = sdk::rcp::code::kLineTooLong;    ///< line too long
+inline constexpr int kRefused = sdk::rcp::code::kRefused;            ///< bad profile/credentials
+inline constexpr int kNoSuchItem = sdk::rcp::code::kNoSuchItem;      ///< no such parameter or id
 }  // namespace rcp_code
 
 /// Longest command line the server takes, bytes (without the newline); tighter than the
 /// protocol's sdk::rcp::kMaxLine because commands are short and the robot is small.
 inline constexpr std::size_t kMaxRcpLine = 1024;
 
+struct CommandServerOptions {
+  /// Users and profiles; none: an open robot (no credentials needed), where the profile
+  /// `observer` observes and every other profile operates.
+  std::optional<UserDirectory> users;
+  double head_speed_dps = 0;    ///< runtime parameter head_speed; 0: the joints' own limits
+  double watchdog_s = 0.5;      ///< runtime parameter watchdog_s
+  double login_timeout_s = 30;  ///< runtime parameter login_timeout_s: CONNECT within this
+  std::size_t history = 256;    ///< commands remembered per session for QUERY PARAM command.<id>
+};
+
 class CommandServer {
  public:
-  /// `send` delivers one reply line; `plant` must outlive the server; `locomotion` may be
-  /// null.
-  CommandServer(sdk::Plant& plant, sdk::Locomotion* locomotion,
-                std::function<void(const std::string&)> send);
+  using SessionId = std::uint64_t;
+  using Send = std::function<void(const std::string&)>;
 
-  /// Handles one received line at time `t_s`.
-  void on_line(const std::string& line, double t_s);
-  /// Advances running commands; call every control tick.
+  /// `plant` must outlive the server; `locomotion` may be null (MOVE WALKING and TURNING
+  /// are then refused with 502).
+  CommandServer(sdk::Plant& plant, sdk::Locomotion* locomotion, CommandServerOptions options = {});
+  ~CommandServer();
+  CommandServer(const CommandServer&) = delete;
+  CommandServer& operator=(const CommandServer&) = delete;
+
+  /// A new connection; `send` delivers one line to it. `login_grace_s` is added to
+  /// login_timeout_s (the link's one-way delay: a CONNECT from Mars takes minutes).
+  SessionId open(Send send, double login_grace_s = 0);
+  /// Handles one line received on a session at time `t_s`.
+  void on_line(SessionId session, const std::string& line, double t_s);
+  /// The session's link closed without DISCONNECT: its motions go on for at most
+  /// watchdog_s, then the robot stops (451); the same user may resume by connecting again.
+  void link_lost(SessionId session, double t_s);
+  /// Advances running commands, logins and the watchdog; call every control tick.
   void tick(double t_s);
-  /// True once DISCONNECT was handled.
-  bool disconnected() const { return disconnected_; }
-  std::uint64_t commands_received() const { return next_id_ - 1; }
+
+  /// True once DISCONNECT was handled, or the login timed out: the link may be closed.
+  bool finished(SessionId session) const;
+  std::uint64_t commands_received(SessionId session) const;
+  std::size_t sessions() const { return sessions_.size(); }
+
+  /// Local override (a console beside the robot): stops every motion and takes control
+  /// from whichever session holds it; sessions are told `NOTIFY STATE CONTROL local`.
+  void take_local_control(double t_s);
+  void release_local_control(double t_s);
+  /// Who holds control: a user or profile name, "local", or "" for nobody.
+  std::string controller() const;
+
+  /// Runtime parameters (head_speed, watchdog_s, login_timeout_s): the value as QUERY PARAM
+  /// prints it, or an error (code, reason) as SET answers it.
+  std::optional<std::string> param(const std::string& name) const;
+  std::optional<std::pair<int, std::string>> set_param(const std::string& name,
+                                                       const std::string& value);
 
  private:
+  struct Record {
+    std::string state = "QUEUED";  // QUEUED, STARTED, COMPLETED, FAILED <code> <reason>
+  };
+  struct Account;  // what survives a lost link: ids and command states of a user
+  struct Session {
+    SessionId id = 0;
+    Send send;
+    std::uint64_t next_id = 1;
+    double opened_s = -1;
+    double login_grace_s = 0;
+    bool connected = false;
+    bool observer = false;
+    bool finished = false;
+    bool lost = false;
+    std::string name;  // user, or profile on an open robot
+    std::shared_ptr<Account> account;
+    bool authenticating = false;
+    std::deque<std::string> held;  // lines received while the login is checked
+  };
   struct Running {
+    SessionId session;
     std::uint64_t id;
     std::vector<std::size_t> joints;
     std::vector<double> targets;
+    std::vector<double> commanded;
     bool started = false;
   };
-  void reply(const sdk::rcp::Command& line);
-  void ok(std::uint64_t id, sdk::rcp::Progress progress);
-  void ko(std::uint64_t id, int code, const std::string& reason);
-  void execute(std::uint64_t id, const sdk::rcp::Command& command);
-  void cancel_all(const std::string& reason);
-  void move(std::uint64_t id, const sdk::rcp::Move& move);
-  void move_head(std::uint64_t id, const sdk::rcp::Move& move);
-  void query_position(std::uint64_t id);
-  void query_sensor(std::uint64_t id, std::vector<std::string> labels);
+  class Verifier;
+
+  Session* find(SessionId id);
+  const Session* find(SessionId id) const;
+  void send_to(Session& s, const sdk::rcp::Command& line);
+  void notify_others(SessionId except, const std::string& name, const std::string& value);
+  void ok(Session& s, std::uint64_t id, sdk::rcp::Progress progress);
+  void ko(Session& s, std::uint64_t id, int code, const std::string& reason);
+  void ko_owner(SessionId owner, std::uint64_t id, int code, const std::string& reason);
+  void handle(Session& s, const std::string& line, double t_s);
+  void execute(Session& s, std::uint64_t id, const sdk::rcp::Command& command, double t_s);
+  void connect(Session& s, std::uint64_t id, const sdk::rcp::Connect& c);
+  void connected(Session& s, std::uint64_t id, const std::string& name, bool observer);
+  void control_begin(Session& s, std::uint64_t id);
+  bool may_move(Session& s, std::uint64_t id, const std::string& what);
+  void release_control(SessionId from, double t_s);
+  void cancel_all(int code, const std::string& reason);
+  void move(Session& s, std::uint64_t id, const sdk::rcp::Move& move);
+  void move_head(Session& s, std::uint64_t id, const sdk::rcp::Move& move);
+  void query_param(Session& s, std::uint64_t id, const std::string& name);
+  void set(Session& s, std::uint64_t id, const sdk::rcp::Set& set);
+  void query_position(Session& s, std::uint64_t id);
+  void query_sensor(Session& s, std::uint64_t id, std::vector<std::string> labels);
+  std::string holder_name() const;
 
   sdk::Plant& plant_;
   sdk::Locomotion* locomotion_;
-  std::function<void(const std::string&)> send_;
-  std::uint64_t next_id_ = 1;
-  bool connected_ = false;
-  bool in_control_ = false;
-  bool disconnected_ = false;
-  std::deque<Running> queue_;  // head movements, executed one after another
+  CommandServerOptions options_;
+  std::map<SessionId, Session> sessions_;
+  std::map<std::string, std::shared_ptr<Account>> accounts_;
+  SessionId next_session_ = 1;
+  SessionId controller_ = 0;  // 0: nobody
+  bool local_control_ = false;
+  double lost_deadline_s_ = -1;  // the controller's link was lost: stop at this time
+  double last_tick_s_ = -1;
+  std::deque<Running> queue_;  // motions, executed one after another
+  std::unique_ptr<Verifier> verifier_;
 };
 
 }  // namespace rhr::core

@@ -16,6 +16,8 @@
 
 namespace rhr::core {
 
+class CommandServer;
+
 struct RunOptions {
   /// Run only this role (one role per process); empty: every role of the graph.
   std::string role;
@@ -37,6 +39,9 @@ class Runtime {
   void start();
   /// Runs until the time limit, a stop request, or every operator console is finished.
   Executor::Summary run();
+  /// Runs until clock time `until_s` (or the end run() would reach first); run again to
+  /// go on, e.g. after set_link_delay.
+  Executor::Summary run_until(double until_s);
   /// Stops every started component in reverse order; never throws.
   void stop() noexcept;
 
@@ -44,10 +49,22 @@ class Runtime {
   sdk::Component* component(const std::string& role, const std::string& name) const;
   const Clock& clock() const { return *clock_; }
 
+  /// Changes the delay stage of a link while running (seed §3.3.1), on every end of it
+  /// this process holds and for connections made later; messages in flight keep their
+  /// release time. Throws RuntimeError for an unknown link or a negative figure.
+  void set_link_delay(const std::string& link, const DelaySpec& delay);
+  /// The command server of a robot role (after start()), e.g. for a local override; or
+  /// nullptr.
+  CommandServer* command_server(const std::string& role) const;
+
   struct Host;
   struct Link;
 
  private:
+  DelaySpec delay_of(const std::string& link) const;
+  void serve(Host& host, const LinkSpec& link, double t_s);
+  void pump_links();
+
   const Graph& graph_;
   RunOptions options_;
   std::unique_ptr<Clock> clock_;
@@ -56,6 +73,7 @@ class Runtime {
   std::map<std::string, std::unique_ptr<Link>> links_;
   std::vector<std::pair<std::string, ComponentHandle>> components_;  // label, handle
   std::vector<sdk::Component*> started_;
+  std::map<std::string, DelaySpec> delays_;  // changed while running
   bool stopped_ = false;
 };
 
