@@ -38,3 +38,12 @@ target_link_libraries(rhr_bench_rcp PRIVATE rhr_core)
 target_compile_definitions(rhr_bench_rcp PRIVATE RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
 add_dependencies(rhr_bench_rcp rhr_tcp)
 rhr_project_target(rhr_bench_rcp)
+
+if(TARGET rhr_simbody_world)
+  add_executable(rhr_bench_plant plant_bench.cpp)
+  target_link_libraries(rhr_bench_plant PRIVATE rhr_simbody_world)
+  target_include_directories(rhr_bench_plant PRIVATE ${PROJECT_SOURCE_DIR}/plugins/simbody/tests)
+  target_compile_definitions(rhr_bench_plant PRIVATE
+    RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+  rhr_project_target(rhr_bench_plant)
+endif()

@@ -35,12 +35,15 @@ class SimbodyPlant : public sdk::Plant {
         sdk::ParamSpec::real("max_step_s", 0.001)
             .range(1e-5, 0.01)
             .describe("longest integration step; a longer tick is split into equal steps"),
-        sdk::ParamSpec::real("contact_stiffness", 3e4)
+        sdk::ParamSpec::real("contact_stiffness", 1e5)
             .range(1e2, 1e7)
             .describe("N/m per robot contact point (sole corners, link box corners)"),
         sdk::ParamSpec::real("contact_damping", 300)
             .range(0, 1e5)
-            .describe("N·s/m per robot contact point"),
+            .describe("tangential damping per contact point, N·s/m"),
+        sdk::ParamSpec::real("contact_dissipation", 20)
+            .range(0, 1000)
+            .describe("Hunt-Crossley normal dissipation, s/m (damping = stiffness·depth·this)"),
         sdk::ParamSpec::real("object_stiffness_per_kg", 4e4)
             .range(1e2, 1e7)
             .describe("N/m per object contact point and kg of the object"),
@@ -103,6 +106,7 @@ class SimbodyPlant : public sdk::Plant {
     WorldOptions o;
     o.contact_stiffness = params.get_double("contact_stiffness");
     o.contact_damping = params.get_double("contact_damping");
+    o.contact_dissipation = params.get_double("contact_dissipation");
     o.object_stiffness_per_kg = params.get_double("object_stiffness_per_kg");
     o.robot_friction = params.get_double("friction");
     o.servo_saturation_rad = params.get_double("servo_saturation_rad");

@@ -5,6 +5,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <set>
@@ -211,7 +212,12 @@ struct World::Impl {
     double friction = 0.8;
     double k = 0, c = 0;  // stiffness and damping of this body's contact points
     Isometry3d x = Isometry3d::Identity();
-    Vector3d w = Vector3d::Zero(), v = Vector3d::Zero();  // at the body origin, world
+    Vector3d w = Vector3d::Zero(), v = Vector3d::Zero();    // at the body origin, world
+    Eigen::Matrix3d inertia_com = Eigen::Matrix3d::Zero();  // body frame
+    int parent = -1;  // body index of the inboard body; -1 for ground
+    bool free = false;
+    int u0 = 0;                                                           // first mobility
+    Vector3d axis_local = Vector3d::UnitZ(), axis_w = Vector3d::UnitZ();  // pins
   };
   struct Frame {
     int body = 0;
@@ -277,6 +283,8 @@ struct World::Impl {
   Eigen::MatrixXd a;
   Eigen::VectorXd rhs, u, du;
   Eigen::Matrix<double, 3, Eigen::Dynamic> jac;
+  std::vector<int> cols;
+  std::vector<Vector3d> col_vec, ang_vec;
 
   void cache_kinematics() {
     system.realize(state, SimTK::Stage::Velocity);
@@ -285,6 +293,7 @@ struct World::Impl {
       const auto& vel = b.mb.getBodyVelocity(state);
       b.w = to_eigen(vel[0]);
       b.v = to_eigen(vel[1]);
+      b.axis_w = b.x.linear() * b.axis_local;
     }
   }
 
@@ -301,31 +310,93 @@ struct World::Impl {
     sv[1] += to_simtk(f);
   }
 
+  // The joint-space mass matrix, sum over bodies of J^T diag(m, I) J at each centre of
+  // mass, added to `a`. Exact, and cheaper than Simbody's column-by-column calcM.
+  void add_mass_matrix() {
+    for (std::size_t b = 0; b < bodies.size(); ++b) {
+      const Body& body = bodies[b];
+      const Vector3d c = body.x * body.com;
+      const Eigen::Matrix3d ic = body.x.linear() * body.inertia_com * body.x.linear().transpose();
+      cols.clear();
+      col_vec.clear();
+      ang_vec.clear();
+      for (int k = static_cast<int>(b); k >= 0; k = bodies[static_cast<std::size_t>(k)].parent) {
+        const Body& link = bodies[static_cast<std::size_t>(k)];
+        if (link.free) {
+          for (int i = 0; i < 3; ++i) {
+            cols.push_back(link.u0 + i);
+            col_vec.push_back(Vector3d::Unit(i).cross(c - link.x.translation()));
+            ang_vec.push_back(Vector3d::Unit(i));
+          }
+          for (int i = 0; i < 3; ++i) {
+            cols.push_back(link.u0 + 3 + i);
+            col_vec.push_back(Vector3d::Unit(i));
+            ang_vec.push_back(Vector3d::Zero());
+          }
+        } else {
+          cols.push_back(link.u0);
+          col_vec.push_back(link.axis_w.cross(c - link.x.translation()));
+          ang_vec.push_back(link.axis_w);
+        }
+      }
+      for (std::size_t i = 0; i < cols.size(); ++i) {
+        const Vector3d iw = ic * ang_vec[i];
+        for (std::size_t j = 0; j <= i; ++j) {
+          const double v = body.mass * col_vec[i].dot(col_vec[j]) + ang_vec[j].dot(iw);
+          a(cols[i], cols[j]) += v;
+          if (j != i) a(cols[j], cols[i]) += v;
+        }
+      }
+    }
+  }
+
+  // Adds J^T (h C3 + h^2 K3) J to the system matrix and -h^2 J^T K3 J u to the rhs, J being
+  // the relative Jacobian of a point on body `a_body` against body `b_body` (-1: static).
+  // Columns of the Jacobian of a world point fixed to `body`, over the mobilities of its
+  // chain to the ground: a pin turns about its axis, a free body moves in all six.
+  void point_columns(int body, const Vector3d& p, double sign) {
+    for (int b = body; b >= 0; b = bodies[static_cast<std::size_t>(b)].parent) {
+      const Body& link = bodies[static_cast<std::size_t>(b)];
+      if (link.free) {
+        const Vector3d r = p - link.x.translation();
+        for (int i = 0; i < 3; ++i) {
+          cols.push_back(link.u0 + i);
+          col_vec.push_back(sign * Vector3d::Unit(i).cross(r));
+        }
+        for (int i = 0; i < 3; ++i) {
+          cols.push_back(link.u0 + 3 + i);
+          col_vec.push_back(sign * Vector3d::Unit(i));
+        }
+      } else {
+        cols.push_back(link.u0);
+        col_vec.push_back(sign * link.axis_w.cross(p - link.x.translation()));
+      }
+    }
+  }
+
   // Adds J^T (h C3 + h^2 K3) J to the system matrix and -h^2 J^T K3 J u to the rhs, J being
   // the relative Jacobian of a point on body `a_body` against body `b_body` (-1: static).
   void add_implicit_point(int a_body, int b_body, const Vector3d& p_world,
                           const Eigen::Matrix3d& k3, const Eigen::Matrix3d& c3, double h) {
-    const auto station = [&](int body) {
-      const Body& b = bodies[static_cast<std::size_t>(body)];
-      return to_simtk(b.x.inverse() * p_world);
-    };
-    matter.calcStationJacobian(state,
-                               bodies[static_cast<std::size_t>(a_body)].mb.getMobilizedBodyIndex(),
-                               station(a_body), jac_a);
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < nu; ++c) jac(r, c) = jac_a(r, c);
-    }
-    if (b_body >= 0) {
-      matter.calcStationJacobian(
-          state, bodies[static_cast<std::size_t>(b_body)].mb.getMobilizedBodyIndex(),
-          station(b_body), jac_b);
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < nu; ++c) jac(r, c) -= jac_b(r, c);
+    cols.clear();
+    col_vec.clear();
+    point_columns(a_body, p_world, 1.0);
+    if (b_body >= 0) point_columns(b_body, p_world, -1.0);
+    const auto m = static_cast<Eigen::Index>(cols.size());
+    jac.resize(3, m);
+    for (Eigen::Index c = 0; c < m; ++c) jac.col(c) = col_vec[static_cast<std::size_t>(c)];
+    Vector3d ju = Vector3d::Zero();
+    for (Eigen::Index c = 0; c < m; ++c) ju += jac.col(c) * u[cols[static_cast<std::size_t>(c)]];
+    const Eigen::Matrix3d s = h * c3 + h * h * k3;
+    const Eigen::Matrix<double, 3, Eigen::Dynamic> sj = s * jac;
+    const Vector3d kju = (h * h) * (k3 * ju);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const int ri = cols[static_cast<std::size_t>(i)];
+      rhs[ri] -= jac.col(i).dot(kju);
+      for (Eigen::Index j = 0; j < m; ++j) {
+        a(ri, cols[static_cast<std::size_t>(j)]) += jac.col(i).dot(sj.col(j));
       }
     }
-    const Eigen::Matrix3d s = h * c3 + h * h * k3;
-    a.noalias() += jac.transpose() * (s * jac);
-    rhs.noalias() -= (h * h) * (jac.transpose() * (k3 * (jac * u)));
   }
 
   double ground_distance(const Scene& scene, const Vector3d& p, Vector3d& normal) const {
@@ -425,10 +496,13 @@ World::World(const std::string& urdf_text, const std::string& source, Scene scen
     body.name = link->name;
     body.mass = mass;
     body.com = com;
+    body.inertia_com =
+        io - mass * (com.squaredNorm() * Eigen::Matrix3d::Identity() - com * com.transpose());
     body.friction = options_.robot_friction;
     body.k = options_.contact_stiffness;
     body.c = options_.contact_damping;
     if (!joint) {
+      body.free = true;
       body.mb = SimTK::MobilizedBody::Free(w.matter.Ground(), SimTK::Transform(), rigid,
                                            SimTK::Transform());
     } else {
@@ -446,6 +520,8 @@ World::World(const std::string& urdf_text, const std::string& source, Scene scen
       const Isometry3d x_pf =
           parent_frame.offset * urdf_pose(joint->parent_to_joint_origin_transform) * align;
       auto& parent_mb = w.bodies[static_cast<std::size_t>(parent_frame.body)].mb;
+      body.parent = parent_frame.body;
+      body.axis_local = axis.normalized();
       body.mb = SimTK::MobilizedBody::Pin(parent_mb, to_simtk(x_pf), rigid, to_simtk(align));
     }
     const int index = static_cast<int>(w.bodies.size());
@@ -508,11 +584,14 @@ World::World(const std::string& urdf_text, const std::string& source, Scene scen
     body.name = o.id;
     body.mass = o.mass;
     body.com = com;
+    body.inertia_com =
+        io - o.mass * (com.squaredNorm() * Eigen::Matrix3d::Identity() - com * com.transpose());
     body.robot = false;
     body.object = static_cast<int>(i);
     body.friction = o.friction;
     body.k = options_.object_stiffness_per_kg * o.mass;
     body.c = options_.object_damping_per_kg * o.mass;
+    body.free = true;
     body.mb = SimTK::MobilizedBody::Free(w.matter.Ground(), SimTK::Transform(), rigid,
                                          SimTK::Transform());
     const int index = static_cast<int>(w.bodies.size());
@@ -545,6 +624,7 @@ World::World(const std::string& urdf_text, const std::string& source, Scene scen
   w.system.realizeTopology();
   w.state = w.system.getDefaultState();
   w.nu = w.state.getNU();
+  for (auto& b : w.bodies) b.u0 = b.mb.getFirstUIndex(w.state);
 
   for (std::size_t j = 0; j < joint_names_.size(); ++j) {
     Impl::Joint joint;
@@ -687,6 +767,29 @@ void World::show() {
     impl_->visualizer->setShowSimTime(true);
     impl_->visualizer->report(impl_->state);
   }
+}
+
+double World::dynamics_floor_seconds(int calls) {
+  Impl& w = *impl_;
+  w.mobility_forces = 0;
+  for (auto& f : w.body_forces) f = SimTK::SpatialVec(SimTK::Vec3(0), SimTK::Vec3(0));
+  double sink = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < calls; ++i) {
+    w.matter.calcResidualForceIgnoringConstraints(w.state, w.mobility_forces, w.body_forces,
+                                                  w.zero_udot, w.residual);
+    w.matter.calcM(w.state, w.m_simtk);
+    for (int r = 0; r < w.nu; ++r) {
+      for (int c = 0; c < w.nu; ++c) w.a(r, c) = w.m_simtk(r, c);
+      w.rhs[r] = w.residual[r];
+    }
+    w.du = w.a.ldlt().solve(w.rhs);
+    sink += w.du[0];
+  }
+  const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  volatile double keep = sink;  // the solves must not be optimised away
+  (void)keep;
+  return t / calls;
 }
 
 bool World::has_frame(const std::string& frame) const { return impl_->frames.count(frame) > 0; }
@@ -916,7 +1019,8 @@ void World::step(double h) {
     Vector3d v = w.point_velocity(p.body, pc);
     if (other >= 0) v -= w.point_velocity(other, pc);
     const double vn = v.dot(normal);
-    double fn = owner.k * best - owner.c * vn;
+    // Hunt-Crossley: damping grows with penetration, so a touching point feels no jolt.
+    const double fn = owner.k * best * (1 - options_.contact_dissipation * vn);
     if (fn <= 0) {
       p.active = false;
       continue;
@@ -932,7 +1036,8 @@ void World::step(double h) {
     const Vector3d s = tt * (pc - other_x * p.anchor);
     const Vector3d vt = tt * v;
     Vector3d ft = -owner.k * s - owner.c * vt;
-    Eigen::Matrix3d k3 = owner.k * nn, c3 = owner.c * nn;
+    Eigen::Matrix3d k3 = owner.k * (1 - options_.contact_dissipation * vn) * nn;
+    Eigen::Matrix3d c3 = owner.k * best * options_.contact_dissipation * nn;
     if (ft.norm() > mu * fn) {
       ft *= mu * fn / ft.norm();
       p.anchor = other_x.inverse() * (pc + tt * ft / owner.k);
@@ -950,11 +1055,8 @@ void World::step(double h) {
   // f = applied - bias, by inverse dynamics at zero acceleration.
   w.matter.calcResidualForceIgnoringConstraints(w.state, w.mobility_forces, w.body_forces,
                                                 w.zero_udot, w.residual);
-  w.matter.calcM(w.state, w.m_simtk);
-  for (int r = 0; r < w.nu; ++r) {
-    for (int c = 0; c < w.nu; ++c) w.a(r, c) += w.m_simtk(r, c);
-    w.rhs[r] -= h * w.residual[r];
-  }
+  w.add_mass_matrix();
+  for (int r = 0; r < w.nu; ++r) w.rhs[r] -= h * w.residual[r];
   // Held objects ride with the hand: their rows are replaced by du = 0 and set below.
   for (const auto& hand : hands_) {
     if (hand.held < 0) continue;

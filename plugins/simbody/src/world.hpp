@@ -26,8 +26,9 @@ class ModelError : public std::runtime_error {
 };
 
 struct WorldOptions {
-  double contact_stiffness = 3e4;        ///< N/m per robot contact point
-  double contact_damping = 300;          ///< N·s/m per robot contact point
+  double contact_stiffness = 1e5;        ///< N/m per robot contact point
+  double contact_damping = 300;          ///< N·s/m per robot contact point, tangential
+  double contact_dissipation = 20;       ///< s/m, Hunt-Crossley normal dissipation
   double object_stiffness_per_kg = 4e4;  ///< N/m per object point, per kg of the object
   double object_damping_per_kg = 200;    ///< N·s/m per object point, per kg of the object
   double robot_friction = 0.8;
@@ -80,6 +81,10 @@ class World {
   Eigen::Vector3d robot_com() const;
   /// Deepest penetration of any robot or object point into anything (m, >= 0), last step.
   double max_penetration() const { return max_penetration_; }
+  /// Seconds per call of Simbody's own per-step work on this tree (bias forces, mass
+  /// matrix, one dense solve), timed over `calls` at the current state: the floor any
+  /// Simbody-based implicit step pays, as a benchmark peer.
+  double dynamics_floor_seconds(int calls);
   /// The object a hand holds, or empty.
   std::string held_object(std::size_t hand) const;
   std::size_t hand_count() const { return hands_.size(); }

@@ -6,6 +6,7 @@
 
 #include "rhr/sdk/kinematics.hpp"
 #include "sim_fixture.hpp"
+#include "stepping.hpp"
 
 namespace {
 
@@ -346,6 +347,34 @@ TEST(SimbodyPlant, PlantApiReportsSensorsCamerasAndGroundTruth) {
   rhr::sdk::Params bad;
   bad.set("scene", std::string("scenes/none.yaml"));
   EXPECT_ANY_THROW(PlantFixture{bad});
+}
+
+}  // namespace
+
+namespace {
+
+TEST(SimbodyPhysics, Hoap3MarchesInPlaceWithoutFallingOrSinking) {
+  World w = make_world("rhr_scene: 1\n");
+  const rhr_sim_test::SteppingInPlace march(w.joint_names(), w.joint_state().position);
+  double worst_pen = 0, min_height = 1, min_up = 1;
+  int lifted_steps = 0;
+  for (int i = 0; i < 9000; ++i) {  // three cycles
+    w.command(JointCommand::positions(march.targets(i * 1e-3)));
+    w.step(1e-3);
+    worst_pen = std::max(worst_pen, w.max_penetration());
+    const auto base = w.ground_truth().base;
+    min_height = std::min(min_height, base.translation().z());
+    min_up = std::min(min_up, base.linear()(2, 2));
+    const auto s = w.sensors();
+    double right = 0, left = 0;
+    for (std::size_t c = 0; c < 4; ++c) right += s.contacts[c].normal_force_n;
+    for (std::size_t c = 4; c < 8; ++c) left += s.contacts[c].normal_force_n;
+    if (right < 0.5 || left < 0.5) ++lifted_steps;
+  }
+  EXPECT_LT(worst_pen, 0.002);
+  EXPECT_GT(min_height, 0.25) << "the robot fell";
+  EXPECT_GT(min_up, 0.95) << "the pelvis tipped";
+  EXPECT_GT(lifted_steps, 500) << "no foot left the ground: it did not step";
 }
 
 }  // namespace

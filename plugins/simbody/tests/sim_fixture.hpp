@@ -12,6 +12,7 @@
 #include "rhr/sdk/plant.hpp"
 #include "rhr_test/temp_dir.hpp"
 #include "scene.hpp"
+#include "stepping.hpp"
 #include "world.hpp"
 
 namespace rhr_sim_test {
@@ -35,20 +36,6 @@ inline rhr::plugins::simbody::WorldOptions hoap3_options() {
   o.grip_frames = {"r_grip_sensor", "l_grip_sensor"};
   o.camera_frames = {"r_camera", "l_camera"};
   return o;
-}
-
-/// The standing posture the plugin uses by default (crouch 0.25).
-inline Eigen::VectorXd standing(const std::vector<std::string>& joints, double c = 0.25) {
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(joints.size()));
-  for (std::size_t j = 0; j < joints.size(); ++j) {
-    const auto& n = joints[j];
-    const auto ends = [&](const std::string& s) {
-      return n.size() >= s.size() && n.compare(n.size() - s.size(), s.size(), s) == 0;
-    };
-    if (ends("hip_pitch") || ends("ankle_pitch")) q[static_cast<Eigen::Index>(j)] = -c;
-    if (ends("knee")) q[static_cast<Eigen::Index>(j)] = 2 * c;
-  }
-  return q;
 }
 
 struct PlantFixture {
