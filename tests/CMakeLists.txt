@@ -12,6 +12,19 @@ add_dependencies(rhr_cli_tests rhr rhr_inproc rhr_kinematic rhr_scripted_operato
 rhr_project_target(rhr_cli_tests)
 gtest_discover_tests(rhr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS sanitize)
 
+# config/examples/teleop.yaml in two processes over tcp, `rhr rcp --script`, and bad input
+# against the running robot (loopback; a free port per test).
+add_executable(rhr_teleop_cli_tests cli/teleop_cli_test.cpp)
+target_link_libraries(rhr_teleop_cli_tests PRIVATE GTest::gtest_main Threads::Threads)
+target_include_directories(rhr_teleop_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(rhr_teleop_cli_tests PRIVATE
+  RHR_BINARY="$<TARGET_FILE:rhr>"
+  RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+add_dependencies(rhr_teleop_cli_tests rhr rhr_tcp rhr_kinematic rhr_scripted_operator)
+rhr_project_target(rhr_teleop_cli_tests)
+gtest_discover_tests(rhr_teleop_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS sanitize)
+
 # `rhr store`: import, export, ls, show and rm on real stores (and on the PostgreSQL server
 # of RHR_TEST_POSTGRES_URL when there is one).
 add_executable(rhr_store_cli_tests cli/store_cli_test.cpp)
@@ -42,3 +55,15 @@ endif()
 
 add_test(NAME readme.shows_tested_plugin_code
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_check.cmake)
+
+# Kinaesthetic teaching on the simbody plant, learnt by seds_gmm (both loaded as plugins).
+if(TARGET rhr_simbody)
+  add_executable(rhr_kinaesthetic_tests kinaesthetic/kinaesthetic_test.cpp)
+  target_link_libraries(rhr_kinaesthetic_tests PRIVATE rhr_core GTest::gtest_main)
+  target_compile_definitions(rhr_kinaesthetic_tests PRIVATE
+    RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+  add_dependencies(rhr_kinaesthetic_tests rhr_simbody rhr_seds_gmm)
+  rhr_project_target(rhr_kinaesthetic_tests)
+  gtest_discover_tests(rhr_kinaesthetic_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()

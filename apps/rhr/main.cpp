@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "rcp_command.hpp"
 #include "rhr/core/graph/graph.hpp"
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/core/runtime/runtime.hpp"
@@ -44,6 +45,8 @@ commands:
   describe PLUGIN  show a plugin's kind, versions and parameters
   skill ...        learn, reproduce and plot skills (`rhr skill --help`)
   store ...        list, show, export, import and remove store contents (`rhr store --help`)
+  rcp HOST:PORT    an RCP console on a robot's tcp link (`rhr rcp --help`)
+  user hash        the users-file hash of a password read from stdin
 
 options:
   --log-level LEVEL  trace, debug, info, warn, error, off (default: info)
@@ -291,15 +294,18 @@ int cmd_describe(const Args& a) {
 int main(int argc, char** argv) {
   // `rhr [--log-level L] skill|store ...` have their own options.
   for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "skill" || std::string(argv[i]) == "store") {
+    const std::string word = argv[i];
+    if (word == "skill" || word == "store" || word == "rcp" || word == "user") {
       if (i > 1 && std::string(argv[1]) == "--log-level" && i == 3) {
         spdlog::set_level(spdlog::level::from_str(argv[2]));
       } else if (i != 1) {
         break;
       }
       const std::vector<std::string> rest(argv + i + 1, argv + argc);
-      return std::string(argv[i]) == "skill" ? rhr::apps::run_skill_command(rest)
-                                             : rhr::apps::run_store_command(rest);
+      if (word == "rcp") return rhr::apps::run_rcp_command(rest);
+      if (word == "user") return rhr::apps::run_user_command(rest);
+      return word == "skill" ? rhr::apps::run_skill_command(rest)
+                             : rhr::apps::run_store_command(rest);
     }
     if (std::string(argv[i]) == "--log-level") ++i;
   }

@@ -1,0 +1,342 @@
+// config/examples/teleop.yaml over real sockets: the robot alone (`rhr run --role robot`)
+// in one process, the operator (`rhr run --role operator`, `rhr rcp --script`) in others,
+// and bad input against the running server — each answered with its code or a clean
+// close, the server unharmed and other sessions unaffected.
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "rhr_test/temp_dir.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int free_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t len = sizeof a;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+// A child process with its output in a file.
+struct Child {
+  pid_t pid = -1;
+  std::filesystem::path log;
+  Child(const std::vector<std::string>& argv, const std::filesystem::path& log_file,
+        const std::filesystem::path& stdin_file = {})
+      : log(log_file) {
+    pid = ::fork();
+    if (pid == 0) {
+      const int out = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(out, 1);
+      ::dup2(out, 2);
+      if (!stdin_file.empty()) {
+        const int in = ::open(stdin_file.c_str(), O_RDONLY);
+        ::dup2(in, 0);
+      }
+      std::vector<char*> args;
+      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      ::execv(args[0], args.data());
+      ::_exit(127);
+    }
+  }
+  // The exit code, or -1 after `timeout` (the child is then killed).
+  int wait(std::chrono::seconds timeout = std::chrono::seconds(60)) {
+    const auto until = Clock::now() + timeout;
+    int status = 0;
+    while (Clock::now() < until) {
+      if (::waitpid(pid, &status, WNOHANG) == pid) {
+        pid = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+    pid = -1;
+    return -1;
+  }
+  bool alive() const {
+    return pid > 0 && ::kill(pid, 0) == 0 && ::waitpid(pid, nullptr, WNOHANG) == 0;
+  }
+  ~Child() {
+    if (pid > 0) {
+      ::kill(pid, SIGTERM);
+      wait(std::chrono::seconds(10));
+    }
+  }
+};
+
+// A raw loopback client: whatever bytes, lines back.
+class Raw {
+ public:
+  explicit Raw(int port) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ok_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+    int one = 1;
+    ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  }
+  ~Raw() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  Raw(const Raw&) = delete;
+  Raw& operator=(const Raw&) = delete;
+  bool ok() const { return ok_; }
+  bool send(const std::string& bytes) {
+    std::size_t sent = 0;
+    while (sent < bytes.size()) {
+      const ssize_t n = ::send(fd_, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
+      if (n <= 0) return false;
+      sent += static_cast<std::size_t>(n);
+    }
+    return true;
+  }
+  // The next line, or nullopt on timeout; "<closed>" once the server closed.
+  std::optional<std::string> line(std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
+    const auto until = Clock::now() + timeout;
+    for (;;) {
+      if (auto nl = buf_.find('\n'); nl != std::string::npos) {
+        std::string l = buf_.substr(0, nl);
+        buf_.erase(0, nl + 1);
+        return l;
+      }
+      if (closed_) return std::string("<closed>");
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
+      if (left.count() <= 0) return std::nullopt;
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
+      char b[65536];
+      const ssize_t n = ::recv(fd_, b, sizeof b, 0);
+      if (n <= 0) {
+        closed_ = true;
+      } else {
+        buf_.append(b, static_cast<std::size_t>(n));
+      }
+    }
+  }
+  // Sends a line and returns the replies up to the first OK/KO COMMAND ... final one.
+  std::string ask(const std::string& l) {
+    send(l + "\n");
+    auto r = line();
+    return r ? *r : "<timeout>";
+  }
+
+ private:
+  int fd_ = -1;
+  bool ok_ = false;
+  bool closed_ = false;
+  std::string buf_;
+};
+
+class Teleop : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    port_ = free_port();
+    std::string graph = read_file(std::string(RHR_SOURCE_DIR) + "/config/examples/teleop.yaml");
+    const std::string address = "address: 127.0.0.1:7400";
+    const auto at = graph.find(address);
+    ASSERT_NE(at, std::string::npos);
+    graph.replace(at, address.size(), "address: 127.0.0.1:" + std::to_string(port_));
+    graph_ = dir_.path() / "teleop.yaml";
+    std::ofstream(graph_) << graph;
+    std::filesystem::copy_file(std::string(RHR_SOURCE_DIR) + "/config/examples/users.yaml",
+                               dir_.path() / "users.yaml");
+    robot_ = std::make_unique<Child>(
+        std::vector<std::string>{RHR_BINARY, "run", graph_.string(), "--role", "robot", "--path",
+                                 RHR_PLUGIN_DIR},
+        dir_.path() / "robot.log");
+    // Ready once it accepts.
+    for (int i = 0; i < 500; ++i) {
+      Raw probe(port_);
+      if (probe.ok()) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    FAIL() << "the robot never listened:\n" << read_file(dir_.path() / "robot.log");
+  }
+  void TearDown() override {
+    EXPECT_TRUE(robot_->alive()) << "the robot died:\n" << read_file(dir_.path() / "robot.log");
+    robot_.reset();
+  }
+  // A working session, proving the server unharmed.
+  void expect_server_serves() {
+    Raw c(port_);
+    ASSERT_TRUE(c.ok());
+    EXPECT_EQ(c.ask("CONNECT observer watcher moonwalk"), "OK COMMAND 1 COMPLETED");
+    EXPECT_EQ(c.ask("QUERY POSITION"), "POSITION 0.000 0.000 1.00");
+    EXPECT_EQ(c.line(), "OK COMMAND 2 COMPLETED");
+  }
+
+  rhr_test::TempDir dir_{"rhr_teleop"};
+  int port_ = 0;
+  std::filesystem::path graph_;
+  std::unique_ptr<Child> robot_;
+};
+
+TEST_F(Teleop, RobotAndOperatorInTwoProcesses) {
+  Child op({RHR_BINARY, "run", graph_.string(), "--role", "operator", "--path", RHR_PLUGIN_DIR},
+           dir_.path() / "operator.log");
+  ASSERT_EQ(op.wait(), 0) << read_file(dir_.path() / "operator.log");
+  const std::string log = read_file(dir_.path() / "operator.log");
+  for (const char* l :
+       {"< OK COMMAND 1 COMPLETED", "< OK COMMAND 4 QUEUED", "< OK COMMAND 4 STARTED",
+        "< OK COMMAND 4 COMPLETED", "< PARAM command.4 COMPLETED", "< POSITION 0.000 0.000 1.00",
+        "< SENSOR encoders ", "< KO COMMAND 9 502 MOVE WALKING needs a locomotion component",
+        "< OK COMMAND 12 COMPLETED", "12 of 12 lines sent, 1 refused, 0 timed out"}) {
+    EXPECT_NE(log.find(l), std::string::npos) << l << "\n" << log;
+  }
+  expect_server_serves();
+}
+
+TEST_F(Teleop, RcpScriptClient) {
+  const auto script = dir_.path() / "mission.rcp";
+  std::ofstream(script) << "# a mission\nCONNECT operator demo moonwalk\nCONTROL BEGIN\n"
+                           "MOVE HEAD RIGHT 10 DEGREES\nQUERY PARAM head_speed\n"
+                           "!MOVE TURNING LEFT 90 DEGREES\n!SET warp 9\nDISCONNECT\n";
+  Child rcp({RHR_BINARY, "rcp", "127.0.0.1:" + std::to_string(port_), "--script", script.string(),
+             "--timeout", "5"},
+            dir_.path() / "rcp.log");
+  ASSERT_EQ(rcp.wait(), 0) << read_file(dir_.path() / "rcp.log");
+  const std::string out = read_file(dir_.path() / "rcp.log");
+  for (const char* l :
+       {"> CONNECT operator demo moonwalk\nOK COMMAND 1 COMPLETED\n",
+        "OK COMMAND 3 QUEUED\nOK COMMAND 3 STARTED\nOK COMMAND 3 COMPLETED\n",
+        "PARAM head_speed 0\nOK COMMAND 4 COMPLETED\n", "KO COMMAND 5 502 MOVE TURNING",
+        "KO COMMAND 6 550 no parameter 'warp'", "OK COMMAND 7 COMPLETED"}) {
+    EXPECT_NE(out.find(l), std::string::npos) << l << "\n" << out;
+  }
+  // An unexpected KO fails the script.
+  std::ofstream(script) << "CONNECT operator demo wrong\n";
+  Child bad({RHR_BINARY, "rcp", "127.0.0.1:" + std::to_string(port_), "--script", script.string(),
+             "--timeout", "5"},
+            dir_.path() / "bad.log");
+  EXPECT_EQ(bad.wait(), 1) << read_file(dir_.path() / "bad.log");
+  EXPECT_NE(read_file(dir_.path() / "bad.log").find("535 bad user, password or profile"),
+            std::string::npos);
+}
+
+TEST_F(Teleop, BadInputIsRefusedWithItsCode) {
+  Raw c(port_);
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c.ask("xyzzy plugh"), "KO COMMAND 1 500 unknown command 'xyzzy'");
+  EXPECT_EQ(c.ask("MOVE HEAD LEFT 10 DEGREES"),
+            "KO COMMAND 2 530 not connected; send CONNECT <profile> first");
+  EXPECT_EQ(c.ask("CONNECT operator"),
+            "KO COMMAND 3 535 this robot needs credentials: CONNECT <profile> <user> <password>");
+  EXPECT_EQ(c.ask("CONNECT operator demo nope"), "KO COMMAND 4 535 bad user, password or profile");
+  EXPECT_EQ(c.ask(std::string("STOP\0now", 8)),
+            "KO COMMAND 5 500 control byte 0x00 at column 5 is not allowed in a line");
+  EXPECT_EQ(c.ask("\x01\x02\xff\xfe garbage").rfind("KO COMMAND 6 500 ", 0), 0u);
+  // A 1 MB line: cut by the link to its limit, refused as too long, the rest dropped.
+  EXPECT_EQ(c.ask(std::string(1 << 20, 'A')).rfind("KO COMMAND 7 503 line is", 0), 0u);
+  EXPECT_EQ(c.ask("CONNECT operator demo moonwalk"), "OK COMMAND 8 COMPLETED");
+  EXPECT_EQ(c.ask("MOVE HEAD UP 5 DEGREES"), "KO COMMAND 9 531 send CONTROL BEGIN before MOVE");
+
+  // Another session holds control: the motion is refused naming it; observers only look.
+  Raw other(port_);
+  EXPECT_EQ(other.ask("CONNECT operator demo moonwalk"), "OK COMMAND 1 COMPLETED");
+  EXPECT_EQ(other.ask("CONTROL BEGIN"), "OK COMMAND 2 COMPLETED");
+  EXPECT_EQ(c.line(), "NOTIFY STATE CONTROL demo");
+  EXPECT_EQ(c.ask("MOVE HEAD UP 5 DEGREES"), "KO COMMAND 10 453 control is held by demo");
+  Raw eve(port_);
+  EXPECT_EQ(eve.ask("CONNECT observer watcher moonwalk"), "OK COMMAND 1 COMPLETED");
+  EXPECT_EQ(eve.ask("CONTROL BEGIN"),
+            "KO COMMAND 2 531 profile of watcher observes; it may not take control");
+  EXPECT_EQ(eve.ask("CONNECT operator watcher moonwalk"),
+            "KO COMMAND 3 450 already connected as watcher; DISCONNECT first");
+
+  // A truncated line and a close: nothing is answered, nothing breaks.
+  {
+    Raw cut(port_);
+    cut.send("CONNECT operator de");
+  }
+  EXPECT_EQ(other.ask("QUERY POSITION"), "POSITION 0.000 0.000 1.00");
+  EXPECT_EQ(other.line(), "OK COMMAND 3 COMPLETED");
+  expect_server_serves();
+}
+
+TEST_F(Teleop, AByteASecondDoesNotSlowOthers) {
+  Raw slow(port_);
+  const std::string line = "QUERY POSITION\n";
+  std::thread dribble([&] {
+    for (char ch : line) {
+      slow.send(std::string(1, ch));
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  // Meanwhile another session is answered at once.
+  Raw fast(port_);
+  const auto t0 = Clock::now();
+  EXPECT_EQ(fast.ask("CONNECT observer watcher moonwalk"), "OK COMMAND 1 COMPLETED");
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_EQ(fast.ask("QUERY POSITION"), "POSITION 0.000 0.000 1.00");
+    fast.line();
+  }
+  EXPECT_LT(Clock::now() - t0, std::chrono::milliseconds(1500));
+  dribble.join();
+  EXPECT_EQ(slow.line(), "KO COMMAND 1 530 not connected; send CONNECT <profile> first");
+}
+
+TEST_F(Teleop, AThousandConnectionsAtOnce) {
+  std::vector<std::unique_ptr<Raw>> many;
+  for (int i = 0; i < 1000; ++i) many.push_back(std::make_unique<Raw>(port_));
+  int served = 0, full = 0, other = 0;
+  for (auto& c : many) {
+    if (!c->ok()) {
+      ++other;
+      continue;
+    }
+    const std::string r = c->ask("QUERY POSITION");
+    if (r == "KO COMMAND 1 530 not connected; send CONNECT <profile> first") {
+      ++served;
+    } else if (r == "KO 421 the server is full") {
+      ++full;
+      EXPECT_EQ(c->line(), "<closed>") << "a refused connection is closed";
+    } else {
+      ++other;
+      ADD_FAILURE() << r;
+    }
+  }
+  EXPECT_EQ(served + full, 1000);
+  EXPECT_EQ(other, 0);
+  EXPECT_GE(served, 200);
+  many.clear();
+  // Closed sessions are forgotten: a new one is served.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  expect_server_serves();
+}
+
+}  // namespace
