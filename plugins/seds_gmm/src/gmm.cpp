@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 
@@ -22,111 +23,272 @@ void check_data(const Eigen::MatrixXd& X, int k) {
   }
 }
 
-// out[i] = c - |Linv (x_i - mu)|^2 / 2 over the columns of X, with D known at compile time
-// for the common small dimensions: the loops unroll and nothing is packed or allocated.
-template <int D>
-void log_gauss_kernel(const double* X, Eigen::Index n, const double* linv, const double* mu,
-                      double c, double* out, Eigen::Index out_stride) {
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double* x = X + i * D;
-    double diff[D];
-    for (int r = 0; r < D; ++r) diff[r] = x[r] - mu[r];
-    double q = 0;
-    for (int r = 0; r < D; ++r) {
-      double s = 0;
-      for (int j = 0; j <= r; ++j) s += linv[r * D + j] * diff[j];
-      q += s * s;
-    }
-    out[i * out_stride] = c - 0.5 * q;
-  }
+// ---------------------------------------------------------------------------------------
+// The E-step works on points in a structure-of-arrays layout (one contiguous row per
+// dimension) so that every operation below runs on W points at once. V is a GCC/Clang
+// vector of two doubles: SSE2 on x86-64, NEON on arm64, so no CPU dispatch is needed.
+
+using V = double __attribute__((vector_size(16)));
+using VU = unsigned long long __attribute__((vector_size(16)));
+constexpr int kW = 2;                 // doubles per V
+constexpr Eigen::Index kBlock = 256;  // points per block: a block's work stays in L1
+
+inline V load(const double* p) {
+  V v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store(double* p, V v) { std::memcpy(p, &v, sizeof v); }
+inline V splat(double x) {
+  const V zero = {};
+  return zero + x;
 }
 
-// log N(x; mu, Sigma) for every column of X, into `out`. Returns false when Sigma is not
-// positive definite.
-bool log_gauss_rows(const Eigen::MatrixXd& X, const Eigen::VectorXd& mu, const Eigen::MatrixXd& cov,
-                    Eigen::MatrixXd& work,
-                    Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> out) {
-  Eigen::LLT<Eigen::MatrixXd> llt(cov);
+// e^x, within 2 ulp for x in [-708, 709]; below that range it returns e^-708 (~3e-308)
+// instead of a denormal or 0, which no sum of responsibilities can notice. Cody-Waite
+// reduction x = n ln2 + r, |r| <= ln2/2, then a degree-12 Taylor polynomial (its
+// truncation error is below 2e-16) and 2^n built in the exponent bits.
+inline V vexp(V x) {
+  const V lo = splat(-708.0), hi = splat(709.0);
+  x = x < lo ? lo : x;
+  x = x > hi ? hi : x;
+  const V shifter = splat(0x1.8p52);  // adding it rounds to an integer in the low bits
+  const V t = x * 1.4426950408889634074 + shifter;
+  const V n = t - shifter;
+  const V r = (x - n * 6.93147180369123816490e-01) - n * 1.90821492927058770002e-10;
+  V p = splat(1.0 / 479001600.0);
+  p = p * r + 1.0 / 39916800.0;
+  p = p * r + 1.0 / 3628800.0;
+  p = p * r + 1.0 / 362880.0;
+  p = p * r + 1.0 / 40320.0;
+  p = p * r + 1.0 / 5040.0;
+  p = p * r + 1.0 / 720.0;
+  p = p * r + 1.0 / 120.0;
+  p = p * r + 1.0 / 24.0;
+  p = p * r + 1.0 / 6.0;
+  p = p * r + 0.5;
+  p = p * r + 1.0;
+  p = p * r + 1.0;
+  // t's low mantissa bits hold n (two's complement, offset by 2^51, a multiple of 4096):
+  // adding the bias and shifting leaves exactly (n + 1023) in the exponent field.
+  VU bits;
+  std::memcpy(&bits, &t, sizeof bits);
+  bits = (bits + 1023u) << 52;
+  V scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+
+// Points minus the data's centre, D rows of `stride` (N rounded up to whole vectors)
+// values; the padding is zero.
+struct Soa {
+  Eigen::Index d = 0, n = 0, stride = 0;
+  std::vector<double> x;
+  double at(Eigen::Index row, Eigen::Index i) const {
+    return x[static_cast<std::size_t>(row * stride + i)];
+  }
+};
+
+Soa make_soa(const Eigen::MatrixXd& X, const Eigen::VectorXd& centre) {
+  Soa s;
+  s.d = X.rows();
+  s.n = X.cols();
+  s.stride = (s.n + kW - 1) / kW * kW;
+  s.x.assign(static_cast<std::size_t>(s.d * s.stride), 0.0);
+  for (Eigen::Index i = 0; i < s.n; ++i) {
+    for (Eigen::Index r = 0; r < s.d; ++r) {
+      s.x[static_cast<std::size_t>(r * s.stride + i)] = X(r, i) - centre[r];
+    }
+  }
+  return s;
+}
+
+// What the E-step needs of each component, broadcast into vectors: the lower triangle of
+// the inverse Cholesky factor row by row (T = D(D+1)/2 values), the mean relative to the
+// data's centre, and log prior - (D log 2 pi + log det Sigma) / 2.
+struct Params {
+  Eigen::Index d = 0, k = 0, t = 0;
+  std::vector<V> linv, mu, c;
+  std::vector<double> shift;  // the means again, as doubles (the M-step's reference)
+  Params(Eigen::Index dim, Eigen::Index comps)
+      : d(dim),
+        k(comps),
+        t(dim * (dim + 1) / 2),
+        linv(static_cast<std::size_t>(comps * t)),
+        mu(static_cast<std::size_t>(comps * dim)),
+        c(static_cast<std::size_t>(comps)),
+        shift(static_cast<std::size_t>(comps * dim)) {}
+};
+
+// Sets component `k` of p; false when `cov` is not positive definite.
+bool set_component(Params& p, Eigen::Index k, const Eigen::VectorXd& mu, const Eigen::MatrixXd& cov,
+                   double prior) {
+  const Eigen::LLT<Eigen::MatrixXd> llt(cov);
   if (llt.info() != Eigen::Success) return false;
+  const Eigen::Index d = p.d;
   const Eigen::MatrixXd& L = llt.matrixLLT();
-  const Eigen::Index d = L.rows();
   double log_det = 0;
   for (Eigen::Index i = 0; i < d; ++i) log_det += 2 * std::log(L(i, i));
-  const double c = -0.5 * (static_cast<double>(d) * kLog2Pi + log_det);
-  // Row-major inverse factor, for the kernels.
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> linv =
-      llt.matrixL().solve(Eigen::MatrixXd::Identity(d, d));
-  const Eigen::Index n = X.cols(), stride = out.innerStride();
-  switch (d) {
-#define RHR_GMM_KERNEL(DIM)                                                            \
-  case DIM:                                                                            \
-    log_gauss_kernel<DIM>(X.data(), n, linv.data(), mu.data(), c, out.data(), stride); \
-    return true;
-    RHR_GMM_KERNEL(1)
-    RHR_GMM_KERNEL(2)
-    RHR_GMM_KERNEL(3)
-    RHR_GMM_KERNEL(4)
-    RHR_GMM_KERNEL(5)
-    RHR_GMM_KERNEL(6)
-    RHR_GMM_KERNEL(7)
-    RHR_GMM_KERNEL(8)
-    RHR_GMM_KERNEL(14)
-#undef RHR_GMM_KERNEL
-    default:
-      break;
+  const Eigen::MatrixXd linv = llt.matrixL().solve(Eigen::MatrixXd::Identity(d, d));
+  V* l = p.linv.data() + k * p.t;
+  for (Eigen::Index r = 0; r < d; ++r) {
+    for (Eigen::Index j = 0; j <= r; ++j) *l++ = splat(linv(r, j));
   }
-  work.noalias() = linv * X;
-  work.colwise() -= linv * mu;
-  out = (c - 0.5 * work.colwise().squaredNorm().array()).matrix();
+  for (Eigen::Index r = 0; r < d; ++r) {
+    p.mu[static_cast<std::size_t>(k * d + r)] = splat(mu[r]);
+    p.shift[static_cast<std::size_t>(k * d + r)] = mu[r];
+  }
+  p.c[static_cast<std::size_t>(k)] =
+      splat(std::log(prior) - 0.5 * (static_cast<double>(d) * kLog2Pi + log_det));
   return true;
 }
 
-// Weighted first and second moments of the columns of X: s1 = sum w x, s2 = sum w x x^T.
-template <int D>
-void moments_kernel(const double* X, Eigen::Index n, const double* w, double* s1, double* s2) {
-  double a[D] = {};
-  double b[D * D] = {};
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double* x = X + i * D;
-    const double wi = w[i];
-    for (int r = 0; r < D; ++r) {
-      const double wx = wi * x[r];
-      a[r] += wx;
-      for (int j = 0; j <= r; ++j) b[r * D + j] += wx * x[j];
+// Scratch for the E-step, reused across iterations.
+struct Workspace {
+  std::vector<double> lp;  // K × kBlock log-densities, then responsibilities
+  std::vector<V> scratch;  // dimension-sized temporaries for the dynamic-D kernels
+  std::vector<V> acc;      // K × M moment sums, M = 1 + D + T (see accumulate_moments)
+  Workspace(Eigen::Index d, Eigen::Index k)
+      : lp(static_cast<std::size_t>(k * kBlock)),
+        scratch(static_cast<std::size_t>(d + 1 + d + d * (d + 1) / 2)),
+        acc(static_cast<std::size_t>(k * (1 + d + d * (d + 1) / 2))) {}
+};
+
+// out[i] = c - |Linv (x_i - mu)|^2 / 2 for the nb points from b0. DT is D when known at
+// compile time (the loops unroll and the temporaries live in registers), 0 otherwise.
+template <int DT>
+void log_density(const Soa& s, Eigen::Index b0, Eigen::Index nb, const V* linv, const V* mu, V c,
+                 double* out, V* scratch) {
+  const Eigen::Index D = DT > 0 ? DT : s.d;
+  V local[DT > 0 ? DT : 1];
+  V* diff = DT > 0 ? local : scratch;
+  const double* x0 = s.x.data() + b0;
+  for (Eigen::Index i = 0; i < nb; i += kW) {
+    for (Eigen::Index j = 0; j < D; ++j) diff[j] = load(x0 + j * s.stride + i) - mu[j];
+    V q = {};
+    const V* l = linv;
+    for (Eigen::Index r = 0; r < D; ++r) {
+      V sum = l[0] * diff[0];
+      for (Eigen::Index j = 1; j <= r; ++j) sum += l[j] * diff[j];
+      l += r + 1;
+      q += sum * sum;
     }
-  }
-  for (int r = 0; r < D; ++r) {
-    s1[r] = a[r];
-    for (int j = 0; j <= r; ++j) s2[r * D + j] = s2[j * D + r] = b[r * D + j];
+    store(out + i, c - 0.5 * q);
   }
 }
 
-void weighted_moments(const Eigen::MatrixXd& X, const double* w, Eigen::MatrixXd& weighted,
-                      Eigen::VectorXd& s1, Eigen::MatrixXd& s2) {
-  const Eigen::Index d = X.rows(), n = X.cols();
-  s1.resize(d);
-  s2.resize(d, d);
-  switch (d) {
-#define RHR_GMM_MOMENTS(DIM)                                   \
-  case DIM:                                                    \
-    moments_kernel<DIM>(X.data(), n, w, s1.data(), s2.data()); \
-    return;
-    RHR_GMM_MOMENTS(1)
-    RHR_GMM_MOMENTS(2)
-    RHR_GMM_MOMENTS(3)
-    RHR_GMM_MOMENTS(4)
-    RHR_GMM_MOMENTS(5)
-    RHR_GMM_MOMENTS(6)
-    RHR_GMM_MOMENTS(7)
-    RHR_GMM_MOMENTS(8)
-    RHR_GMM_MOMENTS(14)
-#undef RHR_GMM_MOMENTS
-    default:
-      break;
+// Responsibility-weighted moments of the nb points from b0 about mu, added to acc:
+// acc[0] += sum w, acc[1 + r] += sum w d_r, then the lower triangle of sum w d d^T row by
+// row (d = x - mu). Per-lane sums; the lanes are added at the end of the E-step.
+template <int DT>
+void accumulate_moments(const Soa& s, Eigen::Index b0, Eigen::Index nb, const double* w,
+                        const V* mu, V* acc, V* scratch) {
+  const Eigen::Index D = DT > 0 ? DT : s.d;
+  constexpr int kM = DT > 0 ? 1 + DT + DT * (DT + 1) / 2 : 1;
+  const Eigen::Index M = 1 + D + D * (D + 1) / 2;
+  V local_diff[DT > 0 ? DT : 1];
+  V local_acc[kM] = {};
+  V* diff = DT > 0 ? local_diff : scratch;
+  V* a = DT > 0 ? local_acc : scratch + D;
+  if (DT == 0) {
+    for (Eigen::Index m = 0; m < M; ++m) a[m] = V{};
   }
-  weighted = X.array().rowwise() * Eigen::Map<const Eigen::RowVectorXd>(w, n).array();
-  s1 = weighted.rowwise().sum();
-  s2 = weighted * X.transpose();
+  const double* x0 = s.x.data() + b0;
+  for (Eigen::Index i = 0; i < nb; i += kW) {
+    const V wv = load(w + i);
+    for (Eigen::Index j = 0; j < D; ++j) diff[j] = load(x0 + j * s.stride + i) - mu[j];
+    a[0] += wv;
+    V* a2 = a + 1 + D;
+    for (Eigen::Index r = 0; r < D; ++r) {
+      const V wd = wv * diff[r];
+      a[1 + r] += wd;
+      for (Eigen::Index j = 0; j <= r; ++j) a2[j] += wd * diff[j];
+      a2 += r + 1;
+    }
+  }
+  for (Eigen::Index m = 0; m < M; ++m) acc[m] += a[m];
+}
+
+// One E-step over all points: returns the sum of the log-likelihoods and, when
+// `moments`, leaves each component's weighted moments about its mean in ws.acc. Per
+// block: log-densities, then one exp per (component, point) for the responsibilities,
+// then the moments while the block is still in L1.
+template <int DT>
+double e_step(const Soa& s, const Params& p, Workspace& ws, bool moments) {
+  const Eigen::Index K = p.k, D = p.d, M = 1 + D + p.t;
+  double* lp = ws.lp.data();
+  if (moments) std::fill(ws.acc.begin(), ws.acc.end(), V{});
+  const V lane = {0.0, 1.0};
+  const double n_valid = static_cast<double>(s.n);
+  double ll = 0;
+  for (Eigen::Index b0 = 0; b0 < s.stride; b0 += kBlock) {
+    const Eigen::Index nb = std::min(kBlock, s.stride - b0);
+    for (Eigen::Index k = 0; k < K; ++k) {
+      log_density<DT>(s, b0, nb, p.linv.data() + k * p.t, p.mu.data() + k * D,
+                      p.c[static_cast<std::size_t>(k)], lp + k * kBlock, ws.scratch.data());
+    }
+    // log-sum-exp across components. The log of each point's total is taken 16 vectors
+    // at a time through their product (totals lie in [1, K], so it cannot overflow).
+    V sum_max = {}, product = splat(1.0);
+    int in_product = 0;
+    for (Eigen::Index i = 0; i < nb; i += kW) {
+      V mx = load(lp + i);
+      for (Eigen::Index k = 1; k < K; ++k) {
+        const V v = load(lp + k * kBlock + i);
+        mx = v > mx ? v : mx;
+      }
+      V total = {};
+      for (Eigen::Index k = 0; k < K; ++k) {
+        const V e = vexp(load(lp + k * kBlock + i) - mx);
+        store(lp + k * kBlock + i, e);
+        total += e;
+      }
+      V inv = 1.0 / total;
+      if (b0 + i + kW > s.n) {  // padding: no weight, no likelihood
+        const auto valid = lane + static_cast<double>(b0 + i) < n_valid;
+        inv = valid ? inv : V{};
+        mx = valid ? mx : V{};
+        total = valid ? total : splat(1.0);
+      }
+      for (Eigen::Index k = 0; k < K; ++k)
+        store(lp + k * kBlock + i, load(lp + k * kBlock + i) * inv);
+      sum_max += mx;
+      product *= total;
+      if (++in_product == 16) {
+        for (int l = 0; l < kW; ++l) ll += std::log(product[l]);
+        product = splat(1.0);
+        in_product = 0;
+      }
+    }
+    for (int l = 0; l < kW; ++l) ll += sum_max[l] + std::log(product[l]);
+    if (moments) {
+      for (Eigen::Index k = 0; k < K; ++k) {
+        accumulate_moments<DT>(s, b0, nb, lp + k * kBlock, p.mu.data() + k * D,
+                               ws.acc.data() + k * M, ws.scratch.data());
+      }
+    }
+  }
+  return ll;
+}
+
+double run_e_step(const Soa& s, const Params& p, Workspace& ws, bool moments) {
+  switch (s.d) {
+#define RHR_GMM_DIM(DIM) \
+  case DIM:              \
+    return e_step<DIM>(s, p, ws, moments);
+    RHR_GMM_DIM(1)
+    RHR_GMM_DIM(2)
+    RHR_GMM_DIM(3)
+    RHR_GMM_DIM(4)
+    RHR_GMM_DIM(5)
+    RHR_GMM_DIM(6)
+    RHR_GMM_DIM(7)
+    RHR_GMM_DIM(8)
+    RHR_GMM_DIM(14)
+#undef RHR_GMM_DIM
+    default:
+      return e_step<0>(s, p, ws, moments);
+  }
 }
 
 }  // namespace
@@ -197,19 +359,18 @@ std::vector<int> kmeans(const Eigen::MatrixXd& X, int k, int max_iter, std::uint
 }
 
 double mean_log_likelihood(const Gmm& g, const Eigen::MatrixXd& X) {
-  const Eigen::Index K = static_cast<Eigen::Index>(g.k());
-  Eigen::MatrixXd logp(K, X.cols()), work;
+  const Eigen::Index K = static_cast<Eigen::Index>(g.k()), D = X.rows();
+  const Eigen::VectorXd centre = X.rowwise().mean();
+  const Soa s = make_soa(X, centre);
+  Params p(D, K);
   for (Eigen::Index k = 0; k < K; ++k) {
-    if (!log_gauss_rows(X, g.means.col(k), g.covs[static_cast<std::size_t>(k)], work,
-                        logp.row(k))) {
+    if (!set_component(p, k, g.means.col(k) - centre, g.covs[static_cast<std::size_t>(k)],
+                       g.priors[k])) {
       return -std::numeric_limits<double>::infinity();
     }
-    logp.row(k).array() += std::log(g.priors[k]);
   }
-  const Eigen::RowVectorXd mx = logp.colwise().maxCoeff();
-  const Eigen::RowVectorXd lse =
-      mx.array() + (logp.rowwise() - mx).array().exp().colwise().sum().log();
-  return lse.mean();
+  Workspace ws(D, K);
+  return run_e_step(s, p, ws, false) / static_cast<double>(X.cols());
 }
 
 EmResult fit_gmm(const Eigen::MatrixXd& X, const EmOptions& opt, const Eigen::VectorXd& phase,
@@ -218,101 +379,138 @@ EmResult fit_gmm(const Eigen::MatrixXd& X, const EmOptions& opt, const Eigen::Ve
   if (!(opt.reg >= 0) || !std::isfinite(opt.reg)) throw GmmError("regularisation must be >= 0");
   if (opt.max_iter < 1) throw GmmError("the iteration cap must be at least 1");
   const Eigen::Index D = X.rows(), N = X.cols(), K = opt.k;
+  const double n = static_cast<double>(N);
 
-  // Initial responsibilities from hard labels.
+  // Initial hard labels.
   std::vector<int> labels(static_cast<std::size_t>(N));
   if (opt.init == GmmInit::TimeBins) {
     if (phase.size() != N) throw GmmError("time-binned start needs one phase value per point");
     for (Eigen::Index i = 0; i < N; ++i) {
-      const double p = std::clamp(phase[i], 0.0, 1.0);
+      const double ph = std::clamp(phase[i], 0.0, 1.0);
       labels[static_cast<std::size_t>(i)] =
-          std::min<int>(opt.k - 1, static_cast<int>(p * static_cast<double>(opt.k)));
+          std::min<int>(opt.k - 1, static_cast<int>(ph * static_cast<double>(opt.k)));
     }
   } else {
     labels = kmeans(X, opt.k, opt.kmeans_iter, opt.seed);
   }
-  // Responsibilities and log-densities are K × N, row-major so that each component's
-  // row is contiguous for the M-step's weighted sums.
-  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  RowMajor resp = RowMajor::Zero(K, N);
-  for (Eigen::Index i = 0; i < N; ++i) resp(labels[static_cast<std::size_t>(i)], i) = 1;
 
-  // Centred once on the data's mean, so the one-pass weighted moments below stay accurate.
+  // Centred once on the data's mean; the moments are then taken about each component's
+  // current mean, so they stay accurate however far a component is from the centre.
   const Eigen::VectorXd centre = X.rowwise().mean();
-  const Eigen::MatrixXd Xc = X.colwise() - centre;
-  const Eigen::VectorXd spread = Xc.rowwise().squaredNorm() / static_cast<double>(N);
+  const Soa s = make_soa(X, centre);
+  Eigen::VectorXd spread(D);
+  for (Eigen::Index r = 0; r < D; ++r) {
+    double q = 0;
+    for (Eigen::Index i = 0; i < N; ++i) q += s.at(r, i) * s.at(r, i);
+    spread[r] = q / n;
+  }
   // Scale-aware floor, so constant columns and repeated points keep a usable covariance.
   const double floor = std::max(opt.reg, 1e-10 * std::max(spread.maxCoeff(), 1e-300));
+  const double collapsed = 1e-8 * n + 1e-12;  // a component with less weight restarts
 
   EmResult r;
   Gmm& g = r.gmm;
   g.priors.resize(K);
   g.means.resize(D, K);
   g.covs.assign(static_cast<std::size_t>(K), Eigen::MatrixXd::Identity(D, D));
-  RowMajor logp(K, N);
   std::mt19937_64 rng(opt.seed ^ 0x9e3779b97f4a7c15ull);
-  double previous = -std::numeric_limits<double>::infinity();
+  const auto restart = [&](Eigen::Index k) {
+    // A collapsed component restarts on a random point with the data's spread.
+    const Eigen::Index i = std::uniform_int_distribution<Eigen::Index>(0, N - 1)(rng);
+    g.means.col(k) = X.col(i);
+    g.covs[static_cast<std::size_t>(k)] =
+        Eigen::MatrixXd((spread.array() + floor).matrix().asDiagonal());
+    g.priors[k] = 1.0 / n;
+  };
 
-  std::vector<Eigen::VectorXd> s1(static_cast<std::size_t>(K));
-  std::vector<Eigen::MatrixXd> s2(static_cast<std::size_t>(K)),
-      scratch(static_cast<std::size_t>(K));
-  std::vector<Eigen::MatrixXd> work(static_cast<std::size_t>(K));
-
-  auto m_step = [&] {
-    const Eigen::VectorXd nk = resp.rowwise().sum();
+  // First M-step, from the labels: means, then covariances about them.
+  {
+    Eigen::VectorXd count = Eigen::VectorXd::Zero(K);
+    Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(D, K);
+    for (Eigen::Index i = 0; i < N; ++i) {
+      const int l = labels[static_cast<std::size_t>(i)];
+      count[l] += 1;
+      for (Eigen::Index q = 0; q < D; ++q) sum(q, l) += s.at(q, i);
+    }
+    std::vector<Eigen::MatrixXd> sq(static_cast<std::size_t>(K), Eigen::MatrixXd::Zero(D, D));
     for (Eigen::Index k = 0; k < K; ++k) {
-      const auto kk = static_cast<std::size_t>(k);
-      if (nk[k] >= 1e-8 * static_cast<double>(N) + 1e-12) {
-        weighted_moments(Xc, resp.row(k).data(), scratch[kk], s1[kk], s2[kk]);
+      if (count[k] > 0) sum.col(k) /= count[k];
+    }
+    std::vector<double> dv(static_cast<std::size_t>(D));
+    for (Eigen::Index i = 0; i < N; ++i) {
+      const int l = labels[static_cast<std::size_t>(i)];
+      Eigen::MatrixXd& c = sq[static_cast<std::size_t>(l)];
+      for (Eigen::Index q = 0; q < D; ++q) dv[static_cast<std::size_t>(q)] = s.at(q, i) - sum(q, l);
+      for (Eigen::Index q = 0; q < D; ++q) {
+        for (Eigen::Index j = 0; j <= q; ++j) {
+          c(q, j) += dv[static_cast<std::size_t>(q)] * dv[static_cast<std::size_t>(j)];
+        }
       }
     }
     for (Eigen::Index k = 0; k < K; ++k) {
-      const auto kk = static_cast<std::size_t>(k);
-      if (nk[k] < 1e-8 * static_cast<double>(N) + 1e-12) {
-        // A collapsed component restarts on a random point with the data's spread.
-        const Eigen::Index i = std::uniform_int_distribution<Eigen::Index>(0, N - 1)(rng);
-        g.means.col(k) = X.col(i);
-        g.covs[kk] = Eigen::MatrixXd((spread.array() + floor).matrix().asDiagonal());
-        g.priors[k] = 1.0 / static_cast<double>(N);
+      if (count[k] < collapsed) {
+        restart(k);
         continue;
       }
-      g.priors[k] = nk[k] / static_cast<double>(N);
-      const Eigen::VectorXd m = s1[kk] / nk[k];
-      Eigen::MatrixXd cov = s2[kk] / nk[k] - m * m.transpose();
-      cov = 0.5 * (cov + cov.transpose());
-      cov.diagonal().array() += floor;
-      g.covs[kk] = cov;
-      g.means.col(k) = m + centre;
+      Eigen::MatrixXd& cov = g.covs[static_cast<std::size_t>(k)];
+      const Eigen::MatrixXd& c = sq[static_cast<std::size_t>(k)];
+      for (Eigen::Index q = 0; q < D; ++q) {
+        for (Eigen::Index j = 0; j <= q; ++j) cov(q, j) = cov(j, q) = c(q, j) / count[k];
+        cov(q, q) += floor;
+      }
+      g.means.col(k) = sum.col(k) + centre;
+      g.priors[k] = count[k] / n;
+    }
+    g.priors /= g.priors.sum();
+  }
+
+  Params p(D, K);
+  Workspace ws(D, K);
+  const Eigen::Index M = 1 + D + p.t;
+  const auto m_step = [&] {
+    for (Eigen::Index k = 0; k < K; ++k) {
+      const V* a = ws.acc.data() + k * M;
+      const auto sum = [&](Eigen::Index m) {
+        double v = 0;
+        for (int l = 0; l < kW; ++l) v += a[m][l];
+        return v;
+      };
+      const double nk = sum(0);
+      if (nk < collapsed) {
+        restart(k);
+        continue;
+      }
+      // Moments about the E-step's mean mu: mean = mu + delta, cov = S2/nk - delta delta^T.
+      Eigen::VectorXd delta(D);
+      for (Eigen::Index q = 0; q < D; ++q) delta[q] = sum(1 + q) / nk;
+      Eigen::MatrixXd& cov = g.covs[static_cast<std::size_t>(k)];
+      Eigen::Index m = 1 + D;
+      for (Eigen::Index q = 0; q < D; ++q) {
+        for (Eigen::Index j = 0; j <= q; ++j) {
+          cov(q, j) = cov(j, q) = sum(m++) / nk - delta[q] * delta[j];
+        }
+        cov(q, q) += floor;
+        g.means(q, k) = p.shift[static_cast<std::size_t>(k * D + q)] + delta[q] + centre[q];
+      }
+      g.priors[k] = nk / n;
     }
     g.priors /= g.priors.sum();
   };
 
-  Eigen::RowVectorXd mx(N), total(N), inv_total(N);
-  m_step();
+  double previous = -std::numeric_limits<double>::infinity();
   for (int it = 1; it <= opt.max_iter; ++it) {
-    // E-step with log-sum-exp.
     for (Eigen::Index k = 0; k < K; ++k) {
-      const auto kk = static_cast<std::size_t>(k);
-      auto& cov = g.covs[kk];
+      auto& cov = g.covs[static_cast<std::size_t>(k)];
       const Eigen::VectorXd mk = g.means.col(k) - centre;
-      if (!log_gauss_rows(Xc, mk, cov, work[kk], logp.row(k))) {
+      if (!set_component(p, k, mk, cov, g.priors[k])) {
         cov.diagonal().array() += std::max(floor, 1e-6 * cov.diagonal().cwiseAbs().maxCoeff());
-        if (!log_gauss_rows(Xc, mk, cov, work[kk], logp.row(k))) {
+        if (!set_component(p, k, mk, cov, g.priors[k])) {
           cov = Eigen::MatrixXd((spread.array() + floor).matrix().asDiagonal());
-          log_gauss_rows(Xc, mk, cov, work[kk], logp.row(k));
+          set_component(p, k, mk, cov, g.priors[k]);
         }
       }
-      logp.row(k).array() += std::log(g.priors[k]);
     }
-    // Row by row: each row is contiguous, so every pass streams through memory.
-    mx = logp.row(0);
-    for (Eigen::Index k = 1; k < K; ++k) mx = mx.cwiseMax(logp.row(k));
-    for (Eigen::Index k = 0; k < K; ++k) resp.row(k) = (logp.row(k) - mx).array().exp().matrix();
-    total = resp.row(0);
-    for (Eigen::Index k = 1; k < K; ++k) total += resp.row(k);
-    const double ll = (mx.array() + total.array().log()).mean();
-    inv_total = total.cwiseInverse();
-    for (Eigen::Index k = 0; k < K; ++k) resp.row(k).array() *= inv_total.array();
+    const double ll = run_e_step(s, p, ws, true) / n;
     r.iterations = it;
     r.mean_log_likelihood = ll;
     if (progress && !progress(it, ll)) throw std::runtime_error("cancelled");
