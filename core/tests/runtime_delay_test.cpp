@@ -132,4 +132,23 @@ TEST_F(RuntimeDelay, MoonDelayChangedWhileRunning) {
   EXPECT_NEAR(done->t - query->t, 0.4, 0.001) << "sent after the change: the new delay";
 }
 
+TEST_F(RuntimeDelay, ABadUsersFileStopsTheStartNamingIt) {
+  std::string text = graph_text(dir_, 0, "unused.txt");
+  const std::string serves = "serves: { rcp: earth_mars }";
+  text.replace(text.find(serves), serves.size(),
+               "serves: { rcp: earth_mars, users: missing-users.yaml }");
+  rhr::core::Graph g = graph(text);
+  EXPECT_EQ(g.roles.at(0).users_file, "missing-users.yaml");
+  rhr::core::Runtime rt(g, *loader_, {});
+  try {
+    rt.start();
+    ADD_FAILURE() << "started without its users file";
+  } catch (const rhr::core::RuntimeError& e) {
+    EXPECT_NE(std::string(e.what()).find("roles.robot.serves.users: "), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("missing-users.yaml"), std::string::npos) << e.what();
+  }
+  rt.stop();
+}
+
 }  // namespace

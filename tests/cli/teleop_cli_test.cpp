@@ -339,4 +339,29 @@ TEST_F(Teleop, AThousandConnectionsAtOnce) {
   expect_server_serves();
 }
 
+TEST_F(Teleop, LostControllingLinkStopsTheRobotAndTheSessionResumes) {
+  Raw eve(port_);
+  EXPECT_EQ(eve.ask("CONNECT observer watcher moonwalk"), "OK COMMAND 1 COMPLETED");
+  {
+    Raw demo(port_);
+    EXPECT_EQ(demo.ask("CONNECT operator demo moonwalk"), "OK COMMAND 1 COMPLETED");
+    EXPECT_EQ(demo.ask("CONTROL BEGIN"), "OK COMMAND 2 COMPLETED");
+    EXPECT_EQ(demo.ask("SET head_speed 5"), "OK COMMAND 3 COMPLETED");
+    EXPECT_EQ(demo.ask("MOVE HEAD LEFT 60 DEGREES"), "OK COMMAND 4 QUEUED");  // 12 s
+    EXPECT_EQ(demo.line(), "OK COMMAND 4 STARTED");
+    EXPECT_EQ(eve.line(), "NOTIFY STATE CONTROL demo");
+  }  // the console's link drops mid-motion
+  const auto lost = Clock::now();
+  EXPECT_EQ(eve.line(), "NOTIFY STATE CONTROL demo (link lost)");
+  EXPECT_EQ(eve.line(), "NOTIFY STATE CONTROL none");
+  EXPECT_LT(Clock::now() - lost, std::chrono::milliseconds(1500)) << "watchdog_s is 0.5 s";
+  Raw back(port_);
+  EXPECT_EQ(back.ask("CONNECT operator demo moonwalk"), "OK COMMAND 1 COMPLETED");
+  EXPECT_EQ(back.line(), "NOTIFY STATE SESSION resumed 4");
+  EXPECT_EQ(back.ask("QUERY PARAM command.4"),
+            "PARAM command.4 FAILED 451 link lost; stopped after watchdog_s = 0.5 s");
+  EXPECT_EQ(back.line(), "OK COMMAND 5 COMPLETED");
+  EXPECT_EQ(back.ask("CONTROL BEGIN"), "OK COMMAND 6 COMPLETED");
+}
+
 }  // namespace
