@@ -88,6 +88,20 @@ double parse_number(const std::string& s, const std::string& what) {
   return v;
 }
 
+// Runs a call into the learner plugin, turning its exceptions into std::runtime_error: an
+// exception type the plugin defines must not outlive the library, which is unloaded when
+// the handle goes out of scope during unwinding.
+template <class F>
+auto in_plugin(F&& call) {
+  try {
+    return call();
+  } catch (const UsageError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(e.what());
+  }
+}
+
 // The learner component, loaded by name through the runtime and configured.
 struct LearnerHandle {
   std::unique_ptr<core::PluginLoader> loader;
@@ -122,7 +136,7 @@ LearnerHandle make_learner(const Options& o, const sdk::Params& overrides) {
   ctx.role = "skill";
   ctx.name = "learner";
   ctx.logger = spdlog::default_logger();
-  h.learner->configure(ctx, p);
+  in_plugin([&] { h.learner->configure(ctx, p); });
   return h;
 }
 
@@ -167,7 +181,7 @@ int learn(const Options& o) {
   }
   auto h = make_learner(o, p);
   const auto t0 = std::chrono::steady_clock::now();
-  sdk::SkillModel model = h.learner->learn(demos, progress_printer());
+  sdk::SkillModel model = in_plugin([&] { return h.learner->learn(demos, progress_printer()); });
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   model.metadata["source"] = o.get("--demos");
   model.metadata["learner"] = h.handle.info().name + " " + h.handle.info().plugin_version;
@@ -219,7 +233,7 @@ int reproduce(const Options& o) {
   sdk::Params p;
   if (o.allow_uncertified) p.set("allow_uncertified", true);
   auto h = make_learner(o, p);
-  auto policy = h.learner->policy(model);
+  auto policy = in_plugin([&] { return h.learner->policy(model); });
   const auto path = rollout(*policy, x0, model.target, dt, static_cast<long>(steps));
   sdk::DemonstrationSet out;
   out.state_names = model.state_names;
@@ -252,7 +266,7 @@ int plot(const Options& o) {
   sdk::Params p;
   if (o.allow_uncertified) p.set("allow_uncertified", true);
   auto h = make_learner(o, p);
-  auto policy = h.learner->policy(model);
+  auto policy = in_plugin([&] { return h.learner->policy(model); });
 
   // The first two state dimensions; further ones are held at the target.
   Eigen::Vector2d lo = model.target.head<2>(), hi = lo;
