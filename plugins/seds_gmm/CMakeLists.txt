@@ -7,6 +7,9 @@ target_link_libraries(rhr_learn PUBLIC Eigen3::Eigen)
 rhr_project_target(rhr_learn)
 # The EM and GMR inner loops are written for the optimiser to unroll and vectorise.
 target_compile_options(rhr_learn PRIVATE -O3)
+# The EM kernels' AVX2 entry point fuses multiply-adds (-std=c++17 alone forbids it); the
+# baseline x86-64 and arm64 code is unaffected.
+set_source_files_properties(src/gmm.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=fast)
 
 rhr_add_plugin(rhr_seds_gmm VERSION 1.0.0 COMPONENTS seds_gmm:learner
   SOURCES src/seds_gmm_learner.cpp LINK rhr_learn)

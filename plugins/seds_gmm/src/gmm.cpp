@@ -25,22 +25,51 @@ void check_data(const Eigen::MatrixXd& X, int k) {
 
 // ---------------------------------------------------------------------------------------
 // The E-step works on points in a structure-of-arrays layout (one contiguous row per
-// dimension) so that every operation below runs on W points at once. V is a GCC/Clang
-// vector of two doubles: SSE2 on x86-64, NEON on arm64, so no CPU dispatch is needed.
+// dimension) so that every operation below runs on W points at once, with GCC/Clang
+// vectors of W doubles. The kernels are templates on W, always inlined into one entry
+// point per instruction set: W = 2 (SSE2 on x86-64, NEON on arm64) everywhere, and on
+// x86-64 also W = 4 (AVX2 + FMA) and W = 8 (AVX-512F), picked at run time.
 
-using V = double __attribute__((vector_size(16)));
-using VU = unsigned long long __attribute__((vector_size(16)));
-constexpr int kW = 2;                 // doubles per V
+#if defined(__GNUC__) && !defined(__clang__)
+// Only always-inlined helpers take or return the wide vectors, so no call ever crosses an
+// ABI boundary with them; GCC warns about the signatures all the same.
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+#define RHR_GMM_INLINE inline __attribute__((always_inline))
+
+template <int W>
+struct Simd;
+template <>
+struct Simd<2> {
+  using D = double __attribute__((vector_size(16)));
+  using U = unsigned long long __attribute__((vector_size(16)));
+};
+template <>
+struct Simd<4> {
+  using D = double __attribute__((vector_size(32)));
+  using U = unsigned long long __attribute__((vector_size(32)));
+};
+template <>
+struct Simd<8> {
+  using D = double __attribute__((vector_size(64)));
+  using U = unsigned long long __attribute__((vector_size(64)));
+};
+constexpr int kMaxW = 8;              // the point count is padded to a multiple of this
 constexpr Eigen::Index kBlock = 256;  // points per block: a block's work stays in L1
 
-inline V load(const double* p) {
-  V v;
+template <int W>
+RHR_GMM_INLINE typename Simd<W>::D load(const double* p) {
+  typename Simd<W>::D v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-inline void store(double* p, V v) { std::memcpy(p, &v, sizeof v); }
-inline V splat(double x) {
-  const V zero = {};
+template <int W>
+RHR_GMM_INLINE void store(double* p, const typename Simd<W>::D& v) {
+  std::memcpy(p, &v, sizeof v);
+}
+template <int W>
+RHR_GMM_INLINE typename Simd<W>::D splat(double x) {
+  const typename Simd<W>::D zero = {};
   return zero + x;
 }
 
@@ -48,15 +77,17 @@ inline V splat(double x) {
 // instead of a denormal or 0, which no sum of responsibilities can notice. Cody-Waite
 // reduction x = n ln2 + r, |r| <= ln2/2, then a degree-12 Taylor polynomial (its
 // truncation error is below 2e-16) and 2^n built in the exponent bits.
-inline V vexp(V x) {
-  const V lo = splat(-708.0), hi = splat(709.0);
-  x = x < lo ? lo : x;
+template <int W>
+RHR_GMM_INLINE typename Simd<W>::D vexp(const typename Simd<W>::D& arg) {
+  using V = typename Simd<W>::D;
+  const V lo = splat<W>(-708.0), hi = splat<W>(709.0);
+  V x = arg < lo ? lo : arg;
   x = x > hi ? hi : x;
-  const V shifter = splat(0x1.8p52);  // adding it rounds to an integer in the low bits
+  const V shifter = splat<W>(0x1.8p52);  // adding it rounds to an integer in the low bits
   const V t = x * 1.4426950408889634074 + shifter;
   const V n = t - shifter;
   const V r = (x - n * 6.93147180369123816490e-01) - n * 1.90821492927058770002e-10;
-  V p = splat(1.0 / 479001600.0);
+  V p = splat<W>(1.0 / 479001600.0);
   p = p * r + 1.0 / 39916800.0;
   p = p * r + 1.0 / 3628800.0;
   p = p * r + 1.0 / 362880.0;
@@ -71,7 +102,7 @@ inline V vexp(V x) {
   p = p * r + 1.0;
   // t's low mantissa bits hold n (two's complement, offset by 2^51, a multiple of 4096):
   // adding the bias and shifting leaves exactly (n + 1023) in the exponent field.
-  VU bits;
+  typename Simd<W>::U bits;
   std::memcpy(&bits, &t, sizeof bits);
   bits = (bits + 1023u) << 52;
   V scale;
@@ -93,7 +124,7 @@ Soa make_soa(const Eigen::MatrixXd& X, const Eigen::VectorXd& centre) {
   Soa s;
   s.d = X.rows();
   s.n = X.cols();
-  s.stride = (s.n + kW - 1) / kW * kW;
+  s.stride = (s.n + kMaxW - 1) / kMaxW * kMaxW;
   s.x.assign(static_cast<std::size_t>(s.d * s.stride), 0.0);
   for (Eigen::Index i = 0; i < s.n; ++i) {
     for (Eigen::Index r = 0; r < s.d; ++r) {
@@ -103,21 +134,19 @@ Soa make_soa(const Eigen::MatrixXd& X, const Eigen::VectorXd& centre) {
   return s;
 }
 
-// What the E-step needs of each component, broadcast into vectors: the lower triangle of
-// the inverse Cholesky factor row by row (T = D(D+1)/2 values), the mean relative to the
-// data's centre, and log prior - (D log 2 pi + log det Sigma) / 2.
+// What the E-step needs of each component: the lower triangle of the inverse Cholesky
+// factor row by row (T = D(D+1)/2 values), the mean relative to the data's centre, and
+// log prior - (D log 2 pi + log det Sigma) / 2.
 struct Params {
   Eigen::Index d = 0, k = 0, t = 0;
-  std::vector<V> linv, mu, c;
-  std::vector<double> shift;  // the means again, as doubles (the M-step's reference)
+  std::vector<double> linv, mu, c;
   Params(Eigen::Index dim, Eigen::Index comps)
       : d(dim),
         k(comps),
         t(dim * (dim + 1) / 2),
         linv(static_cast<std::size_t>(comps * t)),
         mu(static_cast<std::size_t>(comps * dim)),
-        c(static_cast<std::size_t>(comps)),
-        shift(static_cast<std::size_t>(comps * dim)) {}
+        c(static_cast<std::size_t>(comps)) {}
 };
 
 // Sets component `k` of p; false when `cov` is not positive definite.
@@ -130,59 +159,59 @@ bool set_component(Params& p, Eigen::Index k, const Eigen::VectorXd& mu, const E
   double log_det = 0;
   for (Eigen::Index i = 0; i < d; ++i) log_det += 2 * std::log(L(i, i));
   const Eigen::MatrixXd linv = llt.matrixL().solve(Eigen::MatrixXd::Identity(d, d));
-  V* l = p.linv.data() + k * p.t;
+  double* l = p.linv.data() + k * p.t;
   for (Eigen::Index r = 0; r < d; ++r) {
-    for (Eigen::Index j = 0; j <= r; ++j) *l++ = splat(linv(r, j));
+    for (Eigen::Index j = 0; j <= r; ++j) *l++ = linv(r, j);
   }
-  for (Eigen::Index r = 0; r < d; ++r) {
-    p.mu[static_cast<std::size_t>(k * d + r)] = splat(mu[r]);
-    p.shift[static_cast<std::size_t>(k * d + r)] = mu[r];
-  }
+  for (Eigen::Index r = 0; r < d; ++r) p.mu[static_cast<std::size_t>(k * d + r)] = mu[r];
   p.c[static_cast<std::size_t>(k)] =
-      splat(std::log(prior) - 0.5 * (static_cast<double>(d) * kLog2Pi + log_det));
+      std::log(prior) - 0.5 * (static_cast<double>(d) * kLog2Pi + log_det);
   return true;
 }
 
 // Scratch for the E-step, reused across iterations.
 struct Workspace {
-  std::vector<double> lp;  // K × kBlock log-densities, then responsibilities
-  std::vector<V> scratch;  // dimension-sized temporaries for the dynamic-D kernels
-  std::vector<V> acc;      // K × M moment sums, M = 1 + D + T (see accumulate_moments)
+  std::vector<double> lp;   // K × kBlock log-densities, then responsibilities
+  std::vector<double> acc;  // K × M moment sums, M = 1 + D + T (see accumulate_moments)
   Workspace(Eigen::Index d, Eigen::Index k)
       : lp(static_cast<std::size_t>(k * kBlock)),
-        scratch(static_cast<std::size_t>(d + 1 + d + d * (d + 1) / 2)),
         acc(static_cast<std::size_t>(k * (1 + d + d * (d + 1) / 2))) {}
 };
 
 // out[i] = c - |Linv (x_i - mu)|^2 / 2 for the nb points from b0. DT is D when known at
-// compile time (the loops unroll and the temporaries live in registers), 0 otherwise.
-template <int DT>
-void log_density(const Soa& s, Eigen::Index b0, Eigen::Index nb, const V* linv, const V* mu, V c,
-                 double* out, V* scratch) {
+// compile time (the loops unroll and the temporaries live in registers), 0 otherwise, when
+// `scratch` holds D vectors.
+template <int W, int DT>
+RHR_GMM_INLINE void log_density(const Soa& s, Eigen::Index b0, Eigen::Index nb, const double* linv,
+                                const double* mu, double c, double* out,
+                                typename Simd<W>::D* scratch) {
+  using V = typename Simd<W>::D;
   const Eigen::Index D = DT > 0 ? DT : s.d;
   V local[DT > 0 ? DT : 1];
   V* diff = DT > 0 ? local : scratch;
   const double* x0 = s.x.data() + b0;
-  for (Eigen::Index i = 0; i < nb; i += kW) {
-    for (Eigen::Index j = 0; j < D; ++j) diff[j] = load(x0 + j * s.stride + i) - mu[j];
+  for (Eigen::Index i = 0; i < nb; i += W) {
+    for (Eigen::Index j = 0; j < D; ++j) diff[j] = load<W>(x0 + j * s.stride + i) - mu[j];
     V q = {};
-    const V* l = linv;
+    const double* l = linv;
     for (Eigen::Index r = 0; r < D; ++r) {
       V sum = l[0] * diff[0];
       for (Eigen::Index j = 1; j <= r; ++j) sum += l[j] * diff[j];
       l += r + 1;
       q += sum * sum;
     }
-    store(out + i, c - 0.5 * q);
+    store<W>(out + i, c - 0.5 * q);
   }
 }
 
 // Responsibility-weighted moments of the nb points from b0 about mu, added to acc:
 // acc[0] += sum w, acc[1 + r] += sum w d_r, then the lower triangle of sum w d d^T row by
-// row (d = x - mu). Per-lane sums; the lanes are added at the end of the E-step.
-template <int DT>
-void accumulate_moments(const Soa& s, Eigen::Index b0, Eigen::Index nb, const double* w,
-                        const V* mu, V* acc, V* scratch) {
+// row (d = x - mu). `scratch` holds D + M vectors when DT is 0.
+template <int W, int DT>
+RHR_GMM_INLINE void accumulate_moments(const Soa& s, Eigen::Index b0, Eigen::Index nb,
+                                       const double* w, const double* mu, double* acc,
+                                       typename Simd<W>::D* scratch) {
+  using V = typename Simd<W>::D;
   const Eigen::Index D = DT > 0 ? DT : s.d;
   constexpr int kM = DT > 0 ? 1 + DT + DT * (DT + 1) / 2 : 1;
   const Eigen::Index M = 1 + D + D * (D + 1) / 2;
@@ -194,9 +223,9 @@ void accumulate_moments(const Soa& s, Eigen::Index b0, Eigen::Index nb, const do
     for (Eigen::Index m = 0; m < M; ++m) a[m] = V{};
   }
   const double* x0 = s.x.data() + b0;
-  for (Eigen::Index i = 0; i < nb; i += kW) {
-    const V wv = load(w + i);
-    for (Eigen::Index j = 0; j < D; ++j) diff[j] = load(x0 + j * s.stride + i) - mu[j];
+  for (Eigen::Index i = 0; i < nb; i += W) {
+    const V wv = load<W>(w + i);
+    for (Eigen::Index j = 0; j < D; ++j) diff[j] = load<W>(x0 + j * s.stride + i) - mu[j];
     a[0] += wv;
     V* a2 = a + 1 + D;
     for (Eigen::Index r = 0; r < D; ++r) {
@@ -206,76 +235,85 @@ void accumulate_moments(const Soa& s, Eigen::Index b0, Eigen::Index nb, const do
       a2 += r + 1;
     }
   }
-  for (Eigen::Index m = 0; m < M; ++m) acc[m] += a[m];
+  for (Eigen::Index m = 0; m < M; ++m) {
+    double v = 0;
+    for (int l = 0; l < W; ++l) v += a[m][l];
+    acc[m] += v;
+  }
 }
 
 // One E-step over all points: returns the sum of the log-likelihoods and, when
 // `moments`, leaves each component's weighted moments about its mean in ws.acc. Per
 // block: log-densities, then one exp per (component, point) for the responsibilities,
 // then the moments while the block is still in L1.
-template <int DT>
-double e_step(const Soa& s, const Params& p, Workspace& ws, bool moments) {
+template <int W, int DT>
+RHR_GMM_INLINE double e_step(const Soa& s, const Params& p, Workspace& ws, bool moments) {
+  using V = typename Simd<W>::D;
   const Eigen::Index K = p.k, D = p.d, M = 1 + D + p.t;
+  std::vector<V> scratch(static_cast<std::size_t>(DT > 0 ? 0 : D + M));
   double* lp = ws.lp.data();
-  if (moments) std::fill(ws.acc.begin(), ws.acc.end(), V{});
-  const V lane = {0.0, 1.0};
+  if (moments) std::fill(ws.acc.begin(), ws.acc.end(), 0.0);
+  V lane;
+  for (int l = 0; l < W; ++l) lane[l] = l;
   const double n_valid = static_cast<double>(s.n);
   double ll = 0;
   for (Eigen::Index b0 = 0; b0 < s.stride; b0 += kBlock) {
     const Eigen::Index nb = std::min(kBlock, s.stride - b0);
     for (Eigen::Index k = 0; k < K; ++k) {
-      log_density<DT>(s, b0, nb, p.linv.data() + k * p.t, p.mu.data() + k * D,
-                      p.c[static_cast<std::size_t>(k)], lp + k * kBlock, ws.scratch.data());
+      log_density<W, DT>(s, b0, nb, p.linv.data() + k * p.t, p.mu.data() + k * D,
+                         p.c[static_cast<std::size_t>(k)], lp + k * kBlock, scratch.data());
     }
     // log-sum-exp across components. The log of each point's total is taken 16 vectors
     // at a time through their product (totals lie in [1, K], so it cannot overflow).
-    V sum_max = {}, product = splat(1.0);
+    V sum_max = {}, product = splat<W>(1.0);
     int in_product = 0;
-    for (Eigen::Index i = 0; i < nb; i += kW) {
-      V mx = load(lp + i);
+    for (Eigen::Index i = 0; i < nb; i += W) {
+      V mx = load<W>(lp + i);
       for (Eigen::Index k = 1; k < K; ++k) {
-        const V v = load(lp + k * kBlock + i);
+        const V v = load<W>(lp + k * kBlock + i);
         mx = v > mx ? v : mx;
       }
       V total = {};
       for (Eigen::Index k = 0; k < K; ++k) {
-        const V e = vexp(load(lp + k * kBlock + i) - mx);
-        store(lp + k * kBlock + i, e);
+        const V e = vexp<W>(load<W>(lp + k * kBlock + i) - mx);
+        store<W>(lp + k * kBlock + i, e);
         total += e;
       }
       V inv = 1.0 / total;
-      if (b0 + i + kW > s.n) {  // padding: no weight, no likelihood
+      if (b0 + i + W > s.n) {  // padding: no weight, no likelihood
         const auto valid = lane + static_cast<double>(b0 + i) < n_valid;
         inv = valid ? inv : V{};
         mx = valid ? mx : V{};
-        total = valid ? total : splat(1.0);
+        total = valid ? total : splat<W>(1.0);
       }
-      for (Eigen::Index k = 0; k < K; ++k)
-        store(lp + k * kBlock + i, load(lp + k * kBlock + i) * inv);
+      for (Eigen::Index k = 0; k < K; ++k) {
+        store<W>(lp + k * kBlock + i, load<W>(lp + k * kBlock + i) * inv);
+      }
       sum_max += mx;
       product *= total;
       if (++in_product == 16) {
-        for (int l = 0; l < kW; ++l) ll += std::log(product[l]);
-        product = splat(1.0);
+        for (int l = 0; l < W; ++l) ll += std::log(product[l]);
+        product = splat<W>(1.0);
         in_product = 0;
       }
     }
-    for (int l = 0; l < kW; ++l) ll += sum_max[l] + std::log(product[l]);
+    for (int l = 0; l < W; ++l) ll += sum_max[l] + std::log(product[l]);
     if (moments) {
       for (Eigen::Index k = 0; k < K; ++k) {
-        accumulate_moments<DT>(s, b0, nb, lp + k * kBlock, p.mu.data() + k * D,
-                               ws.acc.data() + k * M, ws.scratch.data());
+        accumulate_moments<W, DT>(s, b0, nb, lp + k * kBlock, p.mu.data() + k * D,
+                                  ws.acc.data() + k * M, scratch.data());
       }
     }
   }
   return ll;
 }
 
-double run_e_step(const Soa& s, const Params& p, Workspace& ws, bool moments) {
+template <int W>
+RHR_GMM_INLINE double e_step_any_d(const Soa& s, const Params& p, Workspace& ws, bool moments) {
   switch (s.d) {
 #define RHR_GMM_DIM(DIM) \
   case DIM:              \
-    return e_step<DIM>(s, p, ws, moments);
+    return e_step<W, DIM>(s, p, ws, moments);
     RHR_GMM_DIM(1)
     RHR_GMM_DIM(2)
     RHR_GMM_DIM(3)
@@ -287,8 +325,39 @@ double run_e_step(const Soa& s, const Params& p, Workspace& ws, bool moments) {
     RHR_GMM_DIM(14)
 #undef RHR_GMM_DIM
     default:
-      return e_step<0>(s, p, ws, moments);
+      return e_step<W, 0>(s, p, ws, moments);
   }
+}
+
+double e_step_w2(const Soa& s, const Params& p, Workspace& ws, bool moments) {
+  return e_step_any_d<2>(s, p, ws, moments);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2,fma"))) double e_step_w4(const Soa& s, const Params& p, Workspace& ws,
+                                                     bool moments) {
+  return e_step_any_d<4>(s, p, ws, moments);
+}
+__attribute__((target("avx512f"))) double e_step_w8(const Soa& s, const Params& p, Workspace& ws,
+                                                    bool moments) {
+  return e_step_any_d<8>(s, p, ws, moments);
+}
+#endif
+
+using EStep = double (*)(const Soa&, const Params&, Workspace&, bool);
+
+EStep pick_e_step() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (__builtin_cpu_supports("avx512f")) return e_step_w8;
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return e_step_w4;
+#endif
+  return e_step_w2;
+}
+
+// The widest E-step this CPU runs.
+double run_e_step(const Soa& s, const Params& p, Workspace& ws, bool moments) {
+  static const EStep e_step_for_cpu = pick_e_step();
+  return e_step_for_cpu(s, p, ws, moments);
 }
 
 }  // namespace
@@ -469,12 +538,8 @@ EmResult fit_gmm(const Eigen::MatrixXd& X, const EmOptions& opt, const Eigen::Ve
   const Eigen::Index M = 1 + D + p.t;
   const auto m_step = [&] {
     for (Eigen::Index k = 0; k < K; ++k) {
-      const V* a = ws.acc.data() + k * M;
-      const auto sum = [&](Eigen::Index m) {
-        double v = 0;
-        for (int l = 0; l < kW; ++l) v += a[m][l];
-        return v;
-      };
+      const double* a = ws.acc.data() + k * M;
+      const auto sum = [&](Eigen::Index m) { return a[m]; };
       const double nk = sum(0);
       if (nk < collapsed) {
         restart(k);
@@ -490,7 +555,7 @@ EmResult fit_gmm(const Eigen::MatrixXd& X, const EmOptions& opt, const Eigen::Ve
           cov(q, j) = cov(j, q) = sum(m++) / nk - delta[q] * delta[j];
         }
         cov(q, q) += floor;
-        g.means(q, k) = p.shift[static_cast<std::size_t>(k * D + q)] + delta[q] + centre[q];
+        g.means(q, k) = p.mu[static_cast<std::size_t>(k * D + q)] + delta[q] + centre[q];
       }
       g.priors[k] = nk / n;
     }
