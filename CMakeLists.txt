@@ -87,7 +87,8 @@ add_dependencies(rhr_runtime rhr ${shipped})
 if(RHR_BUILD_TESTS)
   add_custom_target(rhr_sanitize_set)
   add_dependencies(rhr_sanitize_set rhr_runtime rhr_sdk_tests rhr_core_tests rhr_loader_tests
-                   rhr_cli_tests ${RHR_FIXTURE_TARGETS})
+                   rhr_cli_tests rhr_teleop_cli_tests rhr_sqlite_tests rhr_simbody_tests
+                   ${RHR_FIXTURE_TARGETS})
 endif()
 
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rhr/models)

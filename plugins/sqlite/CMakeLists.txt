@@ -8,7 +8,7 @@ if(RHR_BUILD_TESTS)
   rhr_add_contract_test(rhr_sqlite COMPONENT sqlite KIND store
     ARGS --param "path={tmp}/contract.sqlite" --param validate_documents=false)
   rhr_add_static_plugin_test(rhr_sqlite_tests TESTS tests/sqlite_store_test.cpp
-    SOURCES src/sqlite_store.cpp VERSION 1.0.0)
+    SOURCES src/sqlite_store.cpp VERSION 1.0.0 LABELS sanitize)
   target_include_directories(rhr_sqlite_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src
                                                       ${PROJECT_SOURCE_DIR}/tests/support)
   target_link_libraries(rhr_sqlite_tests PRIVATE SQLite::SQLite3)

@@ -407,6 +407,14 @@ RawPeer pg_peer(const std::string& url, const std::string& doc) {
 }
 #endif
 
+// The load lasts 30 s per backend (and as long again for the raw peer);
+// RHR_BENCH_LOAD_S shortens it for a quick look.
+double load_seconds() {
+  const char* v = std::getenv("RHR_BENCH_LOAD_S");
+  const double s = v ? std::atof(v) : 30.0;
+  return s > 0 ? s : 30.0;
+}
+
 }  // namespace
 
 int main() {
@@ -447,7 +455,7 @@ int main() {
     q.set("validate_documents", false);
     latency("sqlite", "_unvalidated", *factory("sqlite", q)(), peer, doc, 60);
     notification_latency("sqlite", make, *store, doc, 60);
-    load("sqlite", make, peer, doc, 4, 16, 1.5);
+    load("sqlite", make, peer, doc, 4, 16, load_seconds());
   }
   std::filesystem::remove_all(dir);
 
@@ -474,7 +482,7 @@ int main() {
   q.set("validate_documents", false);
   latency("postgres", "_unvalidated", *factory("postgres", q)(), peer, doc, 60);
   notification_latency("postgres", make, *store, doc, 60);
-  load("postgres", make, peer, doc, 16, 64, 1.5);
+  load("postgres", make, peer, doc, 16, 64, load_seconds());
   PGconn* c = PQconnectdb(url);
   PQclear(PQexec(c, "SET client_min_messages TO warning"));
   PQclear(PQexec(c, ("DROP SCHEMA IF EXISTS bench_" + std::to_string(::getpid()) +
