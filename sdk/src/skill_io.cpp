@@ -7,9 +7,13 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -163,7 +167,8 @@ void check_model(const SkillModel& m, const std::string& source) {
 // ---------------------------------------------------------------------------------------
 // Reading: typed access to YAML nodes with messages that name the field and the place.
 
-std::string describe(const YAML::Node& n) {
+template <class Node>
+std::string describe(const Node& n) {
   if (!n.IsDefined() || n.IsNull()) return "nothing";
   if (n.IsScalar()) return "'" + detail::printable(n.Scalar()) + "'";
   if (n.IsSequence()) return "a list";
@@ -171,20 +176,24 @@ std::string describe(const YAML::Node& n) {
 }
 
 // One key of a mapping, with the key's node for messages that point at it.
+template <class Node>
 struct Entry {
   std::string key;
-  YAML::Node key_node;
-  YAML::Node value;
+  Node key_node;
+  Node value;
 };
-using Entries = std::vector<Entry>;
+template <class Node>
+using Entries = std::vector<Entry<Node>>;
 
-const YAML::Node* find_entry(const Entries& entries, const std::string& key) {
-  for (const Entry& entry : entries) {
+template <class Node>
+const Node* find_entry(const Entries<Node>& entries, const std::string& key) {
+  for (const Entry<Node>& entry : entries) {
     if (entry.key == key) return &entry.value;
   }
   return nullptr;
 }
 
+template <class Node>
 class Reader {
  public:
   // `budget` bounds the numbers read: each takes at least one byte of an honest document,
@@ -193,11 +202,10 @@ class Reader {
 
   const std::string& source() const { return source_; }
 
-  [[noreturn]] void fail_at(const YAML::Node& n, const std::string& field,
-                            const std::string& why) const {
+  [[noreturn]] void fail_at(const Node& n, const std::string& field, const std::string& why) const {
     std::string where;
     if (n.IsDefined()) {
-      const YAML::Mark m = n.Mark();
+      const auto m = n.Mark();
       if (m.line >= 0) {
         where = " (line " + std::to_string(m.line + 1) + ", column " +
                 std::to_string(m.column + 1) + ")";
@@ -206,12 +214,12 @@ class Reader {
     fail(source_, field, why + where);
   }
 
-  std::string text(const YAML::Node& n, const std::string& field) const {
+  std::string text(const Node& n, const std::string& field) const {
     if (!n.IsScalar()) fail_at(n, field, "expected a string, got " + describe(n));
-    return n.Scalar();
+    return std::string(n.Scalar());
   }
 
-  double number(const YAML::Node& n, const std::string& field) const {
+  double number(const Node& n, const std::string& field) const {
     if (!n.IsScalar()) fail_at(n, field, "expected a number, got " + describe(n));
     double v = 0;
     switch (detail::parse_double(n.Scalar(), v)) {
@@ -227,7 +235,7 @@ class Reader {
     fail_at(n, field, "expected a number, got " + describe(n));
   }
 
-  long long integer(const YAML::Node& n, const std::string& field) const {
+  long long integer(const Node& n, const std::string& field) const {
     long long v = 0;
     if (!n.IsScalar() || !detail::parse_integer(n.Scalar(), v)) {
       fail_at(n, field, "expected a whole number, got " + describe(n));
@@ -235,7 +243,7 @@ class Reader {
     return v;
   }
 
-  bool boolean(const YAML::Node& n, const std::string& field) const {
+  bool boolean(const Node& n, const std::string& field) const {
     if (n.IsScalar()) {
       if (n.Scalar() == "true") return true;
       if (n.Scalar() == "false") return false;
@@ -245,7 +253,7 @@ class Reader {
 
   // The length of a list of `what`; `expected` is its required length, or kAny.
   static constexpr std::size_t kAny = static_cast<std::size_t>(-1);
-  std::size_t list(const YAML::Node& n, const std::string& field, const Noun& what,
+  std::size_t list(const Node& n, const std::string& field, const Noun& what,
                    std::size_t expected = kAny, const std::string& note = "") const {
     if (!n.IsSequence()) {
       fail_at(n, field, std::string("expected a list of ") + what.many + ", got " + describe(n));
@@ -257,7 +265,7 @@ class Reader {
     return n.size();
   }
 
-  Eigen::VectorXd vector(const YAML::Node& n, const std::string& field, std::size_t expected,
+  Eigen::VectorXd vector(const Node& n, const std::string& field, std::size_t expected,
                          const std::string& note = "") {
     list(n, field, kNumbers, expected, note);
     spend(expected, n, field);
@@ -268,13 +276,13 @@ class Reader {
     return v;
   }
 
-  Eigen::MatrixXd matrix(const YAML::Node& n, const std::string& field, std::size_t size) {
+  Eigen::MatrixXd matrix(const Node& n, const std::string& field, std::size_t size) {
     list(n, field, kRows, size, " (2 x dimension)");
     spend(size * size, n, field);  // before allocating what the text may not hold
     Eigen::MatrixXd m(static_cast<Eigen::Index>(size), static_cast<Eigen::Index>(size));
     for (std::size_t r = 0; r < size; ++r) {
       const std::string row_field = indexed(field, r);
-      const YAML::Node row = n[r];
+      const Node row = n[r];
       list(row, row_field, kNumbers, size);
       for (std::size_t c = 0; c < size; ++c) {
         m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) =
@@ -285,13 +293,13 @@ class Reader {
   }
 
   // The entries of a mapping in document order, refusing non-string and repeated keys.
-  Entries entries(const YAML::Node& n, const std::string& field) const {
+  Entries<Node> entries(const Node& n, const std::string& field) const {
     if (!n.IsMap()) {
       fail_at(n, field,
               (field.empty() ? "expected a mapping of fields, got " : "expected a mapping, got ") +
                   describe(n));
     }
-    Entries out;
+    Entries<Node> out;
     std::set<std::string> seen;
     for (const auto& kv : n) {
       const std::string key = text(kv.first, field.empty() ? "key" : field + " key");
@@ -304,7 +312,7 @@ class Reader {
   }
 
  private:
-  void spend(std::size_t values, const YAML::Node& n, const std::string& field) {
+  void spend(std::size_t values, const Node& n, const std::string& field) {
     if (values > budget_) {
       fail_at(n, field,
               "refers to more numbers than the document holds (YAML aliases are not supported)");
@@ -371,6 +379,405 @@ std::size_t count_documents(const std::string& text) {
   return n;
 }
 
+// ---------------------------------------------------------------------------------------
+// Fast path: the YAML that to_document() writes (and hand-written text in the same
+// style) parsed straight into a small tree, without yaml-cpp. It covers a strict subset of
+// YAML whose meaning is unambiguous: block mappings and sequences indented by spaces,
+// single-line flow lists and mappings, plain scalars of a conservative character set and
+// double-quoted scalars with simple escapes. On anything else -- comments, tabs, anchors,
+// tags, single quotes, multi-line scalars, null-like values, non-ASCII bytes, documents
+// markers -- it gives up and yaml-cpp reads the text, so every document means exactly
+// what it meant before. parse() then runs on this tree exactly as on yaml-cpp's.
+
+struct FastMark {
+  int line = -1, column = -1;
+};
+
+struct FastTree {
+  enum class Kind : unsigned char { Scalar, Sequence, Map };
+  struct Item {
+    Kind kind = Kind::Scalar;
+    std::uint32_t first = 0, count = 0;  // children[first, first + count); maps: key, value
+    std::string_view scalar;
+    FastMark mark;
+  };
+  std::vector<Item> items;
+  std::vector<std::uint32_t> children;
+  std::vector<std::unique_ptr<std::string>> unescaped;  // quoted scalars with escapes
+};
+
+// A node of a FastTree with the part of yaml-cpp's YAML::Node interface that the reader
+// uses. The default node is undefined, like a missing YAML::Node.
+class FastNode {
+ public:
+  static constexpr std::uint32_t kNone = 0xffffffffu;
+  FastNode() = default;
+  FastNode(const FastTree* tree, std::uint32_t index) : tree_(tree), index_(index) {}
+
+  bool IsDefined() const { return index_ != kNone; }
+  bool IsNull() const { return false; }  // the fast path leaves nulls to yaml-cpp
+  bool IsScalar() const { return IsDefined() && item().kind == FastTree::Kind::Scalar; }
+  bool IsSequence() const { return IsDefined() && item().kind == FastTree::Kind::Sequence; }
+  bool IsMap() const { return IsDefined() && item().kind == FastTree::Kind::Map; }
+  std::string_view Scalar() const { return IsScalar() ? item().scalar : std::string_view(); }
+  std::size_t size() const { return IsSequence() ? item().count : IsMap() ? item().count / 2 : 0; }
+  FastMark Mark() const { return IsDefined() ? item().mark : FastMark{}; }
+  FastNode operator[](std::size_t i) const {
+    if (!IsSequence() || i >= item().count) return FastNode();
+    return child(i);
+  }
+
+  class Iterator;
+  Iterator begin() const;
+  Iterator end() const;
+  // Child i of a sequence, or entry i / 2's key (even) or value (odd) of a mapping.
+  FastNode child(std::size_t i) const { return FastNode(tree_, tree_->children[item().first + i]); }
+
+ private:
+  const FastTree::Item& item() const { return tree_->items[index_]; }
+  const FastTree* tree_ = nullptr;
+  std::uint32_t index_ = kNone;
+};
+
+// A mapping's entries, as yaml-cpp's iterator gives them (.first, .second).
+struct FastPair {
+  FastNode first, second;
+};
+class FastNode::Iterator {
+ public:
+  Iterator(const FastNode* map, std::size_t at) : map_(map), at_(at) {}
+  FastPair operator*() const { return {map_->child(2 * at_), map_->child(2 * at_ + 1)}; }
+  Iterator& operator++() {
+    ++at_;
+    return *this;
+  }
+  bool operator!=(const Iterator& o) const { return at_ != o.at_; }
+
+ private:
+  const FastNode* map_;
+  std::size_t at_;
+};
+FastNode::Iterator FastNode::begin() const { return Iterator(this, 0); }
+FastNode::Iterator FastNode::end() const { return Iterator(this, IsMap() ? size() : 0); }
+
+class FastParser {
+ public:
+  struct Unsupported {};  // thrown to hand the text to yaml-cpp
+
+  explicit FastParser(std::string_view text) : s_(text) {}
+
+  // The root mapping's index in tree; throws Unsupported.
+  std::uint32_t parse(FastTree& tree) {
+    tree_ = &tree;
+    tree.items.reserve(256);
+    skip_blank_lines();
+    if (at_end() || indent() != 0) throw Unsupported{};
+    const std::uint32_t root = block_map(0);
+    skip_blank_lines();
+    if (!at_end()) throw Unsupported{};
+    return root;
+  }
+
+ private:
+  static bool plain_char(char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '.' || c == '+' || c == '-' || c == '/';
+  }
+  static bool key_char(char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+  }
+
+  bool at_end() const { return pos_ >= s_.size(); }
+  char peek(std::size_t ahead = 0) const {
+    return pos_ + ahead < s_.size() ? s_[pos_ + ahead] : '\n';
+  }
+  FastMark mark() const { return {line_, static_cast<int>(pos_ - line_start_)}; }
+  void skip_spaces() {
+    while (pos_ < s_.size() && s_[pos_] == ' ') ++pos_;
+  }
+  // At a line start: the number of leading spaces (the position is not moved).
+  std::size_t indent() const {
+    std::size_t i = pos_;
+    while (i < s_.size() && s_[i] == ' ') ++i;
+    return i - pos_;
+  }
+  void next_line() {  // after the '\n' that ends the current line
+    if (pos_ < s_.size()) {
+      if (s_[pos_] != '\n') throw Unsupported{};
+      ++pos_;
+    }
+    ++line_;
+    line_start_ = pos_;
+  }
+  void end_of_line() {
+    skip_spaces();
+    next_line();
+  }
+  void skip_blank_lines() {
+    while (!at_end()) {
+      const std::size_t n = indent();
+      if (pos_ + n < s_.size() && s_[pos_ + n] != '\n') return;
+      pos_ += n;
+      next_line();
+    }
+  }
+
+  std::uint32_t add(FastTree::Kind kind, FastMark m, std::string_view scalar = {}) {
+    FastTree::Item item;
+    item.kind = kind;
+    item.mark = m;
+    item.scalar = scalar;
+    tree_->items.push_back(item);
+    return static_cast<std::uint32_t>(tree_->items.size() - 1);
+  }
+  // Moves the children collected on the stack since `from` into node `node`.
+  void adopt(std::uint32_t node, std::size_t from) {
+    FastTree::Item& item = tree_->items[node];
+    item.first = static_cast<std::uint32_t>(tree_->children.size());
+    item.count = static_cast<std::uint32_t>(stack_.size() - from);
+    tree_->children.insert(tree_->children.end(),
+                           stack_.begin() + static_cast<std::ptrdiff_t>(from), stack_.end());
+    stack_.resize(from);
+  }
+
+  // A scalar yaml-cpp would read as null, or whose type we do not decide here.
+  static bool null_like(std::string_view v) {
+    return v.empty() || v == "null" || v == "Null" || v == "NULL" || v == "-";
+  }
+
+  // A plain scalar; `flow` stops it at , ] } and at ':' (a flow key's end).
+  std::uint32_t plain(bool flow) {
+    const FastMark m = mark();
+    const std::size_t begin = pos_;
+    if (peek() == '-' && (peek(1) == ' ' || peek(1) == '\n')) throw Unsupported{};
+    std::size_t end = pos_;
+    while (!at_end()) {
+      const char c = s_[pos_];
+      if (plain_char(c)) {
+        ++pos_;
+        end = pos_;
+      } else if (c == ' ' && pos_ + 1 < s_.size() && plain_char(s_[pos_ + 1])) {
+        ++pos_;  // one space between words
+      } else if (!flow && c == ':' && pos_ + 1 < s_.size() && plain_char(s_[pos_ + 1])) {
+        ++pos_;  // "a:b" in block context
+      } else {
+        break;
+      }
+    }
+    const std::string_view v = s_.substr(begin, end - begin);
+    if (null_like(v)) throw Unsupported{};
+    return add(FastTree::Kind::Scalar, m, v);
+  }
+
+  // A double-quoted scalar on one line, with the escapes \" \\ \/ \n \t.
+  std::uint32_t quoted() {
+    const FastMark m = mark();
+    ++pos_;
+    const std::size_t begin = pos_;
+    bool escaped = false;
+    while (true) {
+      if (at_end() || s_[pos_] == '\n') throw Unsupported{};
+      if (s_[pos_] == '"') break;
+      if (s_[pos_] == '\\') {
+        escaped = true;
+        ++pos_;
+      }
+      ++pos_;
+    }
+    std::string_view v = s_.substr(begin, pos_ - begin);
+    ++pos_;
+    if (escaped) {
+      auto out = std::make_unique<std::string>();
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        if (v[i] != '\\') {
+          *out += v[i];
+          continue;
+        }
+        switch (v[++i]) {
+          case '"':
+          case '\\':
+          case '/':
+            *out += v[i];
+            break;
+          case 'n':
+            *out += '\n';
+            break;
+          case 't':
+            *out += '\t';
+            break;
+          default:
+            throw Unsupported{};
+        }
+      }
+      v = *out;
+      tree_->unescaped.push_back(std::move(out));
+    }
+    return add(FastTree::Kind::Scalar, m, v);
+  }
+
+  std::uint32_t flow_scalar_or_node() {
+    const char c = peek();
+    if (c == '[') return flow_seq();
+    if (c == '{') return flow_map();
+    if (c == '"') return quoted();
+    return plain(true);
+  }
+
+  std::uint32_t flow_seq() {
+    const std::uint32_t node = add(FastTree::Kind::Sequence, mark());
+    const std::size_t from = stack_.size();
+    ++pos_;
+    skip_spaces();
+    if (peek() == ']') {
+      ++pos_;
+    } else {
+      while (true) {
+        const std::uint32_t item = flow_scalar_or_node();
+        stack_.push_back(item);
+        skip_spaces();
+        const char c = peek();
+        ++pos_;
+        if (c == ']') break;
+        if (c != ',') throw Unsupported{};
+        skip_spaces();
+      }
+    }
+    adopt(node, from);
+    return node;
+  }
+
+  std::uint32_t flow_map() {
+    const std::uint32_t node = add(FastTree::Kind::Map, mark());
+    const std::size_t from = stack_.size();
+    ++pos_;
+    skip_spaces();
+    if (peek() == '}') {
+      ++pos_;
+    } else {
+      while (true) {
+        const std::uint32_t key = peek() == '"' ? quoted() : plain(true);
+        if (peek() != ':' || peek(1) != ' ') throw Unsupported{};
+        pos_ += 2;
+        skip_spaces();
+        const std::uint32_t value = flow_scalar_or_node();
+        stack_.push_back(key);
+        stack_.push_back(value);
+        skip_spaces();
+        const char c = peek();
+        ++pos_;
+        if (c == '}') break;
+        if (c != ',') throw Unsupported{};
+        skip_spaces();
+      }
+    }
+    adopt(node, from);
+    return node;
+  }
+
+  // The value after "key:" or "-": inline on this line, or a block on the next lines
+  // indented deeper than `parent`.
+  std::uint32_t value(std::size_t parent) {
+    skip_spaces();
+    if (peek() == '\n') {
+      next_line();
+      skip_blank_lines();
+      const std::size_t n = indent();
+      if (at_end() || n <= parent) throw Unsupported{};  // null, or a sequence not indented
+      pos_ += n;
+      const bool seq = peek() == '-' && (peek(1) == ' ' || peek(1) == '\n');
+      pos_ -= n;
+      return seq ? block_seq(n) : block_map(n);
+    }
+    const char c = peek();
+    std::uint32_t v;
+    if (c == '[') {
+      v = flow_seq();
+    } else if (c == '{') {
+      v = flow_map();
+    } else if (c == '"') {
+      v = quoted();
+    } else {
+      v = plain(false);
+    }
+    end_of_line();
+    return v;
+  }
+
+  std::uint32_t block_map(std::size_t ind) {
+    const std::uint32_t node = add(FastTree::Kind::Map, FastMark{line_, static_cast<int>(ind)});
+    const std::size_t from = stack_.size();
+    while (true) {
+      skip_blank_lines();
+      if (at_end()) break;
+      const std::size_t n = indent();
+      if (n < ind) break;
+      if (n > ind) throw Unsupported{};
+      pos_ += n;
+      const FastMark m = mark();
+      std::uint32_t key;
+      if (peek() == '"') {
+        key = quoted();
+      } else {
+        const std::size_t begin = pos_;
+        while (!at_end() && key_char(s_[pos_])) ++pos_;
+        const std::string_view k = s_.substr(begin, pos_ - begin);
+        if (null_like(k)) throw Unsupported{};
+        key = add(FastTree::Kind::Scalar, m, k);
+      }
+      if (peek() != ':' || (peek(1) != ' ' && peek(1) != '\n')) throw Unsupported{};
+      ++pos_;
+      stack_.push_back(key);
+      const std::uint32_t v = value(ind);
+      stack_.push_back(v);
+    }
+    adopt(node, from);
+    return node;
+  }
+
+  std::uint32_t block_seq(std::size_t ind) {
+    const std::uint32_t node =
+        add(FastTree::Kind::Sequence, FastMark{line_, static_cast<int>(ind)});
+    const std::size_t from = stack_.size();
+    while (true) {
+      skip_blank_lines();
+      if (at_end()) break;
+      const std::size_t n = indent();
+      if (n < ind) break;
+      if (n > ind) throw Unsupported{};
+      pos_ += n;
+      if (peek() != '-' || (peek(1) != ' ' && peek(1) != '\n')) throw Unsupported{};
+      ++pos_;
+      if (peek() == ' ') {
+        skip_spaces();
+        if (peek() == '-') throw Unsupported{};  // "- - x": compact nesting
+      }
+      const std::uint32_t v = value(ind);
+      stack_.push_back(v);
+    }
+    adopt(node, from);
+    return node;
+  }
+
+  std::string_view s_;
+  std::size_t pos_ = 0, line_start_ = 0;
+  int line_ = 0;
+  FastTree* tree_ = nullptr;
+  std::vector<std::uint32_t> stack_;
+};
+
+// Whether the text has bytes the fast path never handles (tabs, CR, non-ASCII; the
+// comment, anchor, alias, tag, directive and single-quote indicators).
+bool needs_full_yaml(std::string_view text) {
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c >= 0x80 || c == '\t' || c == '\r' || c == '#' || c == '&' || c == '*' || c == '!' ||
+        c == '%' || c == '\'' || c == '|' || c == '>' || c == '?' || c == '@' || c == '`') {
+      return true;
+    }
+  }
+  return false;
+}
+
 const std::vector<std::string>& top_level_keys() {
   static const std::vector<std::string> keys = {
       "format",     "format_version", "method", "state",       "frame",       "target",
@@ -378,23 +785,24 @@ const std::vector<std::string>& top_level_keys() {
   return keys;
 }
 
-SkillModel parse(const YAML::Node& root, Reader& in) {
-  const Entries top = in.entries(root, "");
+template <class Node>
+SkillModel parse(const Node& root, Reader<Node>& in) {
+  const Entries<Node> top = in.entries(root, "");
   const auto find = [&](const std::string& key) { return find_entry(top, key); };
-  const auto require = [&](const std::string& key) -> const YAML::Node& {
-    const YAML::Node* n = find(key);
+  const auto require = [&](const std::string& key) -> const Node& {
+    const Node* n = find(key);
     if (!n) fail(in.source(), key, "missing");
     return *n;
   };
 
   // Format and version first: a newer document may legitimately have keys unknown here.
-  const YAML::Node* format = find("format");
+  const Node* format = find("format");
   if (!format) fail(in.source(), "format", "missing (this is not a skill document)");
   if (!format->IsScalar() || format->Scalar() != kSkillFormat) {
     in.fail_at(*format, "format",
                std::string("expected '") + kSkillFormat + "', got " + describe(*format));
   }
-  const YAML::Node& version_node = require("format_version");
+  const Node& version_node = require("format_version");
   const long long version = in.integer(version_node, "format_version");
   if (version > kSkillFormatVersion) {
     fail(in.source(), "",
@@ -407,7 +815,7 @@ SkillModel parse(const YAML::Node& root, Reader& in) {
                    std::to_string(version));
   }
   const auto& known = top_level_keys();
-  for (const Entry& e : top) {
+  for (const Entry<Node>& e : top) {
     if (std::find(known.begin(), known.end(), e.key) == known.end()) {
       in.fail_at(e.key_node, "", "unknown key '" + detail::printable(e.key) + "'");
     }
@@ -415,7 +823,7 @@ SkillModel parse(const YAML::Node& root, Reader& in) {
 
   SkillModel m;
   m.method = in.text(require("method"), "method");
-  const YAML::Node state = require("state");
+  const Node state = require("state");
   const std::size_t d = in.list(state, "state", kNames);
   if (d == 0) in.fail_at(state, "state", "must name at least one state");
   for (std::size_t i = 0; i < d; ++i) {
@@ -424,13 +832,13 @@ SkillModel parse(const YAML::Node& root, Reader& in) {
   m.frame = in.text(require("frame"), "frame");
   m.target = in.vector(require("target"), "target", d, " (one per state)");
 
-  const YAML::Node components = require("components");
+  const Node components = require("components");
   const long long k_value = in.integer(components, "components");
   if (k_value < 1) {
     in.fail_at(components, "components",
                "a model needs at least one component, got " + std::to_string(k_value));
   }
-  const YAML::Node priors = require("priors");
+  const Node priors = require("priors");
   // Compare before converting: `components` alone must not size an allocation.
   if (static_cast<unsigned long long>(k_value) != in.list(priors, "priors", kNumbers)) {
     in.fail_at(priors, "priors",
@@ -440,26 +848,26 @@ SkillModel parse(const YAML::Node& root, Reader& in) {
   const auto k = static_cast<std::size_t>(k_value);
   m.priors = in.vector(priors, "priors", k, " (one per component)");
 
-  const YAML::Node means = require("means");
+  const Node means = require("means");
   in.list(means, "means", kMeans, k, " (one per component)");
   for (std::size_t i = 0; i < k; ++i) {
     m.means.push_back(in.vector(means[i], indexed("means", i), 2 * d, " (state and velocity)"));
   }
-  const YAML::Node covariances = require("covariances");
+  const Node covariances = require("covariances");
   in.list(covariances, "covariances", kMatrices, k, " (one per component)");
   for (std::size_t i = 0; i < k; ++i) {
     m.covariances.push_back(in.matrix(covariances[i], indexed("covariances", i), 2 * d));
   }
 
-  if (const YAML::Node* cert = find("certificate")) {
-    const Entries fields = in.entries(*cert, "certificate");
-    for (const Entry& e : fields) {
+  if (const Node* cert = find("certificate")) {
+    const Entries<Node> fields = in.entries(*cert, "certificate");
+    for (const Entry<Node>& e : fields) {
       if (e.key != "max_eigenvalues" && e.key != "certified") {
         in.fail_at(e.key_node, "certificate", "unknown key '" + detail::printable(e.key) + "'");
       }
     }
     const std::string field = "certificate.max_eigenvalues";
-    const YAML::Node* eigen = find_entry(fields, "max_eigenvalues");
+    const Node* eigen = find_entry(fields, "max_eigenvalues");
     if (!eigen) fail(in.source(), field, "missing");
     const std::size_t n = in.list(*eigen, field, kNumbers);
     if (n != 0 && n != k) {
@@ -469,7 +877,7 @@ SkillModel parse(const YAML::Node& root, Reader& in) {
     }
     const Eigen::VectorXd margins = in.vector(*eigen, field, n);
     m.stability_margins.assign(margins.data(), margins.data() + margins.size());
-    if (const YAML::Node* certified = find_entry(fields, "certified")) {
+    if (const Node* certified = find_entry(fields, "certified")) {
       // The flag is derived; a disagreement means the document was edited or is corrupt.
       const bool claimed = in.boolean(*certified, "certificate.certified");
       if (claimed != is_certified(m)) {
@@ -480,8 +888,8 @@ SkillModel parse(const YAML::Node& root, Reader& in) {
     }
   }
 
-  if (const YAML::Node* meta = find("metadata")) {
-    for (const Entry& e : in.entries(*meta, "metadata")) {
+  if (const Node* meta = find("metadata")) {
+    for (const Entry<Node>& e : in.entries(*meta, "metadata")) {
       m.metadata[e.key] = in.text(e.value, "metadata." + detail::printable(e.key));
     }
   }
@@ -557,6 +965,23 @@ SkillModel from_document(const std::string& text, const std::string& source) {
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
     fail(source, "", "the document is empty");
   }
+  // The fast path first; whatever it does not cover, and every error, goes through
+  // yaml-cpp, whose messages name the places.
+  if (!needs_full_yaml(text)) {
+    FastTree tree;
+    std::optional<std::uint32_t> fast_root;
+    try {
+      fast_root = FastParser(text).parse(tree);
+    } catch (const FastParser::Unsupported&) {
+    }
+    if (fast_root) {
+      try {
+        Reader<FastNode> in(source, text.size());
+        return parse(FastNode(&tree, *fast_root), in);
+      } catch (const SkillDocumentError&) {
+      }
+    }
+  }
   YAML::Node root;
   try {
     // Not YAML::LoadAll: in yaml-cpp 0.7 it can loop forever on malformed input like ",".
@@ -567,7 +992,7 @@ SkillModel from_document(const std::string& text, const std::string& source) {
   } catch (const YAML::Exception& e) {
     throw yaml_error(source, e);
   }
-  Reader in(source, text.size());
+  Reader<YAML::Node> in(source, text.size());
   try {
     return parse(root, in);
   } catch (const YAML::Exception& e) {

@@ -401,3 +401,35 @@ TEST(SkillDocument, AliasesCannotMultiplyTheWork) {
             "spoon.yaml: covariances[0]: refers to more numbers than the document holds (YAML "
             "aliases are not supported) (line 10, column 15)");
 }
+
+TEST(SkillDocument, EveryLayoutOfTheSameModelReadsTheSame) {
+  // Written documents take the reader's fast path when nothing in them needs full YAML;
+  // the same model with comments, anchors, quotes or other layouts goes through yaml-cpp.
+  SkillModel model = make_model();
+  model.metadata = {
+      {"learner", "seds_gmm:learner 1.0.0"}, {"certificate", "none: plain GMR"}, {"demos", "7"}};
+  const std::string doc = to_document(model);
+  expect_same_model(model, from_document(doc));
+  const SkillModel small = from_document(kSmall);
+  for (const std::string& variant : {
+           std::string(kSmall) + "# a comment\n",
+           "\n\n" + std::string(kSmall) + "\n  \n",
+           with_line("means", "means:\n  - [1, -1]\n  - [2, -2]"),
+           with_line("means", "means:\n- [1, -1]\n- [2, -2]"),
+           with_line("means", "means: [&m [1, -1], [2, -2]]"),
+           with_line("means", "means: [[1, -1], ['2', \"-2\"]]"),
+           with_line("means", "means: [[1, -1],\n  [2, -2]]"),
+           with_line("metadata", "metadata:\n  learner: test"),
+           with_line("metadata", "metadata: {\"learner\": \"test\"}"),
+           with_line("covariances",
+                     "covariances:\n  -\n    - [1, 0.5]\n    - [0.5, 1]\n  - - [2, 0]\n"
+                     "    - [0, 2]"),
+       }) {
+    expect_same_model(small, from_document(variant));
+  }
+  // Values yaml-cpp reads as null stay errors.
+  EXPECT_EQ(error_of(with_line("method", "method: null")),
+            "spoon.yaml: method: expected a string, got nothing (line 3, column 9)");
+  EXPECT_EQ(error_of(with_line("method", "method:")),
+            "spoon.yaml: method: expected a string, got nothing (line 4, column 1)");
+}
