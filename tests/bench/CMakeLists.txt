@@ -11,7 +11,7 @@ add_dependencies(rhr_bench_graph_load rhr_inproc rhr_kinematic rhr_scripted_oper
 rhr_project_target(rhr_bench_graph_load)
 
 add_executable(rhr_bench_learning learning_bench.cpp)
-target_link_libraries(rhr_bench_learning PRIVATE rhr_learn)
+target_link_libraries(rhr_bench_learning PRIVATE rhr_learn rhr_sdk yaml-cpp)
 rhr_project_target(rhr_bench_learning)
 
 add_executable(rhr_bench_accuracy accuracy_bench.cpp)

@@ -1,17 +1,22 @@
 // Learning benchmarks: EM against scikit-learn and OpenCV on one handwriting-sized set
-// (7,000 points × 4 dimensions, K = 6), SEDS training time, and GMR query time.
+// (7,000 points × 4 dimensions, K = 6), SEDS training time, GMR query time, and the time
+// to read and write one skill document (K = 6, 7-D) beside bare yaml-cpp.
 //   rhr_bench_learning [--sklearn PEER.py] [--opencv-em PEER_BINARY]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <string>
+
+#include <yaml-cpp/yaml.h>
 
 #include "bench_report.hpp"
 #include "gmm.hpp"
 #include "gmr.hpp"
+#include "rhr/sdk/skill_io.hpp"
 #include "seds.hpp"
 
 namespace fs = std::filesystem;
@@ -65,6 +70,36 @@ double peer_figure(const std::string& command, const std::string& key, double* l
   };
   if (loglik) *loglik = field("avg_loglik");
   return field(key);
+}
+
+// A typical learned skill: K = 6 Gaussians over a 7-D state (14-D joint), with the
+// metadata the SEDS learner writes.
+rhr::sdk::SkillModel typical_skill() {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-1, 1);
+  rhr::sdk::SkillModel m;
+  m.method = "seds";
+  const int d = 7, k = 6;
+  for (int i = 0; i < d; ++i) m.state_names.push_back("q" + std::to_string(i));
+  m.frame = "target";
+  m.target = Eigen::VectorXd::Zero(d);
+  m.priors = Eigen::VectorXd::Constant(k, 1.0 / k);
+  for (int c = 0; c < k; ++c) {
+    Eigen::VectorXd mean(2 * d);
+    for (int i = 0; i < 2 * d; ++i) mean[i] = u(rng);
+    m.means.push_back(mean);
+    Eigen::MatrixXd a(2 * d, 2 * d);
+    for (int i = 0; i < 2 * d; ++i) {
+      for (int j = 0; j < 2 * d; ++j) a(i, j) = u(rng);
+    }
+    m.covariances.push_back(a * a.transpose() + Eigen::MatrixXd::Identity(2 * d, 2 * d));
+    m.stability_margins.push_back(-0.1 * (c + 1));
+  }
+  m.metadata = {{"learner", "seds_gmm:learner 1.0.0"},
+                {"demonstrations", "7"},
+                {"em_mean_log_likelihood", "-14.922772"},
+                {"seds_iterations", "212"}};
+  return m;
 }
 
 }  // namespace
@@ -170,6 +205,33 @@ int main(int argc, char** argv) {
     if (!std::isfinite(sink)) return 1;
     rhr::bench::emit("gmr_k6_" + std::to_string(dim) + "d", "query_time", q_s / queries * 1e9, "ns",
                      "6 matrix-vector products", mv_s / queries * 1e9);
+  }
+
+  // Skill document read (parse + validate) and write, beside yaml-cpp's bare YAML::Load
+  // of the same text and YAML::Dump of the loaded node.
+  {
+    const rhr::sdk::SkillModel model = typical_skill();
+    const std::string doc = rhr::sdk::to_document(model);
+    const int reps = 200;
+    std::size_t sink = 0;
+    const auto per_doc = [&](const std::function<void()>& fn) {
+      return rhr::bench::median_seconds(
+                 [&] {
+                   for (int i = 0; i < reps; ++i) fn();
+                 },
+                 7) /
+             reps;
+    };
+    const double parse_s = per_doc([&] { sink += rhr::sdk::from_document(doc).components(); });
+    const double load_s = per_doc([&] { sink += YAML::Load(doc).size(); });
+    const double format_s = per_doc([&] { sink += rhr::sdk::to_document(model).size(); });
+    const YAML::Node node = YAML::Load(doc);
+    const double dump_s = per_doc([&] { sink += YAML::Dump(node).size(); });
+    if (sink == 0) return 1;
+    const std::string bench = "skill_doc_k6_7d_" + std::to_string(doc.size() / 1000) + "kb";
+    rhr::bench::emit(bench, "parse_time", parse_s * 1e6, "us", "yaml-cpp YAML::Load", load_s * 1e6);
+    rhr::bench::emit(bench, "format_time", format_s * 1e6, "us", "yaml-cpp YAML::Dump",
+                     dump_s * 1e6);
   }
   fs::remove(csv);
   return 0;
