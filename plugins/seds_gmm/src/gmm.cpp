@@ -30,9 +30,9 @@ void check_data(const Eigen::MatrixXd& X, int k) {
 // point per instruction set: W = 2 (SSE2 on x86-64, NEON on arm64) everywhere, and on
 // x86-64 also W = 4 (AVX2 + FMA) and W = 8 (AVX-512F), picked at run time.
 
-#if defined(__GNUC__) && !defined(__clang__)
+#if defined(__GNUC__)
 // Only always-inlined helpers take or return the wide vectors, so no call ever crosses an
-// ABI boundary with them; GCC warns about the signatures all the same.
+// ABI boundary with them; GCC and Clang warn about the signatures all the same.
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
 #define RHR_GMM_INLINE inline __attribute__((always_inline))
