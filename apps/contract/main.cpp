@@ -136,6 +136,7 @@ int main(int argc, char** argv) {
   s.name = plugin;
   s.kind = *kind;
   s.parameters = info.parameters;
+  s.interface_version = info.interface_version;
   s.make = [loader, plugin, kind, specs = info.parameters,
             fixed](const rhr::sdk::Params& overrides) {
     auto handle = std::make_shared<rhr::core::ComponentHandle>(loader->create(plugin, *kind));

@@ -24,4 +24,16 @@ Channel::~Channel() = default;
 Listener::~Listener() = default;
 Demonstrator::~Demonstrator() = default;
 Console::~Console() = default;
+
+BatchSent Channel::send_batch(const std::vector<std::string>& messages) {
+  BatchSent r;
+  for (const auto& m : messages) {
+    r.status = send(m);
+    if (r.status != SendStatus::Sent) return r;
+    ++r.sent;
+  }
+  return r;
+}
+
+int Channel::wait_handle() const { return -1; }
 }  // namespace rhr::sdk

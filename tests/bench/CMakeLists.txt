@@ -36,7 +36,7 @@ rhr_project_target(rhr_bench_store)
 add_executable(rhr_bench_rcp rcp_bench.cpp)
 target_link_libraries(rhr_bench_rcp PRIVATE rhr_core)
 target_compile_definitions(rhr_bench_rcp PRIVATE RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
-add_dependencies(rhr_bench_rcp rhr_tcp)
+add_dependencies(rhr_bench_rcp rhr_tcp rhr_kinematic)
 rhr_project_target(rhr_bench_rcp)
 
 if(TARGET rhr_simbody_world)

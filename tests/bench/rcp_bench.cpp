@@ -1,8 +1,12 @@
 // RCP figures: parse + format time per command against a std::istringstream tokenizer;
-// the round trip of QUERY POSITION over the tcp transport against a blocking TCP echo of
-// one RCP line on the same loopback in the same run (the floor of
-// ../shared/bench/peers/tcp_echo_limit.cpp); pipelined commands per second; memory per
-// tcp connection.
+// the round trip of QUERY POSITION against a blocking TCP echo of one RCP line on the same
+// loopback in the same run (the floor of ../shared/bench/peers/tcp_echo_limit.cpp);
+// pipelined commands per second; memory per tcp connection.
+//
+// The round trips and the pipelined figure go the way a user's do: an operator's tcp
+// channel (line framing, as config/examples/teleop.yaml serves) to a robot role run by the
+// runtime (`rhr run GRAPH --role robot`, wall clock, kinematic plant), whose command
+// server answers — not a stand-in server.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
@@ -22,7 +26,9 @@
 #include <vector>
 
 #include "bench_report.hpp"
+#include "rhr/core/graph/graph.hpp"
 #include "rhr/core/plugin/loader.hpp"
+#include "rhr/core/runtime/runtime.hpp"
 #include "rhr/sdk/rcp.hpp"
 #include "rhr/sdk/transport.hpp"
 
@@ -149,31 +155,24 @@ std::vector<double> echo_rtts(int rounds) {
   return ts;
 }
 
-// ---- RCP over the tcp transport --------------------------------------------------------
+// ---- RCP over the tcp transport to the runtime's robot ---------------------------------
 
-// A robot's answer to QUERY POSITION through the codec: a POSITION line, then OK.
-void serve(rhr::sdk::Channel& ch, std::atomic<bool>& stop) {
-  std::uint64_t id = 0;
-  while (!stop) {
-    rhr::sdk::Received r = ch.receive(20ms);
-    if (r.status == rhr::sdk::Received::Closed) return;
-    if (r.status != rhr::sdk::Received::Message) continue;
-    ++id;
-    const rcp::ParseResult p = rcp::parse(r.message);
-    if (p && std::holds_alternative<rcp::QueryPosition>(p.value())) {
-      while (ch.send(rcp::format(rcp::Position{{1.25, 3}, {-0.5, 3}, {0.9, 2}})) ==
-             rhr::sdk::SendStatus::Full) {
-        std::this_thread::sleep_for(50us);
-      }
-      while (ch.send(rcp::format(rcp::Ok{id, rcp::Progress::Completed})) ==
-             rhr::sdk::SendStatus::Full) {
-        std::this_thread::sleep_for(50us);
-      }
-    } else {
-      ch.send(rcp::format(rcp::Ko{id, rcp::code::kUnavailable, "not in the bench"}));
-    }
-  }
-}
+// The robot of config/examples/teleop.yaml without users: `rhr run GRAPH --role robot`.
+constexpr const char* kRobotGraph = R"(rhr: 1
+name: rcp_bench
+clock: { mode: wall, step_s: 0.001 }
+links:
+  earth_robot:
+    plugin: tcp
+    address: 127.0.0.1:0
+    params: { framing: line, max_message_bytes: 4096 }
+roles:
+  robot:
+    kind: robot
+    components:
+      plant: { plugin: kinematic }
+    serves: { rcp: earth_robot }
+)";
 
 // Reads lines until the OK of a QUERY POSITION; false on a broken link.
 bool await_completed(rhr::sdk::Channel& ch) {
@@ -206,12 +205,35 @@ double peer_program_p50(const std::string& program) {
   return at == std::string::npos ? 0 : std::atof(out.c_str() + at + 13);
 }
 
-void tcp_figures(rhr::sdk::Transport& tcp, const std::string& echo_peer) {
-  auto listener = tcp.listen("tcp:127.0.0.1:0");
-  auto client = tcp.connect(listener->address(), 2000ms);
-  auto server = listener->accept(2000ms);
+void tcp_figures(const rhr::core::PluginLoader& loader, rhr::sdk::Transport& tcp,
+                 rhr::sdk::Transport& line_tcp, const std::string& echo_peer) {
+  // The robot: a runtime serving the graph's robot role in a thread of its own.
+  char dir_template[] = "/tmp/rhr_bench_rcp_XXXXXX";
+  const char* dir = ::mkdtemp(dir_template);
+  if (!dir) {
+    std::fprintf(stderr, "rhr_bench_rcp: mkdtemp failed\n");
+    return;
+  }
+  const std::string graph_file = std::string(dir) + "/robot.yaml";
+  std::ofstream(graph_file) << kRobotGraph;
+  rhr::core::Graph graph = rhr::core::parse_graph(graph_file);
+  rhr::core::check_components(graph, loader);
   std::atomic<bool> stop{false};
-  std::thread robot([&] { serve(*server, stop); });
+  rhr::core::RunOptions run;
+  run.role = "robot";
+  run.stop = &stop;
+  rhr::core::Runtime runtime(graph, loader, run);
+  runtime.start();
+  std::thread robot([&] { runtime.run(); });
+
+  auto client = line_tcp.connect(runtime.served_address("robot"), 2000ms);
+  client->send("CONNECT operator");
+  if (!await_completed(*client)) {
+    std::fprintf(stderr, "rhr_bench_rcp: the robot did not answer CONNECT\n");
+    stop = true;
+    robot.join();
+    return;
+  }
 
   const std::string query = rcp::format(rcp::QueryPosition{});
   constexpr int kRounds = 20000;
@@ -231,7 +253,7 @@ void tcp_figures(rhr::sdk::Transport& tcp, const std::string& echo_peer) {
     const auto e = echo_rtts(kRounds / 5);
     echo.insert(echo.end(), e.begin(), e.end());
   }
-  // The transport alone: one line out, one line back (the server refuses it with one KO).
+  // One line out, one line back: without control the robot refuses a MOVE with one KO.
   const std::string move = "MOVE WALKING FORWARD 3 STEPS";
   std::vector<double> single;
   for (int i = 0; i < kRounds / 2; ++i) {
@@ -268,10 +290,14 @@ void tcp_figures(rhr::sdk::Transport& tcp, const std::string& echo_peer) {
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
   rhr::bench::emit("rcp", "tcp_pipelined_commands_per_s", completed / s, "1/s", "target-100000",
                    100000);
+  client->close();
   stop = true;
   robot.join();
-  client->close();
-  server->close();
+  runtime.stop();
+  std::remove(graph_file.c_str());
+  ::rmdir(dir);
+
+  auto listener = tcp.listen("tcp:127.0.0.1:0");
 
   // Memory per connection: 1,000 idle links, both ends in this process.
   const long before = rss_kib();
@@ -302,6 +328,14 @@ int main(int argc, char** argv) {
   rhr::sdk::Params params;
   params.apply_defaults(handle.info().parameters);
   handle->configure({}, params);
-  tcp_figures(*handle.as<rhr::sdk::Transport>(), echo_peer);
+  // The operator's end of the robot's link: the link's parameters.
+  auto line_handle = loader.create("tcp", rhr::sdk::Kind::Transport);
+  rhr::sdk::Params line_params;
+  line_params.set("framing", std::string("line"));
+  line_params.set("max_message_bytes", std::int64_t{4096});
+  line_params.apply_defaults(line_handle.info().parameters);
+  line_handle->configure({}, line_params);
+  tcp_figures(loader, *handle.as<rhr::sdk::Transport>(), *line_handle.as<rhr::sdk::Transport>(),
+              echo_peer);
   return 0;
 }

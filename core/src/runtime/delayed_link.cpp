@@ -7,48 +7,104 @@
 namespace rhr::core {
 
 DelayedChannel::DelayedChannel(std::unique_ptr<sdk::Channel> inner, DelaySpec delay,
-                               std::function<double()> now, std::uint64_t seed)
-    : inner_(std::move(inner)), delay_(delay), now_(std::move(now)), rng_(seed) {}
+                               std::function<double()> now, std::uint64_t seed,
+                               sdk::Version inner_interface)
+    : inner_(std::move(inner)),
+      delay_(delay),
+      now_(std::move(now)),
+      rng_(seed),
+      inner_batches_(inner_interface.major > 1 ||
+                     (inner_interface.major == 1 && inner_interface.minor >= 1)) {}
+
+void DelayedChannel::hold_locked(const std::string& message) {
+  const double t = now_();
+  double serialise = 0;
+  if (delay_.bandwidth_bps > 0) {
+    serialise = static_cast<double>(message.size() + 1) * 8.0 / delay_.bandwidth_bps;
+  }
+  const double start = std::max(t, link_free_s_);
+  link_free_s_ = start + serialise;
+  double jitter = 0;
+  if (delay_.jitter_s > 0) {
+    jitter = std::uniform_real_distribution<double>(0.0, delay_.jitter_s)(rng_);
+  }
+  // Jitter delays a message but never lets it overtake the one before.
+  const double release = std::max(last_release_s_, link_free_s_ + delay_.one_way_s + jitter);
+  last_release_s_ = release;
+  pending_.push_back({release, message});
+}
 
 sdk::SendStatus DelayedChannel::send(const std::string& message) {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (close_requested_ || !inner_->is_open()) return sdk::SendStatus::Closed;
-    const double t = now_();
-    double serialise = 0;
-    if (delay_.bandwidth_bps > 0) {
-      serialise = static_cast<double>(message.size() + 1) * 8.0 / delay_.bandwidth_bps;
-    }
-    const double start = std::max(t, link_free_s_);
-    link_free_s_ = start + serialise;
-    double jitter = 0;
-    if (delay_.jitter_s > 0) {
-      jitter = std::uniform_real_distribution<double>(0.0, delay_.jitter_s)(rng_);
-    }
-    // Jitter delays a message but never lets it overtake the one before.
-    const double release = std::max(last_release_s_, link_free_s_ + delay_.one_way_s + jitter);
-    last_release_s_ = release;
-    pending_.push_back({release, message});
-  }
-  pump();
-  return sdk::SendStatus::Sent;
+  return hold_and_pump(&message, 1).status;
+}
+
+sdk::BatchSent DelayedChannel::send_batch(const std::vector<std::string>& messages) {
+  return hold_and_pump(messages.data(), messages.size());
+}
+
+sdk::BatchSent DelayedChannel::hold_and_pump(const std::string* messages, std::size_t count) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (close_requested_ || inner_closed_) return {0, sdk::SendStatus::Closed};
+  // Without delay the messages go to the inner channel now, which says whether it is
+  // closed; held ones need asking first (for a socket, a system call).
+  const bool immediate = pending_.empty() && delay_.one_way_s == 0 && delay_.jitter_s == 0 &&
+                         delay_.bandwidth_bps == 0;
+  if (!immediate && !inner_->is_open()) return {0, sdk::SendStatus::Closed};
+  for (std::size_t i = 0; i < count; ++i) hold_locked(messages[i]);
+  const std::size_t handed = pump_locked();
+  if (immediate && inner_closed_) return {handed, sdk::SendStatus::Closed};
+  return {count, sdk::SendStatus::Sent};
+}
+
+int DelayedChannel::wait_handle() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return inner_batches_ ? inner_->wait_handle() : -1;
 }
 
 void DelayedChannel::pump() {
   std::lock_guard<std::mutex> lock(mutex_);
+  pump_locked();
+}
+
+std::size_t DelayedChannel::pump_locked() {
   // A nanosecond of slack: clock times are step multiples in floating point, and 2.6 + 0.2
   // must be due at the tick that reads 2.8.
   const double t = now_() + 1e-9;
+  if (inner_batches_) {
+    // Everything due in one batch, so the inner transport can write it at once.
+    std::size_t n = 0;
+    while (n < pending_.size() && pending_[n].release_s <= t) ++n;
+    if (n > 1) {
+      due_.clear();
+      for (std::size_t i = 0; i < n; ++i) due_.push_back(std::move(pending_[i].message));
+      const sdk::BatchSent r = inner_->send_batch(due_);
+      if (r.status == sdk::SendStatus::Closed) {
+        pending_.clear();  // the peer is gone; nothing in flight can arrive any more
+        inner_closed_ = true;
+      } else {
+        // What the peer refused (Full) waits for the next pump, in order.
+        for (std::size_t i = r.sent; i < n; ++i) pending_[i].message = std::move(due_[i]);
+        pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(r.sent));
+      }
+      due_.clear();
+      if (close_requested_ && pending_.empty()) inner_->close();
+      return r.sent;
+    }
+  }
+  std::size_t handed = 0;
   while (!pending_.empty() && pending_.front().release_s <= t) {
     const sdk::SendStatus st = inner_->send(pending_.front().message);
     if (st == sdk::SendStatus::Full) break;  // the peer is slow: retry on the next pump
     if (st == sdk::SendStatus::Closed) {
       pending_.clear();  // the peer is gone; nothing in flight can arrive any more
+      inner_closed_ = true;
       break;
     }
     pending_.pop_front();
+    ++handed;
   }
   if (close_requested_ && pending_.empty()) inner_->close();
+  return handed;
 }
 
 sdk::Received DelayedChannel::receive(std::chrono::milliseconds timeout) {

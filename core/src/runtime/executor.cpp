@@ -63,8 +63,12 @@ Executor::Summary Executor::run(const Options& options) {
         wall_start + std::chrono::duration_cast<Steady::duration>(std::chrono::duration<double>(
                          static_cast<double>(tick - start_tick) * step));
     while (Steady::now() < target && !stop_requested()) {
-      std::this_thread::sleep_until(
-          std::min(target, Steady::now() + std::chrono::milliseconds(20)));
+      const auto slice = std::min(target, Steady::now() + std::chrono::milliseconds(20));
+      if (options.wait_until) {
+        options.wait_until(slice);
+      } else {
+        std::this_thread::sleep_until(slice);
+      }
     }
   };
   while (true) {

@@ -1,10 +1,13 @@
 #include "rhr/core/runtime/runtime.hpp"
 
+#include <poll.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <thread>
 
 #include "rhr/core/roles/command_server.hpp"
 #include "rhr/core/runtime/delayed_link.hpp"
@@ -29,6 +32,8 @@ std::shared_ptr<spdlog::logger> named_logger(const std::string& name) {
 constexpr double kHostRateHz = 100;
 constexpr std::size_t kMaxSessions = 256;  // connections a robot serves at once
 constexpr int kAcceptsPerTick = 32;        // a burst of 1,000 is taken in ~0.3 s
+constexpr int kLinesPerTick = 64;          // per session and tick: one session cannot starve
+constexpr int kLinesPerWake = 1024;        // per session between ticks (pipelined commands)
 constexpr std::chrono::milliseconds kNoWait{0};
 
 }  // namespace
@@ -37,6 +42,7 @@ struct Runtime::Link {
   const LinkSpec* spec = nullptr;
   ComponentHandle transport;
   sdk::Transport* api = nullptr;
+  sdk::Version version;  // the transport's interface version: 1.1 batches and waits
 };
 
 struct Runtime::Host {
@@ -52,7 +58,10 @@ struct Runtime::Host {
   struct Session {
     std::unique_ptr<DelayedChannel> channel;
     CommandServer::SessionId id = 0;
+    // Replies the command server sent since the last flush; they go out in one batch.
+    std::shared_ptr<std::vector<std::string>> outbox;
   };
+  sdk::Version link_version;
   std::vector<Session> sessions;
 
   // operator
@@ -106,6 +115,7 @@ Runtime::Runtime(const Graph& graph, const PluginLoader& loader, RunOptions opti
         throw RuntimeError(label + ": " + e.what());
       }
       link->api = h.as<sdk::Transport>();
+      link->version = h.info().interface_version;
       link->transport = std::move(h);
       links_[ls->name] = std::move(link);
     }
@@ -237,6 +247,7 @@ void Runtime::start() {
         h->log->info("{} users from {}", so.users->users.size(), file.string());
       }
       h->server = std::make_unique<CommandServer>(*h->plant, h->locomotion, std::move(so));
+      h->link_version = link.version;
       const LinkSpec* ls = link.spec;
       executor_->add(
           "roles." + role + ".command_server",
@@ -259,7 +270,7 @@ void Runtime::start() {
       // Every link has a delay stage (zero by default) so it can be changed while running.
       h->channel = std::make_unique<DelayedChannel>(
           std::move(channel), delay_of(link.spec->name), [this] { return clock_->now(); },
-          graph_.seed ^ 0x0e47);
+          graph_.seed ^ 0x0e47, link.version);
       h->log->info("connected to link '{}'", link.spec->name);
       if (h->console) {
         const double rate = std::min(h->console->default_rate_hz(), 1.0 / graph_.step_s);
@@ -332,35 +343,25 @@ void Runtime::serve(Host& h, const LinkSpec& ls, double t_s) {
     Host::Session s;
     s.channel = std::make_unique<DelayedChannel>(
         std::move(ch), delay_of(ls.name), [this] { return clock_->now(); },
-        graph_.seed ^ 0x5eed ^ h.sessions.size());
+        graph_.seed ^ 0x5eed ^ h.sessions.size(), h.link_version);
     h.log->debug("operator connected from {}", s.channel->peer());
-    DelayedChannel* raw = s.channel.get();
+    s.outbox = std::make_shared<std::vector<std::string>>();
     Host* hp = &h;
     // A CONNECT needs the link's delay to arrive on top of the login timeout.
     const DelaySpec d = delay_of(ls.name);
     s.id = h.server->open(
-        [raw, hp](const std::string& line) {
+        [outbox = s.outbox, hp](const std::string& line) {
           hp->log->debug("> {}", line);
-          if (raw->send(line) == sdk::SendStatus::Full) hp->log->warn("reply dropped: link full");
+          outbox->push_back(line);
         },
         d.one_way_s + d.jitter_s);
     h.sessions.push_back(std::move(s));
   }
-  for (auto& s : h.sessions) {
-    for (int n = 0; n < 64; ++n) {
-      sdk::Received r = s.channel->receive(kNoWait);
-      if (r.status == sdk::Received::Closed) {
-        if (!h.server->finished(s.id)) h.log->info("link of session {} lost", s.id);
-        h.server->link_lost(s.id, t_s);
-        s.id = 0;
-        break;
-      }
-      if (r.status != sdk::Received::Message) break;
-      h.log->debug("< {}", r.message);
-      h.server->on_line(s.id, r.message, t_s);
-    }
+  for (std::size_t i = 0; i < h.sessions.size(); ++i) {
+    if (take_lines(h, i, t_s, kLinesPerTick)) input_waiting_ = true;
   }
   h.server->tick(t_s);
+  flush(h);
   for (auto& s : h.sessions) {
     if (s.id != 0 && h.server->finished(s.id)) {
       h.server->link_lost(s.id, t_s);  // forgets the finished session
@@ -377,6 +378,97 @@ void Runtime::serve(Host& h, const LinkSpec& ls, double t_s) {
                    h.sessions.end());
 }
 
+bool Runtime::take_lines(Host& h, std::size_t index, double t_s, int max) {
+  Host::Session& s = h.sessions[index];
+  if (s.id == 0) return false;
+  bool more = true;
+  for (int n = 0; n < max; ++n) {
+    sdk::Received r = s.channel->receive(kNoWait);
+    if (r.status == sdk::Received::Closed) {
+      if (!h.server->finished(s.id)) h.log->info("link of session {} lost", s.id);
+      h.server->link_lost(s.id, t_s);
+      s.id = 0;
+      more = false;
+      break;
+    }
+    if (r.status != sdk::Received::Message) {
+      more = false;
+      break;
+    }
+    h.log->debug("< {}", r.message);
+    h.server->on_line(s.id, r.message, t_s);
+  }
+  // The replies to everything taken leave together, before the next session's lines.
+  flush(h);
+  return more;
+}
+
+void Runtime::flush(Host& h) {
+  for (auto& s : h.sessions) {
+    if (!s.outbox || s.outbox->empty()) continue;
+    const sdk::BatchSent r = s.channel->send_batch(*s.outbox);
+    if (r.status == sdk::SendStatus::Full) {
+      h.log->warn("{} replies dropped: link full", s.outbox->size() - r.sent);
+    }
+    s.outbox->clear();
+  }
+}
+
+void Runtime::wait_for_input(std::chrono::steady_clock::time_point until) {
+  using Steady = std::chrono::steady_clock;
+  std::vector<pollfd> fds;
+  std::vector<std::pair<Host*, std::size_t>> owners;
+  // A session stopped at its limit: serve it again without waiting.
+  bool busy = input_waiting_;
+  input_waiting_ = false;
+  for (;;) {
+    const auto now = Steady::now();
+    if (now >= until) return;
+    fds.clear();
+    owners.clear();
+    for (auto& h : hosts_) {
+      if (!h->server) continue;
+      for (std::size_t i = 0; i < h->sessions.size(); ++i) {
+        if (h->sessions[i].id == 0) continue;
+        const int fd = h->sessions[i].channel->wait_handle();
+        if (fd < 0) continue;  // a transport without a handle is served at the ticks
+        fds.push_back(pollfd{fd, POLLIN, 0});
+        owners.emplace_back(h.get(), i);
+      }
+    }
+    if (fds.empty()) {
+      std::this_thread::sleep_until(until);
+      return;
+    }
+    const auto left = busy ? Steady::duration::zero() : until - now;
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
+    const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
+    const int n = ::ppoll(fds.data(), fds.size(), &ts, nullptr);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      std::this_thread::sleep_until(until);
+      return;
+    }
+    if (n == 0 && !busy) continue;
+    // Lines already read into a channel do not signal its descriptor: after a session
+    // stopped at the limit, every session is asked again.
+    const bool all = busy;
+    busy = false;
+    const double t_s = clock_->now();
+    for (std::size_t k = 0; k < fds.size(); ++k) {
+      if (fds[k].revents == 0 && !all) continue;
+      if (take_lines(*owners[k].first, owners[k].second, t_s, kLinesPerWake)) busy = true;
+    }
+  }
+}
+
+std::string Runtime::served_address(const std::string& role) const {
+  for (const auto& h : hosts_) {
+    if (h->spec->name == role && h->listener) return h->listener->address();
+  }
+  return "";
+}
+
 void Runtime::pump_links() {
   for (auto& h : hosts_) {
     if (h->channel) h->channel->pump();
@@ -390,6 +482,10 @@ Executor::Summary Runtime::run_until(double until_s) {
   Executor::Options opt;
   opt.until_s = std::min(until_s, options_.until_s);
   opt.stop = options_.stop;
+  if (std::any_of(hosts_.begin(), hosts_.end(),
+                  [](const auto& h) { return h->server != nullptr; })) {
+    opt.wait_until = [this](std::chrono::steady_clock::time_point until) { wait_for_input(until); };
+  }
   std::vector<const Host*> operators;
   for (const auto& h : hosts_) {
     if (h->console) operators.push_back(h.get());

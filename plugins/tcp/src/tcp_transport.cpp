@@ -42,8 +42,12 @@ using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
 constexpr std::uint32_t kGoodbye = 0xFFFFFFFFu;  // length-mode frame header: orderly close
-constexpr std::size_t kReadChunk = 64 * 1024;
+constexpr std::size_t kReadChunk = 64 * 1024;    // the inbound buffer's size and growth step
+constexpr std::size_t kMaxIov = 1024;            // iovecs per sendmsg (Linux's IOV_MAX)
 constexpr auto kWakeSlice = 50ms;  // a blocked wait re-checks close() at least this often
+// A zero-timeout receive this soon after a recv that emptied the kernel's queue takes that
+// recv's word for it instead of asking again (a host draining a channel after a poll).
+constexpr auto kFreshDrain = std::chrono::microseconds(20);
 
 enum class Framing { Length, Line };
 
@@ -56,6 +60,7 @@ struct Options {
   std::chrono::milliseconds reconnect{0};
   std::chrono::milliseconds linger{5000};
   int backlog = 4096;
+  int keepalive_s = 10;  // 0: no keepalive
 };
 
 std::string errno_text(int e) { return std::strerror(e); }
@@ -140,6 +145,32 @@ std::string describe(const sockaddr* sa) {
 void tune(int fd, const Options& o) {
   const int one = 1;
   if (o.nodelay) setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  if (o.keepalive_s > 0) {
+    // A half-open link (a cut cable, a peer host that vanished) is found within about
+    // keepalive_s: an idle link is probed after keepalive_s / 2, then every keepalive_s / 6,
+    // three times; a link whose sent data stays unacknowledged for keepalive_s is dropped.
+    const int idle = std::max(1, o.keepalive_s / 2);
+    const int interval = std::max(1, o.keepalive_s / 6);
+    const int count = 3;
+    const unsigned user_timeout = static_cast<unsigned>(o.keepalive_s) * 1000u;
+    setsockopt(fd, SOL_SOCKET, SO_KEEPALIVE, &one, sizeof one);
+    setsockopt(fd, IPPROTO_TCP, TCP_KEEPIDLE, &idle, sizeof idle);
+    setsockopt(fd, IPPROTO_TCP, TCP_KEEPINTVL, &interval, sizeof interval);
+    setsockopt(fd, IPPROTO_TCP, TCP_KEEPCNT, &count, sizeof count);
+    setsockopt(fd, IPPROTO_TCP, TCP_USER_TIMEOUT, &user_timeout, sizeof user_timeout);
+  }
+}
+
+// A link's socket blocks in recv for at most kWakeSlice, so a receive that waits long can
+// wait in recv itself (one system call for the wait and the read) and still sees a close()
+// from another thread within kWakeSlice; every other call on it passes MSG_DONTWAIT.
+void block_in_slices(int fd) {
+  const int flags = fcntl(fd, F_GETFL);
+  if (flags >= 0 && (flags & O_NONBLOCK)) fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+  timeval tv{};
+  tv.tv_usec = static_cast<suseconds_t>(
+      std::chrono::duration_cast<std::chrono::microseconds>(kWakeSlice).count());
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
 }
 
 // ---- one connection --------------------------------------------------------------------
@@ -187,10 +218,16 @@ struct Conn {
   int connecting_fd = -1;
   std::chrono::milliseconds backoff{50};
 
-  // Inbound, touched by the caller's thread only.
-  std::string in;
+  // Inbound, touched by the caller's thread only: bytes [in_pos, in_end) of in_buf are
+  // read and not yet handed on. Allocated at the first read.
+  std::unique_ptr<char[]> in_buf;
+  std::size_t in_cap = 0;
   std::size_t in_pos = 0;
+  std::size_t in_end = 0;
+  bool read_filled = false;        // the last recv filled the buffer: more is likely waiting
+  Clock::time_point drained_at{};  // the last recv took all the kernel had, at this time
   bool discarding_line = false;
+  bool in_reset = false;  // set under `mutex` on a loss: the caller drops what it holds
 
   bool open_for_send() const { return !local_closed && !peer_closed && state != State::Closed; }
 
@@ -223,10 +260,8 @@ struct Conn {
       lost_at = Clock::now();
       next_attempt = lost_at;
       backoff = 50ms;
-      out_offset = 0;  // a frame cut by the break goes again whole
-      in.clear();
-      in_pos = 0;
-      discarding_line = false;
+      out_offset = 0;   // a frame cut by the break goes again whole
+      in_reset = true;  // a partly received message is dropped (by the caller's thread)
     } else {
       state = State::Closed;
       peer_closed = true;
@@ -383,7 +418,10 @@ std::pair<int, std::string> connect_socket(const std::string& given, const Optio
         rc = ready == 1 && err == 0 ? 0 : -1;
         errno = err;
       }
-      if (rc == 0) return {fd, describe(sa)};
+      if (rc == 0) {
+        block_in_slices(fd);
+        return {fd, describe(sa)};
+      }
       last = errno_text(errno);
       ::close(fd);
     }
@@ -401,82 +439,18 @@ class TcpChannel : public sdk::Channel {
   ~TcpChannel() override { close(); }
 
   sdk::SendStatus send(const std::string& message) override {
-    const Options& o = c_->opts;
-    if (o.framing == Framing::Line && message.find('\n') != std::string::npos) {
-      throw std::invalid_argument("tcp (line framing): a message cannot hold a line break");
-    }
-    if (message.size() > o.max_message) {
-      throw std::invalid_argument("tcp: message of " + std::to_string(message.size()) +
-                                  " bytes exceeds max_message_bytes");
-    }
-    std::unique_lock<std::mutex> lock(c_->mutex);
-    if (!c_->open_for_send()) return sdk::SendStatus::Closed;
-    if (c_->state == Conn::State::Lost) {
-      lock.unlock();
-      drive_reconnect(0ms);
-      lock.lock();
-      if (!c_->open_for_send()) return sdk::SendStatus::Closed;
-    }
-    char header[4];
-    const auto n = static_cast<std::uint32_t>(message.size());
-    header[0] = static_cast<char>(n >> 24);
-    header[1] = static_cast<char>(n >> 16);
-    header[2] = static_cast<char>(n >> 8);
-    header[3] = static_cast<char>(n);
-    const char* suffix = "\n";
-    std::size_t written = 0;
-    const std::size_t total = message.size() + (o.framing == Framing::Length ? 4 : 1);
-    if (c_->out.empty() && c_->state == Conn::State::Open) {
-      // Fast path: straight to the kernel, header and payload in one call.
-      iovec iov[2];
-      if (o.framing == Framing::Length) {
-        iov[0] = {header, 4};
-        iov[1] = {const_cast<char*>(message.data()), message.size()};
-      } else {
-        iov[0] = {const_cast<char*>(message.data()), message.size()};
-        iov[1] = {const_cast<char*>(suffix), 1};
-      }
-      msghdr mh{};
-      mh.msg_iov = iov;
-      mh.msg_iovlen = 2;
-      for (;;) {
-        const ssize_t w = ::sendmsg(c_->fd, &mh, MSG_NOSIGNAL | MSG_DONTWAIT);
-        if (w >= 0) {
-          written = static_cast<std::size_t>(w);
-          break;
-        }
-        if (errno == EINTR) continue;
-        if (errno != EAGAIN && errno != EWOULDBLOCK) {
-          c_->lost_locked();
-          if (c_->state == Conn::State::Closed) return sdk::SendStatus::Closed;
-        }
-        break;
-      }
-      if (written == total) return sdk::SendStatus::Sent;
-    } else if (c_->out_bytes + total > o.send_queue) {
-      return sdk::SendStatus::Full;  // bounded: the peer does not read fast enough
-    }
-    // Queue the rest of this frame (the whole frame when reconnecting).
-    std::string frame;
-    frame.reserve(total);
-    if (o.framing == Framing::Length) frame.append(header, 4);
-    frame.append(message);
-    if (o.framing == Framing::Line) frame.push_back('\n');
-    // Whole frames only, so that a reconnect can send a cut one again from its start; the
-    // kernel already took `written` bytes of this one (it is the queue's head then).
-    c_->out_offset = c_->out.empty() ? written : c_->out_offset;
-    c_->out_bytes += frame.size();
-    c_->out.push_back(std::move(frame));
-    const bool hand_over = !c_->registered && c_->state == Conn::State::Open;
-    if (hand_over) c_->registered = true;
-    lock.unlock();
-    if (hand_over) io_->watch(c_);
-    return sdk::SendStatus::Sent;
+    return send_frames(&message, 1).status;
+  }
+
+  sdk::BatchSent send_batch(const std::vector<std::string>& messages) override {
+    return send_frames(messages.data(), messages.size());
   }
 
   sdk::Received receive(std::chrono::milliseconds timeout) override {
-    const auto deadline = Clock::now() + timeout;
+    const auto start = Clock::now();
+    const auto deadline = start + timeout;
     sdk::Received r;
+    bool found_empty = false;  // a recv found nothing since the last poll
     for (;;) {
       if (take_message(&r.message)) {
         r.status = sdk::Received::Message;
@@ -486,6 +460,12 @@ class TcpChannel : public sdk::Channel {
       int fd;
       {
         std::lock_guard<std::mutex> lock(c_->mutex);
+        if (c_->in_reset) {
+          c_->in_reset = false;
+          c_->in_pos = c_->in_end = 0;
+          c_->discarding_line = false;
+          c_->read_filled = false;
+        }
         if (c_->local_closed || c_->peer_closed || c_->state == Conn::State::Closed) {
           r.status = sdk::Received::Closed;
           return r;
@@ -500,7 +480,27 @@ class TcpChannel : public sdk::Channel {
         }
         continue;
       }
+      // Read first when waiting is not wanted or more is likely there (a pipelining peer):
+      // one recv instead of a poll and a recv. Otherwise poll, then read all there is.
       const int wait = std::min(remaining_ms(deadline), static_cast<int>(kWakeSlice.count()));
+      if (timeout.count() == 0 && start - c_->drained_at < kFreshDrain) {
+        c_->drained_at = {};  // once: the next poll asks the kernel
+        r.status = sdk::Received::Timeout;
+        return r;
+      }
+      if ((wait == 0 || c_->read_filled) && !found_empty) {
+        if (!read_some(fd)) found_empty = true;  // nothing there, or EOF (the state says)
+        continue;
+      }
+      if (wait == 0) {
+        r.status = sdk::Received::Timeout;
+        return r;
+      }
+      found_empty = false;
+      if (wait == static_cast<int>(kWakeSlice.count())) {
+        read_some(fd, true);  // waits up to kWakeSlice in recv; then the loop looks again
+        continue;
+      }
       pollfd p{fd, POLLIN, 0};
       const int n = ::poll(&p, 1, wait);
       if (n < 0 && errno != EINTR) {
@@ -551,16 +551,21 @@ class TcpChannel : public sdk::Channel {
 
   std::string peer() const override { return c_->peer; }
 
+  int wait_handle() const override {
+    std::lock_guard<std::mutex> lock(c_->mutex);
+    return c_->state == Conn::State::Open && !c_->local_closed ? c_->fd : -1;
+  }
+
  private:
   // Cuts one message off the inbound buffer, if a whole one is there.
   bool take_message(std::string* message) {
     Conn& c = *c_;
     const Options& o = c.opts;
-    std::string& in = c.in;
-    const std::size_t avail = in.size() - c.in_pos;
+    const std::size_t avail = c.in_end - c.in_pos;
+    const char* at = c.in_buf.get() + c.in_pos;
     if (o.framing == Framing::Length) {
       if (avail < 4) return false;
-      const auto* h = reinterpret_cast<const unsigned char*>(in.data() + c.in_pos);
+      const auto* h = reinterpret_cast<const unsigned char*>(at);
       const std::uint32_t n = (std::uint32_t{h[0]} << 24) | (std::uint32_t{h[1]} << 16) |
                               (std::uint32_t{h[2]} << 8) | std::uint32_t{h[3]};
       if (n == kGoodbye || n > o.max_message) {
@@ -571,70 +576,234 @@ class TcpChannel : public sdk::Channel {
         return false;
       }
       if (avail < 4 + std::size_t{n}) return false;
-      message->assign(in, c.in_pos + 4, n);
+      message->assign(at + 4, n);
       c.in_pos += 4 + n;
     } else {
-      const std::size_t nl = in.find('\n', c.in_pos);
-      if (nl == std::string::npos) {
+      if (avail == 0) return false;
+      const auto* nl = static_cast<const char*>(std::memchr(at, '\n', avail));
+      if (!nl) {
         if (avail <= o.max_message) return false;
         // An over-long line: hand on its first max+1 bytes (so the reader sees that it is
         // too long) and drop the rest up to the next line break.
-        message->assign(in, c.in_pos, o.max_message + 1);
-        in.clear();
-        c.in_pos = 0;
+        message->assign(at, o.max_message + 1);
+        c.in_pos = c.in_end = 0;
         c.discarding_line = true;
         return true;
       }
-      message->assign(in, c.in_pos, std::min(nl - c.in_pos, o.max_message + 1));
-      c.in_pos = nl + 1;
+      const auto len = static_cast<std::size_t>(nl - at);
+      message->assign(at, std::min(len, o.max_message + 1));
+      c.in_pos += len + 1;
     }
-    if (c.in_pos == in.size()) {
-      in.clear();
-      c.in_pos = 0;
-    }
+    if (c.in_pos == c.in_end) c.in_pos = c.in_end = 0;
     return true;
   }
 
-  void read_some(int fd) {
+  // One recv of everything the kernel holds (up to the buffer's free space); `wait`: for up
+  // to kWakeSlice when nothing is there. True when bytes came; false when none were there,
+  // or on EOF or error (the state says which).
+  bool read_some(int fd, bool wait = false) {
     Conn& c = *c_;
-    if (c.in_pos > 0 && c.in_pos * 2 > c.in.size()) {
-      c.in.erase(0, c.in_pos);
+    if (c.discarding_line) c.in_pos = c.in_end = 0;  // nothing before the next LF is kept
+    if (c.in_pos > 0 && (c.in_pos == c.in_end || c.in_cap - c.in_end < kReadChunk / 4)) {
+      std::memmove(c.in_buf.get(), c.in_buf.get() + c.in_pos, c.in_end - c.in_pos);
+      c.in_end -= c.in_pos;
       c.in_pos = 0;
     }
-    if (c.discarding_line) {
-      c.in.clear();  // nothing before the next line break is kept
-      c.in_pos = 0;
+    if (c.in_cap - c.in_end < kReadChunk / 4) {
+      // Grows only while a message larger than the buffer is coming in.
+      const std::size_t cap = std::max(kReadChunk, std::max(c.in_cap * 2, c.in_end + kReadChunk));
+      std::unique_ptr<char[]> bigger(new char[cap]);
+      if (c.in_end > 0) std::memcpy(bigger.get(), c.in_buf.get(), c.in_end);
+      c.in_buf = std::move(bigger);
+      c.in_cap = cap;
     }
-    const std::size_t old = c.in.size();
-    c.in.resize(old + kReadChunk);
-    const ssize_t n = ::recv(fd, &c.in[old], kReadChunk, MSG_DONTWAIT);
-    c.in.resize(old + static_cast<std::size_t>(std::max<ssize_t>(0, n)));
-    if (c.discarding_line && n > 0) {
-      const std::size_t nl = c.in.find('\n');
-      if (nl == std::string::npos) {
-        c.in.clear();
-      } else {
-        c.in.erase(0, nl + 1);
-        c.discarding_line = false;
+    const std::size_t room = c.in_cap - c.in_end;
+    const ssize_t n = ::recv(fd, c.in_buf.get() + c.in_end, room, wait ? 0 : MSG_DONTWAIT);
+    c.read_filled = n > 0 && static_cast<std::size_t>(n) == room;
+    c.drained_at = n > 0 && !c.read_filled ? Clock::now() : Clock::time_point{};
+    if (n > 0) {
+      const std::size_t old = c.in_end;
+      c.in_end += static_cast<std::size_t>(n);
+      if (c.discarding_line) {
+        const auto* nl =
+            static_cast<const char*>(std::memchr(c.in_buf.get() + old, '\n', c.in_end - old));
+        if (!nl) {
+          c.in_pos = c.in_end = 0;
+        } else {
+          c.in_pos = static_cast<std::size_t>(nl - c.in_buf.get()) + 1;
+          c.discarding_line = false;
+          if (c.in_pos == c.in_end) c.in_pos = c.in_end = 0;
+        }
       }
+      return true;
     }
-    if (n > 0) return;
-    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return;
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return false;
     // EOF or error. In line framing, and for a peer that said goodbye, EOF is the orderly
     // end; in length framing without a goodbye the link was lost.
     std::lock_guard<std::mutex> lock(c.mutex);
     if (n == 0 && c.opts.framing == Framing::Line) {
       c.peer_closed = true;
-      return;
+      return false;
     }
     c.lost_locked();
+    return false;
+  }
+
+  // Sends `count` messages from `msgs`: straight to the kernel, as many as it takes in one
+  // sendmsg per kMaxIov / 2 of them, the rest queued for the I/O thread (bounded).
+  sdk::BatchSent send_frames(const std::string* msgs, std::size_t count) {
+    const Options& o = c_->opts;
+    for (std::size_t k = 0; k < count; ++k) {
+      if (o.framing == Framing::Line && msgs[k].find('\n') != std::string::npos) {
+        throw std::invalid_argument("tcp (line framing): a message cannot hold a line break");
+      }
+      if (msgs[k].size() > o.max_message) {
+        throw std::invalid_argument("tcp: message of " + std::to_string(msgs[k].size()) +
+                                    " bytes exceeds max_message_bytes");
+      }
+    }
+    sdk::BatchSent r;
+    std::unique_lock<std::mutex> lock(c_->mutex);
+    if (!c_->open_for_send()) {
+      r.status = sdk::SendStatus::Closed;
+      return r;
+    }
+    if (c_->state == Conn::State::Lost) {
+      lock.unlock();
+      drive_reconnect(0ms);
+      lock.lock();
+      if (!c_->open_for_send()) {
+        r.status = sdk::SendStatus::Closed;
+        return r;
+      }
+    }
+    if (count == 0) return r;
+    const std::size_t extra = o.framing == Framing::Length ? 4 : 1;
+    std::size_t next = 0;     // the first message not wholly written
+    std::size_t written = 0;  // bytes of its frame the kernel took
+    if (c_->out.empty() && c_->state == Conn::State::Open) {
+      if (!write_direct(msgs, count, &next, &written)) {
+        c_->lost_locked();
+        if (c_->state == Conn::State::Closed) {
+          r.sent = next;
+          r.status = sdk::SendStatus::Closed;
+          return r;
+        }
+        written = 0;  // reconnecting: the cut frame goes again whole
+      }
+      if (next == count) {
+        r.sent = count;
+        return r;
+      }
+    }
+    // Queue the rest: whole frames only, so that a reconnect can send a cut one again from
+    // its start; the kernel already took `written` bytes of the first (the queue's head).
+    for (std::size_t k = next; k < count; ++k) {
+      const std::size_t total = msgs[k].size() + extra;
+      const bool head_cut = k == next && written > 0;
+      if (!head_cut && !c_->out.empty() && c_->out_bytes + total > o.send_queue) {
+        r.sent = k;
+        r.status = sdk::SendStatus::Full;  // bounded: the peer does not read fast enough
+        break;
+      }
+      if (c_->out.empty()) c_->out_offset = k == next ? written : 0;
+      c_->out_bytes += total;
+      c_->out.push_back(frame_of(msgs[k]));
+      r.sent = k + 1;
+    }
+    const bool hand_over = r.sent > next && !c_->registered && c_->state == Conn::State::Open;
+    if (hand_over) c_->registered = true;
+    lock.unlock();
+    if (hand_over) io_->watch(c_);
+    return r;
+  }
+
+  std::string frame_of(const std::string& message) const {
+    std::string frame;
+    if (c_->opts.framing == Framing::Length) {
+      frame.reserve(message.size() + 4);
+      const auto n = static_cast<std::uint32_t>(message.size());
+      frame.push_back(static_cast<char>(n >> 24));
+      frame.push_back(static_cast<char>(n >> 16));
+      frame.push_back(static_cast<char>(n >> 8));
+      frame.push_back(static_cast<char>(n));
+      frame.append(message);
+    } else {
+      frame.reserve(message.size() + 1);
+      frame.append(message);
+      frame.push_back('\n');
+    }
+    return frame;
+  }
+
+  // Writes frames of msgs[0, count) to the socket until done or the kernel is full, with
+  // `c_->mutex` held and nothing queued. On return msgs[0, *next) are wholly written and
+  // *written bytes of the next one's frame. False on a broken link.
+  bool write_direct(const std::string* msgs, std::size_t count, std::size_t* next,
+                    std::size_t* written) {
+    const bool length = c_->opts.framing == Framing::Length;
+    static const char kNewline = '\n';
+    std::size_t i = 0, off = 0;
+    iovec iov[kMaxIov];
+    char headers[kMaxIov / 2][4];
+    while (i < count) {
+      std::size_t n_iov = 0, bytes = 0;
+      for (std::size_t k = i; k < count && n_iov + 2 <= kMaxIov; ++k) {
+        const std::string& m = msgs[k];
+        const std::size_t skip = k == i ? off : 0;  // already written of this frame
+        char* payload = const_cast<char*>(m.data());
+        if (length) {
+          char* h = headers[n_iov / 2];
+          const auto n = static_cast<std::uint32_t>(m.size());
+          h[0] = static_cast<char>(n >> 24);
+          h[1] = static_cast<char>(n >> 16);
+          h[2] = static_cast<char>(n >> 8);
+          h[3] = static_cast<char>(n);
+          const std::size_t hs = std::min<std::size_t>(skip, 4);
+          iov[n_iov++] = {h + hs, 4 - hs};
+          const std::size_t ps = skip - hs;
+          iov[n_iov++] = {payload + ps, m.size() - ps};
+        } else {
+          const std::size_t ps = std::min(skip, m.size());
+          iov[n_iov++] = {payload + ps, m.size() - ps};
+          iov[n_iov++] = {const_cast<char*>(&kNewline), skip > m.size() ? 0u : 1u};
+        }
+        bytes += m.size() + (length ? 4 : 1) - skip;
+      }
+      msghdr mh{};
+      mh.msg_iov = iov;
+      mh.msg_iovlen = n_iov;
+      const ssize_t w = ::sendmsg(c_->fd, &mh, MSG_NOSIGNAL | MSG_DONTWAIT);
+      if (w < 0) {
+        if (errno == EINTR) continue;
+        *next = i;
+        *written = off;
+        return errno == EAGAIN || errno == EWOULDBLOCK;
+      }
+      // Advance over what the kernel took.
+      auto left = static_cast<std::size_t>(w);
+      while (left > 0) {
+        const std::size_t rest = msgs[i].size() + (length ? 4 : 1) - off;
+        if (left >= rest) {
+          left -= rest;
+          ++i;
+          off = 0;
+        } else {
+          off += left;
+          left = 0;
+        }
+      }
+      if (static_cast<std::size_t>(w) < bytes) break;  // the kernel is full
+    }
+    *next = i;
+    *written = off;
+    return true;
   }
 
   void peer_gone() {
     std::lock_guard<std::mutex> lock(c_->mutex);
     c_->peer_closed = true;
-    c_->in.clear();
-    c_->in_pos = 0;
+    c_->in_pos = c_->in_end = 0;
     if (c_->state == Conn::State::Open && !c_->write_shut) {
       ::shutdown(c_->fd, SHUT_WR);  // answer the peer's goodbye with our FIN
       c_->write_shut = true;
@@ -709,10 +878,10 @@ class TcpListener : public sdk::Listener {
       if (closed_.load()) return nullptr;
       sockaddr_storage peer{};
       socklen_t len = sizeof peer;
-      const int fd =
-          ::accept4(fd_, reinterpret_cast<sockaddr*>(&peer), &len, SOCK_NONBLOCK | SOCK_CLOEXEC);
+      const int fd = ::accept4(fd_, reinterpret_cast<sockaddr*>(&peer), &len, SOCK_CLOEXEC);
       if (fd >= 0) {
         tune(fd, opts_);
+        block_in_slices(fd);
         auto conn = std::make_shared<Conn>(fd, opts_, describe(reinterpret_cast<sockaddr*>(&peer)),
                                            std::string(), false);
         return std::make_unique<TcpChannel>(std::move(conn), io_);
@@ -774,6 +943,11 @@ class TcpTransport : public sdk::Transport {
         sdk::ParamSpec::integer("backlog", 4096)
             .range(1, 65535)
             .describe("connections the kernel holds before accept() takes them"),
+        sdk::ParamSpec::integer("keepalive_s", 10)
+            .range(0, 86400)
+            .in("s")
+            .describe("a half-open link (cut cable, vanished host) is dropped after about this "
+                      "long: TCP keepalive probes and TCP_USER_TIMEOUT (0: off)"),
     };
   }
 
@@ -787,6 +961,7 @@ class TcpTransport : public sdk::Transport {
     opts_.reconnect = std::chrono::milliseconds(params.get_int("reconnect_ms"));
     opts_.linger = std::chrono::milliseconds(params.get_int("linger_ms"));
     opts_.backlog = static_cast<int>(params.get_int("backlog"));
+    opts_.keepalive_s = static_cast<int>(params.get_int("keepalive_s"));
   }
 
   std::unique_ptr<sdk::Listener> listen(const std::string& given) override {

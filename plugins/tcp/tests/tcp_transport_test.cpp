@@ -4,6 +4,8 @@
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
 #include <signal.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
@@ -360,4 +362,108 @@ TEST(TcpTransport, ABadFrameClosesTheLink) {
   EXPECT_EQ(receive_one(*server), "fine");
   EXPECT_EQ(server->receive(2000ms).status, Received::Closed);
   ::close(fd);
+}
+
+TEST(TcpTransport, ABatchLeavesInOneWrite) {
+  // The lines of a batch reach the peer together: one read takes them all, so a client
+  // waiting for a reply wakes once, not once a line.
+  rhr::sdk::Params p;
+  p.set("framing", std::string("line"));
+  Tcp tcp(p);
+  auto l = tcp.t->listen("tcp:127.0.0.1:0");
+  const int fd = raw_connect(port_of(l->address()));
+  ASSERT_GE(fd, 0);
+  auto server = l->accept(2000ms);
+  ASSERT_TRUE(server);
+  const rhr::sdk::BatchSent r =
+      server->send_batch({"POSITION 0.000 0.000 1.00", "OK COMMAND 7 COMPLETED"});
+  EXPECT_EQ(r.status, SendStatus::Sent);
+  EXPECT_EQ(r.sent, 2u);
+  pollfd pf{fd, POLLIN, 0};
+  ASSERT_EQ(::poll(&pf, 1, 2000), 1);
+  char buf[256] = {};
+  const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+  EXPECT_EQ(std::string(buf, static_cast<std::size_t>(std::max<ssize_t>(n, 0))),
+            "POSITION 0.000 0.000 1.00\nOK COMMAND 7 COMPLETED\n");
+  EXPECT_THROW(server->send_batch({"fine", "two\nlines"}), std::invalid_argument);
+  ::close(fd);
+}
+
+TEST(TcpTransport, ABatchStopsAtAFullQueue) {
+  rhr::sdk::Params p;
+  p.set("send_queue_bytes", std::int64_t{64 * 1024});
+  Tcp tcp(p);
+  auto l = tcp.t->listen("tcp:127.0.0.1:0");
+  auto client = tcp.t->connect(l->address(), 2000ms);
+  auto server = l->accept(2000ms);
+  ASSERT_TRUE(server);
+  // Nobody reads: batches are taken until the kernel and 64 KiB are full, then cut.
+  std::vector<std::string> batch;
+  for (int i = 0; i < 64; ++i) batch.push_back(std::string(4096, static_cast<char>('a' + i % 26)));
+  std::size_t sent = 0;
+  rhr::sdk::BatchSent r;
+  for (int round = 0; round < 10000; ++round) {
+    r = client->send_batch(batch);
+    sent += r.sent;
+    if (r.status != SendStatus::Sent) break;
+  }
+  ASSERT_EQ(r.status, SendStatus::Full);
+  EXPECT_LT(r.sent, batch.size());
+  // Everything taken arrives, in order, and nothing refused does.
+  for (std::size_t i = 0; i < sent; ++i) {
+    const std::string got = receive_one(*server);
+    ASSERT_EQ(got, batch[i % batch.size()]) << i;
+  }
+  EXPECT_EQ(server->receive(200ms).status, Received::Timeout);
+}
+
+TEST(TcpTransport, KeepaliveIsSetToFindAHalfOpenLink) {
+  // A cut cable sends nothing: without keepalive a reader would wait for ever. The link's
+  // socket probes an idle peer and drops a link whose data goes unacknowledged.
+  rhr::sdk::Params p;
+  p.set("keepalive_s", std::int64_t{6});
+  Tcp tcp(p);
+  auto l = tcp.t->listen("tcp:127.0.0.1:0");
+  auto client = tcp.t->connect(l->address(), 2000ms);
+  auto server = l->accept(2000ms);
+  ASSERT_TRUE(server);
+  for (Channel* ch : {client.get(), server.get()}) {
+    const int fd = ch->wait_handle();
+    ASSERT_GE(fd, 0);
+    int on = 0, idle = 0, interval = 0, count = 0;
+    unsigned user_timeout = 0;
+    socklen_t len = sizeof on;
+    getsockopt(fd, SOL_SOCKET, SO_KEEPALIVE, &on, &len);
+    len = sizeof idle;
+    getsockopt(fd, IPPROTO_TCP, TCP_KEEPIDLE, &idle, &len);
+    len = sizeof interval;
+    getsockopt(fd, IPPROTO_TCP, TCP_KEEPINTVL, &interval, &len);
+    len = sizeof count;
+    getsockopt(fd, IPPROTO_TCP, TCP_KEEPCNT, &count, &len);
+    len = sizeof user_timeout;
+    getsockopt(fd, IPPROTO_TCP, TCP_USER_TIMEOUT, &user_timeout, &len);
+    EXPECT_EQ(on, 1);
+    EXPECT_EQ(idle, 3);
+    EXPECT_EQ(interval, 1);
+    EXPECT_EQ(count, 3);
+    EXPECT_EQ(user_timeout, 6000u);
+    EXPECT_LE(idle + interval * count, 6) << "an idle half-open link is found within keepalive_s";
+  }
+  // The handle is the link's: it polls readable when a message comes.
+  ASSERT_EQ(client->send("ping"), SendStatus::Sent);
+  pollfd pf{server->wait_handle(), POLLIN, 0};
+  EXPECT_EQ(::poll(&pf, 1, 2000), 1);
+  EXPECT_EQ(receive_one(*server), "ping");
+  client->close();
+  EXPECT_EQ(client->wait_handle(), -1) << "a closed end has no handle";
+
+  rhr::sdk::Params off;
+  off.set("keepalive_s", std::int64_t{0});
+  Tcp plain(off);
+  auto l2 = plain.t->listen("tcp:127.0.0.1:0");
+  auto c2 = plain.t->connect(l2->address(), 2000ms);
+  int on = 1;
+  socklen_t len = sizeof on;
+  getsockopt(c2->wait_handle(), SOL_SOCKET, SO_KEEPALIVE, &on, &len);
+  EXPECT_EQ(on, 0) << "keepalive_s: 0 turns it off";
 }

@@ -260,6 +260,52 @@ TEST_P(TransportContract, ReceiveTimesOutOnAnEmptyLink) {
   EXPECT_TRUE(link.server->is_open());
 }
 
+TEST_P(TransportContract, SendBatchIsLikeSendsInOrder) {
+  const sdk::Version v = GetParam().interface_version;
+  if (v.major == 1 && v.minor < 1) {
+    GTEST_SKIP() << "built against rhr.transport " << v.str() << ": no send_batch";
+  }
+  Link link;
+  ASSERT_NO_FATAL_FAILURE(open_link(&link));
+  std::vector<std::string> batch = {"POSITION 0.000 0.000 1.00", "OK COMMAND 1 COMPLETED", ""};
+  const sdk::BatchSent r = link.server->send_batch(batch);
+  EXPECT_EQ(r.status, SendStatus::Sent);
+  EXPECT_EQ(r.sent, batch.size());
+  EXPECT_EQ(link.server->send_batch({}).sent, 0u) << "an empty batch sends nothing";
+  ASSERT_EQ(link.server->send("after"), SendStatus::Sent);
+  batch.push_back("after");
+  std::vector<std::string> got;
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    const Received m = link.client->receive(5000ms);
+    ASSERT_EQ(m.status, Received::Message) << "message " << i;
+    got.push_back(m.message);
+  }
+  expect_same_messages(got, batch, "server -> client (batch, then send)");
+  // Many at once, more than one system write takes.
+  std::vector<std::string> many;
+  for (int i = 0; i < 3000; ++i) many.push_back("OK COMMAND " + std::to_string(i) + " COMPLETED");
+  std::size_t done = 0;
+  got.clear();
+  const auto deadline = Clock::now() + 20s;
+  while (got.size() < many.size() && Clock::now() < deadline) {
+    if (done < many.size()) {
+      const std::vector<std::string> rest(many.begin() + static_cast<std::ptrdiff_t>(done),
+                                          many.end());
+      const sdk::BatchSent b = link.client->send_batch(rest);
+      ASSERT_NE(b.status, SendStatus::Closed);
+      done += b.sent;
+    }
+    const Received m = link.server->receive(10ms);
+    if (m.status == Received::Message) got.push_back(m.message);
+  }
+  expect_same_messages(got, many, "client -> server (batches)");
+  link.client->close();
+  const auto t0 = Clock::now();
+  while (link.server->receive(1000ms).status == Received::Message && elapsed_ms(t0) < 5000) {
+  }
+  EXPECT_EQ(link.server->send_batch({"x", "y"}).status, SendStatus::Closed);
+}
+
 TEST_P(TransportContract, EndsDescribeTheirPeers) {
   Link link;
   ASSERT_NO_FATAL_FAILURE(open_link(&link));

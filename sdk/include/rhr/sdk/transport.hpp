@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "rhr/sdk/component.hpp"
 
@@ -34,12 +35,22 @@ struct Received {
   std::string message;  ///< valid when status == Message
 };
 
+/// Outcome of Channel::send_batch.
+struct BatchSent {
+  std::size_t sent = 0;                  ///< messages taken, from the first on
+  SendStatus status = SendStatus::Sent;  ///< Sent when all were; else why messages[sent] was not
+};
+
 /// One end of an established link.
 ///
 /// Contract (checked by the transport contract suite): messages arrive whole and in the
 /// order sent, empty messages included; after the peer closes, messages already sent are
 /// still delivered, then receive reports Closed and send reports Closed; memory stays
 /// bounded when the peer does not read (send reports Full).
+///
+/// Interface 1.1 added send_batch() and wait_handle(), with defaults (send() in a loop; no
+/// handle). A caller holding a channel of a transport built against 1.0
+/// (ComponentInfo::interface_version) must not call them: its vtable has no such entries.
 class Channel {
  public:
   virtual ~Channel();
@@ -52,6 +63,21 @@ class Channel {
   virtual bool is_open() const = 0;
   /// A description of the other end, for logs.
   virtual std::string peer() const = 0;
+
+  // ---- interface 1.1 ----
+
+  /// Sends `messages` in order, as that many send() calls would, stopping at the first one
+  /// refused (Full or Closed). A transport may hand them to the system at once (one write
+  /// for the lot), so a peer woken by the first finds the rest with it: a server answering
+  /// one request with several lines should pass them here rather than send them one by one.
+  /// Nothing waits for more to come: every message taken is on its way, as with send().
+  virtual BatchSent send_batch(const std::vector<std::string>& messages);
+  /// A POSIX descriptor that polls readable (POLLIN) when receive() may have something
+  /// new, so a host can wait on many channels with one poll(); -1 when the transport has
+  /// none (the host then polls receive). Messages the channel has already read from it are
+  /// not signalled: a host that stops taking messages before receive() reports Timeout
+  /// must not wait on the descriptor. Only valid until the next call on the channel.
+  virtual int wait_handle() const;
 };
 
 /// The listening end of a link, for the role that serves it.
@@ -73,7 +99,7 @@ class Listener {
 class Transport : public Component {
  public:
   static constexpr Kind kind = Kind::Transport;
-  static constexpr Version interface_version{1, 0};
+  static constexpr Version interface_version{1, 1};  ///< 1.1: Channel::send_batch, wait_handle
   static constexpr const char* interface_name = "rhr.transport";
   ~Transport() override;
 

@@ -22,10 +22,17 @@ namespace rhr::core {
 /// running; messages already in flight keep their release time.
 class DelayedChannel : public sdk::Channel {
  public:
+  /// `inner_interface`: the interface version the inner channel's transport was built
+  /// against; below 1.1 its send_batch and wait_handle are not called.
   DelayedChannel(std::unique_ptr<sdk::Channel> inner, DelaySpec delay, std::function<double()> now,
-                 std::uint64_t seed);
+                 std::uint64_t seed,
+                 sdk::Version inner_interface = sdk::Transport::interface_version);
 
   sdk::SendStatus send(const std::string& message) override;
+  /// Holds each message as send() does; those due go to the inner channel in one batch.
+  sdk::BatchSent send_batch(const std::vector<std::string>& messages) override;
+  /// The inner channel's (what arrives is not delayed on this end).
+  int wait_handle() const override;
   sdk::Received receive(std::chrono::milliseconds timeout) override;
   void close() override;
   bool is_open() const override;
@@ -44,6 +51,9 @@ class DelayedChannel : public sdk::Channel {
     double release_s;
     std::string message;
   };
+  sdk::BatchSent hold_and_pump(const std::string* messages, std::size_t count);
+  void hold_locked(const std::string& message);
+  std::size_t pump_locked();  // messages handed to the inner channel
   std::unique_ptr<sdk::Channel> inner_;
   DelaySpec delay_;
   std::function<double()> now_;
@@ -52,6 +62,9 @@ class DelayedChannel : public sdk::Channel {
   double last_release_s_ = 0;
   double link_free_s_ = 0;  // when the modelled link finishes sending the previous message
   bool close_requested_ = false;
+  bool inner_batches_ = false;    // the inner channel has interface 1.1
+  bool inner_closed_ = false;     // the inner channel refused a message as closed
+  std::vector<std::string> due_;  // reused by pump_locked
   mutable std::mutex mutex_;
 };
 

@@ -4,6 +4,7 @@
 /// wall clock.
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -58,6 +59,11 @@ class Executor {
     double until_s = std::numeric_limits<double>::infinity();
     const std::atomic<bool>* stop = nullptr;  ///< polled every tick; set by signal handlers
     std::function<bool()> done;               ///< checked after each instant
+    /// Wall clock only: called instead of sleeping between ticks, with the time to return
+    /// by (at most 20 ms ahead). A role host uses it to serve what arrives on its links at
+    /// once rather than at its next tick; it must not run past the time given by more than
+    /// the work it does.
+    std::function<void(std::chrono::steady_clock::time_point)> wait_until;
   };
   struct Summary {
     double sim_time_s = 0;

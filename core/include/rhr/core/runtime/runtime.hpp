@@ -4,6 +4,7 @@
 /// lifecycle configure -> start -> run -> stop, and reports errors naming the component.
 
 #include <atomic>
+#include <chrono>
 #include <limits>
 #include <map>
 #include <memory>
@@ -56,6 +57,9 @@ class Runtime {
   /// The command server of a robot role (after start()), e.g. for a local override; or
   /// nullptr.
   CommandServer* command_server(const std::string& role) const;
+  /// The address a robot role serves RCP on (after start(); with any port the system
+  /// chose), or "".
+  std::string served_address(const std::string& role) const;
 
   struct Host;
   struct Link;
@@ -63,6 +67,13 @@ class Runtime {
  private:
   DelaySpec delay_of(const std::string& link) const;
   void serve(Host& host, const LinkSpec& link, double t_s);
+  // Hands the lines waiting on session `index` to the command server (at most `max`) and
+  // sends its replies; true when it stopped at `max` (more may be waiting).
+  bool take_lines(Host& host, std::size_t index, double t_s, int max);
+  // Sends every session's replies held since the last flush, each session's in one batch.
+  void flush(Host& host);
+  // Wall clock, between ticks: waits on the robots' sessions and serves lines as they come.
+  void wait_for_input(std::chrono::steady_clock::time_point until);
   void pump_links();
 
   const Graph& graph_;
@@ -75,6 +86,7 @@ class Runtime {
   std::vector<sdk::Component*> started_;
   std::map<std::string, DelaySpec> delays_;  // changed while running
   bool stopped_ = false;
+  bool input_waiting_ = false;  // a tick left lines in a session's channel
 };
 
 }  // namespace rhr::core

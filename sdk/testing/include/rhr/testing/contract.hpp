@@ -34,6 +34,9 @@ struct Subject {
   std::function<std::shared_ptr<sdk::Component>(const sdk::Params& overrides)> make;
   /// The component's declared parameters.
   std::vector<sdk::ParamSpec> parameters;
+  /// The interface version the component was built against (ComponentInfo); suites skip
+  /// the calls a later minor version added. 0.0: unknown, taken as this SDK's.
+  sdk::Version interface_version{0, 0};
 
   /// make() cast to the kind's interface; null when the component is of another kind.
   template <class T>
