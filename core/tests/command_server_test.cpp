@@ -12,10 +12,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "rhr/sdk/skill_io.hpp"
 
 namespace {
 
@@ -402,9 +406,12 @@ TEST_F(CommandServerTest, WalkingWithoutLocomotion) {
 
 TEST_F(CommandServerTest, UnavailableCommands) {
   connect_and_control();
+  // The missing component is named before the arguments are read.
   EXPECT_EQ(send("GRAB OBJECT cup"),
-            (Lines{"KO COMMAND 3 502 GRAB is not available in this graph"}));
-  EXPECT_EQ(send("goto 1 2"), (Lines{"KO COMMAND 4 502 GOTO is not available in this graph"}));
+            (Lines{"KO COMMAND 3 502 GRAB needs a manipulation component, which this graph does "
+                   "not have"}));
+  EXPECT_EQ(send("goto 1 2"), (Lines{"KO COMMAND 4 502 GOTO needs a locomotion component, which "
+                                     "this graph does not have"}));
 }
 
 TEST_F(CommandServerTest, LowercaseCommandsAreAccepted) {
@@ -435,13 +442,10 @@ TEST_F(CommandServerTest, EveryCommandItCannotDoIsRefusedWith502) {
       {"MOVE TURNING LEFT 90 DEGREES",
        "MOVE TURNING needs a locomotion component, which this graph does not have"},
       {"MOVE BOWING DOWN 20 DEGREES", "MOVE BOWING: no component of this graph moves so"},
-      {"DIRECT locomotion gait slow", "DIRECT is not available in this graph"},
-      {"GOTO OBJECT(cup)", "GOTO is not available in this graph"},
-      {"GOTO 1 2", "GOTO is not available in this graph"},
-      {"GRAB OBJECT(cup)", "GRAB is not available in this graph"},
-      {"USE OBJECT(cup)", "USE is not available in this graph"},
-      {"DROP OBJECT(cup)", "DROP is not available in this graph"},
-      {"USE STRATEGY FOR 3 pour", "USE is not available in this graph"},
+      {"GOTO OBJECT(cup)", "GOTO needs a locomotion component, which this graph does not have"},
+      {"GOTO 1 2", "GOTO needs a locomotion component, which this graph does not have"},
+      {"GRAB OBJECT(cup)", "GRAB needs a manipulation component, which this graph does not have"},
+      {"DROP OBJECT(cup)", "DROP needs a manipulation component, which this graph does not have"},
       {"POSITION 1 2 0.5", "POSITION is a line the robot sends, not one it takes"},
       {"SELECT STRATEGY FOR 3 [a, b]", "SELECT is a line the robot sends, not one it takes"},
       {"OK COMMAND 3 COMPLETED", "OK is a line the robot sends, not one it takes"},
@@ -824,3 +828,346 @@ TEST(Users, LoadsAndChecksTheFile) {
   fails("[1, 2", "users.yaml");
   std::filesystem::remove_all(dir);
 }
+
+// ---- USE OBJECT through the store, GOTO / GRAB / DROP, DIRECT ----------------------------
+
+namespace {
+
+using rhr::core::CommandServerComponents;
+
+// A small real store in memory: the 1.0 calls the server makes, and enough of the rest.
+class MemoryStore : public rhr::sdk::Store {
+ public:
+  void put_object(const rhr::sdk::ObjectRecord& object) override { objects_[object.id] = object; }
+  std::optional<rhr::sdk::ObjectRecord> get_object(const std::string& id) const override {
+    auto it = objects_.find(id);
+    if (it == objects_.end()) return std::nullopt;
+    return it->second;
+  }
+  std::vector<rhr::sdk::ObjectRecord> find_objects(
+      const std::map<std::string, std::string>& attributes) const override {
+    std::vector<rhr::sdk::ObjectRecord> out;
+    for (const auto& [id, o] : objects_) {
+      bool all = true;
+      for (const auto& [k, v] : attributes) {
+        auto a = o.attributes.find(k);
+        all = all && a != o.attributes.end() && a->second == v;
+      }
+      if (all) out.push_back(o);
+    }
+    return out;
+  }
+  std::int64_t upload_skill(const std::string& object_id, const std::string& task,
+                            const std::string& document,
+                            const rhr::sdk::Provenance& provenance) override {
+    if (!objects_.count(object_id)) throw rhr::sdk::StoreError("no object '" + object_id + "'");
+    auto& versions = skills_[{object_id, task}];
+    rhr::sdk::SkillRecord r;
+    r.object_id = object_id;
+    r.task = task;
+    r.version = static_cast<std::int64_t>(versions.size()) + 1;
+    r.document = document;
+    r.provenance = provenance;
+    versions.push_back(r);
+    events_.push_back({static_cast<std::int64_t>(events_.size()) + 1, object_id, task, r.version});
+    return r.version;
+  }
+  std::optional<rhr::sdk::SkillRecord> download_skill(
+      const std::string& object_id, const std::string& task,
+      std::optional<std::int64_t> version) const override {
+    ++downloads;
+    auto it = skills_.find({object_id, task});
+    if (it == skills_.end() || it->second.empty()) return std::nullopt;
+    const std::int64_t v = version.value_or(static_cast<std::int64_t>(it->second.size()));
+    if (v < 1 || v > static_cast<std::int64_t>(it->second.size())) return std::nullopt;
+    last_download = task + " v" + std::to_string(v);
+    return it->second[static_cast<std::size_t>(v - 1)];
+  }
+  std::vector<rhr::sdk::SkillRecord> list_skills(const std::string& object_id) const override {
+    if (fail) throw rhr::sdk::StoreError("database is locked");
+    std::vector<rhr::sdk::SkillRecord> out;
+    for (const auto& [key, versions] : skills_) {
+      if (key.first == object_id && !versions.empty()) out.push_back(versions.back());
+    }
+    return out;
+  }
+  void put_behaviour(const rhr::sdk::Behaviour& b) override { behaviours_[b.name] = b; }
+  std::optional<rhr::sdk::Behaviour> get_behaviour(const std::string& name) const override {
+    auto it = behaviours_.find(name);
+    if (it == behaviours_.end()) return std::nullopt;
+    return it->second;
+  }
+  bool remove_behaviour(const std::string& name) override { return behaviours_.erase(name) > 0; }
+  std::vector<rhr::sdk::Behaviour> list_behaviours() const override {
+    std::vector<rhr::sdk::Behaviour> out;
+    for (const auto& [n, b] : behaviours_) out.push_back(b);
+    return out;
+  }
+  std::vector<rhr::sdk::StoreEvent> events_since(std::int64_t after) const override {
+    std::vector<rhr::sdk::StoreEvent> out;
+    for (const auto& e : events_) {
+      if (e.sequence > after) out.push_back(e);
+    }
+    return out;
+  }
+  int subscribe(std::function<void(const rhr::sdk::StoreEvent&)>) override { return 1; }
+  void unsubscribe(int) override {}
+  std::size_t poll_notifications() override { return 0; }
+  void acknowledge(const rhr::sdk::Acknowledgement& ack) override { acks_.push_back(ack); }
+  std::vector<rhr::sdk::Acknowledgement> acknowledgements(const std::string& object_id,
+                                                          const std::string& task) const override {
+    std::vector<rhr::sdk::Acknowledgement> out;
+    for (const auto& a : acks_) {
+      if (a.object_id == object_id && a.task == task) out.push_back(a);
+    }
+    return out;
+  }
+
+  bool fail = false;
+  mutable int downloads = 0;
+  mutable std::string last_download;
+
+ private:
+  std::map<std::string, rhr::sdk::ObjectRecord> objects_;
+  std::map<std::pair<std::string, std::string>, std::vector<rhr::sdk::SkillRecord>> skills_;
+  std::map<std::string, rhr::sdk::Behaviour> behaviours_;
+  std::vector<rhr::sdk::StoreEvent> events_;
+  std::vector<rhr::sdk::Acknowledgement> acks_;
+};
+
+// Stand-ins that only exist: the server must see that the graph has the component.
+class IdleManipulation : public rhr::sdk::Manipulation {
+ public:
+  std::vector<std::string> controlled_joints() const override { return {}; }
+  void request(const rhr::sdk::ManipulationRequest&) override {}
+  rhr::sdk::JointCommand update(const rhr::sdk::JointState&,
+                                const std::vector<std::string>&) override {
+    return {};
+  }
+  rhr::sdk::MotionStatus status() const override { return rhr::sdk::MotionStatus::Idle; }
+};
+class IdleLocomotion : public rhr::sdk::Locomotion {
+ public:
+  std::vector<std::string> controlled_joints() const override { return {}; }
+  void request(const rhr::sdk::LocomotionRequest&) override {}
+  rhr::sdk::JointCommand update(const rhr::sdk::JointState&,
+                                const std::vector<std::string>&) override {
+    return {};
+  }
+  rhr::sdk::MotionStatus status() const override { return rhr::sdk::MotionStatus::Idle; }
+  rhr::sdk::Pose2D odometry() const override { return {}; }
+};
+
+// A valid skill document (D = 1, K = 1).
+std::string skill_document() {
+  rhr::sdk::SkillModel m;
+  m.method = "seds";
+  m.state_names = {"x"};
+  m.frame = "target";
+  m.target = Eigen::VectorXd::Zero(1);
+  m.priors = Eigen::VectorXd::Ones(1);
+  m.means = {Eigen::VectorXd::Zero(2)};
+  m.covariances = {Eigen::MatrixXd::Identity(2, 2)};
+  return rhr::sdk::to_document(m);
+}
+
+class CommandServerGraphTest : public ::testing::Test {
+ protected:
+  CommandServerGraphTest() : plant_(true) {
+    store_.put_object({"door_handle", "door handle", {}});
+    store_.put_object({"kettle", "kettle", {}});
+    store_.put_object({"cup", "cup", {}});
+    store_.upload_skill("door_handle", "push_left", skill_document(), {});
+    store_.upload_skill("door_handle", "pull_down", "format: rhr-skill\n", {});  // v1: broken
+    store_.upload_skill("door_handle", "pull_down", skill_document(), {});       // v2
+    store_.upload_skill("cup", "pour", "format: rhr-skill\nformat_version: 1\n", {});
+  }
+  void make(CommandServerComponents parts) {
+    server_ = std::make_unique<CommandServer>(plant_, std::move(parts));
+    session_ = server_->open([this](const std::string& l) { replies_.push_back(l); });
+  }
+  void make_with_store() {
+    CommandServerComponents parts;
+    parts.store = &store_;
+    make(std::move(parts));
+  }
+  Lines send(const std::string& line) {
+    const std::size_t before = replies_.size();
+    server_->on_line(session_, line, 0);
+    return {replies_.begin() + static_cast<std::ptrdiff_t>(before), replies_.end()};
+  }
+  void connect_and_control() {
+    ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+    ASSERT_EQ(send("CONTROL BEGIN"), (Lines{"OK COMMAND 2 COMPLETED"}));
+  }
+
+  TestPlant plant_;
+  MemoryStore store_;
+  Lines replies_;
+  std::unique_ptr<CommandServer> server_;
+  CommandServer::SessionId session_ = 0;
+};
+
+TEST_F(CommandServerGraphTest, UseWithoutAStoreIs504) {
+  make({});
+  connect_and_control();
+  const std::string reason =
+      " 504 USE needs a store of skills (store: in the graph), which this graph does not have";
+  EXPECT_EQ(send("USE OBJECT(cup)"), (Lines{"KO COMMAND 3" + reason}));
+  EXPECT_EQ(send("USE STRATEGY FOR 3 pour"), (Lines{"KO COMMAND 4" + reason}));
+  EXPECT_EQ(send("USE OBJECT cup"), (Lines{"KO COMMAND 5" + reason})) << "before the arguments";
+}
+
+TEST_F(CommandServerGraphTest, UseNeedsControl) {
+  make_with_store();
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("USE OBJECT(door_handle)"),
+            (Lines{"KO COMMAND 2 531 send CONTROL BEGIN before USE"}));
+  EXPECT_EQ(store_.downloads, 0);
+}
+
+TEST_F(CommandServerGraphTest, NoSkillNotifiesThatOneIsRequired) {
+  make_with_store();
+  connect_and_control();
+  const std::string ko =
+      "KO COMMAND 3 452 no skill for OBJECT(kettle) in the store; teach one, then send USE "
+      "OBJECT(kettle) again";
+  EXPECT_EQ(send("USE OBJECT(kettle)"),
+            (Lines{"OK COMMAND 3 QUEUED", "NOTIFY SKILL REQUIRED FOR 3 OBJECT(kettle)", ko}));
+  EXPECT_EQ(send("QUERY PARAM command.3"),
+            (Lines{"PARAM command.3 FAILED" + ko.substr(12), "OK COMMAND 4 COMPLETED"}));
+  // An object the store does not know at all is the same: a teacher has to show it.
+  EXPECT_EQ(send("USE OBJECT(spoon)").at(1), "NOTIFY SKILL REQUIRED FOR 5 OBJECT(spoon)");
+  EXPECT_EQ(send("USE STRATEGY FOR 3 pour"),
+            (Lines{"KO COMMAND 6 550 no USE command 3 waits for a strategy"}));
+}
+
+TEST_F(CommandServerGraphTest, SelectStrategyThenTheChoiceDownloadsTheSkill) {
+  make_with_store();
+  connect_and_control();
+  EXPECT_EQ(send("USE OBJECT(door_handle)"),
+            (Lines{"OK COMMAND 3 QUEUED", "SELECT STRATEGY FOR 3 [pull_down, push_left]"}));
+  EXPECT_EQ(send("QUERY PARAM command.3"),
+            (Lines{"PARAM command.3 QUEUED", "OK COMMAND 4 COMPLETED"}));
+  EXPECT_EQ(send("USE STRATEGY FOR 9 pull_down"),
+            (Lines{"KO COMMAND 5 550 no USE command 9 waits for a strategy"}));
+  EXPECT_EQ(send("USE STRATEGY FOR 3 twist"),
+            (Lines{"KO COMMAND 6 550 no strategy 'twist' for command 3 (pull_down, push_left)"}));
+  EXPECT_EQ(store_.downloads, 0) << "nothing chosen yet";
+  EXPECT_EQ(send("USE STRATEGY FOR 3 pull_down"),
+            (Lines{"OK COMMAND 7 COMPLETED",
+                   "KO COMMAND 3 502 reproducing skill pull_down v2 of OBJECT(door_handle) needs "
+                   "a manipulation component, which this graph does not have"}));
+  EXPECT_EQ(store_.last_download, "pull_down v2") << "the version offered, downloaded";
+  EXPECT_EQ(send("USE STRATEGY FOR 3 pull_down"),
+            (Lines{"KO COMMAND 8 550 no USE command 3 waits for a strategy"}));
+}
+
+TEST_F(CommandServerGraphTest, AMalformedSkillDocumentHasItsOwnCode) {
+  make_with_store();
+  connect_and_control();
+  EXPECT_EQ(send("USE OBJECT(cup)"),
+            (Lines{"OK COMMAND 3 QUEUED", "SELECT STRATEGY FOR 3 [pour]"}));
+  const Lines r = send("USE STRATEGY FOR 3 pour");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r[0], "OK COMMAND 4 COMPLETED");
+  EXPECT_EQ(r[1].rfind("KO COMMAND 3 554 skill pour v1 of OBJECT(cup) is malformed: pour v1", 0),
+            0u)
+      << r[1];
+}
+
+TEST_F(CommandServerGraphTest, WithManipulationTheReproductionIsNotImplementedYet) {
+  IdleManipulation arm;
+  CommandServerComponents parts;
+  parts.store = &store_;
+  parts.manipulation = &arm;
+  make(std::move(parts));
+  connect_and_control();
+  ASSERT_EQ(send("USE OBJECT(door_handle)").size(), 2u);
+  EXPECT_EQ(send("USE STRATEGY FOR 3 push_left"),
+            (Lines{"OK COMMAND 4 COMPLETED",
+                   "KO COMMAND 3 502 reproducing skill push_left v1 of OBJECT(door_handle) "
+                   "through manipulation is not implemented yet"}));
+}
+
+TEST_F(CommandServerGraphTest, StopAndControlEndEndAWaitingUse) {
+  make_with_store();
+  connect_and_control();
+  ASSERT_EQ(send("USE OBJECT(door_handle)").size(), 2u);
+  EXPECT_EQ(send("STOP"),
+            (Lines{"KO COMMAND 3 450 stopped by command 4", "OK COMMAND 4 COMPLETED"}));
+  EXPECT_EQ(send("USE STRATEGY FOR 3 push_left"),
+            (Lines{"KO COMMAND 5 550 no USE command 3 waits for a strategy"}));
+  ASSERT_EQ(send("USE OBJECT(door_handle)").size(), 2u);
+  EXPECT_EQ(send("CONTROL END"),
+            (Lines{"KO COMMAND 6 450 control ended by command 7", "OK COMMAND 7 COMPLETED"}));
+  EXPECT_EQ(store_.downloads, 0);
+}
+
+TEST_F(CommandServerGraphTest, AFailingStoreIs454) {
+  make_with_store();
+  connect_and_control();
+  store_.fail = true;
+  EXPECT_EQ(send("USE OBJECT(door_handle)"),
+            (Lines{"KO COMMAND 3 454 the store cannot list the skills of OBJECT(door_handle): "
+                   "database is locked"}));
+}
+
+TEST_F(CommandServerGraphTest, GoalsNameTheMissingComponent) {
+  make_with_store();
+  connect_and_control();
+  const std::string loco = "locomotion component, which this graph does not have";
+  const std::string arm = "manipulation component, which this graph does not have";
+  EXPECT_EQ(send("GOTO OBJECT(cup)"), (Lines{"KO COMMAND 3 502 GOTO needs a " + loco}));
+  EXPECT_EQ(send("GOTO 2 -1.5"), (Lines{"KO COMMAND 4 502 GOTO needs a " + loco}));
+  EXPECT_EQ(send("GRAB OBJECT(cup)"), (Lines{"KO COMMAND 5 502 GRAB needs a " + arm}));
+  EXPECT_EQ(send("DROP OBJECT(cup)"), (Lines{"KO COMMAND 6 502 DROP needs a " + arm}));
+  EXPECT_EQ(plant_.commands, 0);
+}
+
+TEST_F(CommandServerGraphTest, GoalsWithTheirComponentNeedControlAndAreNotImplementedYet) {
+  IdleManipulation arm;
+  IdleLocomotion legs;
+  CommandServerComponents parts;
+  parts.manipulation = &arm;
+  parts.locomotion = &legs;
+  make(std::move(parts));
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("GRAB OBJECT(cup)"), (Lines{"KO COMMAND 2 531 send CONTROL BEGIN before GRAB"}));
+  EXPECT_EQ(send("GRAB OBJECT cup"),
+            (Lines{"KO COMMAND 3 500 expected '(' after OBJECT; usage: GRAB OBJECT(<id>)"}));
+  ASSERT_EQ(send("CONTROL BEGIN"), (Lines{"OK COMMAND 4 COMPLETED"}));
+  EXPECT_EQ(send("GOTO 1 2"),
+            (Lines{"KO COMMAND 5 502 GOTO through locomotion is not implemented yet"}));
+  EXPECT_EQ(send("GOTO OBJECT(cup)"),
+            (Lines{"KO COMMAND 6 502 GOTO through locomotion is not implemented yet"}));
+  EXPECT_EQ(send("GRAB OBJECT(cup)"),
+            (Lines{"KO COMMAND 7 502 GRAB through manipulation is not implemented yet"}));
+  EXPECT_EQ(send("DROP OBJECT(cup)"),
+            (Lines{"KO COMMAND 8 502 DROP through manipulation is not implemented yet"}));
+}
+
+TEST_F(CommandServerGraphTest, DirectNamesAComponentOfTheRobot) {
+  IdleLocomotion legs;
+  CommandServerComponents parts;
+  parts.locomotion = &legs;
+  parts.named = {{"plant", &plant_}, {"locomotion", &legs}};
+  make(std::move(parts));
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("DIRECT locomotion gait slow"),
+            (Lines{"KO COMMAND 2 502 component 'locomotion' has no direct interface"}));
+  EXPECT_EQ(send("DIRECT plant"),
+            (Lines{"KO COMMAND 3 502 component 'plant' has no direct interface"}));
+  EXPECT_EQ(send("DIRECT arm open"),
+            (Lines{"KO COMMAND 4 550 no component 'arm' in this robot (locomotion, plant)"}));
+  EXPECT_EQ(send("DIRECT"), (Lines{"KO COMMAND 5 500 usage: DIRECT <command>"}));
+}
+
+TEST_F(CommandServerGraphTest, DirectWithoutComponents) {
+  make({});
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("DIRECT locomotion gait slow"),
+            (Lines{"KO COMMAND 2 550 no component 'locomotion' in this robot (none)"}));
+}
+
+}  // namespace

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "rhr/sdk/skill_io.hpp"
+
 namespace rhr::core {
 
 namespace rcp = sdk::rcp;
@@ -16,22 +18,16 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kHeadTolerance = 0.5 * kPi / 180.0;  // a head move is done within 0.5°
 constexpr std::size_t kMaxHeldLines = 64;             // lines held while a login is checked
 constexpr std::size_t kMaxPendingLogins = 16;         // each Argon2 check takes 64 MiB
+constexpr std::size_t kMaxStrategies = 24;            // 24 names of 128 bytes fit in a line
+constexpr std::size_t kMaxChoices = 16;               // USE commands waiting for a strategy
 
-// The verbs this server carries out; every other known verb is refused with 502.
-bool served(rcp::Verb verb) {
-  switch (verb) {
-    case rcp::Verb::Connect:
-    case rcp::Verb::Disconnect:
-    case rcp::Verb::Control:
-    case rcp::Verb::Move:
-    case rcp::Verb::Stop:
-    case rcp::Verb::Query:
-    case rcp::Verb::Set:
-      return true;
-    default:
-      return false;
-  }
+// A task name RCP can carry as a strategy: the `name` rule of the grammar.
+bool is_name(const std::string& text) {
+  const rcp::ParseResult r = rcp::parse("USE STRATEGY FOR 1 " + text);
+  return r && std::get<rcp::UseStrategy>(r.value()).strategy == text;
 }
+
+std::string object_ref(const std::string& id) { return "OBJECT(" + id + ")"; }
 
 std::string_view strip_terminator(std::string_view line) {
   if (!line.empty() && line.back() == '\n') line.remove_suffix(1);
@@ -134,7 +130,17 @@ class CommandServer::Verifier {
 
 CommandServer::CommandServer(sdk::Plant& plant, sdk::Locomotion* locomotion,
                              CommandServerOptions options)
-    : plant_(plant), locomotion_(locomotion), options_(std::move(options)) {
+    : CommandServer(plant, CommandServerComponents{locomotion, nullptr, nullptr, {}},
+                    std::move(options)) {}
+
+CommandServer::CommandServer(sdk::Plant& plant, CommandServerComponents components,
+                             CommandServerOptions options)
+    : plant_(plant),
+      locomotion_(components.locomotion),
+      manipulation_(components.manipulation),
+      store_(components.store),
+      named_(std::move(components.named)),
+      options_(std::move(options)) {
   if (options_.users) verifier_ = std::make_unique<Verifier>();
 }
 
@@ -249,12 +255,13 @@ void CommandServer::handle(Session& s, const std::string& raw, double t_s) {
     ko(s, id, rcp_code::kNotConnected, "not connected; send CONNECT <profile> first");
     return;
   }
-  if (!served(*verb)) {
-    const std::string name(rcp::to_string(*verb));
-    const bool robot_line = parsed && rcp::origin_of(parsed.value()) == rcp::Origin::Robot;
+  if (parsed && rcp::origin_of(parsed.value()) == rcp::Origin::Robot) {
     ko(s, id, rcp_code::kUnavailable,
-       robot_line ? name + " is a line the robot sends, not one it takes"
-                  : name + " is not available in this graph");
+       std::string(rcp::to_string(*verb)) + " is a line the robot sends, not one it takes");
+    return;
+  }
+  if (const auto refusal = unserved(*verb)) {
+    ko(s, id, refusal->first, refusal->second);
     return;
   }
   if (!parsed) {
@@ -304,6 +311,17 @@ void CommandServer::execute(Session& s, std::uint64_t id, const rcp::Command& co
     query_param(s, id, p->name);
   } else if (const auto* st = std::get_if<rcp::Set>(&command)) {
     set(s, id, *st);
+  } else if (const auto* d = std::get_if<rcp::Direct>(&command)) {
+    direct(s, id, d->command);
+  } else if (const auto* u = std::get_if<rcp::UseObject>(&command)) {
+    use_object(s, id, u->object);
+  } else if (const auto* us = std::get_if<rcp::UseStrategy>(&command)) {
+    use_strategy(s, id, *us);
+  } else if (std::holds_alternative<rcp::GotoObject>(command) ||
+             std::holds_alternative<rcp::GotoPoint>(command) ||
+             std::holds_alternative<rcp::GrabObject>(command) ||
+             std::holds_alternative<rcp::DropObject>(command)) {
+    goal(s, id, command);
   } else {
     ko(s, id, rcp_code::kUnavailable,
        std::string(rcp::to_string(rcp::verb_of(command))) + " is not available in this graph");
@@ -375,6 +393,9 @@ void CommandServer::connected(Session& s, std::uint64_t id, const std::string& n
     for (auto& r : queue_) {
       if (r.session == old) r.session = s.id;
     }
+    for (auto& c : choices_) {
+      if (c.session == old) c.session = s.id;
+    }
     sessions_.erase(old);
     send_to(s, rcp::NotifyState{"CONTROL", name});
   }
@@ -431,6 +452,9 @@ void CommandServer::link_lost(SessionId session, double t_s) {
     notify_others(session, "CONTROL", s->name + " (link lost)");
     return;  // kept until the watchdog fires or the user comes back
   }
+  choices_.erase(std::remove_if(choices_.begin(), choices_.end(),
+                                [session](const Choice& c) { return c.session == session; }),
+                 choices_.end());
   sessions_.erase(session);
 }
 
@@ -491,6 +515,9 @@ void CommandServer::cancel_all(int code, const std::string& reason) {
     ko_owner(r.session, r.id, code, reason);
   }
   queue_.clear();
+  // USE commands waiting for a strategy end too: the operator chooses again after USE.
+  for (const auto& c : choices_) ko_owner(c.session, c.id, code, reason);
+  choices_.clear();
   if (hold.size()) plant_.command(hold);
   if (locomotion_) locomotion_->request({sdk::LocomotionRequest::Stop});
 }
@@ -737,6 +764,157 @@ void CommandServer::tick(double t_s) {
     if (owner) ok(*owner, r.id, rcp::Progress::Completed);
     queue_.pop_front();
   }
+}
+
+}  // namespace rhr::core
+
+namespace rhr::core {
+
+std::optional<std::pair<int, std::string>> CommandServer::unserved(rcp::Verb verb) const {
+  const std::string name(rcp::to_string(verb));
+  auto needs = [&](const char* component) {
+    return std::make_pair(rcp_code::kUnavailable, name + " needs a " + component +
+                                                      " component, which this graph does not have");
+  };
+  switch (verb) {
+    case rcp::Verb::Connect:
+    case rcp::Verb::Disconnect:
+    case rcp::Verb::Control:
+    case rcp::Verb::Move:
+    case rcp::Verb::Stop:
+    case rcp::Verb::Query:
+    case rcp::Verb::Set:
+    case rcp::Verb::Direct:
+      return std::nullopt;
+    case rcp::Verb::Goto:
+      if (!locomotion_) return needs("locomotion");
+      return std::nullopt;
+    case rcp::Verb::Grab:
+    case rcp::Verb::Drop:
+      if (!manipulation_) return needs("manipulation");
+      return std::nullopt;
+    case rcp::Verb::Use:
+      if (!store_) {
+        return std::make_pair(rcp_code::kNoStore,
+                              "USE needs a store of skills (store: in the graph), which this "
+                              "graph does not have");
+      }
+      return std::nullopt;
+    default:
+      return std::make_pair(rcp_code::kUnavailable, name + " is not available in this graph");
+  }
+}
+
+void CommandServer::goal(Session& s, std::uint64_t id, const rcp::Command& command) {
+  // GOTO, GRAB and DROP run through the executive, which drives these components; the
+  // handler already refused them when the component is absent.
+  const std::string name(rcp::to_string(rcp::verb_of(command)));
+  if (!may_move(s, id, name)) return;
+  const char* component = rcp::verb_of(command) == rcp::Verb::Goto ? "locomotion" : "manipulation";
+  ko(s, id, rcp_code::kUnavailable, name + " through " + component + " is not implemented yet");
+}
+
+void CommandServer::use_object(Session& s, std::uint64_t id, const std::string& object) {
+  if (!may_move(s, id, "USE")) return;
+  std::size_t waiting = 0;
+  for (const auto& c : choices_) waiting += c.session == s.id ? 1 : 0;
+  if (waiting >= kMaxChoices) {
+    ko(s, id, rcp_code::kBusy,
+       std::to_string(waiting) + " USE commands already wait for a strategy; answer them first");
+    return;
+  }
+  std::vector<sdk::SkillRecord> listed;
+  try {
+    listed = store_->list_skills(object);
+  } catch (const std::exception& e) {
+    ko(s, id, rcp_code::kStoreFailed,
+       "the store cannot list the skills of " + object_ref(object) + ": " + e.what());
+    return;
+  }
+  // One strategy per task, by name; only names a line can carry.
+  std::sort(listed.begin(), listed.end(),
+            [](const sdk::SkillRecord& a, const sdk::SkillRecord& b) { return a.task < b.task; });
+  std::vector<sdk::SkillRecord> skills;
+  rcp::SelectStrategy select{id, {}};
+  for (auto& r : listed) {
+    if (skills.size() >= kMaxStrategies) break;
+    if (!is_name(r.task) || (!skills.empty() && skills.back().task == r.task)) continue;
+    r.document.clear();  // downloaded again once chosen
+    select.strategies.push_back(r.task);
+    skills.push_back(std::move(r));
+  }
+  ok(s, id, rcp::Progress::Queued);
+  if (skills.empty()) {
+    send_to(s, rcp::NotifySkillRequired{id, object});
+    ko(s, id, rcp_code::kSkillRequired,
+       "no skill for " + object_ref(object) + " in the store; teach one, then send USE " +
+           object_ref(object) + " again");
+    return;
+  }
+  send_to(s, select);
+  choices_.push_back({s.id, id, object, std::move(skills)});
+}
+
+void CommandServer::use_strategy(Session& s, std::uint64_t id, const rcp::UseStrategy& u) {
+  auto it = std::find_if(choices_.begin(), choices_.end(), [&](const Choice& c) {
+    return c.session == s.id && c.id == u.command_id;
+  });
+  if (it == choices_.end()) {
+    ko(s, id, rcp_code::kNoSuchItem,
+       "no USE command " + std::to_string(u.command_id) + " waits for a strategy");
+    return;
+  }
+  auto skill = std::find_if(it->skills.begin(), it->skills.end(),
+                            [&](const sdk::SkillRecord& r) { return r.task == u.strategy; });
+  if (skill == it->skills.end()) {
+    std::string offered;
+    for (const auto& r : it->skills) offered += (offered.empty() ? "" : ", ") + r.task;
+    ko(s, id, rcp_code::kNoSuchItem,
+       "no strategy '" + u.strategy + "' for command " + std::to_string(u.command_id) + " (" +
+           offered + ")");
+    return;
+  }
+  // The choice is taken; what follows is the USE command's own outcome.
+  const sdk::SkillRecord chosen = *skill;
+  const Choice choice = std::move(*it);
+  choices_.erase(it);
+  ok(s, id, rcp::Progress::Completed);
+  const std::string what = "skill " + chosen.task + " v" + std::to_string(chosen.version) + " of " +
+                           object_ref(choice.object);
+  std::optional<sdk::SkillRecord> record;
+  try {
+    record = store_->download_skill(choice.object, chosen.task, chosen.version);
+  } catch (const std::exception& e) {
+    ko(s, choice.id, rcp_code::kStoreFailed, "the store cannot give " + what + ": " + e.what());
+    return;
+  }
+  if (!record) {
+    ko(s, choice.id, rcp_code::kNoSuchItem, what + " is no longer in the store");
+    return;
+  }
+  try {
+    (void)sdk::from_document(record->document, chosen.task + " v" + std::to_string(chosen.version));
+  } catch (const std::exception& e) {
+    ko(s, choice.id, rcp_code::kBadSkill, what + " is malformed: " + e.what());
+    return;
+  }
+  ko(s, choice.id, rcp_code::kUnavailable,
+     manipulation_ ? "reproducing " + what + " through manipulation is not implemented yet"
+                   : "reproducing " + what +
+                         " needs a manipulation component, which this graph does not have");
+}
+
+void CommandServer::direct(Session& s, std::uint64_t id, const std::string& text) {
+  // DIRECT <component> <text>: the first word names a component of the robot's role.
+  const std::string name = text.substr(0, text.find_first_of(" \t"));
+  if (named_.find(name) == named_.end()) {
+    std::string names;
+    for (const auto& [n, c] : named_) names += (names.empty() ? "" : ", ") + n;
+    ko(s, id, rcp_code::kNoSuchItem,
+       "no component '" + name + "' in this robot (" + (names.empty() ? "none" : names) + ")");
+    return;
+  }
+  ko(s, id, rcp_code::kUnavailable, "component '" + name + "' has no direct interface");
 }
 
 }  // namespace rhr::core

@@ -246,7 +246,17 @@ void Runtime::start() {
         }
         h->log->info("{} users from {}", so.users->users.size(), file.string());
       }
-      h->server = std::make_unique<CommandServer>(*h->plant, h->locomotion, std::move(so));
+      CommandServerComponents parts;
+      parts.locomotion = h->locomotion;
+      parts.named = h->components;
+      for (const auto& named : h->components) {
+        if (!parts.manipulation)
+          parts.manipulation = dynamic_cast<sdk::Manipulation*>(named.second);
+      }
+      for (auto& [label, handle] : components_) {
+        if (label == "store") parts.store = dynamic_cast<sdk::Store*>(handle.get());
+      }
+      h->server = std::make_unique<CommandServer>(*h->plant, std::move(parts), std::move(so));
       h->link_version = link.version;
       const LinkSpec* ls = link.spec;
       executor_->add(

@@ -24,8 +24,10 @@
 
 #include "rhr/core/roles/users.hpp"
 #include "rhr/sdk/locomotion.hpp"
+#include "rhr/sdk/manipulation.hpp"
 #include "rhr/sdk/plant.hpp"
 #include "rhr/sdk/rcp.hpp"
+#include "rhr/sdk/store.hpp"
 
 namespace rhr::core {
 
@@ -44,6 +46,11 @@ inline constexpr int kControlHeld = sdk::rcp::code::kControlHeld;    ///< anothe
 inline constexpr int kLineTooLong = sdk::rcp::code::kLineTooLong;    ///< line too long
 inline constexpr int kRefused = sdk::rcp::code::kRefused;            ///< bad profile/credentials
 inline constexpr int kNoSuchItem = sdk::rcp::code::kNoSuchItem;      ///< no such parameter or id
+// The server's own codes (docs/rcp.md, "Reply codes"):
+inline constexpr int kSkillRequired = 452;  ///< USE: no learned skill for the object yet
+inline constexpr int kStoreFailed = 454;    ///< the store refused or failed a request
+inline constexpr int kNoStore = 504;        ///< USE: this graph has no store
+inline constexpr int kBadSkill = 554;       ///< the stored skill document is malformed
 }  // namespace rcp_code
 
 /// Longest command line the server takes, bytes (without the newline); tighter than the
@@ -60,6 +67,16 @@ struct CommandServerOptions {
   std::size_t history = 256;    ///< commands remembered per session for QUERY PARAM command.<id>
 };
 
+/// The robot role's components the server reaches besides the plant; each may be absent.
+/// Every pointer must outlive the server.
+struct CommandServerComponents {
+  sdk::Locomotion* locomotion = nullptr;      ///< MOVE WALKING / TURNING, GOTO, odometry
+  sdk::Manipulation* manipulation = nullptr;  ///< GRAB, DROP, the reproduction of USE
+  sdk::Store* store = nullptr;                ///< the graph's store: the skills USE offers
+  /// The robot role's components by their name in the graph, for DIRECT <component> <text>.
+  std::map<std::string, sdk::Component*> named;
+};
+
 class CommandServer {
  public:
   using SessionId = std::uint64_t;
@@ -68,6 +85,9 @@ class CommandServer {
   /// `plant` must outlive the server; `locomotion` may be null (MOVE WALKING and TURNING
   /// are then refused with 502).
   CommandServer(sdk::Plant& plant, sdk::Locomotion* locomotion, CommandServerOptions options = {});
+  /// `plant` and every component must outlive the server.
+  CommandServer(sdk::Plant& plant, CommandServerComponents components,
+                CommandServerOptions options = {});
   ~CommandServer();
   CommandServer(const CommandServer&) = delete;
   CommandServer& operator=(const CommandServer&) = delete;
@@ -129,6 +149,13 @@ class CommandServer {
     std::vector<double> commanded;
     bool started = false;
   };
+  // A USE OBJECT waiting for the operator's USE STRATEGY FOR <id> <s>.
+  struct Choice {
+    SessionId session;
+    std::uint64_t id;
+    std::string object;
+    std::vector<sdk::SkillRecord> skills;  // the offered versions (document not loaded)
+  };
   class Verifier;
 
   Session* find(SessionId id);
@@ -152,10 +179,18 @@ class CommandServer {
   void set(Session& s, std::uint64_t id, const sdk::rcp::Set& set);
   void query_position(Session& s, std::uint64_t id);
   void query_sensor(Session& s, std::uint64_t id, std::vector<std::string> labels);
+  std::optional<std::pair<int, std::string>> unserved(sdk::rcp::Verb verb) const;
+  void goal(Session& s, std::uint64_t id, const sdk::rcp::Command& command);
+  void use_object(Session& s, std::uint64_t id, const std::string& object);
+  void use_strategy(Session& s, std::uint64_t id, const sdk::rcp::UseStrategy& u);
+  void direct(Session& s, std::uint64_t id, const std::string& text);
   std::string holder_name() const;
 
   sdk::Plant& plant_;
   sdk::Locomotion* locomotion_;
+  sdk::Manipulation* manipulation_;
+  sdk::Store* store_;
+  std::map<std::string, sdk::Component*> named_;
   CommandServerOptions options_;
   std::map<SessionId, Session> sessions_;
   std::map<std::string, std::shared_ptr<Account>> accounts_;
@@ -164,7 +199,8 @@ class CommandServer {
   bool local_control_ = false;
   double lost_deadline_s_ = -1;  // the controller's link was lost: stop at this time
   double last_tick_s_ = -1;
-  std::deque<Running> queue_;  // motions, executed one after another
+  std::deque<Running> queue_;    // motions, executed one after another
+  std::vector<Choice> choices_;  // USE OBJECT commands waiting for a strategy
   std::unique_ptr<Verifier> verifier_;
 };
 
