@@ -1076,7 +1076,7 @@ TEST_F(CommandServerGraphTest, AMalformedSkillDocumentHasItsOwnCode) {
       << r[1];
 }
 
-TEST_F(CommandServerGraphTest, WithManipulationTheReproductionIsNotImplementedYet) {
+TEST_F(CommandServerGraphTest, WithManipulationTheReproductionNeedsALearner) {
   IdleManipulation arm;
   CommandServerComponents parts;
   parts.store = &store_;
@@ -1087,7 +1087,8 @@ TEST_F(CommandServerGraphTest, WithManipulationTheReproductionIsNotImplementedYe
   EXPECT_EQ(send("USE STRATEGY FOR 3 push_left"),
             (Lines{"OK COMMAND 4 COMPLETED",
                    "KO COMMAND 3 502 reproducing skill push_left v1 of OBJECT(door_handle) "
-                   "through manipulation is not implemented yet"}));
+                   "needs a learner to turn the skill into a policy, and this robot's command "
+                   "server is given none"}));
 }
 
 TEST_F(CommandServerGraphTest, StopAndControlEndEndAWaitingUse) {
@@ -1125,26 +1126,110 @@ TEST_F(CommandServerGraphTest, GoalsNameTheMissingComponent) {
   EXPECT_EQ(plant_.commands, 0);
 }
 
-TEST_F(CommandServerGraphTest, GoalsWithTheirComponentNeedControlAndAreNotImplementedYet) {
-  IdleManipulation arm;
-  IdleLocomotion legs;
+// Components that take a request, run for `ticks` updates, then complete (or fail), and
+// remember what they were asked.
+template <class Base, class Request>
+class ScriptedMotion : public Base {
+ public:
+  std::vector<Request> requests;
+  int ticks = 3;
+  bool fail = false;
+  std::vector<std::string> controlled_joints() const override { return {}; }
+  void request(const Request& r) override {
+    requests.push_back(r);
+    left_ = ticks;
+    status_ =
+        r.type == Request::Stop ? rhr::sdk::MotionStatus::Stopped : rhr::sdk::MotionStatus::Running;
+  }
+  rhr::sdk::JointCommand update(const rhr::sdk::JointState&,
+                                const std::vector<std::string>&) override {
+    if (status_ == rhr::sdk::MotionStatus::Running && --left_ <= 0) {
+      status_ = fail ? rhr::sdk::MotionStatus::Failed : rhr::sdk::MotionStatus::Completed;
+    }
+    return {};
+  }
+  rhr::sdk::MotionStatus status() const override { return status_; }
+
+ private:
+  int left_ = 0;
+  rhr::sdk::MotionStatus status_ = rhr::sdk::MotionStatus::Idle;
+};
+class ScriptedLocomotion
+    : public ScriptedMotion<rhr::sdk::Locomotion, rhr::sdk::LocomotionRequest> {
+ public:
+  rhr::sdk::Pose2D odometry() const override { return {}; }
+};
+using ScriptedManipulation = ScriptedMotion<rhr::sdk::Manipulation, rhr::sdk::ManipulationRequest>;
+
+TEST_F(CommandServerGraphTest, MotionsRunThroughLocomotionAndManipulation) {
+  ScriptedManipulation arm;
+  ScriptedLocomotion legs;
   CommandServerComponents parts;
   parts.manipulation = &arm;
   parts.locomotion = &legs;
   make(std::move(parts));
+  double t = 0;
+  const auto tick = [&] {
+    const std::size_t before = replies_.size();
+    server_->tick(t += 0.01);
+    return Lines(replies_.begin() + static_cast<std::ptrdiff_t>(before), replies_.end());
+  };
   ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
   EXPECT_EQ(send("GRAB OBJECT(cup)"), (Lines{"KO COMMAND 2 531 send CONTROL BEGIN before GRAB"}));
   EXPECT_EQ(send("GRAB OBJECT cup"),
             (Lines{"KO COMMAND 3 500 expected '(' after OBJECT; usage: GRAB OBJECT(<id>)"}));
   ASSERT_EQ(send("CONTROL BEGIN"), (Lines{"OK COMMAND 4 COMPLETED"}));
-  EXPECT_EQ(send("GOTO 1 2"),
-            (Lines{"KO COMMAND 5 502 GOTO through locomotion is not implemented yet"}));
+
+  // Pipelined: a walk, a turn and a go-to queue and run one after the other.
+  EXPECT_EQ(send("MOVE WALKING FORWARD 3 STEPS"), (Lines{"OK COMMAND 5 QUEUED"}));
+  EXPECT_EQ(send("MOVE TURNING RIGHT 90 DEGREES"), (Lines{"OK COMMAND 6 QUEUED"}));
+  EXPECT_EQ(send("GOTO 1.5 -2"), (Lines{"OK COMMAND 7 QUEUED"}));
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 5 STARTED"}));
+  EXPECT_EQ(tick(), Lines{});
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 5 COMPLETED"}));
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 6 STARTED"}));
+  tick();
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 6 COMPLETED"}));
+  tick();
+  tick();
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 7 COMPLETED"}));
+  ASSERT_EQ(legs.requests.size(), 3u);
+  EXPECT_EQ(legs.requests[0].type, rhr::sdk::LocomotionRequest::Walk);
+  EXPECT_EQ(legs.requests[0].steps, 3);
+  EXPECT_EQ(legs.requests[1].type, rhr::sdk::LocomotionRequest::Turn);
+  EXPECT_NEAR(legs.requests[1].angle_rad, -3.14159265358979 / 2, 1e-12);
+  EXPECT_EQ(legs.requests[2].type, rhr::sdk::LocomotionRequest::GoTo);
+  EXPECT_EQ(legs.requests[2].x, 1.5);
+  EXPECT_EQ(legs.requests[2].y, -2.0);
+
+  EXPECT_EQ(send("MOVE WALKING BACKWARD 0 STEPS"),
+            (Lines{"KO COMMAND 8 501 MOVE WALKING needs a whole number of steps, 1 to 10000"}));
   EXPECT_EQ(send("GOTO OBJECT(cup)"),
-            (Lines{"KO COMMAND 6 502 GOTO through locomotion is not implemented yet"}));
-  EXPECT_EQ(send("GRAB OBJECT(cup)"),
-            (Lines{"KO COMMAND 7 502 GRAB through manipulation is not implemented yet"}));
-  EXPECT_EQ(send("DROP OBJECT(cup)"),
-            (Lines{"KO COMMAND 8 502 DROP through manipulation is not implemented yet"}));
+            (Lines{"KO COMMAND 9 502 GOTO OBJECT needs a perception component to locate the "
+                   "object, which this robot's command server does not have"}));
+
+  // DROP releases the hand through manipulation.
+  EXPECT_EQ(send("DROP OBJECT(cup)"), (Lines{"OK COMMAND 10 QUEUED"}));
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 10 STARTED"}));
+  tick();
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 10 COMPLETED"}));
+  ASSERT_EQ(arm.requests.size(), 1u);
+  EXPECT_EQ(arm.requests[0].type, rhr::sdk::ManipulationRequest::Release);
+
+  // STOP pre-empts a walk and tells locomotion to stop.
+  EXPECT_EQ(send("MOVE WALKING BACKWARD 2 STEPS"), (Lines{"OK COMMAND 11 QUEUED"}));
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 11 STARTED"}));
+  EXPECT_EQ(send("STOP"),
+            (Lines{"KO COMMAND 11 450 stopped by command 12", "OK COMMAND 12 COMPLETED"}));
+  EXPECT_EQ(legs.requests.back().type, rhr::sdk::LocomotionRequest::Stop);
+  EXPECT_EQ(legs.requests[legs.requests.size() - 2].steps, -2);
+
+  // A motion the component cannot complete fails with its own code.
+  legs.fail = true;
+  EXPECT_EQ(send("MOVE WALKING FORWARD 1 STEPS"), (Lines{"OK COMMAND 13 QUEUED"}));
+  tick();
+  tick();
+  EXPECT_EQ(tick(), (Lines{"KO COMMAND 13 551 locomotion could not complete it"}));
 }
 
 TEST_F(CommandServerGraphTest, DirectNamesAComponentOfTheRobot) {

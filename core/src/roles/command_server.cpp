@@ -481,10 +481,31 @@ void CommandServer::move(Session& s, std::uint64_t id, const rcp::Move& m) {
   if (m.type == "HEAD") {
     move_head(s, id, m);
   } else if (m.type == "WALKING" || m.type == "TURNING") {
-    ko(s, id, rcp_code::kUnavailable,
-       locomotion_
-           ? "MOVE " + m.type + " through locomotion is not implemented yet"
-           : "MOVE " + m.type + " needs a locomotion component, which this graph does not have");
+    if (!locomotion_) {
+      ko(s, id, rcp_code::kUnavailable,
+         "MOVE " + m.type + " needs a locomotion component, which this graph does not have");
+      return;
+    }
+    // The codec has checked the shape: WALKING FORWARD|BACKWARD n STEPS, TURNING
+    // LEFT|RIGHT n DEGREES.
+    sdk::LocomotionRequest req;
+    const double n = m.count.value;
+    if (m.type == "WALKING") {
+      if (!(n >= 1) || n != std::floor(n) || n > 10000) {
+        ko(s, id, rcp_code::kBadArgument, "MOVE WALKING needs a whole number of steps, 1 to 10000");
+        return;
+      }
+      req.type = sdk::LocomotionRequest::Walk;
+      req.steps = static_cast<int>(m.direction == "BACKWARD" ? -n : n);
+    } else {
+      if (!(n > 0)) {
+        ko(s, id, rcp_code::kBadArgument, "MOVE TURNING needs a positive angle");
+        return;
+      }
+      req.type = sdk::LocomotionRequest::Turn;
+      req.angle_rad = (m.direction == "RIGHT" ? -n : n) * kPi / 180.0;
+    }
+    walk(s, id, req);
   } else {
     ko(s, id, rcp_code::kUnavailable, "MOVE " + m.type + ": no component of this graph moves so");
   }
@@ -520,6 +541,7 @@ void CommandServer::cancel_all(int code, const std::string& reason) {
   choices_.clear();
   if (hold.size()) plant_.command(hold);
   if (locomotion_) locomotion_->request({sdk::LocomotionRequest::Stop});
+  if (manipulation_) manipulation_->request({});  // a default request is Stop
 }
 
 void CommandServer::move_head(Session& s, std::uint64_t id, const rcp::Move& m) {
@@ -550,7 +572,12 @@ void CommandServer::move_head(Session& s, std::uint64_t id, const rcp::Move& m) 
   }
   const auto limits = plant_.joint_limits()[index];
   const double target = std::clamp(from + sign * count * kPi / 180.0, limits.lower, limits.upper);
-  queue_.push_back({s.id, id, {index}, {target}, {}, false});
+  Running r;
+  r.session = s.id;
+  r.id = id;
+  r.joints = {index};
+  r.targets = {target};
+  queue_.push_back(std::move(r));
   ok(s, id, rcp::Progress::Queued);
 }
 
@@ -733,6 +760,10 @@ void CommandServer::tick(double t_s) {
   if (queue_.empty()) return;
   Running& r = queue_.front();
   Session* owner = find(r.session);
+  if (r.legs || r.arm) {
+    if (tick_legs(r, owner)) queue_.pop_front();
+    return;
+  }
   if (!r.started) {
     r.commanded.clear();
     const auto state = plant_.joint_state();
@@ -806,12 +837,83 @@ std::optional<std::pair<int, std::string>> CommandServer::unserved(rcp::Verb ver
 }
 
 void CommandServer::goal(Session& s, std::uint64_t id, const rcp::Command& command) {
-  // GOTO, GRAB and DROP run through the executive, which drives these components; the
-  // handler already refused them when the component is absent.
+  // The handler already refused these when their component is absent.
   const std::string name(rcp::to_string(rcp::verb_of(command)));
   if (!may_move(s, id, name)) return;
-  const char* component = rcp::verb_of(command) == rcp::Verb::Goto ? "locomotion" : "manipulation";
-  ko(s, id, rcp_code::kUnavailable, name + " through " + component + " is not implemented yet");
+  if (const auto* p = std::get_if<rcp::GotoPoint>(&command)) {
+    sdk::LocomotionRequest req;
+    req.type = sdk::LocomotionRequest::GoTo;
+    req.x = p->x.value;
+    req.y = p->y.value;
+    walk(s, id, req);
+    return;
+  }
+  if (std::holds_alternative<rcp::DropObject>(command)) {
+    sdk::ManipulationRequest req;
+    req.type = sdk::ManipulationRequest::Release;
+    Running r;
+    r.session = s.id;
+    r.id = id;
+    r.arm = req;
+    queue_.push_back(std::move(r));
+    ok(s, id, rcp::Progress::Queued);
+    return;
+  }
+  // An object is found by perception; the command server is given none, so it cannot
+  // know where the object is.
+  ko(s, id, rcp_code::kUnavailable,
+     name +
+         " OBJECT needs a perception component to locate the object, which this robot's "
+         "command server does not have");
+}
+
+void CommandServer::walk(Session& s, std::uint64_t id, const sdk::LocomotionRequest& request) {
+  Running r;
+  r.session = s.id;
+  r.id = id;
+  r.legs = request;
+  queue_.push_back(std::move(r));
+  ok(s, id, rcp::Progress::Queued);
+}
+
+bool CommandServer::tick_legs(Running& r, Session* owner) {
+  const char* who = r.legs ? "locomotion" : "manipulation";
+  const auto status = [&] { return r.legs ? locomotion_->status() : manipulation_->status(); };
+  try {
+    if (!r.started) {
+      if (r.legs) {
+        locomotion_->request(*r.legs);
+      } else {
+        manipulation_->request(*r.arm);
+      }
+      r.started = true;
+      if (owner) ok(*owner, r.id, rcp::Progress::Started);
+    }
+    plant_.command(r.legs ? locomotion_->update(plant_.joint_state(), plant_.joint_names())
+                          : manipulation_->update(plant_.joint_state(), plant_.joint_names()));
+  } catch (const std::exception& e) {
+    if (r.legs) {
+      locomotion_->request({sdk::LocomotionRequest::Stop});
+    } else {
+      manipulation_->request({});
+    }
+    if (owner) ko(*owner, r.id, rcp_code::kMotionFailed, std::string(who) + ": " + e.what());
+    return true;
+  }
+  switch (status()) {
+    case sdk::MotionStatus::Completed:
+      if (owner) ok(*owner, r.id, rcp::Progress::Completed);
+      return true;
+    case sdk::MotionStatus::Failed:
+      if (owner)
+        ko(*owner, r.id, rcp_code::kMotionFailed, std::string(who) + " could not complete it");
+      return true;
+    case sdk::MotionStatus::Stopped:
+      if (owner) ko(*owner, r.id, rcp_code::kBusy, std::string(who) + " stopped");
+      return true;
+    default:
+      return false;
+  }
 }
 
 void CommandServer::use_object(Session& s, std::uint64_t id, const std::string& object) {
@@ -899,9 +1001,12 @@ void CommandServer::use_strategy(Session& s, std::uint64_t id, const rcp::UseStr
     return;
   }
   ko(s, choice.id, rcp_code::kUnavailable,
-     manipulation_ ? "reproducing " + what + " through manipulation is not implemented yet"
-                   : "reproducing " + what +
-                         " needs a manipulation component, which this graph does not have");
+     manipulation_
+         ? "reproducing " + what +
+               " needs a learner to turn the skill into a policy, and this robot's command "
+               "server is given none"
+         : "reproducing " + what +
+               " needs a manipulation component, which this graph does not have");
 }
 
 void CommandServer::direct(Session& s, std::uint64_t id, const std::string& text) {

@@ -51,6 +51,7 @@ inline constexpr int kSkillRequired = 452;  ///< USE: no learned skill for the o
 inline constexpr int kStoreFailed = 454;    ///< the store refused or failed a request
 inline constexpr int kNoStore = 504;        ///< USE: this graph has no store
 inline constexpr int kBadSkill = 554;       ///< the stored skill document is malformed
+inline constexpr int kMotionFailed = 551;   ///< the component doing the motion failed it
 }  // namespace rcp_code
 
 /// Longest command line the server takes, bytes (without the newline); tighter than the
@@ -142,12 +143,16 @@ class CommandServer {
     std::deque<std::string> held;  // lines received while the login is checked
   };
   struct Running {
-    SessionId session;
-    std::uint64_t id;
+    SessionId session = 0;
+    std::uint64_t id = 0;
     std::vector<std::size_t> joints;
     std::vector<double> targets;
     std::vector<double> commanded;
     bool started = false;
+    /// Set for a motion of the legs: the request locomotion works on (no head joints).
+    std::optional<sdk::LocomotionRequest> legs;
+    /// Set for a motion of an arm: the request manipulation works on.
+    std::optional<sdk::ManipulationRequest> arm;
   };
   // A USE OBJECT waiting for the operator's USE STRATEGY FOR <id> <s>.
   struct Choice {
@@ -181,6 +186,10 @@ class CommandServer {
   void query_sensor(Session& s, std::uint64_t id, std::vector<std::string> labels);
   std::optional<std::pair<int, std::string>> unserved(sdk::rcp::Verb verb) const;
   void goal(Session& s, std::uint64_t id, const sdk::rcp::Command& command);
+  void walk(Session& s, std::uint64_t id, const sdk::LocomotionRequest& request);
+  // Advances a motion of locomotion or manipulation one tick; true when it has ended (its
+  // reply sent).
+  bool tick_legs(Running& r, Session* owner);
   void use_object(Session& s, std::uint64_t id, const std::string& object);
   void use_strategy(Session& s, std::uint64_t id, const sdk::rcp::UseStrategy& u);
   void direct(Session& s, std::uint64_t id, const std::string& text);
