@@ -26,7 +26,7 @@ if(RHR_BUILD_TESTS)
     ARGS --param-env url=RHR_TEST_POSTGRES_URL --param schema=rhr_contract
          --param validate_documents=false --skip-if-unavailable)
   rhr_add_static_plugin_test(rhr_postgres_tests TESTS tests/postgres_store_test.cpp
-    SOURCES src/postgres_store.cpp VERSION 1.0.0)
+    SOURCES src/postgres_store.cpp VERSION 1.0.0 RUN_SERIAL)
   target_include_directories(rhr_postgres_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src
                                                         ${PROJECT_SOURCE_DIR}/tests/support)
   target_link_libraries(rhr_postgres_tests PRIVATE PkgConfig::LIBPQ)

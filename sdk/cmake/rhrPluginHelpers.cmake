@@ -95,13 +95,14 @@ function(rhr_add_contract_test target)
 endfunction()
 
 # rhr_add_static_plugin_test(<test target> TESTS <files...> SOURCES <plugin sources...>
-#                            [VERSION <v>] [DEFINITIONS <defs...>] [LABELS <labels...>])
+#                            [VERSION <v>] [DEFINITIONS <defs...>] [LABELS <labels...>]
+#                            [RUN_SERIAL])
 #
 # Builds a GoogleTest executable with the plugin's own sources compiled in and registered
 # statically (RHR_STATIC_COMPONENTS), so the tests load the component by name through the
 # runtime without a library. In-tree only: it links the runtime.
 function(rhr_add_static_plugin_test target)
-  cmake_parse_arguments(ARG "" "VERSION" "TESTS;SOURCES;DEFINITIONS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "RUN_SERIAL" "VERSION" "TESTS;SOURCES;DEFINITIONS;LABELS" ${ARGN})
   if(NOT ARG_VERSION)
     set(ARG_VERSION "0.0.0")
   endif()
@@ -110,8 +111,15 @@ function(rhr_add_static_plugin_test target)
     RHR_PLUGIN_VERSION="${ARG_VERSION}" ${ARG_DEFINITIONS})
   target_link_libraries(${target} PRIVATE rhr_core GTest::gtest_main)
   rhr_project_target(${target})
+  set(props "")
   if(ARG_LABELS)
-    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+    list(APPEND props LABELS "${ARG_LABELS}")
+  endif()
+  if(ARG_RUN_SERIAL)
+    list(APPEND props RUN_SERIAL TRUE)
+  endif()
+  if(props)
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
   else()
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60)
   endif()

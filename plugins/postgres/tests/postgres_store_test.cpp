@@ -107,6 +107,8 @@ class PostgresStore : public ::testing::Test {
   }
   rhr::sdk::Params params(rhr::sdk::Params p = {}) const {
     if (!p.has("schema")) p.set("schema", schema_);
+    // Dozens of processes connect at once on a loaded machine: give the server time.
+    if (!p.has("connect_timeout_s")) p.set("connect_timeout_s", std::int64_t{60});
     return p;
   }
   std::shared_ptr<Store> store(rhr::sdk::Params p = {}) const { return open_store(params(p)); }

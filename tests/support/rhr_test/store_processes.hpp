@@ -60,6 +60,7 @@ using StoreFactory = std::function<std::shared_ptr<rhr::sdk::Store>()>;
 /// A pipe a child writes lines to and the parent reads.
 struct Pipe {
   int read_fd = -1, write_fd = -1;
+  std::string pending;  // read by wait_for_data(), not yet returned by lines()
   Pipe() {
     int fds[2];
     if (::pipe(fds) == 0) {
@@ -87,9 +88,19 @@ struct Pipe {
     ssize_t n = ::write(write_fd, text.data(), text.size());
     (void)n;
   }
+  // Waits up to `timeout_ms` for something to read, and keeps it for lines().
+  bool wait_for_data(int timeout_ms) {
+    pollfd p{read_fd, POLLIN, 0};
+    if (::poll(&p, 1, timeout_ms) <= 0) return false;
+    char buf[512];
+    const ssize_t n = ::read(read_fd, buf, sizeof buf);
+    if (n <= 0) return false;
+    pending.append(buf, static_cast<std::size_t>(n));
+    return true;
+  }
   // Everything until every writer closed its end.
   std::vector<std::string> lines() const {
-    std::string all;
+    std::string all = pending;
     char buf[4096];
     for (;;) {
       const ssize_t n = ::read(read_fd, buf, sizeof buf);
@@ -185,7 +196,9 @@ inline void kill_writers_mid_upload(
       }));
     }
     report.close_write();
-    std::this_thread::sleep_for(std::chrono::milliseconds(150 + rng() % 200));
+    // Kill mid-way: after the first commit (a loaded machine may take a while to get there).
+    EXPECT_TRUE(report.wait_for_data(60000)) << "no writer committed within 60 s";
+    std::this_thread::sleep_for(std::chrono::milliseconds(50 + rng() % 200));
     ::kill(pids[0], SIGKILL);
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     ::kill(pids[1], SIGKILL);
