@@ -270,7 +270,7 @@ TEST(SimbodyPhysics, SameGraphSameTrajectoryBitForBit) {
       if (i % 50 == 0) {
         const auto q = w.joint_state().position;
         out.insert(out.end(), q.data(), q.data() + q.size());
-        const auto b = w.ground_truth().objects.at("block").translation();
+        const Eigen::Vector3d b = w.ground_truth().objects.at("block").translation();
         out.insert(out.end(), b.data(), b.data() + 3);
       }
     }
