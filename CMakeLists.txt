@@ -50,7 +50,8 @@ if(RHR_SANITIZE)
   # GCC 12's -Wmaybe-uninitialized misfires on std::variant under ASan instrumentation;
   # the normal build keeps the warning.
   list(APPEND RHR_WARNINGS -Wno-maybe-uninitialized)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+  # -O1: the sanitizers find the same faults, and CI compiles everything again for them.
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
