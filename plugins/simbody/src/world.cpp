@@ -279,7 +279,7 @@ struct World::Impl {
   // Scratch, kept to avoid allocation per step.
   SimTK::Vector mobility_forces, residual, zero_udot, qdot, u_new;
   SimTK::Vector_<SimTK::SpatialVec> body_forces;
-  SimTK::Matrix m_simtk, jac_a, jac_b;
+  SimTK::Matrix m_simtk;  // Simbody's own mass matrix, for the benchmark peer only
   Eigen::MatrixXd a;
   Eigen::VectorXd rhs, u, du;
   Eigen::Matrix<double, 3, Eigen::Dynamic> jac;
