@@ -982,21 +982,16 @@ Origin origin_of(const Command& command) {
   }
 }
 
-ParseResult parse(std::string_view line, std::size_t max_line) {
-  if (!line.empty() && line.back() == '\n') line.remove_suffix(1);
-  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-  if (line.size() > max_line) {
-    return error(code::kLineTooLong, max_line + 1,
-                 "line is " + std::to_string(line.size()) + " bytes; the limit is " +
-                     std::to_string(max_line));
-  }
-  if (const std::size_t bad = first_bad_byte(line); bad != std::string_view::npos) {
-    const bool control = is_control(line[bad]);
-    return error(code::kSyntax, bad + 1,
-                 (control ? "control byte " : "byte ") + hex_byte(line[bad]) + " at column " +
-                     std::to_string(bad + 1) +
-                     (control ? " is not allowed in a line" : " is not valid UTF-8"));
-  }
+namespace {
+
+std::string format_unchecked(const Command& command) {
+  std::string out;
+  out.reserve(48);
+  std::visit(Formatter(out), command);
+  return out;
+}
+
+ParseResult parse_command(std::string_view line) {
   Cursor c(line);
   if (c.at_end()) return error(code::kSyntax, 1, "empty command");
   const std::size_t col = c.column();
@@ -1046,10 +1041,41 @@ ParseResult parse(std::string_view line, std::size_t max_line) {
   return error(code::kSyntax, col, "unknown command " + quoted(first));
 }
 
+}  // namespace
+
+ParseResult parse(std::string_view line, std::size_t max_line) {
+  if (!line.empty() && line.back() == '\n') line.remove_suffix(1);
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  if (line.size() > max_line) {
+    return error(code::kLineTooLong, max_line + 1,
+                 "line is " + std::to_string(line.size()) + " bytes; the limit is " +
+                     std::to_string(max_line));
+  }
+  if (const std::size_t bad = first_bad_byte(line); bad != std::string_view::npos) {
+    const bool control = is_control(line[bad]);
+    return error(code::kSyntax, bad + 1,
+                 (control ? "control byte " : "byte ") + hex_byte(line[bad]) + " at column " +
+                     std::to_string(bad + 1) +
+                     (control ? " is not allowed in a line" : " is not valid UTF-8"));
+  }
+  ParseResult result = parse_command(line);
+  // Lists are written back with ", " between items, so a long line of bare commas can
+  // grow past the limit when formatted; refuse it here, since a command the robot
+  // accepted must be one it can echo, log and forward.
+  if (result && line.size() > kMaxLine / 2) {
+    const std::size_t canonical = format_unchecked(result.value()).size();
+    if (canonical > kMaxLine) {
+      return error(code::kLineTooLong, 1,
+                   "the command written canonically (lists separated by \", \") would be " +
+                       std::to_string(canonical) + " bytes; the limit is " +
+                       std::to_string(kMaxLine));
+    }
+  }
+  return result;
+}
+
 std::string format(const Command& command) {
-  std::string out;
-  out.reserve(48);
-  std::visit(Formatter(out), command);
+  std::string out = format_unchecked(command);
   if (out.size() > kMaxLine) {
     invalid("the line would be " + std::to_string(out.size()) + " bytes; the limit is " +
             std::to_string(kMaxLine));

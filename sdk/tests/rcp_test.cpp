@@ -287,6 +287,25 @@ TEST(Rcp, OverlongLines) {
   EXPECT_EQ(small.message, "line is 14 bytes; the limit is 10");
 }
 
+TEST(Rcp, ListsThatWouldGrowPastTheLimitAreRefused) {
+  // Found by the fuzzer: "a,a,...": 3,600 bytes read, but written back with ", " between
+  // items the line is 5,400 bytes, which format could not produce.
+  std::string labels = "a";
+  while (labels.size() < 3590) labels += ",a";
+  const std::string line = "QUERY SENSOR " + labels;
+  ASSERT_LE(line.size(), kMaxLine);
+  const ParseError e = failure(line);
+  EXPECT_EQ(e.code, code::kLineTooLong);
+  EXPECT_NE(e.message.find("would be 5"), std::string::npos) << e.message;
+
+  // The same list with room to grow still parses, and formats to the canonical form.
+  std::string fits = "a";
+  while (fits.size() < 2000) fits += ",a";
+  const ParseResult r = parse("QUERY SENSOR " + fits);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_LE(format(r.value()).size(), kMaxLine);
+}
+
 TEST(Rcp, MessagesAreAlwaysPrintable) {
   // An unknown word made of odd bytes is quoted with the odd bytes replaced.
   const std::string line = "\xe2\x82\xac\xe2\x82\xac" + std::string(100, 'z');
