@@ -1,7 +1,31 @@
+find_package(OpenSSL 3 REQUIRED)  # TLS (Debian: libssl-dev)
+
 rhr_add_plugin(rhr_tcp VERSION 1.0.0 COMPONENTS tcp:transport
-  SOURCES src/tcp_transport.cpp)
+  SOURCES src/tcp_transport.cpp LINK OpenSSL::SSL OpenSSL::Crypto)
 if(RHR_BUILD_TESTS)
   rhr_add_contract_test(rhr_tcp COMPONENT tcp KIND transport)
-  rhr_add_static_plugin_test(rhr_tcp_tests TESTS tests/tcp_transport_test.cpp
+  # TcpTransport.* (plain) and TlsTransport.*, Framings/TlsFraming.* (TLS, with a test PKI
+  # made at run time by tls_test_pki.cpp).
+  rhr_add_static_plugin_test(rhr_tcp_tests
+    TESTS tests/tcp_transport_test.cpp tests/tls_transport_test.cpp tests/tls_test_pki.cpp
     SOURCES src/tcp_transport.cpp VERSION 1.0.0)
+  target_link_libraries(rhr_tcp_tests PRIVATE OpenSSL::SSL OpenSSL::Crypto)
+
+  # The transport contract suite over TLS: a fixture writes a throwaway PKI into the build
+  # tree, then the runner configures the tcp plugin with it (one transport serves both ends).
+  if(TARGET rhr_contract)
+    add_executable(rhr_tcp_test_pki tests/tls_test_pki_main.cpp tests/tls_test_pki.cpp)
+    target_link_libraries(rhr_tcp_test_pki PRIVATE OpenSSL::Crypto)
+    rhr_project_target(rhr_tcp_test_pki)
+    set(pki "${CMAKE_CURRENT_BINARY_DIR}/tls-contract-pki")
+    add_test(NAME contract.transport.tcp_tls.pki COMMAND rhr_tcp_test_pki "${pki}")
+    set_tests_properties(contract.transport.tcp_tls.pki PROPERTIES FIXTURES_SETUP rhr_tcp_tls_pki)
+    add_test(NAME contract.transport.tcp_tls
+             COMMAND $<TARGET_FILE:rhr_contract_runner> --path "$<TARGET_FILE_DIR:rhr_tcp>"
+                     --plugin tcp --kind transport
+                     --param tls=true --param "tls_cert=${pki}/server.pem"
+                     --param "tls_key=${pki}/server.key" --param "tls_ca=${pki}/ca.pem")
+    set_tests_properties(contract.transport.tcp_tls PROPERTIES
+      FIXTURES_REQUIRED rhr_tcp_tls_pki SKIP_RETURN_CODE 77)
+  endif()
 endif()

@@ -6,6 +6,13 @@
 // costs what a blocking echo does. One background thread per transport instance takes over
 // only what must go on without the caller: flushing queued output when the kernel buffer
 // was full, and the orderly close (goodbye, FIN, draining the peer until it closes too).
+//
+// TLS (optional, OpenSSL 3): the same threads and queues, with an SSL object per link on a
+// non-blocking socket. An SSL object must not be used by two threads at once, so with TLS
+// every SSL call — the caller's reads and writes, the I/O thread's flushes and close_notify —
+// is made under the link's mutex; nothing ever waits inside OpenSSL (SSL_ERROR_WANT_READ and
+// SSL_ERROR_WANT_WRITE say what to poll for, and the call is repeated as it was). A plain
+// link takes none of these paths: one branch on a constant flag is all it pays.
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netdb.h>
@@ -21,6 +28,9 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <climits>
+#include <condition_variable>
+#include <cstdio>
 #include <cstring>
 #include <deque>
 #include <memory>
@@ -29,6 +39,9 @@
 #include <thread>
 #include <vector>
 
+#include <openssl/err.h>
+#include <openssl/ssl.h>
+#include <openssl/x509v3.h>
 #include <spdlog/spdlog.h>
 
 #include "rhr/sdk/plugin.hpp"
@@ -51,6 +64,23 @@ constexpr auto kFreshDrain = std::chrono::microseconds(20);
 
 enum class Framing { Length, Line };
 
+// The tls_* parameters, with file names resolved against the graph's directory.
+struct TlsOptions {
+  bool enabled = false;     // every link of this transport (else only tls: addresses)
+  std::string cert, key;    // the listener's certificate chain and private key (PEM)
+  std::string client_cert;  // a client's certificate chain, for mutual TLS
+  std::string client_key;
+  std::string ca;              // CA certificates (PEM) that verify the peer
+  bool verify_server = true;   // a client checks the listener's chain and name
+  bool verify_client = false;  // a listener requires a client certificate (mutual TLS)
+  std::string server_name;     // what a client checks and sends as SNI; empty: the HOST
+  std::chrono::milliseconds handshake{5000};  // a listener's (and a reconnect's) bound
+  bool any_set() const {
+    return !cert.empty() || !key.empty() || !client_cert.empty() || !client_key.empty() ||
+           !ca.empty() || !server_name.empty();
+  }
+};
+
 struct Options {
   std::shared_ptr<spdlog::logger> log;  // the transport's own logger
   Framing framing = Framing::Length;
@@ -61,6 +91,7 @@ struct Options {
   std::chrono::milliseconds linger{5000};
   int backlog = 4096;
   int keepalive_s = 10;  // 0: no keepalive
+  TlsOptions tls;
 };
 
 std::string errno_text(int e) { return std::strerror(e); }
@@ -70,17 +101,21 @@ int remaining_ms(Clock::time_point deadline) {
   return static_cast<int>(std::max<std::int64_t>(0, left.count()));
 }
 
-// "tcp:HOST:PORT", "tcp://HOST:PORT" or "HOST:PORT"; HOST may be [v6].
+// "tcp:HOST:PORT", "tcp://HOST:PORT" or "HOST:PORT"; HOST may be [v6]. "tls:HOST:PORT" and
+// "tls://HOST:PORT" are the same with TLS.
 struct Address {
   std::string host;
   std::string port;
+  bool tls = false;
 };
 
 Address parse_address(const std::string& given) {
   std::string a = given;
-  for (const char* prefix : {"tcp://", "tcp:"}) {
+  bool tls = false;
+  for (const char* prefix : {"tcp://", "tcp:", "tls://", "tls:"}) {
     if (a.rfind(prefix, 0) == 0) {
       a = a.substr(std::strlen(prefix));
+      tls = prefix[1] == 'l';
       break;
     }
   }
@@ -88,7 +123,7 @@ Address parse_address(const std::string& given) {
   if (colon == std::string::npos || colon == 0 || colon + 1 == a.size()) {
     throw sdk::TransportError("tcp address '" + given + "' is not tcp:HOST:PORT");
   }
-  Address out{a.substr(0, colon), a.substr(colon + 1)};
+  Address out{a.substr(0, colon), a.substr(colon + 1), tls};
   if (out.host.size() > 2 && out.host.front() == '[' && out.host.back() == ']') {
     out.host = out.host.substr(1, out.host.size() - 2);
   }
@@ -124,22 +159,24 @@ std::vector<sockaddr_storage> resolve(const Address& a, bool passive, const std:
   return out;
 }
 
-std::string describe(const sockaddr* sa) {
+// "tcp:HOST:PORT" (or "tls:HOST:PORT") of a socket address.
+std::string describe(const sockaddr* sa, bool tls = false) {
+  const std::string scheme = tls ? "tls:" : "tcp:";
   char host[INET6_ADDRSTRLEN] = "?";
   int port = 0;
   if (sa->sa_family == AF_INET) {
     const auto* in = reinterpret_cast<const sockaddr_in*>(sa);
     inet_ntop(AF_INET, &in->sin_addr, host, sizeof host);
     port = ntohs(in->sin_port);
-    return "tcp:" + std::string(host) + ":" + std::to_string(port);
+    return scheme + std::string(host) + ":" + std::to_string(port);
   }
   if (sa->sa_family == AF_INET6) {
     const auto* in6 = reinterpret_cast<const sockaddr_in6*>(sa);
     inet_ntop(AF_INET6, &in6->sin6_addr, host, sizeof host);
     port = ntohs(in6->sin6_port);
-    return "tcp:[" + std::string(host) + "]:" + std::to_string(port);
+    return scheme + "[" + std::string(host) + "]:" + std::to_string(port);
   }
-  return "tcp:?";
+  return scheme + "?";
 }
 
 void tune(int fd, const Options& o) {
@@ -173,18 +210,253 @@ void block_in_slices(int fd) {
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
 }
 
+// ---- TLS helpers -----------------------------------------------------------------------
+
+constexpr std::size_t kTlsRecord = 16384;           // most plaintext bytes one TLS record carries
+constexpr std::size_t kMaxPendingHandshakes = 256;  // per listener, beyond: left in backlog
+
+struct SslFree {
+  void operator()(SSL* s) const { SSL_free(s); }
+};
+using SslPtr = std::unique_ptr<SSL, SslFree>;
+using SslCtxPtr = std::shared_ptr<SSL_CTX>;
+
+// Empties this thread's OpenSSL error queue into one line of reasons.
+std::string ssl_reasons() {
+  std::string out;
+  const char* data = nullptr;
+  int flags = 0;
+  for (unsigned long e; (e = ERR_get_error_all(nullptr, nullptr, nullptr, &data, &flags)) != 0;) {
+    const char* reason = ERR_reason_error_string(e);
+    std::string one = reason ? reason : "OpenSSL error " + std::to_string(ERR_GET_REASON(e));
+    if (data && (flags & ERR_TXT_STRING) && *data) one += " (" + std::string(data) + ")";
+    if (out.find(one) != std::string::npos) continue;
+    if (!out.empty()) out += "; ";
+    out += one;
+  }
+  return out;
+}
+
+// Throws unless `path` can be opened for reading; `what` names the parameter.
+void require_readable(const std::string& path, const char* what) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) {
+    throw sdk::TransportError(std::string("tcp: cannot read ") + what + " file '" + path +
+                              "': " + errno_text(errno));
+  }
+  std::fclose(f);
+}
+
+// Loads a certificate chain and its private key into `ctx`; the key defaults to the
+// certificate's file (one PEM holding both).
+void load_identity(SSL_CTX* ctx, const std::string& cert, const std::string& key,
+                   const char* cert_param, const char* key_param) {
+  require_readable(cert, cert_param);
+  ERR_clear_error();
+  if (SSL_CTX_use_certificate_chain_file(ctx, cert.c_str()) != 1) {
+    throw sdk::TransportError(std::string("tcp: ") + cert_param + " file '" + cert +
+                              "' holds no usable PEM certificate: " + ssl_reasons());
+  }
+  const std::string& key_file = key.empty() ? cert : key;
+  require_readable(key_file, key.empty() ? cert_param : key_param);
+  if (SSL_CTX_use_PrivateKey_file(ctx, key_file.c_str(), SSL_FILETYPE_PEM) != 1) {
+    const std::string why = ssl_reasons();
+    if (why.find("key values mismatch") != std::string::npos) {
+      throw sdk::TransportError(std::string("tcp: the private key in '") + key_file +
+                                "' does not match the certificate in '" + cert + "' (" + key_param +
+                                " and " + cert_param + "): " + why);
+    }
+    throw sdk::TransportError(std::string("tcp: ") + (key.empty() ? cert_param : key_param) +
+                              " file '" + key_file + "' holds no usable PEM private key" +
+                              (key.empty() ? std::string(" (set ") + key_param + ")" : "") + ": " +
+                              why);
+  }
+  if (SSL_CTX_check_private_key(ctx) != 1) {
+    throw sdk::TransportError(std::string("tcp: the private key in '") + key_file +
+                              "' does not match the certificate in '" + cert + "' (" + key_param +
+                              " and " + cert_param + "): " + ssl_reasons());
+  }
+}
+
+// A context for one side of a link: TLS 1.2 at least (1.3 preferred, as OpenSSL does), no
+// renegotiation, partial writes (a record at a time, so the queue advances as records go).
+SslCtxPtr make_tls_context(const TlsOptions& t, bool server, const std::string& given) {
+  ERR_clear_error();
+  SslCtxPtr ctx(SSL_CTX_new(TLS_method()), SSL_CTX_free);
+  if (!ctx) throw sdk::TransportError("tcp: SSL_CTX_new: " + ssl_reasons());
+  SSL_CTX* c = ctx.get();
+  SSL_CTX_set_min_proto_version(c, TLS1_2_VERSION);
+  SSL_CTX_set_options(c, SSL_OP_NO_RENEGOTIATION);
+  SSL_CTX_set_mode(c, SSL_MODE_ENABLE_PARTIAL_WRITE | SSL_MODE_ACCEPT_MOVING_WRITE_BUFFER);
+  if (server) {
+    if (t.cert.empty()) {
+      throw sdk::TransportError("tcp: cannot listen on '" + given +
+                                "' with TLS: set tls_cert (the listener's PEM certificate "
+                                "chain) and tls_key (its private key)");
+    }
+    load_identity(c, t.cert, t.key, "tls_cert", "tls_key");
+    SSL_CTX_set_num_tickets(c, 0);  // no session resumption: nothing to keep per client
+    if (t.verify_client) {
+      if (t.ca.empty()) {
+        throw sdk::TransportError("tcp: cannot listen on '" + given +
+                                  "': tls_verify_client needs tls_ca (the CA that signs the "
+                                  "clients' certificates)");
+      }
+      require_readable(t.ca, "tls_ca");
+      if (SSL_CTX_load_verify_locations(c, t.ca.c_str(), nullptr) != 1) {
+        throw sdk::TransportError("tcp: tls_ca file '" + t.ca +
+                                  "' holds no usable PEM certificate: " + ssl_reasons());
+      }
+      // Tells clients which CAs are accepted, so one holding several certificates can choose.
+      if (STACK_OF(X509_NAME)* names = SSL_load_client_CA_file(t.ca.c_str())) {
+        SSL_CTX_set_client_CA_list(c, names);
+      }
+      SSL_CTX_set_verify(c, SSL_VERIFY_PEER | SSL_VERIFY_FAIL_IF_NO_PEER_CERT, nullptr);
+    } else {
+      SSL_CTX_set_verify(c, SSL_VERIFY_NONE, nullptr);
+    }
+  } else {
+    if (!t.client_cert.empty()) {
+      load_identity(c, t.client_cert, t.client_key, "tls_client_cert", "tls_client_key");
+    }
+    if (t.verify_server) {
+      if (!t.ca.empty()) {
+        require_readable(t.ca, "tls_ca");
+        if (SSL_CTX_load_verify_locations(c, t.ca.c_str(), nullptr) != 1) {
+          throw sdk::TransportError("tcp: tls_ca file '" + t.ca +
+                                    "' holds no usable PEM certificate: " + ssl_reasons());
+        }
+      } else if (SSL_CTX_set_default_verify_paths(c) != 1) {
+        throw sdk::TransportError(
+            "tcp: the system's CA certificates cannot be loaded (set "
+            "tls_ca): " +
+            ssl_reasons());
+      }
+      SSL_CTX_set_verify(c, SSL_VERIFY_PEER, nullptr);
+    } else {
+      SSL_CTX_set_verify(c, SSL_VERIFY_NONE, nullptr);
+    }
+  }
+  ERR_clear_error();
+  return ctx;
+}
+
+enum class Step { Done, WantRead, WantWrite, Failed };
+
+// Why a handshake failed, from the verify result and the error queue (emptied).
+std::string handshake_failure(SSL* ssl, int err, int saved_errno) {
+  const long verify = SSL_get_verify_result(ssl);
+  std::string reasons = ssl_reasons();
+  if (verify != X509_V_OK) {
+    return "certificate verify failed: " + std::string(X509_verify_cert_error_string(verify));
+  }
+  if (reasons.empty()) {
+    if (err == SSL_ERROR_SYSCALL && saved_errno != 0) return errno_text(saved_errno);
+    return "the peer closed the connection during the handshake";
+  }
+  return reasons;
+}
+
+// One step of a handshake on a non-blocking socket.
+Step handshake_step(SSL* ssl, std::string* why) {
+  ERR_clear_error();
+  errno = 0;
+  const int rc = SSL_do_handshake(ssl);
+  if (rc == 1) return Step::Done;
+  const int saved_errno = errno;
+  const int err = SSL_get_error(ssl, rc);
+  if (err == SSL_ERROR_WANT_READ) return Step::WantRead;
+  if (err == SSL_ERROR_WANT_WRITE) return Step::WantWrite;
+  *why = handshake_failure(ssl, err, saved_errno);
+  return Step::Failed;
+}
+
+bool is_ip_literal(const std::string& host) {
+  in6_addr a6{};
+  in_addr a4{};
+  return inet_pton(AF_INET, host.c_str(), &a4) == 1 || inet_pton(AF_INET6, host.c_str(), &a6) == 1;
+}
+
+// A client's handshake on the connected non-blocking socket `fd`, within `deadline`.
+// `name` is what the listener's certificate must be for (a DNS name, sent as SNI, or an IP).
+SslPtr client_handshake(int fd, SSL_CTX* ctx, const TlsOptions& t, const std::string& name,
+                        const std::string& peer, Clock::time_point deadline,
+                        std::chrono::milliseconds budget) {
+  ERR_clear_error();
+  SslPtr ssl(SSL_new(ctx));
+  if (!ssl || SSL_set_fd(ssl.get(), fd) != 1) {
+    throw sdk::TransportError("tcp: TLS with " + peer + ": SSL_new: " + ssl_reasons());
+  }
+  SSL_set_connect_state(ssl.get());
+  const bool ip = is_ip_literal(name);
+  if (!ip && !name.empty()) {  // SNI (SSL_set_tlsext_host_name, without its C cast)
+    SSL_ctrl(ssl.get(), SSL_CTRL_SET_TLSEXT_HOSTNAME, TLSEXT_NAMETYPE_host_name,
+             const_cast<char*>(name.c_str()));
+  }
+  if (t.verify_server) {
+    if (name.empty() || name == "*") {
+      throw sdk::TransportError("tcp: TLS with " + peer +
+                                ": no name to verify the listener's certificate against (set "
+                                "tls_server_name)");
+    }
+    X509_VERIFY_PARAM* vp = SSL_get0_param(ssl.get());
+    const int ok = ip ? X509_VERIFY_PARAM_set1_ip_asc(vp, name.c_str())
+                      : X509_VERIFY_PARAM_set1_host(vp, name.c_str(), 0);
+    if (ok != 1) {
+      throw sdk::TransportError("tcp: TLS with " + peer + ": cannot check the name '" + name +
+                                "': " + ssl_reasons());
+    }
+  }
+  for (;;) {
+    std::string why;
+    const Step s = handshake_step(ssl.get(), &why);
+    if (s == Step::Done) return ssl;
+    if (s == Step::Failed) {
+      std::string hint;
+      if (why.find("hostname mismatch") != std::string::npos ||
+          why.find("IP address mismatch") != std::string::npos) {
+        hint = " (the certificate is not for '" + name + "'; see tls_server_name)";
+      } else if (why.find("certificate verify failed") != std::string::npos) {
+        hint = t.ca.empty() ? " (verified against the system's CAs; set tls_ca)"
+                            : " (verified against tls_ca '" + t.ca + "')";
+      } else if (why.find("wrong version number") != std::string::npos ||
+                 why.find("closed the connection") != std::string::npos ||
+                 why.find("unexpected eof") != std::string::npos) {
+        hint = " (is the listener a plaintext tcp one? both ends need tls)";
+      }
+      throw sdk::TransportError("tcp: TLS handshake with " + peer + " failed: " + why + hint);
+    }
+    const int wait = remaining_ms(deadline);
+    if (wait <= 0) {
+      throw sdk::TransportError("tcp: TLS handshake with " + peer + " timed out after " +
+                                std::to_string(budget.count()) +
+                                " ms (no TLS answer: is the listener a plaintext tcp one? "
+                                "both ends need tls)");
+    }
+    pollfd p{fd, static_cast<short>(s == Step::WantRead ? POLLIN : POLLOUT), 0};
+    ::poll(&p, 1, wait);
+  }
+}
+
+std::string tls_summary(SSL* ssl) {
+  return std::string(SSL_get_version(ssl)) + " " + SSL_get_cipher_name(ssl);
+}
+
 // ---- one connection --------------------------------------------------------------------
 
 // The state both the caller's thread and the I/O thread touch, behind `mutex`. The socket
 // is closed only when the last owner lets go, so neither thread ever sees its number
 // reused.
 struct Conn {
-  Conn(int socket_fd, Options o, std::string peer_name, std::string address, bool client)
+  Conn(int socket_fd, Options o, std::string peer_name, std::string address, bool client,
+       SslPtr session = nullptr)
       : fd(socket_fd),
         opts(std::move(o)),
         peer(std::move(peer_name)),
         target(std::move(address)),
-        is_client(client) {}
+        is_client(client),
+        tls(session != nullptr),
+        ssl(std::move(session)) {}
   ~Conn() {
     if (fd >= 0) ::close(fd);
     if (connecting_fd >= 0) ::close(connecting_fd);
@@ -198,6 +470,19 @@ struct Conn {
   const std::string peer;
   const std::string target;  // what a client reconnects to
   const bool is_client;
+  const bool tls;  // the link runs TLS: every use of `ssl` is under `mutex`
+
+  // TLS only. The session (replaced by a reconnect); the socket never blocks.
+  SslPtr ssl;
+  SslCtxPtr tls_ctx;     // client: the context a reconnect's handshake uses
+  std::string tls_name;  // client: the name the listener's certificate must be for
+  // Small queued frames are handed to TLS together, copied here, one record's worth at a
+  // time: [stage_off, size) are not yet taken. A write that must be repeated (WANT_READ,
+  // WANT_WRITE) is repeated with the same bytes, which the stage and the queue keep.
+  std::string tls_stage;
+  std::size_t tls_stage_off = 0;
+  short tls_write_wait = POLLOUT;  // what a blocked TLS write waits for
+  bool tls_shutdown_sent = false;  // our close_notify is out
 
   State state = State::Open;
   bool local_closed = false;  // close() was called
@@ -227,12 +512,14 @@ struct Conn {
   bool read_filled = false;        // the last recv filled the buffer: more is likely waiting
   Clock::time_point drained_at{};  // the last recv took all the kernel had, at this time
   bool discarding_line = false;
-  bool in_reset = false;  // set under `mutex` on a loss: the caller drops what it holds
+  bool in_reset = false;     // set under `mutex` on a loss: the caller drops what it holds
+  short read_wait = POLLIN;  // what the next read waits for (TLS: a read may need a write)
 
   bool open_for_send() const { return !local_closed && !peer_closed && state != State::Closed; }
 
   // Writes queued frames until done or the kernel is full. False on a broken link.
   bool flush_locked() {
+    if (tls) return tls_flush_locked();
     while (!out.empty() && state == State::Open) {
       const std::string& f = out.front();
       const ssize_t n =
@@ -252,6 +539,77 @@ struct Conn {
     return true;
   }
 
+  // Hands queued frames to TLS until done or the socket is full. False on a broken link.
+  bool tls_flush_locked() {
+    while (!out.empty() && state == State::Open) {
+      const char* at;
+      std::size_t n;
+      if (!tls_stage.empty()) {
+        at = tls_stage.data() + tls_stage_off;
+        n = tls_stage.size() - tls_stage_off;
+      } else if (out_offset > 0 || out.front().size() >= kTlsRecord) {
+        at = out.front().data() + out_offset;  // a large frame goes from where it is
+        n = out.front().size() - out_offset;
+      } else {
+        for (const std::string& f : out) {  // small ones share a record
+          if (!tls_stage.empty() && tls_stage.size() + f.size() > kTlsRecord) break;
+          tls_stage += f;
+        }
+        tls_stage_off = 0;
+        at = tls_stage.data();
+        n = tls_stage.size();
+      }
+      ERR_clear_error();
+      const int w = SSL_write(ssl.get(), at, static_cast<int>(std::min<std::size_t>(n, INT_MAX)));
+      if (w <= 0) {
+        const int err = SSL_get_error(ssl.get(), w);
+        if (err == SSL_ERROR_WANT_WRITE || err == SSL_ERROR_WANT_READ) {
+          tls_write_wait = err == SSL_ERROR_WANT_WRITE ? POLLOUT : POLLIN;
+          return true;
+        }
+        const std::string why = ssl_reasons();
+        if (opts.log) opts.log->debug("{}: TLS write failed: {}", peer, why.empty() ? "-" : why);
+        return false;
+      }
+      tls_write_wait = POLLOUT;
+      auto taken = static_cast<std::size_t>(w);
+      if (!tls_stage.empty()) {
+        tls_stage_off += taken;
+        if (tls_stage_off == tls_stage.size()) {
+          tls_stage.clear();
+          tls_stage_off = 0;
+        }
+      }
+      while (taken > 0) {  // the queue advances over what TLS took
+        const std::size_t rest = out.front().size() - out_offset;
+        if (taken < rest) {
+          out_offset += taken;
+          break;
+        }
+        taken -= rest;
+        out_bytes -= out.front().size();
+        out.pop_front();
+        out_offset = 0;
+      }
+    }
+    return true;
+  }
+
+  // TLS: our close_notify, once (best effort: a full socket or a broken link ends it).
+  // False while it waits for the socket to take it.
+  bool tls_shutdown_locked() {
+    if (!tls || tls_shutdown_sent || !ssl) return true;
+    ERR_clear_error();
+    const int rc = SSL_shutdown(ssl.get());
+    if (rc < 0 && SSL_get_error(ssl.get(), rc) == SSL_ERROR_WANT_WRITE) {
+      ERR_clear_error();
+      return false;
+    }
+    ERR_clear_error();
+    tls_shutdown_sent = true;
+    return true;
+  }
+
   // The link broke without the peer's goodbye.
   void lost_locked() {
     if (state != State::Open) return;
@@ -262,6 +620,8 @@ struct Conn {
       backoff = 50ms;
       out_offset = 0;   // a frame cut by the break goes again whole
       in_reset = true;  // a partly received message is dropped (by the caller's thread)
+      tls_stage.clear();
+      tls_stage_off = 0;
     } else {
       state = State::Closed;
       peer_closed = true;
@@ -315,7 +675,8 @@ class IoThread {
 
   static bool advance(Conn& c, short revents) {
     if (c.state != Conn::State::Open) return false;  // lost links are driven by their caller
-    if (!c.out.empty() && (revents & (POLLOUT | POLLERR | POLLHUP))) {
+    // POLLIN too: a TLS write may wait for the socket to be readable.
+    if (!c.out.empty() && (revents & (POLLOUT | POLLIN | POLLERR | POLLHUP))) {
       if (!c.flush_locked()) {
         c.lost_locked();
         return false;
@@ -325,6 +686,7 @@ class IoThread {
     if (Clock::now() > c.linger_deadline) return false;  // the peer never drained or closed
     if (!c.out.empty()) return true;
     if (!c.write_shut) {
+      if (!c.tls_shutdown_locked()) return true;  // TLS: close_notify before the FIN
       ::shutdown(c.fd, SHUT_WR);
       c.write_shut = true;
     }
@@ -361,8 +723,10 @@ class IoThread {
       for (auto& c : conns) {
         std::lock_guard<std::mutex> lock(c->mutex);
         short ev = 0;
-        if (!c->out.empty()) ev |= POLLOUT;
-        if (c->local_closed && c->out.empty()) ev |= POLLIN;
+        if (!c->out.empty()) ev |= c->tls ? c->tls_write_wait : POLLOUT;
+        if (c->local_closed && c->out.empty()) {
+          ev |= c->tls && !c->tls_shutdown_sent ? POLLOUT : POLLIN;
+        }
         fds.push_back(pollfd{c->fd, ev, 0});
       }
       const int timeout = conns.empty() ? 1000 : 100;  // linger deadlines are coarse
@@ -390,9 +754,10 @@ class IoThread {
 // ---- sockets ---------------------------------------------------------------------------
 
 // Connects within the deadline, retrying while nobody listens yet. Returns the socket and
-// the peer's description; throws TransportError when the deadline passes.
+// the peer's description; throws TransportError when the deadline passes. A socket for TLS
+// stays non-blocking.
 std::pair<int, std::string> connect_socket(const std::string& given, const Options& opts,
-                                           Clock::time_point deadline) {
+                                           Clock::time_point deadline, bool tls = false) {
   const Address a = parse_address(given);
   std::vector<socklen_t> lengths;
   const auto addrs = resolve(a, false, given, &lengths);
@@ -419,8 +784,8 @@ std::pair<int, std::string> connect_socket(const std::string& given, const Optio
         errno = err;
       }
       if (rc == 0) {
-        block_in_slices(fd);
-        return {fd, describe(sa)};
+        if (!tls) block_in_slices(fd);
+        return {fd, describe(sa, tls)};
       }
       last = errno_text(errno);
       ::close(fd);
@@ -497,11 +862,11 @@ class TcpChannel : public sdk::Channel {
         return r;
       }
       found_empty = false;
-      if (wait == static_cast<int>(kWakeSlice.count())) {
+      if (wait == static_cast<int>(kWakeSlice.count()) && !c_->tls) {
         read_some(fd, true);  // waits up to kWakeSlice in recv; then the loop looks again
         continue;
       }
-      pollfd p{fd, POLLIN, 0};
+      pollfd p{fd, c_->read_wait, 0};
       const int n = ::poll(&p, 1, wait);
       if (n < 0 && errno != EINTR) {
         r.status = sdk::Received::Closed;
@@ -618,23 +983,12 @@ class TcpChannel : public sdk::Channel {
       c.in_cap = cap;
     }
     const std::size_t room = c.in_cap - c.in_end;
+    if (c.tls) return read_tls(room);
     const ssize_t n = ::recv(fd, c.in_buf.get() + c.in_end, room, wait ? 0 : MSG_DONTWAIT);
     c.read_filled = n > 0 && static_cast<std::size_t>(n) == room;
     c.drained_at = n > 0 && !c.read_filled ? Clock::now() : Clock::time_point{};
     if (n > 0) {
-      const std::size_t old = c.in_end;
-      c.in_end += static_cast<std::size_t>(n);
-      if (c.discarding_line) {
-        const auto* nl =
-            static_cast<const char*>(std::memchr(c.in_buf.get() + old, '\n', c.in_end - old));
-        if (!nl) {
-          c.in_pos = c.in_end = 0;
-        } else {
-          c.in_pos = static_cast<std::size_t>(nl - c.in_buf.get()) + 1;
-          c.discarding_line = false;
-          if (c.in_pos == c.in_end) c.in_pos = c.in_end = 0;
-        }
-      }
+      took(static_cast<std::size_t>(n));
       return true;
     }
     if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return false;
@@ -644,6 +998,65 @@ class TcpChannel : public sdk::Channel {
     if (n == 0 && c.opts.framing == Framing::Line) {
       c.peer_closed = true;
       return false;
+    }
+    c.lost_locked();
+    return false;
+  }
+
+  // Appends n bytes just read to the inbound buffer (dropping what an over-long line has
+  // left up to its LF).
+  void took(std::size_t n) {
+    Conn& c = *c_;
+    const std::size_t old = c.in_end;
+    c.in_end += n;
+    if (c.discarding_line) {
+      const auto* nl =
+          static_cast<const char*>(std::memchr(c.in_buf.get() + old, '\n', c.in_end - old));
+      if (!nl) {
+        c.in_pos = c.in_end = 0;
+      } else {
+        c.in_pos = static_cast<std::size_t>(nl - c.in_buf.get()) + 1;
+        c.discarding_line = false;
+        if (c.in_pos == c.in_end) c.in_pos = c.in_end = 0;
+      }
+    }
+  }
+
+  // TLS: reads records until the socket has no more, or `room` bytes are in. The socket
+  // never blocks; a read that needs the socket writable (a TLS 1.3 key update answered
+  // while it is full) says so in read_wait.
+  bool read_tls(std::size_t room) {
+    Conn& c = *c_;
+    std::lock_guard<std::mutex> lock(c.mutex);
+    if (c.state != Conn::State::Open || !c.ssl) return false;
+    std::size_t got = 0;
+    int err = SSL_ERROR_NONE;
+    while (got < room) {
+      ERR_clear_error();
+      const int n = SSL_read(c.ssl.get(), c.in_buf.get() + c.in_end + got,
+                             static_cast<int>(std::min<std::size_t>(room - got, INT_MAX)));
+      if (n <= 0) {
+        err = SSL_get_error(c.ssl.get(), n);
+        break;
+      }
+      got += static_cast<std::size_t>(n);
+    }
+    c.read_wait = err == SSL_ERROR_WANT_WRITE ? POLLOUT : POLLIN;
+    c.read_filled = got == room;
+    c.drained_at = got > 0 && !c.read_filled ? Clock::now() : Clock::time_point{};
+    if (got > 0) {
+      took(got);
+      return true;  // an end or error found meanwhile is found again by the next read
+    }
+    if (err == SSL_ERROR_WANT_READ || err == SSL_ERROR_WANT_WRITE) return false;
+    if (err == SSL_ERROR_ZERO_RETURN) {  // the peer's close_notify: its orderly end
+      c.peer_closed = true;
+      return false;
+    }
+    // EOF without close_notify, a reset, or a TLS error: the link was lost.
+    const std::string why = ssl_reasons();
+    if (c.opts.log) {
+      c.opts.log->debug("{}: TLS link lost: {}", c.peer, why.empty() ? "connection closed" : why);
     }
     c.lost_locked();
     return false;
@@ -679,6 +1092,7 @@ class TcpChannel : public sdk::Channel {
     }
     if (count == 0) return r;
     const std::size_t extra = o.framing == Framing::Length ? 4 : 1;
+    if (c_->tls) return send_tls(msgs, count, extra, std::move(lock));
     std::size_t next = 0;     // the first message not wholly written
     std::size_t written = 0;  // bytes of its frame the kernel took
     if (c_->out.empty() && c_->state == Conn::State::Open) {
@@ -713,6 +1127,47 @@ class TcpChannel : public sdk::Channel {
     }
     const bool hand_over = r.sent > next && !c_->registered && c_->state == Conn::State::Open;
     if (hand_over) c_->registered = true;
+    lock.unlock();
+    if (hand_over) io_->watch(c_);
+    return r;
+  }
+
+  // TLS: every frame is copied into the queue (TLS copies what it encrypts anyway) and
+  // handed to TLS at once, as far as the socket takes it; the queue's bound applies to what
+  // the socket has not taken, as without TLS.
+  sdk::BatchSent send_tls(const std::string* msgs, std::size_t count, std::size_t extra,
+                          std::unique_lock<std::mutex> lock) {
+    Conn& c = *c_;
+    sdk::BatchSent r;
+    bool broken = false;
+    std::size_t k = 0;
+    for (; k < count; ++k) {
+      const std::size_t total = msgs[k].size() + extra;
+      if (!c.out.empty() && c.out_bytes + total > c.opts.send_queue) {
+        if (c.state == Conn::State::Open && !c.flush_locked()) {
+          broken = true;
+          break;
+        }
+        if (!c.out.empty() && c.out_bytes + total > c.opts.send_queue) {
+          r.status = sdk::SendStatus::Full;  // bounded: the peer does not read fast enough
+          break;
+        }
+      }
+      c.out_bytes += total;
+      c.out.push_back(frame_of(msgs[k]));
+    }
+    r.sent = k;
+    if (!broken && c.state == Conn::State::Open && !c.flush_locked()) broken = true;
+    if (broken) {
+      c.lost_locked();
+      if (c.state == Conn::State::Closed) {
+        r.sent = k - std::min(k, c.out.size());  // those wholly handed to TLS
+        r.status = sdk::SendStatus::Closed;
+        return r;
+      }
+    }
+    const bool hand_over = !c.out.empty() && !c.registered && c.state == Conn::State::Open;
+    if (hand_over) c.registered = true;
     lock.unlock();
     if (hand_over) io_->watch(c_);
     return r;
@@ -805,6 +1260,7 @@ class TcpChannel : public sdk::Channel {
     c_->peer_closed = true;
     c_->in_pos = c_->in_end = 0;
     if (c_->state == Conn::State::Open && !c_->write_shut) {
+      c_->tls_shutdown_locked();    // TLS: close_notify first
       ::shutdown(c_->fd, SHUT_WR);  // answer the peer's goodbye with our FIN
       c_->write_shut = true;
     }
@@ -832,11 +1288,26 @@ class TcpChannel : public sdk::Channel {
       return false;
     }
     const std::string target = c_->target;
-    const Options opts = c_->opts;
+    const Options& opts = c_->opts;  // const: safe to read without the lock
+    const bool tls = c_->tls;
+    const SslCtxPtr tls_ctx = c_->tls_ctx;
+    const std::string tls_name = c_->tls_name;
     lock.unlock();
     std::pair<int, std::string> fresh{-1, ""};
+    SslPtr session;
     try {
-      fresh = connect_socket(target, opts, Clock::now() + std::min(budget, 200ms));
+      fresh = connect_socket(target, opts, Clock::now() + std::min(budget, 200ms), tls);
+      if (tls) {
+        // A new handshake: blocks this call for at most tls_handshake_ms.
+        try {
+          session = client_handshake(fresh.first, tls_ctx.get(), opts.tls, tls_name, fresh.second,
+                                     Clock::now() + opts.tls.handshake, opts.tls.handshake);
+        } catch (const sdk::TransportError& e) {
+          ::close(fresh.first);
+          if (opts.log) opts.log->warn("reconnecting: {}", e.what());
+          throw;
+        }
+      }
     } catch (const sdk::TransportError&) {
       lock.lock();
       c_->next_attempt = Clock::now() + c_->backoff;
@@ -845,11 +1316,20 @@ class TcpChannel : public sdk::Channel {
     }
     lock.lock();
     if (c_->local_closed) {
+      session.reset();
       ::close(fresh.first);
       return true;
     }
     ::close(c_->fd);
     c_->fd = fresh.first;
+    if (tls) {
+      c_->ssl = std::move(session);
+      c_->tls_stage.clear();
+      c_->tls_stage_off = 0;
+      c_->tls_write_wait = POLLOUT;
+      c_->tls_shutdown_sent = false;
+      c_->read_wait = POLLIN;
+    }
     c_->state = Conn::State::Open;
     c_->write_shut = false;
     const bool flush = !c_->out.empty() && !c_->registered;
@@ -865,14 +1345,22 @@ class TcpChannel : public sdk::Channel {
 
 class TcpListener : public sdk::Listener {
  public:
-  TcpListener(int fd, std::string address, Options opts, std::shared_ptr<IoThread> io)
-      : fd_(fd), address_(std::move(address)), opts_(std::move(opts)), io_(std::move(io)) {}
+  TcpListener(int fd, std::string address, Options opts, std::shared_ptr<IoThread> io,
+              SslCtxPtr tls_ctx = nullptr)
+      : fd_(fd),
+        address_(std::move(address)),
+        opts_(std::move(opts)),
+        io_(std::move(io)),
+        tls_ctx_(std::move(tls_ctx)) {
+    if (tls_ctx_) handshaker_ = std::thread([this] { handshake_loop(); });
+  }
   ~TcpListener() override {
     close();
     ::close(fd_);
   }
 
   std::unique_ptr<sdk::Channel> accept(std::chrono::milliseconds timeout) override {
+    if (tls_ctx_) return accept_tls(timeout);
     const auto deadline = Clock::now() + timeout;
     for (;;) {
       if (closed_.load()) return nullptr;
@@ -901,14 +1389,178 @@ class TcpListener : public sdk::Listener {
   void close() override {
     if (closed_.exchange(true)) return;
     ::shutdown(fd_, SHUT_RDWR);  // wakes an accept() waiting in another thread
+    if (tls_ctx_) {
+      {
+        std::lock_guard<std::mutex> lock(pending_mutex_);
+        ready_.clear();  // accepted, never taken: closed (each says goodbye)
+      }
+      ready_cv_.notify_all();
+      // The handshake thread sees closed_ within kWakeSlice (the listening socket, shut
+      // down, polls at once).
+      if (handshaker_.joinable() && handshaker_.get_id() != std::this_thread::get_id()) {
+        handshaker_.join();
+      }
+    }
   }
 
  private:
+  // A TLS connection accepted, its handshake under way.
+  struct Handshake {
+    Handshake(int socket_fd, SslPtr s, std::string peer_name, Clock::time_point end)
+        : fd(socket_fd), ssl(std::move(s)), peer(std::move(peer_name)), deadline(end) {}
+    Handshake(Handshake&& o) noexcept
+        : fd(std::exchange(o.fd, -1)),
+          ssl(std::move(o.ssl)),
+          peer(std::move(o.peer)),
+          deadline(o.deadline),
+          wait(o.wait),
+          ready(o.ready) {}
+    Handshake& operator=(Handshake&& o) noexcept {
+      if (this != &o) {
+        ssl.reset();
+        if (fd >= 0) ::close(fd);
+        fd = std::exchange(o.fd, -1);
+        ssl = std::move(o.ssl);
+        peer = std::move(o.peer);
+        deadline = o.deadline;
+        wait = o.wait;
+        ready = o.ready;
+      }
+      return *this;
+    }
+    ~Handshake() {
+      ssl.reset();
+      if (fd >= 0) ::close(fd);
+    }
+    int fd;
+    SslPtr ssl;
+    std::string peer;
+    Clock::time_point deadline;
+    short wait = POLLIN;
+    bool ready = true;  // the socket polled ready since the last step
+  };
+
+  // TLS: a thread of the listener's own accepts connections and runs their handshakes,
+  // many at once and none blocking, so that a handshake completes even while nobody waits
+  // in accept() (a client in the same thread as the accepting host, a host that polls
+  // accept between ticks). A failed handshake, or none within tls_handshake_ms, drops that
+  // connection (logged); the others go on. Finished ones wait for accept(), at most
+  // kMaxPendingHandshakes of them; beyond that, new connections wait in the backlog.
+  std::unique_ptr<sdk::Channel> accept_tls(std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(pending_mutex_);
+    ready_cv_.wait_for(lock, timeout, [this] { return !ready_.empty() || closed_.load(); });
+    if (closed_.load() || ready_.empty()) return nullptr;
+    std::unique_ptr<sdk::Channel> ch = std::move(ready_.front());
+    ready_.pop_front();
+    return ch;
+  }
+
+  void handshake_loop() {
+    std::vector<Handshake> pending;
+    std::vector<pollfd> fds;
+    while (!closed_.load()) {
+      std::size_t waiting;
+      {
+        std::lock_guard<std::mutex> lock(pending_mutex_);
+        waiting = ready_.size();
+      }
+      bool take_new = pending.size() + waiting < kMaxPendingHandshakes;
+      while (take_new && pending.size() + waiting < kMaxPendingHandshakes) {
+        sockaddr_storage peer{};
+        socklen_t len = sizeof peer;
+        const int fd =
+            ::accept4(fd_, reinterpret_cast<sockaddr*>(&peer), &len, SOCK_CLOEXEC | SOCK_NONBLOCK);
+        if (fd < 0) {
+          // None waiting; or out of descriptors: then try again in kWakeSlice.
+          if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR && errno != ECONNABORTED) {
+            take_new = false;
+          }
+          break;
+        }
+        tune(fd, opts_);
+        const std::string name = describe(reinterpret_cast<sockaddr*>(&peer), true);
+        ERR_clear_error();
+        SslPtr ssl(SSL_new(tls_ctx_.get()));
+        if (!ssl || SSL_set_fd(ssl.get(), fd) != 1) {
+          warn(name + ": TLS: SSL_new: " + ssl_reasons() + "; connection dropped");
+          ::close(fd);
+          continue;
+        }
+        SSL_set_accept_state(ssl.get());
+        pending.emplace_back(fd, std::move(ssl), name, Clock::now() + opts_.tls.handshake);
+      }
+      const auto now = Clock::now();
+      auto soonest = now + kWakeSlice;
+      for (std::size_t i = 0; i < pending.size();) {
+        Handshake& h = pending[i];
+        std::string why;
+        const Step step = h.ready ? handshake_step(h.ssl.get(), &why) : Step::WantRead;
+        if (h.ready && step != Step::Failed) {
+          h.wait = step == Step::WantWrite ? POLLOUT : POLLIN;
+          h.ready = false;
+        }
+        if (step == Step::Done) {
+          if (opts_.log) opts_.log->debug("{}: TLS {}", h.peer, tls_summary(h.ssl.get()));
+          auto conn =
+              std::make_shared<Conn>(h.fd, opts_, h.peer, std::string(), false, std::move(h.ssl));
+          h.fd = -1;  // the connection owns the socket now
+          pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(i));
+          {
+            std::lock_guard<std::mutex> lock(pending_mutex_);
+            ready_.push_back(std::make_unique<TcpChannel>(std::move(conn), io_));
+          }
+          ready_cv_.notify_one();
+          continue;
+        }
+        if (step == Step::Failed || now >= h.deadline) {
+          if (step == Step::Failed) {
+            warn(h.peer + ": TLS handshake failed: " + why + plaintext_hint(why) +
+                 "; connection dropped");
+          } else {
+            warn(h.peer + ": no TLS handshake within " +
+                 std::to_string(opts_.tls.handshake.count()) +
+                 " ms (tls_handshake_ms); connection dropped");
+          }
+          pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(i));
+          continue;
+        }
+        soonest = std::min(soonest, h.deadline);
+        ++i;
+      }
+      fds.assign(1, pollfd{fd_, static_cast<short>(take_new ? POLLIN : 0), 0});
+      for (const Handshake& h : pending) fds.push_back(pollfd{h.fd, h.wait, 0});
+      const int wait = std::max(1, remaining_ms(soonest) + 1);
+      if (::poll(fds.data(), fds.size(), wait) <= 0) continue;
+      for (std::size_t k = 1; k < fds.size(); ++k) {
+        if (fds[k].revents) pending[k - 1].ready = true;
+      }
+    }
+  }
+
+  static std::string plaintext_hint(const std::string& why) {
+    for (const char* r :
+         {"wrong version number", "http request", "packet length too long", "record layer failure",
+          "unexpected eof", "closed the connection", "unknown protocol"}) {
+      if (why.find(r) != std::string::npos) return " (not a TLS client? both ends need tls)";
+    }
+    return "";
+  }
+
+  void warn(const std::string& what) {
+    if (opts_.log) opts_.log->warn("{}", what);
+  }
+
   int fd_;
   std::string address_;
   Options opts_;
   std::shared_ptr<IoThread> io_;
   std::atomic<bool> closed_{false};
+  SslCtxPtr tls_ctx_;  // null: plain tcp
+  // TLS: channels whose handshake is done, for accept(); the thread that does handshakes.
+  std::mutex pending_mutex_;
+  std::condition_variable ready_cv_;
+  std::deque<std::unique_ptr<sdk::Channel>> ready_;
+  std::thread handshaker_;
 };
 
 }  // namespace
@@ -948,6 +1600,35 @@ class TcpTransport : public sdk::Transport {
             .in("s")
             .describe("a half-open link (cut cable, vanished host) is dropped after about this "
                       "long: TCP keepalive probes and TCP_USER_TIMEOUT (0: off)"),
+        sdk::ParamSpec::boolean("tls", false)
+            .describe("TLS (1.2 or later, 1.3 preferred) on every link; a tls:HOST:PORT "
+                      "address asks for it on one"),
+        sdk::ParamSpec::text("tls_cert", "")
+            .describe("listener: its certificate chain (PEM file), needed to listen with TLS"),
+        sdk::ParamSpec::text("tls_key", "")
+            .describe("listener: the private key of tls_cert (PEM file; default: tls_cert's "
+                      "file)"),
+        sdk::ParamSpec::text("tls_ca", "")
+            .describe("CA certificates (PEM file) that verify the peer: the listener's on a "
+                      "client (default: the system's), the clients' with tls_verify_client"),
+        sdk::ParamSpec::text("tls_client_cert", "")
+            .describe("client: its certificate chain (PEM file), for mutual TLS"),
+        sdk::ParamSpec::text("tls_client_key", "")
+            .describe("client: the private key of tls_client_cert (PEM file; default: "
+                      "tls_client_cert's file)"),
+        sdk::ParamSpec::boolean("tls_verify_server", true)
+            .describe("client: verify the listener's certificate chain and name (false: "
+                      "encrypted but not authenticated)"),
+        sdk::ParamSpec::boolean("tls_verify_client", false)
+            .describe("listener: require a client certificate signed by tls_ca (mutual TLS)"),
+        sdk::ParamSpec::text("tls_server_name", "")
+            .describe("client: the name the listener's certificate must be for, sent as SNI "
+                      "(default: the address's HOST)"),
+        sdk::ParamSpec::integer("tls_handshake_ms", 5000)
+            .range(1, 600000)
+            .in("ms")
+            .describe("listener: a connection without a finished handshake is dropped after "
+                      "this long; also bounds a reconnect's handshake"),
     };
   }
 
@@ -962,10 +1643,36 @@ class TcpTransport : public sdk::Transport {
     opts_.linger = std::chrono::milliseconds(params.get_int("linger_ms"));
     opts_.backlog = static_cast<int>(params.get_int("backlog"));
     opts_.keepalive_s = static_cast<int>(params.get_int("keepalive_s"));
+    TlsOptions& t = opts_.tls;
+    auto file = [&](const char* name) { return ctx.resolve(params.get_string(name)).string(); };
+    t.enabled = params.get_bool("tls");
+    t.cert = file("tls_cert");
+    t.key = file("tls_key");
+    t.ca = file("tls_ca");
+    t.client_cert = file("tls_client_cert");
+    t.client_key = file("tls_client_key");
+    t.verify_server = params.get_bool("tls_verify_server");
+    t.verify_client = params.get_bool("tls_verify_client");
+    t.server_name = params.get_string("tls_server_name");
+    t.handshake = std::chrono::milliseconds(params.get_int("tls_handshake_ms"));
+    if (!t.key.empty() && t.cert.empty()) {
+      throw sdk::TransportError("tcp: tls_key is set without tls_cert (its certificate)");
+    }
+    if (!t.client_key.empty() && t.client_cert.empty()) {
+      throw sdk::TransportError(
+          "tcp: tls_client_key is set without tls_client_cert (its certificate)");
+    }
   }
 
   std::unique_ptr<sdk::Listener> listen(const std::string& given) override {
     const Address a = parse_address(given);
+    const bool tls = opts_.tls.enabled || a.tls;
+    SslCtxPtr tls_ctx;
+    if (tls) {
+      tls_ctx = make_tls_context(opts_.tls, true, given);
+    } else {
+      warn_if_plain(given);
+    }
     std::vector<socklen_t> lengths;
     const auto addrs = resolve(a, true, given, &lengths);
     std::string last = "no address";
@@ -987,21 +1694,60 @@ class TcpTransport : public sdk::Transport {
       sockaddr_storage bound{};
       socklen_t len = sizeof bound;
       getsockname(fd, reinterpret_cast<sockaddr*>(&bound), &len);
-      const std::string address = describe(reinterpret_cast<sockaddr*>(&bound));
+      const std::string address = describe(reinterpret_cast<sockaddr*>(&bound), tls);
       log().debug("listening on {}", address);
-      return std::make_unique<TcpListener>(fd, address, opts_, io());
+      return std::make_unique<TcpListener>(fd, address, opts_, io(), std::move(tls_ctx));
     }
     throw sdk::TransportError("cannot listen on tcp address '" + given + "': " + last);
   }
 
   std::unique_ptr<sdk::Channel> connect(const std::string& given,
                                         std::chrono::milliseconds timeout) override {
-    auto [fd, peer] = connect_socket(given, opts_, Clock::now() + timeout);
-    auto conn = std::make_shared<Conn>(fd, opts_, peer, given, true);
+    const auto deadline = Clock::now() + timeout;
+    const Address a = parse_address(given);
+    if (!opts_.tls.enabled && !a.tls) {
+      warn_if_plain(given);
+      auto [fd, peer] = connect_socket(given, opts_, deadline);
+      auto conn = std::make_shared<Conn>(fd, opts_, peer, given, true);
+      return std::make_unique<TcpChannel>(std::move(conn), io());
+    }
+    // TLS: the certificates first (a bad file is an error before any network), then the
+    // connection and the handshake, both within `timeout`.
+    SslCtxPtr tls_ctx = make_tls_context(opts_.tls, false, given);
+    const std::string name = opts_.tls.server_name.empty() ? a.host : opts_.tls.server_name;
+    auto [fd, peer] = connect_socket(given, opts_, deadline, true);
+    SslPtr ssl;
+    try {
+      ssl = client_handshake(fd, tls_ctx.get(), opts_.tls, name, peer, deadline, timeout);
+    } catch (...) {
+      ::close(fd);
+      throw;
+    }
+    if (!opts_.tls.verify_server) {
+      log().warn(
+          "{}: tls_verify_server is false: the link is encrypted but the listener is "
+          "not authenticated",
+          peer);
+    }
+    log().debug("{}: TLS {}", peer, tls_summary(ssl.get()));
+    auto conn = std::make_shared<Conn>(fd, opts_, peer, given, true, std::move(ssl));
+    conn->tls_ctx = std::move(tls_ctx);
+    conn->tls_name = name;
     return std::make_unique<TcpChannel>(std::move(conn), io());
   }
 
  private:
+  // tls_* files named but TLS off: the link would go out in the clear, which is worth a
+  // warning (tls: true, or a tls: address, turns it on).
+  void warn_if_plain(const std::string& given) {
+    if (opts_.tls.any_set()) {
+      log().warn(
+          "'{}': tls_* parameters are set but tls is false and the address is not "
+          "tls:HOST:PORT; this link is NOT encrypted",
+          given);
+    }
+  }
+
   std::shared_ptr<IoThread> io() {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!io_) io_ = std::make_shared<IoThread>();
