@@ -47,3 +47,12 @@ if(TARGET rhr_simbody_world)
     RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   rhr_project_target(rhr_bench_plant)
 endif()
+
+# TLS round trips, throughput and connect time of the tcp transport beside plain tcp.
+find_package(OpenSSL 3 REQUIRED)
+add_executable(rhr_bench_tls tls_bench.cpp ${PROJECT_SOURCE_DIR}/plugins/tcp/tests/tls_test_pki.cpp)
+target_include_directories(rhr_bench_tls PRIVATE ${PROJECT_SOURCE_DIR}/plugins/tcp/tests)
+target_link_libraries(rhr_bench_tls PRIVATE rhr_core OpenSSL::Crypto)
+target_compile_definitions(rhr_bench_tls PRIVATE RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+add_dependencies(rhr_bench_tls rhr_tcp)
+rhr_project_target(rhr_bench_tls)

@@ -91,7 +91,7 @@ struct Options {
   std::chrono::milliseconds linger{5000};
   int backlog = 4096;
   int keepalive_s = 10;  // 0: no keepalive
-  TlsOptions tls;
+  std::shared_ptr<const TlsOptions> tls = std::make_shared<const TlsOptions>();
 };
 
 std::string errno_text(int e) { return std::strerror(e); }
@@ -288,6 +288,9 @@ SslCtxPtr make_tls_context(const TlsOptions& t, bool server, const std::string& 
   SSL_CTX_set_min_proto_version(c, TLS1_2_VERSION);
   SSL_CTX_set_options(c, SSL_OP_NO_RENEGOTIATION);
   SSL_CTX_set_mode(c, SSL_MODE_ENABLE_PARTIAL_WRITE | SSL_MODE_ACCEPT_MOVING_WRITE_BUFFER);
+  // One recv takes all the socket holds (up to OpenSSL's buffer), not a record's header and
+  // then its body: a round trip costs a read, not two.
+  SSL_CTX_set_read_ahead(c, 1);
   if (server) {
     if (t.cert.empty()) {
       throw sdk::TransportError("tcp: cannot listen on '" + given +
@@ -456,7 +459,9 @@ struct Conn {
         target(std::move(address)),
         is_client(client),
         tls(session != nullptr),
-        ssl(std::move(session)) {}
+        tls_link(tls ? std::make_unique<TlsLink>() : nullptr) {
+    if (tls) tls_link->ssl = std::move(session);
+  }
   ~Conn() {
     if (fd >= 0) ::close(fd);
     if (connecting_fd >= 0) ::close(connecting_fd);
@@ -470,19 +475,22 @@ struct Conn {
   const std::string peer;
   const std::string target;  // what a client reconnects to
   const bool is_client;
-  const bool tls;  // the link runs TLS: every use of `ssl` is under `mutex`
+  const bool tls;  // the link runs TLS: every use of `tls_link` is under `mutex`
 
-  // TLS only. The session (replaced by a reconnect); the socket never blocks.
-  SslPtr ssl;
-  SslCtxPtr tls_ctx;     // client: the context a reconnect's handshake uses
-  std::string tls_name;  // client: the name the listener's certificate must be for
-  // Small queued frames are handed to TLS together, copied here, one record's worth at a
-  // time: [stage_off, size) are not yet taken. A write that must be repeated (WANT_READ,
-  // WANT_WRITE) is repeated with the same bytes, which the stage and the queue keep.
-  std::string tls_stage;
-  std::size_t tls_stage_off = 0;
-  short tls_write_wait = POLLOUT;  // what a blocked TLS write waits for
-  bool tls_shutdown_sent = false;  // our close_notify is out
+  // TLS only (a plain link holds a null pointer, not these). The socket never blocks.
+  struct TlsLink {
+    SslPtr ssl;        // the session (replaced by a reconnect)
+    SslCtxPtr ctx;     // client: the context a reconnect's handshake uses
+    std::string name;  // client: the name the listener's certificate must be for
+    // Small queued frames are handed to TLS together, copied here, one record's worth at a
+    // time: [stage_off, size) are not yet taken. A write that must be repeated (WANT_READ,
+    // WANT_WRITE) is repeated with the same bytes, which the stage and the queue keep.
+    std::string stage;
+    std::size_t stage_off = 0;
+    short write_wait = POLLOUT;  // what a blocked TLS write waits for
+    bool shutdown_sent = false;  // our close_notify is out
+  };
+  const std::unique_ptr<TlsLink> tls_link;
 
   State state = State::Open;
   bool local_closed = false;  // close() was called
@@ -541,43 +549,44 @@ struct Conn {
 
   // Hands queued frames to TLS until done or the socket is full. False on a broken link.
   bool tls_flush_locked() {
+    TlsLink& t = *tls_link;
     while (!out.empty() && state == State::Open) {
       const char* at;
       std::size_t n;
-      if (!tls_stage.empty()) {
-        at = tls_stage.data() + tls_stage_off;
-        n = tls_stage.size() - tls_stage_off;
+      if (!t.stage.empty()) {
+        at = t.stage.data() + t.stage_off;
+        n = t.stage.size() - t.stage_off;
       } else if (out_offset > 0 || out.front().size() >= kTlsRecord) {
         at = out.front().data() + out_offset;  // a large frame goes from where it is
         n = out.front().size() - out_offset;
       } else {
         for (const std::string& f : out) {  // small ones share a record
-          if (!tls_stage.empty() && tls_stage.size() + f.size() > kTlsRecord) break;
-          tls_stage += f;
+          if (!t.stage.empty() && t.stage.size() + f.size() > kTlsRecord) break;
+          t.stage += f;
         }
-        tls_stage_off = 0;
-        at = tls_stage.data();
-        n = tls_stage.size();
+        t.stage_off = 0;
+        at = t.stage.data();
+        n = t.stage.size();
       }
       ERR_clear_error();
-      const int w = SSL_write(ssl.get(), at, static_cast<int>(std::min<std::size_t>(n, INT_MAX)));
+      const int w = SSL_write(t.ssl.get(), at, static_cast<int>(std::min<std::size_t>(n, INT_MAX)));
       if (w <= 0) {
-        const int err = SSL_get_error(ssl.get(), w);
+        const int err = SSL_get_error(t.ssl.get(), w);
         if (err == SSL_ERROR_WANT_WRITE || err == SSL_ERROR_WANT_READ) {
-          tls_write_wait = err == SSL_ERROR_WANT_WRITE ? POLLOUT : POLLIN;
+          t.write_wait = err == SSL_ERROR_WANT_WRITE ? POLLOUT : POLLIN;
           return true;
         }
         const std::string why = ssl_reasons();
         if (opts.log) opts.log->debug("{}: TLS write failed: {}", peer, why.empty() ? "-" : why);
         return false;
       }
-      tls_write_wait = POLLOUT;
+      t.write_wait = POLLOUT;
       auto taken = static_cast<std::size_t>(w);
-      if (!tls_stage.empty()) {
-        tls_stage_off += taken;
-        if (tls_stage_off == tls_stage.size()) {
-          tls_stage.clear();
-          tls_stage_off = 0;
+      if (!t.stage.empty()) {
+        t.stage_off += taken;
+        if (t.stage_off == t.stage.size()) {
+          t.stage.clear();
+          t.stage_off = 0;
         }
       }
       while (taken > 0) {  // the queue advances over what TLS took
@@ -598,15 +607,16 @@ struct Conn {
   // TLS: our close_notify, once (best effort: a full socket or a broken link ends it).
   // False while it waits for the socket to take it.
   bool tls_shutdown_locked() {
-    if (!tls || tls_shutdown_sent || !ssl) return true;
+    if (!tls || tls_link->shutdown_sent) return true;
+    TlsLink& t = *tls_link;
     ERR_clear_error();
-    const int rc = SSL_shutdown(ssl.get());
-    if (rc < 0 && SSL_get_error(ssl.get(), rc) == SSL_ERROR_WANT_WRITE) {
+    const int rc = SSL_shutdown(t.ssl.get());
+    if (rc < 0 && SSL_get_error(t.ssl.get(), rc) == SSL_ERROR_WANT_WRITE) {
       ERR_clear_error();
       return false;
     }
     ERR_clear_error();
-    tls_shutdown_sent = true;
+    t.shutdown_sent = true;
     return true;
   }
 
@@ -620,8 +630,10 @@ struct Conn {
       backoff = 50ms;
       out_offset = 0;   // a frame cut by the break goes again whole
       in_reset = true;  // a partly received message is dropped (by the caller's thread)
-      tls_stage.clear();
-      tls_stage_off = 0;
+      if (tls) {
+        tls_link->stage.clear();
+        tls_link->stage_off = 0;
+      }
     } else {
       state = State::Closed;
       peer_closed = true;
@@ -723,9 +735,9 @@ class IoThread {
       for (auto& c : conns) {
         std::lock_guard<std::mutex> lock(c->mutex);
         short ev = 0;
-        if (!c->out.empty()) ev |= c->tls ? c->tls_write_wait : POLLOUT;
+        if (!c->out.empty()) ev |= c->tls ? c->tls_link->write_wait : POLLOUT;
         if (c->local_closed && c->out.empty()) {
-          ev |= c->tls && !c->tls_shutdown_sent ? POLLOUT : POLLIN;
+          ev |= c->tls && !c->tls_link->shutdown_sent ? POLLOUT : POLLIN;
         }
         fds.push_back(pollfd{c->fd, ev, 0});
       }
@@ -1022,28 +1034,33 @@ class TcpChannel : public sdk::Channel {
     }
   }
 
-  // TLS: reads records until the socket has no more, or `room` bytes are in. The socket
-  // never blocks; a read that needs the socket writable (a TLS 1.3 key update answered
-  // while it is full) says so in read_wait.
+  // TLS: reads records until OpenSSL holds nothing more (what the socket still holds, a
+  // poll finds), or `room` bytes are in. The socket never blocks; a read that needs the
+  // socket writable (a TLS 1.3 key update answered while it is full) says so in read_wait.
   bool read_tls(std::size_t room) {
     Conn& c = *c_;
     std::lock_guard<std::mutex> lock(c.mutex);
-    if (c.state != Conn::State::Open || !c.ssl) return false;
+    if (c.state != Conn::State::Open) return false;
+    SSL* ssl = c.tls_link->ssl.get();
     std::size_t got = 0;
     int err = SSL_ERROR_NONE;
     while (got < room) {
       ERR_clear_error();
-      const int n = SSL_read(c.ssl.get(), c.in_buf.get() + c.in_end + got,
+      const int n = SSL_read(ssl, c.in_buf.get() + c.in_end + got,
                              static_cast<int>(std::min<std::size_t>(room - got, INT_MAX)));
       if (n <= 0) {
-        err = SSL_get_error(c.ssl.get(), n);
+        err = SSL_get_error(ssl, n);
         break;
       }
       got += static_cast<std::size_t>(n);
+      // A full record is likely one of a stream: ask for more at once. After a short one
+      // with nothing read ahead, the poll asks the socket (no recv to find it empty).
+      if (static_cast<std::size_t>(n) < kTlsRecord && !SSL_has_pending(ssl)) break;
     }
     c.read_wait = err == SSL_ERROR_WANT_WRITE ? POLLOUT : POLLIN;
-    c.read_filled = got == room;
-    c.drained_at = got > 0 && !c.read_filled ? Clock::now() : Clock::time_point{};
+    // Bytes OpenSSL has read ahead are not signalled by the socket: read before polling.
+    c.read_filled = got == room || SSL_has_pending(ssl);
+    c.drained_at = got > 0 && err == SSL_ERROR_WANT_READ ? Clock::now() : Clock::time_point{};
     if (got > 0) {
       took(got);
       return true;  // an end or error found meanwhile is found again by the next read
@@ -1290,8 +1307,9 @@ class TcpChannel : public sdk::Channel {
     const std::string target = c_->target;
     const Options& opts = c_->opts;  // const: safe to read without the lock
     const bool tls = c_->tls;
-    const SslCtxPtr tls_ctx = c_->tls_ctx;
-    const std::string tls_name = c_->tls_name;
+    const SslCtxPtr tls_ctx = tls ? c_->tls_link->ctx : nullptr;
+    const std::string tls_name = tls ? c_->tls_link->name : std::string();
+    const TlsOptions& tls_opts = *opts.tls;
     lock.unlock();
     std::pair<int, std::string> fresh{-1, ""};
     SslPtr session;
@@ -1300,8 +1318,8 @@ class TcpChannel : public sdk::Channel {
       if (tls) {
         // A new handshake: blocks this call for at most tls_handshake_ms.
         try {
-          session = client_handshake(fresh.first, tls_ctx.get(), opts.tls, tls_name, fresh.second,
-                                     Clock::now() + opts.tls.handshake, opts.tls.handshake);
+          session = client_handshake(fresh.first, tls_ctx.get(), tls_opts, tls_name, fresh.second,
+                                     Clock::now() + tls_opts.handshake, tls_opts.handshake);
         } catch (const sdk::TransportError& e) {
           ::close(fresh.first);
           if (opts.log) opts.log->warn("reconnecting: {}", e.what());
@@ -1323,11 +1341,12 @@ class TcpChannel : public sdk::Channel {
     ::close(c_->fd);
     c_->fd = fresh.first;
     if (tls) {
-      c_->ssl = std::move(session);
-      c_->tls_stage.clear();
-      c_->tls_stage_off = 0;
-      c_->tls_write_wait = POLLOUT;
-      c_->tls_shutdown_sent = false;
+      Conn::TlsLink& t = *c_->tls_link;
+      t.ssl = std::move(session);
+      t.stage.clear();
+      t.stage_off = 0;
+      t.write_wait = POLLOUT;
+      t.shutdown_sent = false;
       c_->read_wait = POLLIN;
     }
     c_->state = Conn::State::Open;
@@ -1487,7 +1506,7 @@ class TcpListener : public sdk::Listener {
           continue;
         }
         SSL_set_accept_state(ssl.get());
-        pending.emplace_back(fd, std::move(ssl), name, Clock::now() + opts_.tls.handshake);
+        pending.emplace_back(fd, std::move(ssl), name, Clock::now() + opts_.tls->handshake);
       }
       const auto now = Clock::now();
       auto soonest = now + kWakeSlice;
@@ -1518,7 +1537,7 @@ class TcpListener : public sdk::Listener {
                  "; connection dropped");
           } else {
             warn(h.peer + ": no TLS handshake within " +
-                 std::to_string(opts_.tls.handshake.count()) +
+                 std::to_string(opts_.tls->handshake.count()) +
                  " ms (tls_handshake_ms); connection dropped");
           }
           pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(i));
@@ -1643,7 +1662,8 @@ class TcpTransport : public sdk::Transport {
     opts_.linger = std::chrono::milliseconds(params.get_int("linger_ms"));
     opts_.backlog = static_cast<int>(params.get_int("backlog"));
     opts_.keepalive_s = static_cast<int>(params.get_int("keepalive_s"));
-    TlsOptions& t = opts_.tls;
+    auto tls = std::make_shared<TlsOptions>();
+    TlsOptions& t = *tls;
     auto file = [&](const char* name) { return ctx.resolve(params.get_string(name)).string(); };
     t.enabled = params.get_bool("tls");
     t.cert = file("tls_cert");
@@ -1662,14 +1682,15 @@ class TcpTransport : public sdk::Transport {
       throw sdk::TransportError(
           "tcp: tls_client_key is set without tls_client_cert (its certificate)");
     }
+    opts_.tls = std::move(tls);
   }
 
   std::unique_ptr<sdk::Listener> listen(const std::string& given) override {
     const Address a = parse_address(given);
-    const bool tls = opts_.tls.enabled || a.tls;
+    const bool tls = opts_.tls->enabled || a.tls;
     SslCtxPtr tls_ctx;
     if (tls) {
-      tls_ctx = make_tls_context(opts_.tls, true, given);
+      tls_ctx = make_tls_context(*opts_.tls, true, given);
     } else {
       warn_if_plain(given);
     }
@@ -1705,7 +1726,7 @@ class TcpTransport : public sdk::Transport {
                                         std::chrono::milliseconds timeout) override {
     const auto deadline = Clock::now() + timeout;
     const Address a = parse_address(given);
-    if (!opts_.tls.enabled && !a.tls) {
+    if (!opts_.tls->enabled && !a.tls) {
       warn_if_plain(given);
       auto [fd, peer] = connect_socket(given, opts_, deadline);
       auto conn = std::make_shared<Conn>(fd, opts_, peer, given, true);
@@ -1713,17 +1734,17 @@ class TcpTransport : public sdk::Transport {
     }
     // TLS: the certificates first (a bad file is an error before any network), then the
     // connection and the handshake, both within `timeout`.
-    SslCtxPtr tls_ctx = make_tls_context(opts_.tls, false, given);
-    const std::string name = opts_.tls.server_name.empty() ? a.host : opts_.tls.server_name;
+    SslCtxPtr tls_ctx = make_tls_context(*opts_.tls, false, given);
+    const std::string name = opts_.tls->server_name.empty() ? a.host : opts_.tls->server_name;
     auto [fd, peer] = connect_socket(given, opts_, deadline, true);
     SslPtr ssl;
     try {
-      ssl = client_handshake(fd, tls_ctx.get(), opts_.tls, name, peer, deadline, timeout);
+      ssl = client_handshake(fd, tls_ctx.get(), *opts_.tls, name, peer, deadline, timeout);
     } catch (...) {
       ::close(fd);
       throw;
     }
-    if (!opts_.tls.verify_server) {
+    if (!opts_.tls->verify_server) {
       log().warn(
           "{}: tls_verify_server is false: the link is encrypted but the listener is "
           "not authenticated",
@@ -1731,8 +1752,8 @@ class TcpTransport : public sdk::Transport {
     }
     log().debug("{}: TLS {}", peer, tls_summary(ssl.get()));
     auto conn = std::make_shared<Conn>(fd, opts_, peer, given, true, std::move(ssl));
-    conn->tls_ctx = std::move(tls_ctx);
-    conn->tls_name = name;
+    conn->tls_link->ctx = std::move(tls_ctx);
+    conn->tls_link->name = name;
     return std::make_unique<TcpChannel>(std::move(conn), io());
   }
 
@@ -1740,7 +1761,7 @@ class TcpTransport : public sdk::Transport {
   // tls_* files named but TLS off: the link would go out in the clear, which is worth a
   // warning (tls: true, or a tls: address, turns it on).
   void warn_if_plain(const std::string& given) {
-    if (opts_.tls.any_set()) {
+    if (opts_.tls->any_set()) {
       log().warn(
           "'{}': tls_* parameters are set but tls is false and the address is not "
           "tls:HOST:PORT; this link is NOT encrypted",
