@@ -359,3 +359,45 @@ TEST(DelayedLink, EmptyMessagesAreCarried) {
 }
 
 }  // namespace
+
+TEST(DelayedLink, InFlightBytesAreBounded) {
+  DelaySpec d = one_way(10.0);
+  d.queue_bytes = 1000;
+  Link l(d);
+  const std::string block(400, 'x');
+  EXPECT_EQ(l.a->send(block), SendStatus::Sent);
+  EXPECT_EQ(l.a->send(block), SendStatus::Sent);
+  EXPECT_EQ(l.a->in_flight_bytes(), 800u);
+  EXPECT_EQ(l.a->send(block), SendStatus::Full) << "1,200 bytes would exceed the 1,000 held";
+  EXPECT_EQ(l.a->send("small"), SendStatus::Sent) << "what fits is still taken";
+  EXPECT_EQ(l.a->in_flight(), 3u);
+
+  // A batch stops at the first message that does not fit.
+  const auto r = l.a->send_batch({std::string(100, 'a'), std::string(200, 'b'), "c"});
+  EXPECT_EQ(r.status, SendStatus::Full);
+  EXPECT_EQ(r.sent, 1u);
+
+  // Once the held messages leave, there is room again, and nothing was lost or reordered.
+  const auto out = l.at(10.0);
+  ASSERT_EQ(out.size(), 4u);
+  EXPECT_EQ(out[2], "small");
+  EXPECT_EQ(l.a->in_flight_bytes(), 0u);
+  EXPECT_EQ(l.a->send(block), SendStatus::Sent);
+}
+
+TEST(DelayedLink, OneMessageLargerThanTheQueueIsTakenAlone) {
+  DelaySpec d = one_way(1.0);
+  d.queue_bytes = 10;
+  Link l(d);
+  EXPECT_EQ(l.a->send(std::string(50, 'x')), SendStatus::Sent) << "nothing else in flight";
+  EXPECT_EQ(l.a->send("y"), SendStatus::Full);
+  EXPECT_EQ(l.at(1.0).size(), 1u);
+  EXPECT_EQ(l.a->send("y"), SendStatus::Sent);
+}
+
+TEST(DelayedLink, QueueBytesMustBePositive) {
+  Link l(one_way(1.0));
+  DelaySpec d = one_way(1.0);
+  d.queue_bytes = 0;
+  EXPECT_THROW(l.a->set_delay(d), std::invalid_argument);
+}

@@ -131,32 +131,32 @@ const char* const kMinimal =
 // A valid graph
 
 const char* const kFullGraph =
-    "rhr: 1\n"                                                                          // 1
-    "name: demo\n"                                                                      // 2
-    "seed: 42\n"                                                                        // 3
-    "plugin_paths: [plugins, /opt/rhr/plugins]\n"                                       // 4
-    "clock: { mode: wall, step_s: 0.002 }\n"                                            // 5
-    "links:\n"                                                                          // 6
-    "  earth_robot:\n"                                                                  // 7
-    "    plugin: inproc\n"                                                              // 8
-    "    address: mars1\n"                                                              // 9
-    "    delay: { one_way_s: 1.3, jitter_s: 0.25, bandwidth_bps: 8000 }\n"              // 10
-    "  lab: { plugin: inproc }\n"                                                       // 11
-    "roles:\n"                                                                          // 12
-    "  robot:\n"                                                                        // 13
-    "    kind: robot\n"                                                                 // 14
-    "    serves: { rcp: earth_robot }\n"                                                // 15
-    "    components:\n"                                                                 // 16
-    "      plant: { plugin: kinematic, rate_hz: 500, params: { speed_scale: 0.5 } }\n"  // 17
-    "      eyes: { plugin: camera, kind: perception }\n"                                // 18
-    "  coach:\n"                                                                        // 19
-    "    kind: teacher\n"                                                               // 20
-    "    teaches: robot\n"                                                              // 21
-    "  operator:\n"                                                                     // 22
-    "    kind: operator\n"                                                              // 23
-    "    connects: { rcp: earth_robot }\n"                                              // 24
-    "    components:\n"                                                                 // 25
-    "      console: { plugin: scripted_operator }\n";                                   // 26
+    "rhr: 1\n"                                                                                 // 1
+    "name: demo\n"                                                                             // 2
+    "seed: 42\n"                                                                               // 3
+    "plugin_paths: [plugins, /opt/rhr/plugins]\n"                                              // 4
+    "clock: { mode: wall, step_s: 0.002 }\n"                                                   // 5
+    "links:\n"                                                                                 // 6
+    "  earth_robot:\n"                                                                         // 7
+    "    plugin: inproc\n"                                                                     // 8
+    "    address: mars1\n"                                                                     // 9
+    "    delay: { one_way_s: 1.3, jitter_s: 0.25, bandwidth_bps: 8000, queue_bytes: 4096 }\n"  // 10
+    "  lab: { plugin: inproc }\n"                                                              // 11
+    "roles:\n"                                                                                 // 12
+    "  robot:\n"                                                                               // 13
+    "    kind: robot\n"                                                                        // 14
+    "    serves: { rcp: earth_robot }\n"                                                       // 15
+    "    components:\n"                                                                        // 16
+    "      plant: { plugin: kinematic, rate_hz: 500, params: { speed_scale: 0.5 } }\n"         // 17
+    "      eyes: { plugin: camera, kind: perception }\n"                                       // 18
+    "  coach:\n"                                                                               // 19
+    "    kind: teacher\n"                                                                      // 20
+    "    teaches: robot\n"                                                                     // 21
+    "  operator:\n"                                                                            // 22
+    "    kind: operator\n"                                                                     // 23
+    "    connects: { rcp: earth_robot }\n"                                                     // 24
+    "    components:\n"                                                                        // 25
+    "      console: { plugin: scripted_operator }\n";                                          // 26
 
 TEST(GraphParse, ValidGraphFromFile) {
   TempDir tmp;
@@ -185,6 +185,7 @@ TEST(GraphParse, ValidGraphFromFile) {
   EXPECT_DOUBLE_EQ(earth->delay.one_way_s, 1.3);
   EXPECT_DOUBLE_EQ(earth->delay.jitter_s, 0.25);
   EXPECT_DOUBLE_EQ(earth->delay.bandwidth_bps, 8000);
+  EXPECT_DOUBLE_EQ(earth->delay.queue_bytes, 4096);
   EXPECT_TRUE(earth->delay.active());
   EXPECT_EQ(earth->where.line, 7);
   EXPECT_EQ(earth->where.column, 3);
@@ -712,18 +713,23 @@ TEST(GraphDiagnostics, BadClock) {
 }
 
 TEST(GraphDiagnostics, BadDelays) {
-  const auto diags = errors_of(
-      "rhr: 1\n"                                                                     // 1
-      "links:\n"                                                                     // 2
-      "  earth:\n"                                                                   // 3
-      "    plugin: inproc\n"                                                         // 4
-      "    delay: { one_way_s: -1, jitter_s: soon, bandwidth_bps: 1e13, lag: 1 }\n"  // 5
-      "roles:\n"                                                                     // 6
-      "  robot:\n"                                                                   // 7
-      "    kind: robot\n"                                                            // 8
-      "    serves: { rcp: earth }\n"                                                 // 9
-      "    components: { plant: { plugin: kinematic } }\n");                         // 10
-  ASSERT_EQ(diags.size(), 4u) << dump(diags);
+  const auto diags =
+      errors_of(
+          "rhr: 1\n"              // 1
+          "links:\n"              // 2
+          "  earth:\n"            // 3
+          "    plugin: inproc\n"  // 4
+          "    delay: { one_way_s: -1, jitter_s: soon, bandwidth_bps: 1e13, lag: 1, queue_bytes: 0 "
+          "}\n"                                                   // 5
+          "roles:\n"                                              // 6
+          "  robot:\n"                                            // 7
+          "    kind: robot\n"                                     // 8
+          "    serves: { rcp: earth }\n"                          // 9
+          "    components: { plant: { plugin: kinematic } }\n");  // 10
+  ASSERT_EQ(diags.size(), 5u) << dump(diags);
+  const auto* queue = find_diag(diags, "value 0 is outside [1, 1e+12]");
+  ASSERT_NE(queue, nullptr) << dump(diags);
+  EXPECT_EQ(queue->path, "links.earth.delay.queue_bytes");
   const auto* one_way = find_diag(diags, "value -1");
   ASSERT_NE(one_way, nullptr) << dump(diags);
   EXPECT_EQ(one_way->str(),

@@ -359,7 +359,8 @@ class Parser {
   }
 
   void links(const YAML::Node& n, Graph& g) {
-    static const std::vector<std::string> delay_keys = {"one_way_s", "jitter_s", "bandwidth_bps"};
+    static const std::vector<std::string> delay_keys = {"one_way_s", "jitter_s", "bandwidth_bps",
+                                                        "queue_bytes"};
     if (!expect_map(n, "links", "'links'")) return;
     for (const auto& e : entries(n, "links", nullptr)) {
       const std::string path = "links." + e.key;
@@ -378,11 +379,13 @@ class Parser {
           if (!expect_map(f.value, sub, "'delay'")) continue;
           for (const auto& d : entries(f.value, sub, &delay_keys)) {
             const std::string dp = sub + "." + d.key;
-            auto v = number(d.value, dp, 0, d.key == "bandwidth_bps" ? 1e12 : 86400.0);
+            const bool bytes = d.key == "bandwidth_bps" || d.key == "queue_bytes";
+            auto v = number(d.value, dp, d.key == "queue_bytes" ? 1 : 0, bytes ? 1e12 : 86400.0);
             if (!v) continue;
             if (d.key == "one_way_s") l.delay.one_way_s = *v;
             if (d.key == "jitter_s") l.delay.jitter_s = *v;
             if (d.key == "bandwidth_bps") l.delay.bandwidth_bps = *v;
+            if (d.key == "queue_bytes") l.delay.queue_bytes = *v;
           }
         }
       }

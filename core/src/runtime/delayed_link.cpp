@@ -32,6 +32,12 @@ void DelayedChannel::hold_locked(const std::string& message) {
   const double release = std::max(last_release_s_, link_free_s_ + delay_.one_way_s + jitter);
   last_release_s_ = release;
   pending_.push_back({release, message});
+  pending_bytes_ += message.size();
+}
+
+bool DelayedChannel::has_room_locked(std::size_t bytes) const {
+  return pending_.empty() ||
+         static_cast<double>(pending_bytes_) + static_cast<double>(bytes) <= delay_.queue_bytes;
 }
 
 sdk::SendStatus DelayedChannel::send(const std::string& message) {
@@ -50,10 +56,16 @@ sdk::BatchSent DelayedChannel::hold_and_pump(const std::string* messages, std::s
   const bool immediate = pending_.empty() && delay_.one_way_s == 0 && delay_.jitter_s == 0 &&
                          delay_.bandwidth_bps == 0;
   if (!immediate && !inner_->is_open()) return {0, sdk::SendStatus::Closed};
-  for (std::size_t i = 0; i < count; ++i) hold_locked(messages[i]);
+  if (!immediate) pump_locked();  // what is due leaves first and makes room
+  std::size_t taken = 0;
+  // Without delay nothing stays held, so only a held queue is bounded.
+  while (taken < count && (immediate || has_room_locked(messages[taken].size()))) {
+    hold_locked(messages[taken++]);
+  }
   const std::size_t handed = pump_locked();
   if (immediate && inner_closed_) return {handed, sdk::SendStatus::Closed};
-  return {count, sdk::SendStatus::Sent};
+  if (inner_closed_ && taken == 0) return {0, sdk::SendStatus::Closed};
+  return {taken, taken == count ? sdk::SendStatus::Sent : sdk::SendStatus::Full};
 }
 
 int DelayedChannel::wait_handle() const {
@@ -80,10 +92,12 @@ std::size_t DelayedChannel::pump_locked() {
       const sdk::BatchSent r = inner_->send_batch(due_);
       if (r.status == sdk::SendStatus::Closed) {
         pending_.clear();  // the peer is gone; nothing in flight can arrive any more
+        pending_bytes_ = 0;
         inner_closed_ = true;
       } else {
         // What the peer refused (Full) waits for the next pump, in order.
         for (std::size_t i = r.sent; i < n; ++i) pending_[i].message = std::move(due_[i]);
+        for (std::size_t i = 0; i < r.sent; ++i) pending_bytes_ -= due_[i].size();
         pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(r.sent));
       }
       due_.clear();
@@ -97,9 +111,11 @@ std::size_t DelayedChannel::pump_locked() {
     if (st == sdk::SendStatus::Full) break;  // the peer is slow: retry on the next pump
     if (st == sdk::SendStatus::Closed) {
       pending_.clear();  // the peer is gone; nothing in flight can arrive any more
+      pending_bytes_ = 0;
       inner_closed_ = true;
       break;
     }
+    pending_bytes_ -= pending_.front().message.size();
     pending_.pop_front();
     ++handed;
   }
@@ -132,6 +148,9 @@ void DelayedChannel::set_delay(const DelaySpec& delay) {
   if (!valid(delay.one_way_s) || !valid(delay.jitter_s) || !valid(delay.bandwidth_bps)) {
     throw std::invalid_argument("delay figures must be finite and >= 0");
   }
+  if (!valid(delay.queue_bytes) || delay.queue_bytes < 1) {
+    throw std::invalid_argument("delay queue_bytes must be finite and >= 1");
+  }
   std::lock_guard<std::mutex> lock(mutex_);
   delay_ = delay;
 }
@@ -144,6 +163,11 @@ DelaySpec DelayedChannel::delay() const {
 std::size_t DelayedChannel::in_flight() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return pending_.size();
+}
+
+std::size_t DelayedChannel::in_flight_bytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return pending_bytes_;
 }
 
 }  // namespace rhr::core

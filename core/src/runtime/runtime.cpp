@@ -322,6 +322,9 @@ void Runtime::set_link_delay(const std::string& link, const DelaySpec& delay) {
   if (!valid(delay.one_way_s) || !valid(delay.jitter_s) || !valid(delay.bandwidth_bps)) {
     throw RuntimeError("links." + link + ".delay: figures must be finite and >= 0");
   }
+  if (!valid(delay.queue_bytes) || delay.queue_bytes < 1) {
+    throw RuntimeError("links." + link + ".delay.queue_bytes: must be finite and >= 1");
+  }
   delays_[link] = delay;
   // Both ends this process holds; messages already in flight keep their release time.
   for (auto& h : hosts_) {

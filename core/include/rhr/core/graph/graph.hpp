@@ -71,6 +71,10 @@ struct DelaySpec {
   double one_way_s = 0;      ///< each direction
   double jitter_s = 0;       ///< uniform in [0, jitter_s], never reordering
   double bandwidth_bps = 0;  ///< 0: unlimited
+  /// Bytes a direction holds in flight, as a real link's buffers would; beyond it, send
+  /// reports Full (a message is always taken when nothing is in flight). A day of Mars
+  /// delay at a camera's rate needs more than the default: raise it.
+  double queue_bytes = 64.0 * 1024 * 1024;
   bool active() const { return one_way_s > 0 || jitter_s > 0 || bandwidth_bps > 0; }
 };
 
