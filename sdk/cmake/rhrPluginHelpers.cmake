@@ -50,14 +50,20 @@ function(rhr_add_plugin target)
     list(GET parts 1 ckind)
     string(APPEND manifest "  - { name: ${cname}, kind: ${ckind} }\n")
   endforeach()
+  # Written aside at configure time and put beside the library when the library is built,
+  # so a partial build never lists a plugin whose library is not there.
+  set(staged_manifest "${CMAKE_CURRENT_BINARY_DIR}/rhr_manifests/${target}.rhr.yaml")
   set(manifest_file "${ARG_OUTPUT_DIRECTORY}/${target}.rhr.yaml")
-  file(GENERATE OUTPUT "${manifest_file}" CONTENT "${manifest}")
+  file(GENERATE OUTPUT "${staged_manifest}" CONTENT "${manifest}")
+  add_custom_command(TARGET ${target} POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different "${staged_manifest}" "${manifest_file}"
+    VERBATIM)
   set_property(TARGET ${target} PROPERTY RHR_MANIFEST "${manifest_file}")
 
   if(NOT ARG_NO_INSTALL AND RHR_IN_TREE)
     set_property(GLOBAL APPEND PROPERTY RHR_SHIPPED_PLUGINS ${target})
     install(TARGETS ${target} LIBRARY DESTINATION ${RHR_PLUGIN_INSTALL_DIR})
-    install(FILES "${manifest_file}" DESTINATION ${RHR_PLUGIN_INSTALL_DIR})
+    install(FILES "${staged_manifest}" DESTINATION ${RHR_PLUGIN_INSTALL_DIR})
   endif()
 endfunction()
 
