@@ -17,6 +17,7 @@ packages=(
   libsqlite3-dev sqlite3
   libpq-dev postgresql
   libsodium-dev libedit-dev
+  libssl-dev
   clang libclang-rt-14-dev
   clang-format
   python3-sklearn

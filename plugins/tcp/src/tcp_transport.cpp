@@ -30,6 +30,7 @@
 #include <chrono>
 #include <climits>
 #include <condition_variable>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <deque>
@@ -219,7 +220,57 @@ struct SslFree {
   void operator()(SSL* s) const { SSL_free(s); }
 };
 using SslPtr = std::unique_ptr<SSL, SslFree>;
-using SslCtxPtr = std::shared_ptr<SSL_CTX>;
+
+// OpenSSL's socket BIO writes with write(), which raises SIGPIPE on a link the peer has
+// reset and would end the process; this one sends with MSG_NOSIGNAL (and never blocks).
+// The socket's number is the BIO's data.
+int bio_fd(BIO* b) { return static_cast<int>(reinterpret_cast<std::intptr_t>(BIO_get_data(b))); }
+
+int bio_write(BIO* b, const char* data, int len) {
+  BIO_clear_retry_flags(b);
+  const ssize_t n =
+      ::send(bio_fd(b), data, static_cast<std::size_t>(len), MSG_NOSIGNAL | MSG_DONTWAIT);
+  if (n >= 0) return static_cast<int>(n);
+  if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) BIO_set_retry_write(b);
+  return -1;
+}
+
+int bio_read(BIO* b, char* data, int len) {
+  BIO_clear_retry_flags(b);
+  const ssize_t n = ::recv(bio_fd(b), data, static_cast<std::size_t>(len), MSG_DONTWAIT);
+  if (n >= 0) return static_cast<int>(n);  // 0: EOF
+  if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) BIO_set_retry_read(b);
+  return -1;
+}
+
+long bio_ctrl(BIO*, int cmd, long, void*) { return cmd == BIO_CTRL_FLUSH ? 1 : 0; }
+
+// A TLS context and the BIO method its sessions' sockets use; shared by the listener or
+// client that made it and every link of it, so that neither goes while a session uses it.
+struct TlsContext {
+  TlsContext() = default;
+  TlsContext(const TlsContext&) = delete;
+  TlsContext& operator=(const TlsContext&) = delete;
+  ~TlsContext() {
+    SSL_CTX_free(ctx);
+    BIO_meth_free(bio);
+  }
+  SSL_CTX* ctx = nullptr;
+  BIO_METHOD* bio = nullptr;
+};
+using SslCtxPtr = std::shared_ptr<const TlsContext>;
+
+// A session of `ctx` on socket `fd`; null (with the reason queued) when OpenSSL fails.
+SslPtr new_session(const TlsContext& ctx, int fd) {
+  SslPtr ssl(SSL_new(ctx.ctx));
+  if (!ssl) return nullptr;
+  BIO* b = BIO_new(ctx.bio);
+  if (!b) return nullptr;
+  BIO_set_data(b, reinterpret_cast<void*>(static_cast<std::intptr_t>(fd)));
+  BIO_set_init(b, 1);
+  SSL_set_bio(ssl.get(), b, b);  // the session owns it, for both directions
+  return ssl;
+}
 
 // Empties this thread's OpenSSL error queue into one line of reasons.
 std::string ssl_reasons() {
@@ -282,9 +333,14 @@ void load_identity(SSL_CTX* ctx, const std::string& cert, const std::string& key
 // renegotiation, partial writes (a record at a time, so the queue advances as records go).
 SslCtxPtr make_tls_context(const TlsOptions& t, bool server, const std::string& given) {
   ERR_clear_error();
-  SslCtxPtr ctx(SSL_CTX_new(TLS_method()), SSL_CTX_free);
-  if (!ctx) throw sdk::TransportError("tcp: SSL_CTX_new: " + ssl_reasons());
-  SSL_CTX* c = ctx.get();
+  auto tls = std::make_shared<TlsContext>();
+  tls->ctx = SSL_CTX_new(TLS_method());
+  tls->bio = BIO_meth_new(BIO_TYPE_SOURCE_SINK | (BIO_TYPE_START + 42), "rhr tcp socket");
+  if (!tls->ctx || !tls->bio || BIO_meth_set_write(tls->bio, bio_write) != 1 ||
+      BIO_meth_set_read(tls->bio, bio_read) != 1 || BIO_meth_set_ctrl(tls->bio, bio_ctrl) != 1) {
+    throw sdk::TransportError("tcp: cannot set up TLS: " + ssl_reasons());
+  }
+  SSL_CTX* c = tls->ctx;
   SSL_CTX_set_min_proto_version(c, TLS1_2_VERSION);
   SSL_CTX_set_options(c, SSL_OP_NO_RENEGOTIATION);
   SSL_CTX_set_mode(c, SSL_MODE_ENABLE_PARTIAL_WRITE | SSL_MODE_ACCEPT_MOVING_WRITE_BUFFER);
@@ -341,7 +397,7 @@ SslCtxPtr make_tls_context(const TlsOptions& t, bool server, const std::string& 
     }
   }
   ERR_clear_error();
-  return ctx;
+  return tls;
 }
 
 enum class Step { Done, WantRead, WantWrite, Failed };
@@ -382,14 +438,12 @@ bool is_ip_literal(const std::string& host) {
 
 // A client's handshake on the connected non-blocking socket `fd`, within `deadline`.
 // `name` is what the listener's certificate must be for (a DNS name, sent as SNI, or an IP).
-SslPtr client_handshake(int fd, SSL_CTX* ctx, const TlsOptions& t, const std::string& name,
+SslPtr client_handshake(int fd, const TlsContext& ctx, const TlsOptions& t, const std::string& name,
                         const std::string& peer, Clock::time_point deadline,
                         std::chrono::milliseconds budget) {
   ERR_clear_error();
-  SslPtr ssl(SSL_new(ctx));
-  if (!ssl || SSL_set_fd(ssl.get(), fd) != 1) {
-    throw sdk::TransportError("tcp: TLS with " + peer + ": SSL_new: " + ssl_reasons());
-  }
+  SslPtr ssl = new_session(ctx, fd);
+  if (!ssl) throw sdk::TransportError("tcp: TLS with " + peer + ": SSL_new: " + ssl_reasons());
   SSL_set_connect_state(ssl.get());
   const bool ip = is_ip_literal(name);
   if (!ip && !name.empty()) {  // SNI (SSL_set_tlsext_host_name, without its C cast)
@@ -480,7 +534,7 @@ struct Conn {
   // TLS only (a plain link holds a null pointer, not these). The socket never blocks.
   struct TlsLink {
     SslPtr ssl;        // the session (replaced by a reconnect)
-    SslCtxPtr ctx;     // client: the context a reconnect's handshake uses
+    SslCtxPtr ctx;     // its context (a client's reconnect handshakes with it)
     std::string name;  // client: the name the listener's certificate must be for
     // Small queued frames are handed to TLS together, copied here, one record's worth at a
     // time: [stage_off, size) are not yet taken. A write that must be repeated (WANT_READ,
@@ -1318,7 +1372,7 @@ class TcpChannel : public sdk::Channel {
       if (tls) {
         // A new handshake: blocks this call for at most tls_handshake_ms.
         try {
-          session = client_handshake(fresh.first, tls_ctx.get(), tls_opts, tls_name, fresh.second,
+          session = client_handshake(fresh.first, *tls_ctx, tls_opts, tls_name, fresh.second,
                                      Clock::now() + tls_opts.handshake, tls_opts.handshake);
         } catch (const sdk::TransportError& e) {
           ::close(fresh.first);
@@ -1499,8 +1553,8 @@ class TcpListener : public sdk::Listener {
         tune(fd, opts_);
         const std::string name = describe(reinterpret_cast<sockaddr*>(&peer), true);
         ERR_clear_error();
-        SslPtr ssl(SSL_new(tls_ctx_.get()));
-        if (!ssl || SSL_set_fd(ssl.get(), fd) != 1) {
+        SslPtr ssl = new_session(*tls_ctx_, fd);
+        if (!ssl) {
           warn(name + ": TLS: SSL_new: " + ssl_reasons() + "; connection dropped");
           ::close(fd);
           continue;
@@ -1522,7 +1576,8 @@ class TcpListener : public sdk::Listener {
           if (opts_.log) opts_.log->debug("{}: TLS {}", h.peer, tls_summary(h.ssl.get()));
           auto conn =
               std::make_shared<Conn>(h.fd, opts_, h.peer, std::string(), false, std::move(h.ssl));
-          h.fd = -1;  // the connection owns the socket now
+          conn->tls_link->ctx = tls_ctx_;  // its BIO method lives there
+          h.fd = -1;                       // the connection owns the socket now
           pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(i));
           {
             std::lock_guard<std::mutex> lock(pending_mutex_);
@@ -1739,7 +1794,7 @@ class TcpTransport : public sdk::Transport {
     auto [fd, peer] = connect_socket(given, opts_, deadline, true);
     SslPtr ssl;
     try {
-      ssl = client_handshake(fd, tls_ctx.get(), *opts_.tls, name, peer, deadline, timeout);
+      ssl = client_handshake(fd, *tls_ctx, *opts_.tls, name, peer, deadline, timeout);
     } catch (...) {
       ::close(fd);
       throw;

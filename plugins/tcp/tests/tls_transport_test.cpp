@@ -474,6 +474,39 @@ TEST(TlsTransport, AKilledPeerMidStreamClosesTheLink) {
   EXPECT_EQ(server->send("anyone?"), SendStatus::Closed);
 }
 
+TEST(TlsTransport, WritingToAKilledPeerIsNoSignal) {
+  // TLS writes to a socket whose peer is gone: an error the link reports (Closed), never a
+  // SIGPIPE that would end the process.
+  Tcp robot(listener_params());
+  auto l = robot.t->listen("127.0.0.1:0");
+  const std::string address = l->address();
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    try {
+      Tcp op(client_params());
+      auto c = op.t->connect(address, 5000ms);
+      c->send("ready");
+      ::pause();
+    } catch (...) {
+    }
+    ::_exit(2);
+  }
+  auto server = l->accept(5000ms);
+  ASSERT_TRUE(server);
+  EXPECT_EQ(receive_one(*server), "ready");
+  ::kill(child, SIGKILL);
+  ::waitpid(child, nullptr, 0);
+  const std::string m(20000, 'w');
+  SendStatus s = SendStatus::Sent;
+  const auto deadline = Clock::now() + 5s;
+  while (s != SendStatus::Closed && Clock::now() < deadline) {
+    s = server->send(m);
+    if (s == SendStatus::Full) std::this_thread::sleep_for(1ms);
+  }
+  EXPECT_EQ(s, SendStatus::Closed);
+}
+
 TEST(TlsTransport, AClientReconnectsWithANewHandshake) {
   Tcp robot(listener_params());
   auto l = robot.t->listen("127.0.0.1:0");
