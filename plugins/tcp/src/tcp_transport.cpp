@@ -406,7 +406,7 @@ enum class Step { Done, WantRead, WantWrite, Failed };
 std::string handshake_failure(SSL* ssl, int err, int saved_errno) {
   const long verify = SSL_get_verify_result(ssl);
   std::string reasons = ssl_reasons();
-  if (verify != X509_V_OK) {
+  if (verify != X509_V_OK && (SSL_get_verify_mode(ssl) & SSL_VERIFY_PEER)) {
     return "certificate verify failed: " + std::string(X509_verify_cert_error_string(verify));
   }
   if (reasons.empty()) {
@@ -446,7 +446,7 @@ SslPtr client_handshake(int fd, const TlsContext& ctx, const TlsOptions& t, cons
   if (!ssl) throw sdk::TransportError("tcp: TLS with " + peer + ": SSL_new: " + ssl_reasons());
   SSL_set_connect_state(ssl.get());
   const bool ip = is_ip_literal(name);
-  if (!ip && !name.empty()) {  // SNI (SSL_set_tlsext_host_name, without its C cast)
+  if (!ip && !name.empty() && name != "*") {  // SNI (SSL_set_tlsext_host_name, without its C cast)
     SSL_ctrl(ssl.get(), SSL_CTRL_SET_TLSEXT_HOSTNAME, TLSEXT_NAMETYPE_host_name,
              const_cast<char*>(name.c_str()));
   }
