@@ -533,8 +533,9 @@ struct Conn {
 
   // TLS only (a plain link holds a null pointer, not these). The socket never blocks.
   struct TlsLink {
+    SslCtxPtr ctx;     // its context (a client's reconnect handshakes with it); before
+                       // `ssl`, so that it outlives it (the BIO method is the context's)
     SslPtr ssl;        // the session (replaced by a reconnect)
-    SslCtxPtr ctx;     // its context (a client's reconnect handshakes with it)
     std::string name;  // client: the name the listener's certificate must be for
     // Small queued frames are handed to TLS together, copied here, one record's worth at a
     // time: [stage_off, size) are not yet taken. A write that must be repeated (WANT_READ,
