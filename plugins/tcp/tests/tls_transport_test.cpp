@@ -203,6 +203,7 @@ TEST_P(TlsFraming, RoundTripAndAMebibyteEachWay) {
   EXPECT_EQ(receive_one(*client), big);
   EXPECT_EQ(receive_one(*client), "");
   EXPECT_EQ(client->receive(0ms).status, Received::Timeout);
+  EXPECT_TRUE(contains(robot.log(), "TLS TLSv1.3")) << "TLS 1.3 when both ends have it";
 }
 
 TEST_P(TlsFraming, ABatchArrivesWholeAndInOrder) {
