@@ -112,6 +112,33 @@ class SedsCost {
       : X_(X), Xd_(Xd), lay_(lay), eps_(eps), kind_(kind) {}
 
   double operator()(const Eigen::VectorXd& th, Eigen::VectorXd& grad) const {
+    // Fixed-size kernels for the dimensions models have (a point, a pose, a coupled pose):
+    // the per-point products are then a few unrolled instructions instead of calls on
+    // heap-sized matrices, two to three times faster.
+    switch (lay_.d) {
+      case 1:
+        return evaluate<1>(th, grad);
+      case 2:
+        return evaluate<2>(th, grad);
+      case 3:
+        return evaluate<3>(th, grad);
+      case 4:
+        return evaluate<4>(th, grad);
+      case 6:
+        return evaluate<6>(th, grad);
+      case 7:
+        return evaluate<7>(th, grad);
+      default:
+        return evaluate<Eigen::Dynamic>(th, grad);
+    }
+  }
+
+ private:
+  template <int D>
+  double evaluate(const Eigen::VectorXd& th, Eigen::VectorXd& grad) const {
+    using Vec = Eigen::Matrix<double, D, 1>;
+    using Mat = Eigen::Matrix<double, D, D>;
+    using Cols = Eigen::Matrix<double, D, Eigen::Dynamic>;
     // One pass over the points, all per-point work in small fixed buffers: no temporaries
     // of the data's size, no packing for tiny matrix products.
     const Eigen::Index d = lay_.d, K = lay_.k, N = X_.cols();
@@ -120,12 +147,15 @@ class SedsCost {
     const Unpacked u = unpack(th, lay_, eps_);
     grad.setZero(th.size());
     const auto ks = static_cast<std::size_t>(K);
-    std::vector<Eigen::MatrixXd> linv(ks), lsinv(ks);
+    std::vector<Mat> linv(ks), lsinv(ks), A(ks);
+    std::vector<Vec> mu(ks);
     std::vector<double> cst(ks);
     for (Eigen::Index c = 0; c < K; ++c) {
       const auto cc = static_cast<std::size_t>(c);
       const Eigen::MatrixXd& L = u.L[cc];
       linv[cc] = L.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(d, d));
+      A[cc] = u.A[cc];
+      mu[cc] = u.mu.col(c);
       double ld = 0;
       for (Eigen::Index i = 0; i < d; ++i) ld += 2 * std::log(L(i, i));
       cst[cc] = u.log_prior[c] - 0.5 * (static_cast<double>(d) * kLog2Pi + ld);
@@ -138,28 +168,30 @@ class SedsCost {
       }
     }
     // Accumulated per component: dJ/dA, dJ/dmu, the Sigma and S gradient sums, sum of w.
-    std::vector<Eigen::MatrixXd> GA(ks, Eigen::MatrixXd::Zero(d, d)),
-        VV(ks, Eigen::MatrixXd::Zero(d, d)), SS(ks, Eigen::MatrixXd::Zero(d, d));
-    std::vector<Eigen::VectorXd> Gmu(ks, Eigen::VectorXd::Zero(d));
+    std::vector<Mat> GA(ks, Mat::Zero(d, d)), VV(ks, Mat::Zero(d, d)), SS(ks, Mat::Zero(d, d));
+    std::vector<Vec> Gmu(ks, Vec::Zero(d));
     Eigen::VectorXd W = Eigen::VectorXd::Zero(K), Wh = Eigen::VectorXd::Zero(K);
-    Eigen::MatrixXd V(d, K), Y(d, K), Vs(d, K);
-    Eigen::VectorXd lg(K), h(K), f(d), e(d), diff(d), z(d), r(d);
+    Cols V(d, K), Y(d, K), Vs(d, K);
+    Eigen::VectorXd lg(K), h(K);
+    // Zeroed: GCC cannot see that f and e are set before use on the MSE path only.
+    Vec x = Vec::Zero(d), xd = Vec::Zero(d), f = Vec::Zero(d), e = Vec::Zero(d);
+    Vec diff = Vec::Zero(d), z = Vec::Zero(d), r = Vec::Zero(d);
     double J = 0;
     for (Eigen::Index i = 0; i < N; ++i) {
-      const auto x = X_.col(i);
-      const auto xd = Xd_.col(i);
+      x = X_.col(i);
+      xd = Xd_.col(i);
       for (Eigen::Index c = 0; c < K; ++c) {
         const auto cc = static_cast<std::size_t>(c);
-        diff = x - u.mu.col(c);
-        z.noalias() = linv[cc].triangularView<Eigen::Lower>() * diff;
+        diff = x - mu[cc];
+        z.noalias() = linv[cc] * diff;  // the zeros above the diagonal cost less than a branch
         lg[c] = cst[cc] - 0.5 * z.squaredNorm();
-        V.col(c).noalias() = linv[cc].transpose().triangularView<Eigen::Upper>() * z;
-        Y.col(c).noalias() = u.A[cc] * x;
+        V.col(c).noalias() = linv[cc].transpose() * z;
+        Y.col(c).noalias() = A[cc] * x;
         if (lik) {
           r = xd - Y.col(c);
-          z.noalias() = lsinv[cc].triangularView<Eigen::Lower>() * r;
+          z.noalias() = lsinv[cc] * r;
           lg[c] -= 0.5 * z.squaredNorm();
-          Vs.col(c).noalias() = lsinv[cc].transpose().triangularView<Eigen::Upper>() * z;
+          Vs.col(c).noalias() = lsinv[cc].transpose() * z;
         }
       }
       const double mx = lg.maxCoeff();
@@ -198,20 +230,19 @@ class SedsCost {
       grad[lay_.alpha(c)] = W[c] - prior[c] * W.sum();
       grad.segment(lay_.mu(c), d) = Gmu[cc] / n;
       const Eigen::MatrixXd Sinv = linv[cc].transpose() * linv[cc];
-      const Eigen::MatrixXd GSigma = 0.5 / n * VV[cc] - 0.5 * W[c] * Sinv;
+      const Eigen::MatrixXd GSigma = 0.5 / n * Eigen::MatrixXd(VV[cc]) - 0.5 * W[c] * Sinv;
       pack_lower_grad(2 * GSigma * u.L[cc], u.L[cc], true, grad.data() + lay_.L(c));
-      a_gradient(GA[cc] / n, u.B[cc], lay_, c, grad);
+      a_gradient(Eigen::MatrixXd(GA[cc] / n), u.B[cc], lay_, c, grad);
       if (lik) {
         // dJ/dS = -1/(2N) [ sum h Vs Vs^T - (sum h) S^-1 ].
         const Eigen::MatrixXd Sninv = lsinv[cc].transpose() * lsinv[cc];
-        const Eigen::MatrixXd GS = -0.5 / n * (SS[cc] - Wh[c] * Sninv);
+        const Eigen::MatrixXd GS = -0.5 / n * (Eigen::MatrixXd(SS[cc]) - Wh[c] * Sninv);
         pack_lower_grad(2 * GS * u.Ls[cc], u.Ls[cc], true, grad.data() + lay_.S(c));
       }
     }
     return J;
   }
 
- private:
   const Eigen::MatrixXd& X_;
   const Eigen::MatrixXd& Xd_;
   Layout lay_;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 
 #include "gmm.hpp"
 #include "seds.hpp"
@@ -56,6 +57,40 @@ TEST_P(SedsGradient, MatchesFiniteDifferences) {
                        rhr::learn::detail::seds_objective(X, Xd, K, GetParam(), m, dummy)) /
                       (2 * h);
     EXPECT_NEAR(grad[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "parameter " << i;
+  }
+}
+
+// The objective has fixed-size kernels for some dimensions and a general one for the rest
+// (5 here); each must give the gradient finite differences give.
+TEST(SedsGradientKernels, EveryDimensionMatchesFiniteDifferences) {
+  for (auto objective : {rhr::learn::SedsObjective::Mse, rhr::learn::SedsObjective::Likelihood}) {
+    for (const Eigen::Index d : {1, 3, 5, 7}) {
+      SCOPED_TRACE("d = " + std::to_string(d));
+      std::mt19937_64 rng(static_cast<std::uint64_t>(11 + d));
+      std::normal_distribution<double> g(0, 1);
+      Eigen::MatrixXd X(d, 30), Xd(d, 30);
+      for (Eigen::Index i = 0; i < X.size(); ++i) {
+        X.data()[i] = g(rng);
+        Xd.data()[i] = -0.5 * X.data()[i] + 0.1 * g(rng);
+      }
+      const Eigen::Index K = 2;
+      const auto n = rhr::learn::detail::seds_parameter_count(d, K, objective);
+      Eigen::VectorXd th(n), grad, dummy;
+      for (Eigen::Index i = 0; i < n; ++i) th[i] = 0.3 * g(rng);
+      const double f = rhr::learn::detail::seds_objective(X, Xd, K, objective, th, grad);
+      ASSERT_TRUE(std::isfinite(f));
+      ASSERT_EQ(grad.size(), n);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const double h = 1e-6;
+        Eigen::VectorXd p = th, m = th;
+        p[i] += h;
+        m[i] -= h;
+        const double fd = (rhr::learn::detail::seds_objective(X, Xd, K, objective, p, dummy) -
+                           rhr::learn::detail::seds_objective(X, Xd, K, objective, m, dummy)) /
+                          (2 * h);
+        EXPECT_NEAR(grad[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "parameter " << i;
+      }
+    }
   }
 }
 
