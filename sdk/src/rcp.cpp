@@ -184,7 +184,10 @@ const char* const kNameRule = "(letters, digits and _-.:/@, at most 128 bytes)";
 
 // ---- numbers ---------------------------------------------------------------------------
 
-// `["-"] 1*DIGIT ["." 1*DIGIT]`, at most kMaxNumber characters.
+constexpr int kMaxDecimals = 30;
+
+// `["-"] 1*DIGIT ["." 1*DIGIT]`, at most kMaxNumber characters and kMaxDecimals decimals
+// (what format writes back).
 std::optional<Number> parse_decimal(std::string_view t) {
   if (t.empty() || t.size() > kMaxNumber) return std::nullopt;
   std::size_t i = t[0] == '-' ? 1 : 0;
@@ -197,6 +200,7 @@ std::optional<Number> parse_decimal(std::string_view t) {
     while (i < t.size() && is_digit(t[i])) ++i;
     if (i == frac_begin) return std::nullopt;
     decimals = static_cast<int>(i - frac_begin);
+    if (decimals > kMaxDecimals) return std::nullopt;
   }
   if (i != t.size()) return std::nullopt;
   double v = 0;
@@ -218,8 +222,6 @@ std::optional<std::uint64_t> parse_id(std::string_view t) {
   if (r.ec != std::errc() || r.ptr != t.data() + t.size()) return std::nullopt;
   return v;
 }
-
-constexpr int kMaxDecimals = 30;
 
 void append_number(std::string& out, const Number& number) {
   const double v = number.value;

@@ -306,6 +306,17 @@ TEST(Rcp, ListsThatWouldGrowPastTheLimitAreRefused) {
   EXPECT_LE(format(r.value()).size(), kMaxLine);
 }
 
+TEST(Rcp, NumbersWithMoreDecimalsThanFormatWritesAreRefused) {
+  // Found by the fuzzer: a count with 34 decimals parsed, and format refused to write it.
+  const std::string tiny = "0." + std::string(33, '0') + "5";
+  const ParseError e = failure("MOVE BOWING DOWN " + tiny + " DEGREES");
+  EXPECT_EQ(e.code, code::kBadArgument) << e.message;
+  EXPECT_EQ(e.column, 18u);
+  const ParseResult thirty = parse("MOVE BOWING DOWN 0." + std::string(29, '0') + "5 DEGREES");
+  ASSERT_TRUE(thirty) << thirty.error().message;
+  EXPECT_EQ(format(thirty.value()), "MOVE BOWING DOWN 0." + std::string(29, '0') + "5 DEGREES");
+}
+
 TEST(Rcp, MessagesAreAlwaysPrintable) {
   // An unknown word made of odd bytes is quoted with the odd bytes replaced.
   const std::string line = "\xe2\x82\xac\xe2\x82\xac" + std::string(100, 'z');
