@@ -5,6 +5,8 @@
 # build-fuzz/, starts from the committed corpus sdk/fuzz/corpus/rcp and keeps what it
 # finds in build-fuzz/corpus/rcp. Exits non-zero on a crash, a hang (>10 s per input) or
 # a leak; the failing input is left in build-fuzz/ (crash-*, timeout-*, leak-*).
+# RHR_FUZZ_SEED=N fixes libFuzzer's seed, so a run repeats what it tried (CI); unset, every
+# run explores anew.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-60}
@@ -23,5 +25,6 @@ cd "$build"
 # Lines are short; 8 KiB covers over-long ones without wasting runs on megabytes.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
   "$build/bin/rhr_rcp_fuzz" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-  -max_len=8192 -print_final_stats=1 "$build/corpus/rcp" "$root/sdk/fuzz/corpus/rcp"
+  -max_len=8192 -print_final_stats=1 ${RHR_FUZZ_SEED:+-seed="$RHR_FUZZ_SEED"} \
+  "$build/corpus/rcp" "$root/sdk/fuzz/corpus/rcp"
 echo "fuzz.sh: no crash, hang or leak in ${seconds} s"
