@@ -358,8 +358,6 @@ TEST(DelayedLink, EmptyMessagesAreCarried) {
   EXPECT_EQ(l.at(0.5), (std::vector<std::string>{"", "x"}));
 }
 
-}  // namespace
-
 TEST(DelayedLink, InFlightBytesAreBounded) {
   DelaySpec d = one_way(10.0);
   d.queue_bytes = 1000;
@@ -401,3 +399,5 @@ TEST(DelayedLink, QueueBytesMustBePositive) {
   d.queue_bytes = 0;
   EXPECT_THROW(l.a->set_delay(d), std::invalid_argument);
 }
+
+}  // namespace
