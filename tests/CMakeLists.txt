@@ -20,8 +20,10 @@ target_include_directories(rhr_teleop_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_D
 target_compile_definitions(rhr_teleop_cli_tests PRIVATE
   RHR_BINARY="$<TARGET_FILE:rhr>"
   RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
-add_dependencies(rhr_teleop_cli_tests rhr rhr_tcp rhr_kinematic rhr_scripted_operator)
+  RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}"
+  RHR_TEST_PKI_TOOL="$<TARGET_FILE:rhr_tcp_test_pki>")
+add_dependencies(rhr_teleop_cli_tests rhr rhr_tcp rhr_kinematic rhr_scripted_operator
+                 rhr_tcp_test_pki)
 rhr_project_target(rhr_teleop_cli_tests)
 gtest_discover_tests(rhr_teleop_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS sanitize)
 

@@ -1,25 +1,30 @@
 #include "rcp_command.hpp"
 
 #include <editline/readline.h>
-#include <netdb.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
 #include <poll.h>
-#include <sys/socket.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
+#include <deque>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
 #include <string>
+#include <thread>
 
+#include "rhr/core/plugin/loader.hpp"
 #include "rhr/core/roles/users.hpp"
 #include "rhr/sdk/rcp.hpp"
+#include "rhr/sdk/transport.hpp"
 
 namespace rhr::apps {
 
@@ -31,10 +36,17 @@ constexpr int kOk = 0;
 constexpr int kFailed = 1;
 constexpr int kUsage = 2;
 
-const char* const kRcpHelp = R"(usage: rhr rcp HOST:PORT [--script FILE] [--timeout SECONDS]
+const char* const kRcpHelp =
+    R"(usage: rhr rcp [tcp:|tls:]HOST:PORT [--param NAME=VALUE ...] [--path DIRS]
+               [--script FILE] [--timeout SECONDS]
 
 An RCP console on a robot's tcp link (the link's `framing: line`; `nc HOST PORT` works
-too). Replies and notifications are printed as they arrive.
+too), through the tcp transport plugin. Replies and notifications are printed as they
+arrive.
+
+A robot served over TLS: `tls:HOST:PORT --param tls_ca=ca.pem`, and for mutual TLS
+`--param tls_client_cert=operator.pem --param tls_client_key=operator.key`; paths are
+relative to the current directory. `rhr describe tcp` lists every parameter.
 
 Interactive (no --script): type commands; line editing and history with libedit when
 stdin is a terminal. End with DISCONNECT or Ctrl-D.
@@ -44,6 +56,8 @@ stdin is a terminal. End with DISCONNECT or Ctrl-D.
                      skipped; a line starting with ! expects a KO. Exits 1 on an
                      unexpected KO, a timeout or a closed link.
   --timeout SECONDS  how long to wait for each final reply (default 10)
+  --param NAME=VALUE a parameter of the tcp transport (framing is line)
+  --path DIRS        where else to look for the tcp plugin (':'-separated)
 )";
 
 const char* const kUserHelp = R"(usage: rhr user hash [--cost interactive|minimal]
@@ -53,84 +67,128 @@ in a users file: a salted Argon2id hash from libsodium's crypto_pwhash_str. The 
 itself is stored nowhere. `--cost minimal` is for tests only.
 )";
 
-// One line-framed TCP connection: the socket, what has arrived, what is a whole line.
-class LineSocket {
- public:
-  explicit LineSocket(const std::string& host_port) {
-    const auto colon = host_port.rfind(':');
-    if (colon == std::string::npos || colon + 1 == host_port.size()) {
-      throw std::runtime_error("address '" + host_port + "' is not HOST:PORT");
+// A parameter of the command line, typed as the transport declares it; nullopt when the
+// text is not such a value.
+std::optional<sdk::ParamValue> typed_value(const sdk::ParamSpec& spec, const std::string& text) {
+  switch (spec.type) {
+    case sdk::ParamType::Bool:
+      if (text == "true" || text == "false") return text == "true";
+      return std::nullopt;
+    case sdk::ParamType::Int: {
+      std::int64_t v = 0;
+      const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+      if (r.ec != std::errc() || r.ptr != text.data() + text.size()) return std::nullopt;
+      return v;
     }
-    std::string host = host_port.substr(0, colon);
-    if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
-      host = host.substr(1, host.size() - 2);
+    case sdk::ParamType::Double: {
+      char* end = nullptr;
+      const double v = std::strtod(text.c_str(), &end);
+      if (text.empty() || *end || !std::isfinite(v)) return std::nullopt;
+      return v;
     }
-    const std::string port = host_port.substr(colon + 1);
-    addrinfo hints{};
-    hints.ai_family = AF_UNSPEC;
-    hints.ai_socktype = SOCK_STREAM;
-    addrinfo* list = nullptr;
-    if (int rc = ::getaddrinfo(host.c_str(), port.c_str(), &hints, &list); rc != 0) {
-      throw std::runtime_error(host_port + ": " + ::gai_strerror(rc));
-    }
-    std::string why = "no address";
-    for (addrinfo* a = list; a; a = a->ai_next) {
-      const int fd = ::socket(a->ai_family, a->ai_socktype, a->ai_protocol);
-      if (fd < 0) continue;
-      if (::connect(fd, a->ai_addr, a->ai_addrlen) == 0) {
-        fd_ = fd;
-        break;
-      }
-      why = std::strerror(errno);
-      ::close(fd);
-    }
-    ::freeaddrinfo(list);
-    if (fd_ < 0) throw std::runtime_error("cannot connect to " + host_port + ": " + why);
-    int one = 1;
-    ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    case sdk::ParamType::String:
+      return text;
+    default:
+      return std::nullopt;
   }
-  ~LineSocket() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  LineSocket(const LineSocket&) = delete;
-  LineSocket& operator=(const LineSocket&) = delete;
+}
 
-  int fd() const { return fd_; }
+// One line-framed link to a robot through the `tcp` transport plugin (so TLS and every
+// other option of the plugin come with it): what has arrived, what is a whole line.
+// Declared before the try that uses it, so the plugin stays loaded while an exception it
+// threw is reported.
+class LineLink {
+ public:
+  void open(const std::string& address, const std::vector<std::string>& params,
+            const std::string& plugin_path) {
+    core::SearchPath path;
+    path.add_list(plugin_path, "--path");
+    auto standard = core::SearchPath::standard({});
+    path.dirs.insert(path.dirs.end(), standard.dirs.begin(), standard.dirs.end());
+    loader_ = std::make_unique<core::PluginLoader>(core::PluginCatalog::discover(path));
+    handle_ = loader_->create("tcp", sdk::Kind::Transport);
+    const auto& specs = handle_.info().parameters;
+    sdk::Params p;
+    p.set("framing", std::string("line"));
+    for (const std::string& item : params) {
+      const auto eq = item.find('=');
+      const std::string name = item.substr(0, eq);
+      const auto spec = std::find_if(specs.begin(), specs.end(),
+                                     [&](const sdk::ParamSpec& s) { return s.name == name; });
+      if (eq == std::string::npos || spec == specs.end()) {
+        throw std::runtime_error("--param '" + item + "': the tcp transport has no parameter '" +
+                                 name + "' (rhr describe tcp lists them)");
+      }
+      const auto value = typed_value(*spec, item.substr(eq + 1));
+      if (!value) {
+        throw std::runtime_error("--param " + name + ": '" + item.substr(eq + 1) + "' is not a " +
+                                 sdk::to_string(spec->type));
+      }
+      if (const std::string problem = spec->check(*value); !problem.empty()) {
+        throw std::runtime_error("--param " + name + ": " + problem);
+      }
+      p.set(name, *value);
+    }
+    p.apply_defaults(specs);
+    sdk::ComponentContext ctx;
+    ctx.role = "rcp";
+    ctx.name = "tcp";
+    // Warnings only on stderr: stdout carries the robot's lines.
+    ctx.logger = std::make_shared<spdlog::logger>(
+        "rhr.rcp", std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
+    ctx.logger->set_level(spdlog::get_level() == spdlog::level::info ? spdlog::level::warn
+                                                                     : spdlog::get_level());
+    ctx.base_dir = std::filesystem::current_path();  // certificate paths as the user typed them
+    auto* transport = handle_.as<sdk::Transport>();
+    transport->configure(ctx, p);
+    channel_ = transport->connect(address, std::chrono::seconds(5));
+  }
+  ~LineLink() {
+    if (channel_) channel_->close();
+  }
+
+  // The descriptor to poll; -1 once the link is closed.
+  int fd() const { return channel_ && open_ ? channel_->wait_handle() : -1; }
   bool open() const { return open_; }
 
   bool send_line(const std::string& line) {
-    const std::string out = line + "\n";
-    std::size_t sent = 0;
-    while (sent < out.size()) {
-      const ssize_t n = ::send(fd_, out.data() + sent, out.size() - sent, MSG_NOSIGNAL);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) return open_ = false;
-      sent += static_cast<std::size_t>(n);
+    // The robot reads slowly or not at all: wait for room, but not for ever.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    for (;;) {
+      const sdk::SendStatus st = channel_->send(line);
+      if (st == sdk::SendStatus::Sent) return true;
+      if (st == sdk::SendStatus::Closed || std::chrono::steady_clock::now() > deadline) {
+        return open_ = false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
-    return true;
   }
-  // Reads what the socket has (call when poll says readable); false once closed.
+  // Takes every line the link holds (call when poll says readable); false once closed.
   bool fill() {
-    char buf[4096];
-    const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
-    if (n < 0 && (errno == EINTR || errno == EAGAIN)) return true;
-    if (n <= 0) return open_ = false;
-    in_.append(buf, static_cast<std::size_t>(n));
-    return true;
+    for (;;) {
+      sdk::Received r = channel_->receive(std::chrono::milliseconds(0));
+      if (r.status == sdk::Received::Message) {
+        if (!r.message.empty() && r.message.back() == '\r') r.message.pop_back();
+        lines_.push_back(std::move(r.message));
+        continue;
+      }
+      if (r.status == sdk::Received::Closed) open_ = false;
+      return open_;
+    }
   }
   std::optional<std::string> next_line() {
-    const auto nl = in_.find('\n');
-    if (nl == std::string::npos) return std::nullopt;
-    std::string line = in_.substr(0, nl);
-    in_.erase(0, nl + 1);
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (lines_.empty()) return std::nullopt;
+    std::string line = std::move(lines_.front());
+    lines_.pop_front();
     return line;
   }
 
  private:
-  int fd_ = -1;
+  std::unique_ptr<core::PluginLoader> loader_;  // destroyed last: it holds the library
+  core::ComponentHandle handle_;
+  std::unique_ptr<sdk::Channel> channel_;
   bool open_ = true;
-  std::string in_;
+  std::deque<std::string> lines_;
 };
 
 // The reply a command waits for: its id once the first reply names it.
@@ -160,7 +218,7 @@ bool track(const std::string& line, Waiting& w, std::uint64_t& last_id) {
   return w.done;
 }
 
-int run_script(LineSocket& s, const std::string& file, double timeout_s) {
+int run_script(LineLink& s, const std::string& file, double timeout_s) {
   std::ifstream in(file);
   if (!in) {
     std::fprintf(stderr, "rhr rcp: cannot read %s\n", file.c_str());
@@ -216,7 +274,7 @@ int run_script(LineSocket& s, const std::string& file, double timeout_s) {
   return failures ? kFailed : kOk;
 }
 
-LineSocket* g_socket = nullptr;  // NOLINT: libedit's callback takes no user data
+LineLink* g_socket = nullptr;  // NOLINT: libedit's callback takes no user data
 
 extern "C" void on_edited_line(char* text) {
   if (!text) {  // Ctrl-D
@@ -229,7 +287,7 @@ extern "C" void on_edited_line(char* text) {
   std::free(text);
 }
 
-int run_interactive(LineSocket& s) {
+int run_interactive(LineLink& s) {
   const bool tty = ::isatty(STDIN_FILENO) != 0;
   g_socket = &s;
   if (tty) rl_callback_handler_install("rcp> ", on_edited_line);
@@ -282,15 +340,21 @@ int run_interactive(LineSocket& s) {
 }  // namespace
 
 int run_rcp_command(const std::vector<std::string>& args) {
-  std::string address, script;
+  std::string address, script, plugin_path;
+  std::vector<std::string> params;
   double timeout_s = 10;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--help" || a == "-h") return std::printf("%s", kRcpHelp), kOk;
-    if ((a == "--script" || a == "--timeout") && i + 1 < args.size()) {
+    if ((a == "--script" || a == "--timeout" || a == "--param" || a == "--path") &&
+        i + 1 < args.size()) {
       const std::string& v = args[++i];
       if (a == "--script") {
         script = v;
+      } else if (a == "--param") {
+        params.push_back(v);
+      } else if (a == "--path") {
+        plugin_path = v;
       } else {
         char* end = nullptr;
         timeout_s = std::strtod(v.c_str(), &end);
@@ -310,9 +374,9 @@ int run_rcp_command(const std::vector<std::string>& args) {
     std::fprintf(stderr, "%s", kRcpHelp);
     return kUsage;
   }
-  if (address.rfind("tcp:", 0) == 0) address.erase(0, 4);
+  LineLink s;
   try {
-    LineSocket s(address);
+    s.open(address, params, plugin_path);
     return script.empty() ? run_interactive(s) : run_script(s, script, timeout_s);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rhr rcp: %s\n", e.what());

@@ -365,3 +365,78 @@ TEST_F(Teleop, LostControllingLinkStopsTheRobotAndTheSessionResumes) {
 }
 
 }  // namespace
+
+// The robot served over TLS (a throwaway PKI made by rhr_tcp_test_pki), the operator's
+// console `rhr rcp tls:...` verifying it against the CA; a console without the CA, or
+// without TLS, is refused and the robot keeps serving.
+TEST(TeleopTls, RcpConsoleOverTls) {
+  rhr_test::TempDir dir("rhr_teleop_tls");
+  const auto pki = dir.path() / "pki";
+  Child make_pki({RHR_TEST_PKI_TOOL, pki.string()}, dir.path() / "pki.log");
+  ASSERT_EQ(make_pki.wait(), 0) << read_file(dir.path() / "pki.log");
+
+  const int port = free_port();
+  std::string graph = read_file(std::string(RHR_SOURCE_DIR) + "/config/examples/teleop.yaml");
+  const std::string address = "address: 127.0.0.1:7400";
+  const std::string params = "params: { framing: line, max_message_bytes: 4096 }";
+  ASSERT_NE(graph.find(address), std::string::npos);
+  ASSERT_NE(graph.find(params), std::string::npos);
+  graph.replace(graph.find(address), address.size(),
+                "address: tls:127.0.0.1:" + std::to_string(port));
+  graph.replace(graph.find(params), params.size(),
+                "params: { framing: line, max_message_bytes: 4096, tls_cert: pki/server.pem, "
+                "tls_key: pki/server.key }");
+  const auto graph_file = dir.path() / "teleop.yaml";
+  std::ofstream(graph_file) << graph;
+  std::filesystem::copy_file(std::string(RHR_SOURCE_DIR) + "/config/examples/users.yaml",
+                             dir.path() / "users.yaml");
+  Child robot({RHR_BINARY, "run", graph_file.string(), "--role", "robot", "--path", RHR_PLUGIN_DIR},
+              dir.path() / "robot.log");
+
+  const auto script = dir.path() / "mission.rcp";
+  std::ofstream(script) << "CONNECT operator demo moonwalk\nCONTROL BEGIN\n"
+                           "MOVE HEAD LEFT 10 DEGREES\nQUERY POSITION\nDISCONNECT\n";
+  const std::string tls_address = "tls:127.0.0.1:" + std::to_string(port);
+  const std::string ca = "tls_ca=" + (pki / "ca.pem").string();
+  // The robot may still be starting: the console retries connecting for 5 s.
+  Child rcp({RHR_BINARY, "rcp", tls_address, "--param", ca, "--script", script.string(),
+             "--timeout", "5"},
+            dir.path() / "rcp.log");
+  ASSERT_EQ(rcp.wait(), 0) << read_file(dir.path() / "rcp.log")
+                           << read_file(dir.path() / "robot.log");
+  const std::string out = read_file(dir.path() / "rcp.log");
+  for (const char* l :
+       {"OK COMMAND 1 COMPLETED", "OK COMMAND 3 COMPLETED",
+        "POSITION 0.000 0.000 1.00\nOK COMMAND 4 COMPLETED", "OK COMMAND 5 COMPLETED"}) {
+    EXPECT_NE(out.find(l), std::string::npos) << l << "\n" << out;
+  }
+
+  // Without the CA, the robot's certificate cannot be verified.
+  Child unverified({RHR_BINARY, "rcp", tls_address, "--script", script.string()},
+                   dir.path() / "unverified.log");
+  EXPECT_EQ(unverified.wait(), 1);
+  EXPECT_NE(read_file(dir.path() / "unverified.log").find("certificate verify failed"),
+            std::string::npos)
+      << read_file(dir.path() / "unverified.log");
+
+  // A console that does not speak TLS gets no reply and fails its script.
+  Child plain({RHR_BINARY, "rcp", "127.0.0.1:" + std::to_string(port), "--script", script.string(),
+               "--timeout", "2"},
+              dir.path() / "plain.log");
+  EXPECT_EQ(plain.wait(), 1) << read_file(dir.path() / "plain.log");
+  EXPECT_EQ(read_file(dir.path() / "plain.log").find("OK COMMAND"), std::string::npos);
+
+  // A parameter the transport does not have is named.
+  Child typo(
+      {RHR_BINARY, "rcp", tls_address, "--param", "tls_cafile=x", "--script", script.string()},
+      dir.path() / "typo.log");
+  EXPECT_EQ(typo.wait(), 1);
+  EXPECT_NE(read_file(dir.path() / "typo.log").find("no parameter 'tls_cafile'"), std::string::npos)
+      << read_file(dir.path() / "typo.log");
+
+  // The robot served all of that and still serves.
+  Child again({RHR_BINARY, "rcp", tls_address, "--param", ca, "--script", script.string()},
+              dir.path() / "again.log");
+  EXPECT_EQ(again.wait(), 0) << read_file(dir.path() / "again.log");
+  EXPECT_TRUE(robot.alive()) << read_file(dir.path() / "robot.log");
+}
