@@ -713,23 +713,18 @@ TEST(GraphDiagnostics, BadClock) {
 }
 
 TEST(GraphDiagnostics, BadDelays) {
-  const auto diags =
-      errors_of(
-          "rhr: 1\n"              // 1
-          "links:\n"              // 2
-          "  earth:\n"            // 3
-          "    plugin: inproc\n"  // 4
-          "    delay: { one_way_s: -1, jitter_s: soon, bandwidth_bps: 1e13, lag: 1, queue_bytes: 0 "
-          "}\n"                                                   // 5
-          "roles:\n"                                              // 6
-          "  robot:\n"                                            // 7
-          "    kind: robot\n"                                     // 8
-          "    serves: { rcp: earth }\n"                          // 9
-          "    components: { plant: { plugin: kinematic } }\n");  // 10
-  ASSERT_EQ(diags.size(), 5u) << dump(diags);
-  const auto* queue = find_diag(diags, "value 0 is outside [1, 1e+12]");
-  ASSERT_NE(queue, nullptr) << dump(diags);
-  EXPECT_EQ(queue->path, "links.earth.delay.queue_bytes");
+  const auto diags = errors_of(
+      "rhr: 1\n"                                                                     // 1
+      "links:\n"                                                                     // 2
+      "  earth:\n"                                                                   // 3
+      "    plugin: inproc\n"                                                         // 4
+      "    delay: { one_way_s: -1, jitter_s: soon, bandwidth_bps: 1e13, lag: 1 }\n"  // 5
+      "roles:\n"                                                                     // 6
+      "  robot:\n"                                                                   // 7
+      "    kind: robot\n"                                                            // 8
+      "    serves: { rcp: earth }\n"                                                 // 9
+      "    components: { plant: { plugin: kinematic } }\n");                         // 10
+  ASSERT_EQ(diags.size(), 4u) << dump(diags);
   const auto* one_way = find_diag(diags, "value -1");
   ASSERT_NE(one_way, nullptr) << dump(diags);
   EXPECT_EQ(one_way->str(),
@@ -744,6 +739,22 @@ TEST(GraphDiagnostics, BadDelays) {
   ASSERT_NE(lag, nullptr) << dump(diags);
   EXPECT_EQ(lag->path, "links.earth.delay.lag");
   for (const auto& d : diags) EXPECT_EQ(d.where.line, 5) << d.str();
+}
+
+TEST(GraphDiagnostics, DelayQueueHoldsAtLeastOneByte) {
+  const auto diags = errors_of(
+      "rhr: 1\n"
+      "links:\n"
+      "  earth: { plugin: inproc, delay: { one_way_s: 1, queue_bytes: 0 } }\n"
+      "roles:\n"
+      "  robot:\n"
+      "    kind: robot\n"
+      "    serves: { rcp: earth }\n"
+      "    components: { plant: { plugin: kinematic } }\n");
+  ASSERT_EQ(diags.size(), 1u) << dump(diags);
+  EXPECT_EQ(diags[0].path, "links.earth.delay.queue_bytes");
+  EXPECT_NE(diags[0].message.find("value 0 is outside [1, 1e+12]"), std::string::npos)
+      << diags[0].str();
 }
 
 // ---------------------------------------------------------------------------------------
