@@ -354,7 +354,11 @@ SslCtxPtr make_tls_context(const TlsOptions& t, bool server, const std::string& 
                                 "chain) and tls_key (its private key)");
     }
     load_identity(c, t.cert, t.key, "tls_cert", "tls_key");
-    SSL_CTX_set_num_tickets(c, 0);  // no session resumption: nothing to keep per client
+    // No session resumption, in any version: nothing to keep per client, and no TLS 1.2
+    // resumption that mutual TLS would refuse for want of a session id context.
+    SSL_CTX_set_num_tickets(c, 0);
+    SSL_CTX_set_options(c, SSL_OP_NO_TICKET);
+    SSL_CTX_set_session_cache_mode(c, SSL_SESS_CACHE_OFF);
     if (t.verify_client) {
       if (t.ca.empty()) {
         throw sdk::TransportError("tcp: cannot listen on '" + given +
@@ -514,7 +518,12 @@ struct Conn {
         is_client(client),
         tls(session != nullptr),
         tls_link(tls ? std::make_unique<TlsLink>() : nullptr) {
-    if (tls) tls_link->ssl = std::move(session);
+    // The handshake's last read may have taken the peer's first records too (read-ahead):
+    // the socket would not signal them, so the first receive reads before it polls.
+    if (tls) {
+      tls_link->ssl = std::move(session);
+      read_filled = true;
+    }
   }
   ~Conn() {
     if (fd >= 0) ::close(fd);
@@ -896,7 +905,7 @@ class TcpChannel : public sdk::Channel {
           c_->in_reset = false;
           c_->in_pos = c_->in_end = 0;
           c_->discarding_line = false;
-          c_->read_filled = false;
+          c_->read_filled = c_->tls;  // a new handshake may have read ahead, as above
         }
         if (c_->local_closed || c_->peer_closed || c_->state == Conn::State::Closed) {
           r.status = sdk::Received::Closed;
@@ -1114,7 +1123,11 @@ class TcpChannel : public sdk::Channel {
     }
     c.read_wait = err == SSL_ERROR_WANT_WRITE ? POLLOUT : POLLIN;
     // Bytes OpenSSL has read ahead are not signalled by the socket: read before polling.
-    c.read_filled = got == room || SSL_has_pending(ssl);
+    // An end or error met after data is found by the next read, which must then come
+    // before a poll: the socket may never signal again (a peer awaiting our close_notify).
+    const bool ended =
+        err != SSL_ERROR_NONE && err != SSL_ERROR_WANT_READ && err != SSL_ERROR_WANT_WRITE;
+    c.read_filled = got == room || SSL_has_pending(ssl) || (got > 0 && ended);
     c.drained_at = got > 0 && err == SSL_ERROR_WANT_READ ? Clock::now() : Clock::time_point{};
     if (got > 0) {
       took(got);
@@ -1464,16 +1477,15 @@ class TcpListener : public sdk::Listener {
     if (closed_.exchange(true)) return;
     ::shutdown(fd_, SHUT_RDWR);  // wakes an accept() waiting in another thread
     if (tls_ctx_) {
-      {
-        std::lock_guard<std::mutex> lock(pending_mutex_);
-        ready_.clear();  // accepted, never taken: closed (each says goodbye)
-      }
       ready_cv_.notify_all();
       // The handshake thread sees closed_ within kWakeSlice (the listening socket, shut
       // down, polls at once).
       if (handshaker_.joinable() && handshaker_.get_id() != std::this_thread::get_id()) {
         handshaker_.join();
       }
+      // After the join, so that a handshake finishing meanwhile is not left open.
+      std::lock_guard<std::mutex> lock(pending_mutex_);
+      ready_.clear();  // accepted, never taken: closed (each says goodbye)
     }
   }
 

@@ -614,3 +614,31 @@ TEST(TlsTransport, BadParametersGiveClearErrors) {
 }
 
 }  // namespace
+
+// A client that speaks first, at once: the listener's handshake may read its first records
+// ahead with the handshake's last, where the socket no longer signals them. A blocking
+// receive must still deliver the line at once, not at the end of its timeout.
+TEST(TlsTransport, TheFirstLineSentWithTheHandshakeIsReceivedAtOnce) {
+  Tcp robot(with(listener_params(), "framing", std::string("line")));
+  Tcp op(with(client_params(), "framing", std::string("line")));
+  auto l = robot.t->listen("tcp:127.0.0.1:0");
+  for (int round = 0; round < 20; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    auto client = std::async(std::launch::async, [&] {
+      auto c = op.t->connect(l->address(), 5000ms);
+      EXPECT_EQ(c->send("CONNECT operator demo moonwalk"), SendStatus::Sent);
+      return c;
+    });
+    auto server = l->accept(5000ms);
+    ASSERT_TRUE(server);
+    auto c = client.get();
+    // Give the line time to land wherever it lands, then wait on it as a host would.
+    std::this_thread::sleep_for(5ms);
+    const auto t0 = Clock::now();
+    const rhr::sdk::Received r = server->receive(3000ms);
+    const auto waited = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0);
+    ASSERT_EQ(r.status, rhr::sdk::Received::Message);
+    EXPECT_EQ(r.message, "CONNECT operator demo moonwalk");
+    EXPECT_LT(waited.count(), 1000) << "ms: the line was held back until the receive timed out";
+  }
+}
