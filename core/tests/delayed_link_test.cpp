@@ -7,6 +7,7 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@ struct PipeState {
   std::mutex mutex;
   std::deque<std::string> to[2];  // to[i]: waiting for end i
   bool closed = false;
+  bool gone = false;  // the peer vanished: sends are refused before is_open() says so
   std::size_t sends[2] = {0, 0};
 };
 
@@ -31,11 +33,26 @@ class QueueChannel : public rhr::sdk::Channel {
       : state_(std::move(state)), side_(side) {}
 
   SendStatus send(const std::string& message) override {
+    // As a line-framed transport does.
+    if (message.find('\n') != std::string::npos) throw std::invalid_argument("a line break");
     std::lock_guard<std::mutex> lock(state_->mutex);
-    if (state_->closed) return SendStatus::Closed;
+    if (state_->closed || state_->gone) return SendStatus::Closed;
     state_->to[1 - side_].push_back(message);
     ++state_->sends[side_];
     return SendStatus::Sent;
+  }
+  // Checks every message before sending any, as the tcp transport does.
+  rhr::sdk::BatchSent send_batch(const std::vector<std::string>& messages) override {
+    for (const auto& m : messages) {
+      if (m.find('\n') != std::string::npos) throw std::invalid_argument("a line break");
+    }
+    rhr::sdk::BatchSent r;
+    for (const auto& m : messages) {
+      r.status = send(m);
+      if (r.status != SendStatus::Sent) return r;
+      ++r.sent;
+    }
+    return r;
   }
   Received receive(std::chrono::milliseconds) override {
     std::lock_guard<std::mutex> lock(state_->mutex);
@@ -391,6 +408,28 @@ TEST(DelayedLink, OneMessageLargerThanTheQueueIsTakenAlone) {
   EXPECT_EQ(l.a->send("y"), SendStatus::Full);
   EXPECT_EQ(l.at(1.0).size(), 1u);
   EXPECT_EQ(l.a->send("y"), SendStatus::Sent);
+}
+
+TEST(DelayedLink, AMessageTheInnerChannelRefusesIsDroppedAloneWithTheError) {
+  Link l(one_way(1.0));
+  l.a->send("a");
+  l.a->send("two\nlines");
+  l.a->send("c");
+  l.now = 1.0;
+  EXPECT_THROW(l.a->pump(), std::invalid_argument);
+  l.a->pump();
+  EXPECT_EQ(l.drain(), (std::vector<std::string>{"a", "c"}));
+  EXPECT_EQ(l.a->in_flight(), 0u);
+  EXPECT_EQ(l.a->in_flight_bytes(), 0u) << "the dropped message no longer counts";
+}
+
+TEST(DelayedLink, ASendThatFindsThePeerGoneIsRefused) {
+  Link l(one_way(1.0));
+  l.a->send("in flight");
+  l.state->gone = true;
+  l.now = 1.0;
+  EXPECT_EQ(l.a->send("late"), SendStatus::Closed) << "the due message found the peer gone";
+  EXPECT_EQ(l.a->in_flight(), 0u);
 }
 
 TEST(DelayedLink, QueueBytesMustBePositive) {

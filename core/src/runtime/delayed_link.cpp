@@ -56,7 +56,10 @@ sdk::BatchSent DelayedChannel::hold_and_pump(const std::string* messages, std::s
   const bool immediate = pending_.empty() && delay_.one_way_s == 0 && delay_.jitter_s == 0 &&
                          delay_.bandwidth_bps == 0;
   if (!immediate && !inner_->is_open()) return {0, sdk::SendStatus::Closed};
-  if (!immediate) pump_locked();  // what is due leaves first and makes room
+  if (!immediate) {
+    pump_locked();  // what is due leaves first and makes room
+    if (inner_closed_) return {0, sdk::SendStatus::Closed};
+  }
   std::size_t taken = 0;
   // Without delay nothing stays held, so only a held queue is bounded.
   while (taken < count && (immediate || has_room_locked(messages[taken].size()))) {
@@ -89,7 +92,17 @@ std::size_t DelayedChannel::pump_locked() {
     if (n > 1) {
       due_.clear();
       for (std::size_t i = 0; i < n; ++i) due_.push_back(std::move(pending_[i].message));
-      const sdk::BatchSent r = inner_->send_batch(due_);
+      sdk::BatchSent r;
+      try {
+        r = inner_->send_batch(due_);
+      } catch (...) {
+        // The inner channel refused a message outright (too long, a line break in a line
+        // link) before sending any (Channel::send_batch): back in order, and one at a time
+        // below, which drops only that message.
+        for (std::size_t i = 0; i < n; ++i) pending_[i].message = std::move(due_[i]);
+        due_.clear();
+        return pump_one_by_one_locked(t);
+      }
       if (r.status == sdk::SendStatus::Closed) {
         pending_.clear();  // the peer is gone; nothing in flight can arrive any more
         pending_bytes_ = 0;
@@ -105,9 +118,21 @@ std::size_t DelayedChannel::pump_locked() {
       return r.sent;
     }
   }
+  return pump_one_by_one_locked(t);
+}
+
+std::size_t DelayedChannel::pump_one_by_one_locked(double t) {
   std::size_t handed = 0;
   while (!pending_.empty() && pending_.front().release_s <= t) {
-    const sdk::SendStatus st = inner_->send(pending_.front().message);
+    sdk::SendStatus st;
+    try {
+      st = inner_->send(pending_.front().message);
+    } catch (...) {
+      // Dropped, as send() itself would have refused it: the rest still goes.
+      pending_bytes_ -= pending_.front().message.size();
+      pending_.pop_front();
+      throw;
+    }
     if (st == sdk::SendStatus::Full) break;  // the peer is slow: retry on the next pump
     if (st == sdk::SendStatus::Closed) {
       pending_.clear();  // the peer is gone; nothing in flight can arrive any more

@@ -71,6 +71,9 @@ class Channel {
   /// for the lot), so a peer woken by the first finds the rest with it: a server answering
   /// one request with several lines should pass them here rather than send them one by one.
   /// Nothing waits for more to come: every message taken is on its way, as with send().
+  /// A message the transport cannot carry at all (std::invalid_argument) should be refused
+  /// before any of the batch is sent, as tcp does, so the caller can retry the others; the
+  /// default, send() in a loop, has sent those before it.
   virtual BatchSent send_batch(const std::vector<std::string>& messages);
   /// A POSIX descriptor that polls readable (POLLIN) when receive() may have something
   /// new, so a host can wait on many channels with one poll(); -1 when the transport has

@@ -61,6 +61,7 @@ class DelayedChannel : public sdk::Channel {
   void hold_locked(const std::string& message);
   bool has_room_locked(std::size_t bytes) const;
   std::size_t pump_locked();  // messages handed to the inner channel
+  std::size_t pump_one_by_one_locked(double t);
   std::unique_ptr<sdk::Channel> inner_;
   DelaySpec delay_;
   std::function<double()> now_;
