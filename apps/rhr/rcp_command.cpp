@@ -113,6 +113,9 @@ class LineLink {
     for (const std::string& item : params) {
       const auto eq = item.find('=');
       const std::string name = item.substr(0, eq);
+      if (name == "framing") {
+        throw std::runtime_error("--param framing: rhr rcp speaks RCP lines (framing line)");
+      }
       const auto spec = std::find_if(specs.begin(), specs.end(),
                                      [&](const sdk::ParamSpec& s) { return s.name == name; });
       if (eq == std::string::npos || spec == specs.end()) {
@@ -144,11 +147,24 @@ class LineLink {
     channel_ = transport->connect(address, std::chrono::seconds(5));
   }
   ~LineLink() {
-    if (channel_) channel_->close();
+    if (!channel_) return;
+    channel_->close();
+    // The transport goes with this object: let the goodbye (TLS close_notify, FIN) leave and
+    // the robot close its end, for at most a second.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    while (std::chrono::steady_clock::now() < until &&
+           channel_->receive(std::chrono::milliseconds(50)).status != sdk::Received::Closed) {
+    }
   }
 
-  // The descriptor to poll; -1 once the link is closed.
+  // The descriptor to poll; -1 once the link is closed or while it reconnects
+  // (`--param reconnect_ms=...`), when the caller must call fill() on a timer instead.
   int fd() const { return channel_ && open_ ? channel_->wait_handle() : -1; }
+  // How long a poll may wait before fill() must be called anyway.
+  int poll_ms(int wanted) const {
+    if (fd() >= 0 || !open_) return wanted;
+    return wanted < 0 ? 50 : std::min(wanted, 50);
+  }
   bool open() const { return open_; }
 
   bool send_line(const std::string& line) {
@@ -256,8 +272,8 @@ int run_script(LineLink& s, const std::string& file, double timeout_s) {
         return kFailed;
       }
       pollfd p{s.fd(), POLLIN, 0};
-      if (::poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1000))) > 0 &&
-          !s.fill()) {
+      const int ms = s.poll_ms(static_cast<int>(std::min<long long>(left.count(), 1000)));
+      if ((::poll(&p, 1, ms) > 0 || p.fd < 0) && !s.fill()) {
         while (auto l = s.next_line()) std::printf("%s\n", l->c_str());
         if (rcp::verb_of(line) == rcp::Verb::Disconnect) break;  // the robot closed after it
         std::fprintf(stderr, "rhr rcp: the link closed while waiting for '%s'\n", line.c_str());
@@ -294,11 +310,11 @@ int run_interactive(LineLink& s) {
   std::string typed;
   while (s.open() && g_socket) {
     pollfd p[2] = {{s.fd(), POLLIN, 0}, {STDIN_FILENO, POLLIN, 0}};
-    if (::poll(p, 2, -1) < 0) {
+    if (::poll(p, 2, s.poll_ms(-1)) < 0) {
       if (errno == EINTR) continue;
       break;
     }
-    if (p[0].revents) {
+    if (p[0].revents || p[0].fd < 0) {
       const bool open = s.fill();
       while (auto l = s.next_line()) {
         // Print above the line being edited, then redraw it.
