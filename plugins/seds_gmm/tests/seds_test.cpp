@@ -2,6 +2,8 @@
 // certified and converges.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <string>
 
@@ -31,6 +33,25 @@ void demos(Eigen::MatrixXd& X, Eigen::MatrixXd& Xd, const Eigen::Vector2d& targe
   }
 }
 
+// The analytic gradient of the objective at `th` against central finite differences.
+void expect_gradient_matches(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xd, Eigen::Index K,
+                             rhr::learn::SedsObjective objective, const Eigen::VectorXd& th) {
+  Eigen::VectorXd grad, dummy;
+  const double f = rhr::learn::detail::seds_objective(X, Xd, K, objective, th, grad);
+  ASSERT_TRUE(std::isfinite(f));
+  ASSERT_EQ(grad.size(), th.size());
+  for (Eigen::Index i = 0; i < th.size(); ++i) {
+    const double h = 1e-6;
+    Eigen::VectorXd p = th, m = th;
+    p[i] += h;
+    m[i] -= h;
+    const double fd = (rhr::learn::detail::seds_objective(X, Xd, K, objective, p, dummy) -
+                       rhr::learn::detail::seds_objective(X, Xd, K, objective, m, dummy)) /
+                      (2 * h);
+    EXPECT_NEAR(grad[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "parameter " << i;
+  }
+}
+
 }  // namespace
 
 class SedsGradient : public ::testing::TestWithParam<rhr::learn::SedsObjective> {};
@@ -44,20 +65,7 @@ TEST_P(SedsGradient, MatchesFiniteDifferences) {
   std::normal_distribution<double> g(0, 0.3);
   Eigen::VectorXd th(n);
   for (Eigen::Index i = 0; i < n; ++i) th[i] = g(rng);
-  Eigen::VectorXd grad, dummy;
-  const double f = rhr::learn::detail::seds_objective(X, Xd, K, GetParam(), th, grad);
-  ASSERT_TRUE(std::isfinite(f));
-  ASSERT_EQ(grad.size(), n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double h = 1e-6;
-    Eigen::VectorXd p = th, m = th;
-    p[i] += h;
-    m[i] -= h;
-    const double fd = (rhr::learn::detail::seds_objective(X, Xd, K, GetParam(), p, dummy) -
-                       rhr::learn::detail::seds_objective(X, Xd, K, GetParam(), m, dummy)) /
-                      (2 * h);
-    EXPECT_NEAR(grad[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "parameter " << i;
-  }
+  expect_gradient_matches(X, Xd, K, GetParam(), th);
 }
 
 // The objective has fixed-size kernels for some dimensions and a general one for the rest
@@ -74,22 +82,9 @@ TEST(SedsGradientKernels, EveryDimensionMatchesFiniteDifferences) {
         Xd.data()[i] = -0.5 * X.data()[i] + 0.1 * g(rng);
       }
       const Eigen::Index K = 2;
-      const auto n = rhr::learn::detail::seds_parameter_count(d, K, objective);
-      Eigen::VectorXd th(n), grad, dummy;
-      for (Eigen::Index i = 0; i < n; ++i) th[i] = 0.3 * g(rng);
-      const double f = rhr::learn::detail::seds_objective(X, Xd, K, objective, th, grad);
-      ASSERT_TRUE(std::isfinite(f));
-      ASSERT_EQ(grad.size(), n);
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const double h = 1e-6;
-        Eigen::VectorXd p = th, m = th;
-        p[i] += h;
-        m[i] -= h;
-        const double fd = (rhr::learn::detail::seds_objective(X, Xd, K, objective, p, dummy) -
-                           rhr::learn::detail::seds_objective(X, Xd, K, objective, m, dummy)) /
-                          (2 * h);
-        EXPECT_NEAR(grad[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "parameter " << i;
-      }
+      Eigen::VectorXd th(rhr::learn::detail::seds_parameter_count(d, K, objective));
+      for (Eigen::Index i = 0; i < th.size(); ++i) th[i] = 0.3 * g(rng);
+      expect_gradient_matches(X, Xd, K, objective, th);
     }
   }
 }
