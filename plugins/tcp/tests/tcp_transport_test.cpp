@@ -18,6 +18,7 @@
 #include <random>
 #include <thread>
 
+#include "channel_test_helpers.hpp"
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/sdk/transport.hpp"
 
@@ -27,6 +28,8 @@ using rhr::sdk::Received;
 using rhr::sdk::SendStatus;
 using rhr::sdk::Transport;
 using Clock = std::chrono::steady_clock;
+using rhr::tcp_test::port_of;
+using rhr::tcp_test::receive_one;
 
 namespace {
 
@@ -42,25 +45,6 @@ struct Tcp {
   std::unique_ptr<rhr::core::ComponentHandle> handle;
   Transport* t = nullptr;
 };
-
-int port_of(const std::string& address) {
-  return std::stoi(address.substr(address.rfind(':') + 1));
-}
-
-// Receives one message within 10 s.
-std::string receive_one(Channel& ch) {
-  const auto deadline = Clock::now() + 10s;
-  while (Clock::now() < deadline) {
-    Received r = ch.receive(100ms);
-    if (r.status == Received::Message) return r.message;
-    if (r.status == Received::Closed) {
-      ADD_FAILURE() << "closed while waiting for a message";
-      return {};
-    }
-  }
-  ADD_FAILURE() << "no message within 10 s";
-  return {};
-}
 
 // A raw client socket connected to 127.0.0.1:port.
 int raw_connect(int port) {

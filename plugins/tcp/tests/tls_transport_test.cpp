@@ -23,6 +23,7 @@
 #include <spdlog/sinks/ringbuffer_sink.h>
 #include <spdlog/spdlog.h>
 
+#include "channel_test_helpers.hpp"
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/sdk/transport.hpp"
 #include "tls_test_pki.hpp"
@@ -36,6 +37,8 @@ using rhr::sdk::SendStatus;
 using rhr::sdk::Transport;
 using rhr::sdk::TransportError;
 using Clock = std::chrono::steady_clock;
+using rhr::tcp_test::port_of;
+using rhr::tcp_test::receive_one;
 
 namespace {
 
@@ -131,20 +134,6 @@ std::string connect_error(Transport& t, const std::string& address,
   return {};
 }
 
-std::string receive_one(Channel& ch) {
-  const auto deadline = Clock::now() + 10s;
-  while (Clock::now() < deadline) {
-    Received r = ch.receive(100ms);
-    if (r.status == Received::Message) return r.message;
-    if (r.status == Received::Closed) {
-      ADD_FAILURE() << "closed while waiting for a message";
-      return {};
-    }
-  }
-  ADD_FAILURE() << "no message within 10 s";
-  return {};
-}
-
 // Waits until the channel reports Closed, dropping messages; false after `limit`.
 bool closes_within(Channel& ch, std::chrono::milliseconds limit) {
   const auto deadline = Clock::now() + limit;
@@ -152,10 +141,6 @@ bool closes_within(Channel& ch, std::chrono::milliseconds limit) {
     if (ch.receive(50ms).status == Received::Closed) return true;
   }
   return false;
-}
-
-int port_of(const std::string& address) {
-  return std::stoi(address.substr(address.rfind(':') + 1));
 }
 
 std::string random_bytes(std::size_t n, bool no_lf) {
