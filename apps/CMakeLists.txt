@@ -4,7 +4,7 @@ add_executable(rhr rhr/main.cpp rhr/skill_command.cpp rhr/store_command.cpp rhr/
 find_path(EDIT_INCLUDE_DIR editline/readline.h REQUIRED)
 find_library(EDIT_LIBRARY edit REQUIRED)
 target_include_directories(rhr PRIVATE ${EDIT_INCLUDE_DIR})
-target_link_libraries(rhr PRIVATE rhr_core spdlog::spdlog opencv_imgproc opencv_imgcodecs
+target_link_libraries(rhr PRIVATE rhr_core yaml-cpp spdlog::spdlog opencv_imgproc opencv_imgcodecs
                                   ${EDIT_LIBRARY})
 target_compile_definitions(rhr PRIVATE RHR_VERSION="${PROJECT_VERSION}")
 rhr_project_target(rhr)

@@ -7,7 +7,15 @@ add_library(rhr_core SHARED
   src/runtime/executor.cpp
   src/runtime/delayed_link.cpp
   src/runtime/runtime.cpp
+  src/roles/role_host.cpp
+  src/roles/robot_host.cpp
+  src/roles/operator_host.cpp
+  src/roles/teacher_host.cpp
   src/roles/command_server.cpp
+  src/roles/command_server_sessions.cpp
+  src/roles/command_server_motion.cpp
+  src/roles/command_server_query.cpp
+  src/roles/command_server_skills.cpp
   src/roles/users.cpp
 )
 add_library(rhr::core ALIAS rhr_core)
@@ -20,8 +28,9 @@ target_include_directories(rhr_core PUBLIC
 find_path(SODIUM_INCLUDE_DIR sodium.h REQUIRED)
 find_library(SODIUM_LIBRARY sodium REQUIRED)
 target_include_directories(rhr_core PRIVATE ${SODIUM_INCLUDE_DIR})
-target_link_libraries(rhr_core PUBLIC rhr_sdk yaml-cpp Threads::Threads PRIVATE ${CMAKE_DL_LIBS}
-                                                                        ${SODIUM_LIBRARY})
+# yaml-cpp is private: no public header of core names it.
+target_link_libraries(rhr_core PUBLIC rhr_sdk Threads::Threads PRIVATE yaml-cpp ${CMAKE_DL_LIBS}
+                                                                       ${SODIUM_LIBRARY})
 rhr_project_target(rhr_core)
 install(TARGETS rhr_core EXPORT rhrTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

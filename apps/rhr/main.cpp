@@ -162,6 +162,7 @@ std::pair<rhr::core::Graph, std::unique_ptr<rhr::core::PluginLoader>> load_check
   rhr::core::Graph g = rhr::core::parse_graph(file);
   auto loader = std::make_unique<rhr::core::PluginLoader>(catalog_for(a, g.plugin_paths));
   rhr::core::check_components(g, *loader);
+  rhr::core::check_roles(g);
   return {std::move(g), std::move(loader)};
 }
 
@@ -178,6 +179,23 @@ int cmd_validate(const Args& a) {
               g.roles.size(), g.roles.size() == 1 ? "" : "s", components,
               components == 1 ? "" : "s", g.links.size(), g.links.size() == 1 ? "" : "s",
               g.store ? ", a store" : "");
+  // What fills each role's slots, so a reader sees which component the role will use.
+  for (const auto& r : g.roles) {
+    std::string line;
+    for (const auto& slot : rhr::core::slots_of(r.kind)) {
+      for (const auto& c : r.components) {
+        if (c.slot_kind != slot.kind) continue;
+        line += (line.empty() ? "" : ", ") + std::string(rhr::sdk::to_string(slot.kind)) + " = " +
+                c.name + " (" + c.plugin + ")";
+      }
+    }
+    for (const auto& c : r.components) {
+      if (!c.slot_kind)
+        line += (line.empty() ? "" : ", ") + c.name + " (" + c.plugin + ", no slot)";
+    }
+    std::printf("  %s (%s): %s\n", r.name.c_str(), rhr::core::to_string(r.kind),
+                line.empty() ? "no components" : line.c_str());
+  }
   return kOk;
 }
 

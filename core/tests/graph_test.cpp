@@ -217,8 +217,8 @@ TEST(GraphParse, ValidGraphFromFile) {
   EXPECT_EQ(plant.where.line, 17);
   EXPECT_EQ(plant.where.column, 7);
   ASSERT_EQ(plant.raw_params.size(), 1u);
-  EXPECT_EQ(plant.raw_params[0].first, "speed_scale");
-  EXPECT_EQ(plant.raw_params[0].second.Scalar(), "0.5");
+  EXPECT_EQ(plant.raw_params[0].name, "speed_scale");
+  EXPECT_EQ(plant.raw_params[0].text, "0.5");
   const auto& eyes = robot->components[1];
   EXPECT_EQ(eyes.plugin, "camera");
   EXPECT_EQ(eyes.slot_kind, rhr::sdk::Kind::Perception) << "from its kind key";

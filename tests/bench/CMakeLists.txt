@@ -4,7 +4,7 @@ target_link_libraries(rhr_bench_executor PRIVATE rhr_core)
 rhr_project_target(rhr_bench_executor)
 
 add_executable(rhr_bench_graph_load graph_load_bench.cpp)
-target_link_libraries(rhr_bench_graph_load PRIVATE rhr_core)
+target_link_libraries(rhr_bench_graph_load PRIVATE rhr_core yaml-cpp)
 target_compile_definitions(rhr_bench_graph_load PRIVATE
   RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}" RHR_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 add_dependencies(rhr_bench_graph_load rhr_inproc rhr_kinematic rhr_scripted_operator)

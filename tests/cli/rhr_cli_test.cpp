@@ -150,7 +150,7 @@ TEST_F(Cli, ValidateReportsEveryProblemWithItsPlace) {
         "    kind: robot\n"
         "    components:\n"
         "      plant: { plugin: kinematc }\n"
-        "      other: { plugin: inproc, kind: plant }\n"
+        "      other: { plugin: inproc, kind: locomotion }\n"
         "      third: { plugin: kinematic, params: { speed_scal: 2, initial: 3 } }\n");
   auto r2 = rhr("validate bad2.yaml");
   EXPECT_EQ(r2.exit_code, 1);
@@ -160,7 +160,7 @@ TEST_F(Cli, ValidateReportsEveryProblemWithItsPlace) {
       << r2.err;
   EXPECT_TRUE(has(r2.err,
                   "roles.robot.components.other.plugin: plugin 'inproc' is a transport; "
-                  "this slot needs a plant"))
+                  "this slot needs a locomotion"))
       << r2.err;
   EXPECT_TRUE(has(r2.err,
                   "unknown parameter 'speed_scal' of plugin 'kinematic' (did you mean "

@@ -1,6 +1,7 @@
 #include "rhr/core/graph/graph.hpp"
 
 #include <yaml-cpp/depthguard.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -17,6 +18,12 @@
 namespace rhr::core {
 
 namespace fs = std::filesystem;
+
+namespace detail {
+struct ComponentNodes {
+  std::vector<YAML::Node> values;  // one per raw_params entry
+};
+}  // namespace detail
 
 std::string SourceLocation::str() const {
   if (line <= 0) return file;
@@ -247,7 +254,7 @@ class Parser {
         has_plugin = true;  // present; a wrong type is reported on its own
         if (auto s = scalar(e.value, sub, "'plugin'")) {
           c.plugin = *s;
-          c.plugin_node = e.value;
+          c.plugin_where = at(e.value);
         }
       } else if (e.key == "kind") {
         if (auto s = scalar(e.value, sub, "'kind'")) {
@@ -263,10 +270,13 @@ class Parser {
       } else if (e.key == "params") {
         if (e.value.IsNull()) continue;
         if (!expect_map(e.value, sub, "'params'")) continue;
+        auto nodes = std::make_shared<detail::ComponentNodes>();
         for (const auto& p : entries(e.value, sub, nullptr)) {
-          c.raw_params.emplace_back(p.key, p.value);
-          c.param_keys.push_back(p.key_node);
+          const std::string text = p.value.IsScalar() ? p.value.Scalar() : YAML::Dump(p.value);
+          c.raw_params.push_back({p.key, text, at(p.key_node), at(p.value)});
+          nodes->values.push_back(p.value);
         }
+        c.nodes = std::move(nodes);
       }
     }
     if (!has_plugin) error(n, path, "missing key 'plugin'");
@@ -505,6 +515,7 @@ class Parser {
       if (!r.teaches.empty() && r.kind != RoleKind::Teacher) {
         error(r.where, path + ".teaches", "only a teacher role teaches");
       }
+      check_slots(r);
       if (r.kind == RoleKind::Robot) {
         int plants = 0;
         for (const auto& c : r.components) plants += c.slot_kind == sdk::Kind::Plant;
@@ -518,6 +529,36 @@ class Parser {
       if (!r.connects_rcp.empty() && g.link(r.connects_rcp) && servers[r.connects_rcp] == 0) {
         error(r.where, "roles." + r.name + ".connects.rcp",
               "no robot role serves link '" + r.connects_rcp + "'");
+      }
+    }
+  }
+
+  // Each slot is filled at most once, and only with a slot the role's kind has.
+  void check_slots(const RoleSpec& r) {
+    const std::vector<Slot>& slots = slots_of(r.kind);
+    std::map<sdk::Kind, const ComponentSpec*> filled;
+    for (const auto& c : r.components) {
+      if (!c.slot_kind) continue;
+      const sdk::Kind k = *c.slot_kind;
+      const bool has =
+          std::any_of(slots.begin(), slots.end(), [k](const Slot& slot) { return slot.kind == k; });
+      if (!has) {
+        std::string names;
+        for (const auto& slot : slots)
+          names += (names.empty() ? "" : ", ") + std::string(sdk::to_string(slot.kind));
+        std::string why = std::string("a ") + to_string(r.kind) + " role has no " +
+                          sdk::to_string(k) + " slot (its slots: " + names + ")";
+        if (k == sdk::Kind::Store) why += "; the store is the graph's own 'store:'";
+        if (k == sdk::Kind::Transport) why += "; a transport belongs to a link under 'links:'";
+        error(c.where, c.path, why);
+        continue;
+      }
+      auto [it, fresh] = filled.emplace(k, &c);
+      if (!fresh) {
+        error(c.where, c.path,
+              std::string("the ") + sdk::to_string(k) + " slot is filled twice: by '" +
+                  it->second->name + "' (line " + std::to_string(it->second->where.line) +
+                  ") and by '" + c.name + "'; a role has one component per slot");
       }
     }
   }
@@ -675,9 +716,54 @@ std::string first_line(const std::string& s) { return s.substr(0, s.find('\n'));
 
 }  // namespace
 
+const std::vector<Slot>& slots_of(RoleKind kind) {
+  using K = sdk::Kind;
+  static const std::vector<Slot> robot = {{K::Plant, true},
+                                          {K::Perception, false},
+                                          {K::Locomotion, false},
+                                          {K::Manipulation, false},
+                                          {K::Learner, false}};
+  static const std::vector<Slot> teacher = {
+      {K::Plant, true}, {K::Demonstrator, true}, {K::Learner, true}};
+  static const std::vector<Slot> op = {{K::Console, true}};
+  switch (kind) {
+    case RoleKind::Robot:
+      return robot;
+    case RoleKind::Teacher:
+      return teacher;
+    case RoleKind::Operator:
+      return op;
+  }
+  return robot;
+}
+
+void check_roles(const Graph& graph) {
+  std::vector<Diagnostic> diags;
+  for (const auto& r : graph.roles) {
+    for (const Slot& slot : slots_of(r.kind)) {
+      if (!slot.required) continue;
+      const bool filled =
+          std::any_of(r.components.begin(), r.components.end(),
+                      [&](const ComponentSpec& c) { return c.slot_kind == slot.kind; });
+      if (filled) continue;
+      const char* k = sdk::to_string(slot.kind);
+      // A teacher may work on the plant of the robot it teaches.
+      if (slot.kind == sdk::Kind::Plant && r.kind == RoleKind::Teacher && !r.teaches.empty()) {
+        continue;
+      }
+      std::string msg = std::string("a ") + to_string(r.kind) + " role needs a " + k +
+                        " (a component named '" + k + "' or with kind: " + k + ")";
+      if (slot.kind == sdk::Kind::Plant && r.kind == RoleKind::Teacher) {
+        msg += ", or 'teaches:' naming the robot whose plant it uses";
+      }
+      diags.push_back({r.where, "roles." + r.name + ".components", msg});
+    }
+  }
+  if (!diags.empty()) throw GraphError(std::move(diags));
+}
+
 void check_components(Graph& graph, const PluginLoader& loader) {
   std::vector<Diagnostic> diags;
-  Parser locator(graph.file);
   std::vector<ComponentSpec*> all;
   if (graph.store) all.push_back(&*graph.store);
   for (auto& l : graph.links) all.push_back(&l.transport);
@@ -693,8 +779,7 @@ void check_components(Graph& graph, const PluginLoader& loader) {
       diags.push_back({c->where, c->path + ".rate_hz", os.str()});
     }
     if (c->plugin.empty()) continue;
-    const SourceLocation plugin_at =
-        c->plugin_node.IsDefined() ? locator.at(c->plugin_node) : c->where;
+    const SourceLocation plugin_at = c->plugin_where.line > 0 ? c->plugin_where : c->where;
     const std::string plugin_path = c->path + ".plugin";
     ComponentInfo info;
     try {
@@ -722,15 +807,16 @@ void check_components(Graph& graph, const PluginLoader& loader) {
     for (const auto& s : info.parameters) declared.push_back(s.name);
     sdk::Params params;
     for (std::size_t pi = 0; pi < c->raw_params.size(); ++pi) {
-      const std::string& pname = c->raw_params[pi].first;
-      const YAML::Node& node = c->raw_params[pi].second;
+      const RawParam& raw = c->raw_params[pi];
+      const std::string& pname = raw.name;
+      const YAML::Node& node = c->nodes->values[pi];
       const std::string ppath = c->path + ".params." + pname;
       const sdk::ParamSpec* spec = nullptr;
       for (const auto& s : info.parameters) {
         if (s.name == pname) spec = &s;
       }
       if (!spec) {
-        diags.push_back({locator.at(c->param_keys[pi]), ppath,
+        diags.push_back({raw.key_where, ppath,
                          "unknown parameter '" + pname + "' of plugin '" + c->plugin + "'" +
                              did_you_mean(pname, declared)});
         continue;
@@ -739,14 +825,14 @@ void check_components(Graph& graph, const PluginLoader& loader) {
       std::string problem = convert(node, *spec, v);
       if (problem.empty()) problem = spec->check(v);
       if (!problem.empty()) {
-        diags.push_back({locator.at(node), ppath, problem});
+        diags.push_back({raw.value_where, ppath, problem});
         continue;
       }
       params.set(pname, std::move(v));
     }
     for (const auto& s : info.parameters) {
       const bool given = std::any_of(c->raw_params.begin(), c->raw_params.end(),
-                                     [&](const auto& kv) { return kv.first == s.name; });
+                                     [&](const RawParam& p) { return p.name == s.name; });
       if (!s.default_value && !given) {
         diags.push_back({c->where, c->path + ".params",
                          "missing required parameter '" + s.name + "' (" + sdk::to_string(s.type) +

@@ -1,76 +1,67 @@
 #include "rhr/core/runtime/runtime.hpp"
 
 #include <poll.h>
-#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <thread>
+#include <vector>
 
+#include "../roles/robot_host.hpp"
+#include "../roles/role_host.hpp"
 #include "rhr/core/roles/command_server.hpp"
-#include "rhr/core/runtime/delayed_link.hpp"
-#include "rhr/sdk/console.hpp"
-#include "rhr/sdk/locomotion.hpp"
-#include "rhr/sdk/plant.hpp"
-#include "rhr/sdk/transport.hpp"
 
 namespace rhr::core {
 
 namespace {
 
-std::shared_ptr<spdlog::logger> named_logger(const std::string& name) {
-  if (auto existing = spdlog::get(name)) return existing;
-  auto base = spdlog::default_logger();
-  auto logger = std::make_shared<spdlog::logger>(name, base->sinks().begin(), base->sinks().end());
-  logger->set_level(base->level());
-  spdlog::register_logger(logger);
-  return logger;
-}
-
-constexpr double kHostRateHz = 100;
-constexpr std::size_t kMaxSessions = 256;  // connections a robot serves at once
-constexpr int kAcceptsPerTick = 32;        // a burst of 1,000 is taken in ~0.3 s
-constexpr int kLinesPerTick = 64;          // per session and tick: one session cannot starve
-constexpr int kLinesPerWake = 1024;        // per session between ticks (pipelined commands)
-constexpr std::chrono::milliseconds kNoWait{0};
+constexpr int kLinesPerWake = 1024;  // per session between ticks (pipelined commands)
 
 }  // namespace
 
-struct Runtime::Link {
-  const LinkSpec* spec = nullptr;
-  ComponentHandle transport;
-  sdk::Transport* api = nullptr;
-  sdk::Version version;  // the transport's interface version: 1.1 batches and waits
+class Runtime::Impl {
+ public:
+  Impl(const Graph& graph, const PluginLoader& loader, RunOptions options);
+  ~Impl();
+
+  void start();
+  Executor::Summary run_until(double until_s);
+  void stop() noexcept;
+
+  RoleHost* host(const std::string& role) const;
+  RobotHost* robot(const std::string& role) const { return dynamic_cast<RobotHost*>(host(role)); }
+  void set_link_delay(const std::string& link, const DelaySpec& delay);
+
+  const Graph& graph_;
+  RunOptions options_;
+  std::unique_ptr<Clock> clock_;
+  std::unique_ptr<Executor> executor_;
+
+ private:
+  DelaySpec delay_of(const std::string& link) const;
+  sdk::Component* create(const PluginLoader& loader, const ComponentSpec& spec,
+                         const std::string& label);
+  void configure(sdk::Component& c, const ComponentSpec& spec, const std::string& role,
+                 const std::string& label,
+                 std::function<sdk::Component*(const std::string&)> peers);
+  void start_one(sdk::Component& c, const std::string& label);
+  // Wall clock, between ticks: waits on the robots' sessions and serves lines as they come.
+  void wait_for_input(std::chrono::steady_clock::time_point until);
+
+  std::map<std::string, std::unique_ptr<Link>> links_;
+  ComponentHandle store_;
+  std::vector<std::pair<std::string, ComponentHandle>> components_;  // label, handle
+  std::vector<std::unique_ptr<RoleHost>> hosts_;
+  std::vector<RobotHost*> robots_;
+  std::vector<sdk::Component*> started_;
+  std::map<std::string, DelaySpec> delays_;  // changed while running
+  bool stopped_ = false;
 };
 
-struct Runtime::Host {
-  const RoleSpec* spec = nullptr;
-  std::shared_ptr<spdlog::logger> log;
-  std::map<std::string, sdk::Component*> components;
-
-  // robot
-  sdk::Plant* plant = nullptr;
-  sdk::Locomotion* locomotion = nullptr;
-  std::unique_ptr<sdk::Listener> listener;
-  std::unique_ptr<CommandServer> server;
-  struct Session {
-    std::unique_ptr<DelayedChannel> channel;
-    CommandServer::SessionId id = 0;
-    // Replies the command server sent since the last flush; they go out in one batch.
-    std::shared_ptr<std::vector<std::string>> outbox;
-  };
-  sdk::Version link_version;
-  std::vector<Session> sessions;
-
-  // operator
-  sdk::Console* console = nullptr;
-  std::unique_ptr<DelayedChannel> channel;
-  bool peer_closed = false;
-};
-
-Runtime::Runtime(const Graph& graph, const PluginLoader& loader, RunOptions options)
+Runtime::Impl::Impl(const Graph& graph, const PluginLoader& loader, RunOptions options)
     : graph_(graph), options_(std::move(options)) {
   clock_ = std::make_unique<Clock>(
       graph.clock_mode == ClockMode::Wall ? Clock::Mode::Wall : Clock::Mode::Simulated,
@@ -91,232 +82,163 @@ Runtime::Runtime(const Graph& graph, const PluginLoader& loader, RunOptions opti
     for (const auto& r : graph.roles) roles.push_back(&r);
   }
 
-  auto create = [&](const ComponentSpec& spec, const std::string& label) {
-    try {
-      ComponentHandle h = loader.create(spec.plugin, spec.kind);
-      components_.emplace_back(label, std::move(h));
-      return components_.back().second.get();
-    } catch (const LoadError& e) {
-      throw RuntimeError(label + ": " + e.what());
-    }
-  };
-
   for (const RoleSpec* r : roles) {
     for (const std::string* link_name : {&r->serves_rcp, &r->connects_rcp}) {
       if (link_name->empty() || links_.count(*link_name)) continue;
       const LinkSpec* ls = graph.link(*link_name);
       auto link = std::make_unique<Link>();
       link->spec = ls;
-      const std::string label = "links." + ls->name;
-      ComponentHandle h;
       try {
-        h = loader.create(ls->transport.plugin, sdk::Kind::Transport);
+        link->transport = loader.create(ls->transport.plugin, sdk::Kind::Transport);
       } catch (const LoadError& e) {
-        throw RuntimeError(label + ": " + e.what());
+        throw RuntimeError("links." + ls->name + ": " + e.what());
       }
-      link->api = h.as<sdk::Transport>();
-      link->version = h.info().interface_version;
-      link->transport = std::move(h);
+      link->api = link->transport.as<sdk::Transport>();
+      link->version = link->transport.info().interface_version;
       links_[ls->name] = std::move(link);
     }
   }
-  if (graph.store) create(*graph.store, "store");
-
-  for (const RoleSpec* r : roles) {
-    auto host = std::make_unique<Host>();
-    host->spec = r;
-    host->log = named_logger("rhr." + r->name);
-    for (const auto& c : r->components) {
-      sdk::Component* comp = create(c, r->name + "." + c.name);
-      host->components[c.name] = comp;
-      if (!host->plant) host->plant = dynamic_cast<sdk::Plant*>(comp);
-      if (!host->locomotion) host->locomotion = dynamic_cast<sdk::Locomotion*>(comp);
-      if (!host->console) host->console = dynamic_cast<sdk::Console*>(comp);
+  if (graph.store) {
+    try {
+      store_ = loader.create(graph.store->plugin, sdk::Kind::Store);
+    } catch (const LoadError& e) {
+      throw RuntimeError(std::string("store: ") + e.what());
     }
+  }
+
+  HostServices services;
+  services.graph = &graph_;
+  services.clock = clock_.get();
+  services.executor = executor_.get();
+  services.store = store_ ? store_.as<sdk::Store>() : nullptr;
+  services.delay_of = [this](const std::string& link) { return delay_of(link); };
+  services.single_role = !options_.role.empty();
+  for (const RoleSpec* r : roles) {
+    auto host = make_role_host(*r, services);
+    for (const auto& c : r->components) host->add(c, create(loader, c, r->name + "." + c.name));
+    for (const auto& c : r->components) {
+      if (c.slot_kind) continue;
+      // Reachable by name (DIRECT, find_peer) and ticked, but no slot: the role's own work
+      // does not use it.
+      host->log().debug(
+          "component '{}' fills no slot of the role (name it after a kind, or "
+          "give it kind:, for the role to use it)",
+          c.name);
+    }
+    if (auto* robot = dynamic_cast<RobotHost*>(host.get())) robots_.push_back(robot);
     hosts_.push_back(std::move(host));
   }
+  std::vector<RoleHost*> all;
+  for (auto& h : hosts_) all.push_back(h.get());
+  for (auto& h : hosts_) h->bind(all);
 }
 
-Runtime::~Runtime() {
+Runtime::Impl::~Impl() {
   stop();
-  // Sessions hold channels and reference components; channels belong to transports.
+  // Hosts hold channels and reference components; channels belong to transports.
   executor_.reset();
   hosts_.clear();
   components_.clear();
+  store_ = ComponentHandle();
   links_.clear();
 }
 
-sdk::Component* Runtime::component(const std::string& role, const std::string& name) const {
+sdk::Component* Runtime::Impl::create(const PluginLoader& loader, const ComponentSpec& spec,
+                                      const std::string& label) {
+  try {
+    ComponentHandle h = loader.create(spec.plugin, spec.kind);
+    components_.emplace_back(label, std::move(h));
+    return components_.back().second.get();
+  } catch (const LoadError& e) {
+    throw RuntimeError(label + ": " + e.what());
+  }
+}
+
+RoleHost* Runtime::Impl::host(const std::string& role) const {
   for (const auto& h : hosts_) {
-    if (h->spec->name != role) continue;
-    auto it = h->components.find(name);
-    return it == h->components.end() ? nullptr : it->second;
+    if (h->name() == role) return h.get();
   }
   return nullptr;
 }
 
-void Runtime::start() {
-  // Configure everything first, so that no component starts before all are configured.
-  auto configure = [&](sdk::Component& c, const ComponentSpec& spec, const std::string& role,
-                       const std::string& label,
-                       std::function<sdk::Component*(const std::string&)> peers) {
-    sdk::ComponentContext ctx;
-    ctx.role = role;
-    ctx.name = spec.name;
-    ctx.logger = named_logger("rhr." + label);
-    ctx.base_dir = graph_.base_dir;
-    ctx.seed = graph_.seed;
-    ctx.find_peer = std::move(peers);
-    try {
-      c.configure(ctx, spec.params);
-    } catch (const std::exception& e) {
-      throw RuntimeError(label + " (plugin '" + spec.plugin + "'): configure failed: " + e.what());
-    }
-  };
-  if (graph_.store) {
-    for (auto& [label, h] : components_) {
-      if (label == "store") configure(*h.get(), *graph_.store, "", "store", nullptr);
-    }
+void Runtime::Impl::configure(sdk::Component& c, const ComponentSpec& spec, const std::string& role,
+                              const std::string& label,
+                              std::function<sdk::Component*(const std::string&)> peers) {
+  sdk::ComponentContext ctx;
+  ctx.role = role;
+  ctx.name = spec.name;
+  ctx.logger = named_logger("rhr." + label);
+  ctx.base_dir = graph_.base_dir;
+  ctx.seed = graph_.seed;
+  ctx.find_peer = std::move(peers);
+  try {
+    c.configure(ctx, spec.params);
+  } catch (const std::exception& e) {
+    throw RuntimeError(label + " (plugin '" + spec.plugin + "'): configure failed: " + e.what());
   }
+}
+
+void Runtime::Impl::start_one(sdk::Component& c, const std::string& label) {
+  try {
+    c.start();
+  } catch (const std::exception& e) {
+    throw RuntimeError(label + ": start failed: " + e.what());
+  }
+  started_.push_back(&c);
+}
+
+void Runtime::Impl::start() {
+  // Configure everything first, so that no component starts before all are configured.
+  if (store_) configure(*store_.get(), *graph_.store, "", "store", nullptr);
   for (auto& [name, link] : links_) {
     configure(*link->transport.get(), link->spec->transport, "", "links." + name, nullptr);
   }
   for (auto& host : hosts_) {
-    Host* hp = host.get();
-    for (const auto& c : hp->spec->components) {
-      configure(*hp->components.at(c.name), c, hp->spec->name, hp->spec->name + "." + c.name,
-                [hp](const std::string& n) -> sdk::Component* {
-                  auto it = hp->components.find(n);
-                  return it == hp->components.end() ? nullptr : it->second;
-                });
+    RoleHost* hp = host.get();
+    for (const auto& c : hp->spec().components) {
+      configure(*hp->component(c.name), c, hp->name(), hp->name() + "." + c.name,
+                [hp](const std::string& n) { return hp->component(n); });
     }
   }
 
-  auto start_one = [&](sdk::Component& c, const std::string& label) {
-    try {
-      c.start();
-    } catch (const std::exception& e) {
-      throw RuntimeError(label + ": start failed: " + e.what());
-    }
-    started_.push_back(&c);
-  };
-  for (auto& [label, h] : components_) {
-    if (label == "store") start_one(*h.get(), label);
-  }
+  if (store_) start_one(*store_.get(), "store");
   for (auto& [name, link] : links_) start_one(*link->transport.get(), "links." + name);
 
   // Robots, then teachers, then operators: a served link exists before anyone connects.
-  std::vector<Host*> order;
+  std::vector<RoleHost*> order;
   for (RoleKind k : {RoleKind::Robot, RoleKind::Teacher, RoleKind::Operator}) {
     for (auto& h : hosts_) {
-      if (h->spec->kind == k) order.push_back(h.get());
+      if (h->spec().kind == k) order.push_back(h.get());
     }
   }
   // The delay stages release messages on every clock step, before any role ticks, not only
   // when the roles at either end tick, so arrival times are exact to the step.
   executor_->add(
-      "links.delay", [this](const sdk::TickContext&) { pump_links(); }, 1.0 / graph_.step_s);
-  for (Host* h : order) {
-    for (const auto& c : h->spec->components) {
-      sdk::Component* comp = h->components.at(c.name);
-      start_one(*comp, h->spec->name + "." + c.name);
+      "links.delay",
+      [this](const sdk::TickContext&) {
+        for (auto& h : hosts_) h->pump();
+      },
+      1.0 / graph_.step_s);
+  for (RoleHost* h : order) {
+    for (const auto& c : h->spec().components) {
+      sdk::Component* comp = h->component(c.name);
+      start_one(*comp, h->name() + "." + c.name);
       double rate = c.rate_hz > 0 ? c.rate_hz : comp->default_rate_hz();
       rate = std::min(rate, 1.0 / graph_.step_s);
-      executor_->add(h->spec->name + "." + c.name, *comp, rate);
+      executor_->add(h->name() + "." + c.name, *comp, rate);
     }
-    const std::string role = h->spec->name;
-    if (h->spec->kind == RoleKind::Robot && !h->spec->serves_rcp.empty()) {
-      Link& link = *links_.at(h->spec->serves_rcp);
-      try {
-        h->listener = link.api->listen(link.spec->address);
-      } catch (const std::exception& e) {
-        throw RuntimeError("roles." + role + ": cannot serve RCP on link '" + link.spec->name +
-                           "' at '" + link.spec->address + "': " + e.what());
-      }
-      h->log->info("serving RCP on link '{}' at {}", link.spec->name, h->listener->address());
-      CommandServerOptions so;
-      if (!h->spec->users_file.empty()) {
-        const auto file = std::filesystem::path(h->spec->users_file).is_absolute()
-                              ? std::filesystem::path(h->spec->users_file)
-                              : graph_.base_dir / h->spec->users_file;
-        try {
-          so.users = UserDirectory::load(file);
-        } catch (const std::exception& e) {
-          throw RuntimeError("roles." + role + ".serves.users: " + e.what());
-        }
-        h->log->info("{} users from {}", so.users->users.size(), file.string());
-      }
-      CommandServerComponents parts;
-      parts.locomotion = h->locomotion;
-      parts.named = h->components;
-      for (const auto& named : h->components) {
-        if (!parts.manipulation)
-          parts.manipulation = dynamic_cast<sdk::Manipulation*>(named.second);
-      }
-      for (auto& [label, handle] : components_) {
-        if (label == "store") parts.store = dynamic_cast<sdk::Store*>(handle.get());
-      }
-      h->server = std::make_unique<CommandServer>(*h->plant, std::move(parts), std::move(so));
-      h->link_version = link.version;
-      const LinkSpec* ls = link.spec;
-      executor_->add(
-          "roles." + role + ".command_server",
-          [this, h, ls](const sdk::TickContext& tc) { serve(*h, *ls, tc.time_s); },
-          std::min(kHostRateHz, 1.0 / graph_.step_s));
-    }
-    if (h->spec->kind == RoleKind::Operator && !h->spec->connects_rcp.empty()) {
-      Link& link = *links_.at(h->spec->connects_rcp);
-      std::unique_ptr<sdk::Channel> channel;
-      try {
-        channel = link.api->connect(link.spec->address, std::chrono::milliseconds(2000));
-      } catch (const std::exception& e) {
-        throw RuntimeError("roles." + role + ": cannot connect to link '" + link.spec->name +
-                           "' at '" + link.spec->address + "': " + e.what() +
-                           (options_.role.empty()
-                                ? ""
-                                : " (with --role, the serving robot must run in another "
-                                  "process and the link must use a socket transport)"));
-      }
-      // Every link has a delay stage (zero by default) so it can be changed while running.
-      h->channel = std::make_unique<DelayedChannel>(
-          std::move(channel), delay_of(link.spec->name), [this] { return clock_->now(); },
-          graph_.seed ^ 0x0e47, link.version);
-      h->log->info("connected to link '{}'", link.spec->name);
-      if (h->console) {
-        const double rate = std::min(h->console->default_rate_hz(), 1.0 / graph_.step_s);
-        executor_->add(
-            "roles." + role + ".session",
-            [h](const sdk::TickContext& tc) {
-              for (int n = 0; n < 256; ++n) {
-                sdk::Received r = h->channel->receive(kNoWait);
-                if (r.status == sdk::Received::Closed) {
-                  if (!h->peer_closed) h->log->info("robot closed the link");
-                  h->peer_closed = true;
-                }
-                if (r.status != sdk::Received::Message) break;
-                h->console->receive(r.message, tc.time_s);
-              }
-              for (const auto& line : h->console->outgoing(tc.time_s)) {
-                if (h->channel->send(line) != sdk::SendStatus::Sent) {
-                  h->log->warn("could not send '{}': link closed or full", line);
-                }
-              }
-              h->channel->pump();
-            },
-            rate > 0 ? rate : kHostRateHz);
-      }
-    }
+    h->start(links_);
   }
 }
 
-DelaySpec Runtime::delay_of(const std::string& link) const {
+DelaySpec Runtime::Impl::delay_of(const std::string& link) const {
   auto it = delays_.find(link);
   if (it != delays_.end()) return it->second;
   const LinkSpec* ls = graph_.link(link);
   return ls ? ls->delay : DelaySpec{};
 }
 
-void Runtime::set_link_delay(const std::string& link, const DelaySpec& delay) {
+void Runtime::Impl::set_link_delay(const std::string& link, const DelaySpec& delay) {
   if (!graph_.link(link)) throw RuntimeError("no link named '" + link + "'");
   auto valid = [](double v) { return std::isfinite(v) && v >= 0; };
   if (!valid(delay.one_way_s) || !valid(delay.jitter_s) || !valid(delay.bandwidth_bps)) {
@@ -327,126 +249,28 @@ void Runtime::set_link_delay(const std::string& link, const DelaySpec& delay) {
   }
   delays_[link] = delay;
   // Both ends this process holds; messages already in flight keep their release time.
-  for (auto& h : hosts_) {
-    if (h->spec->connects_rcp == link && h->channel) h->channel->set_delay(delay);
-    if (h->spec->serves_rcp == link) {
-      for (auto& s : h->sessions) s.channel->set_delay(delay);
-    }
-  }
+  for (auto& h : hosts_) h->set_delay(link, delay);
 }
 
-CommandServer* Runtime::command_server(const std::string& role) const {
-  for (const auto& h : hosts_) {
-    if (h->spec->name == role) return h->server.get();
-  }
-  return nullptr;
-}
-
-void Runtime::serve(Host& h, const LinkSpec& ls, double t_s) {
-  for (int n = 0; n < kAcceptsPerTick; ++n) {
-    std::unique_ptr<sdk::Channel> ch = h.listener->accept(kNoWait);
-    if (!ch) break;
-    if (h.sessions.size() >= kMaxSessions) {
-      // The codec's KO without an id: no command was refused, the connection was.
-      ch->send(sdk::rcp::format(
-          sdk::rcp::Ko{std::nullopt, sdk::rcp::code::kServiceUnavailable, "the server is full"}));
-      ch->close();
-      continue;
-    }
-    Host::Session s;
-    s.channel = std::make_unique<DelayedChannel>(
-        std::move(ch), delay_of(ls.name), [this] { return clock_->now(); },
-        graph_.seed ^ 0x5eed ^ h.sessions.size(), h.link_version);
-    h.log->debug("operator connected from {}", s.channel->peer());
-    s.outbox = std::make_shared<std::vector<std::string>>();
-    Host* hp = &h;
-    // A CONNECT needs the link's delay to arrive on top of the login timeout.
-    const DelaySpec d = delay_of(ls.name);
-    s.id = h.server->open(
-        [outbox = s.outbox, hp](const std::string& line) {
-          hp->log->debug("> {}", line);
-          outbox->push_back(line);
-        },
-        d.one_way_s + d.jitter_s);
-    h.sessions.push_back(std::move(s));
-  }
-  for (std::size_t i = 0; i < h.sessions.size(); ++i) {
-    if (take_lines(h, i, t_s, kLinesPerTick)) input_waiting_ = true;
-  }
-  h.server->tick(t_s);
-  flush(h);
-  for (auto& s : h.sessions) {
-    if (s.id != 0 && h.server->finished(s.id)) {
-      h.server->link_lost(s.id, t_s);  // forgets the finished session
-      s.channel->close();              // what was sent still arrives
-      s.id = 0;
-    }
-    s.channel->pump();
-  }
-  // Closed channels go once nothing of theirs is in flight.
-  h.sessions.erase(std::remove_if(h.sessions.begin(), h.sessions.end(),
-                                  [](const Host::Session& s) {
-                                    return s.id == 0 && s.channel->in_flight() == 0;
-                                  }),
-                   h.sessions.end());
-}
-
-bool Runtime::take_lines(Host& h, std::size_t index, double t_s, int max) {
-  Host::Session& s = h.sessions[index];
-  if (s.id == 0) return false;
-  bool more = true;
-  for (int n = 0; n < max; ++n) {
-    sdk::Received r = s.channel->receive(kNoWait);
-    if (r.status == sdk::Received::Closed) {
-      if (!h.server->finished(s.id)) h.log->info("link of session {} lost", s.id);
-      h.server->link_lost(s.id, t_s);
-      s.id = 0;
-      more = false;
-      break;
-    }
-    if (r.status != sdk::Received::Message) {
-      more = false;
-      break;
-    }
-    h.log->debug("< {}", r.message);
-    h.server->on_line(s.id, r.message, t_s);
-  }
-  // The replies to everything taken leave together, before the next session's lines.
-  flush(h);
-  return more;
-}
-
-void Runtime::flush(Host& h) {
-  for (auto& s : h.sessions) {
-    if (!s.outbox || s.outbox->empty()) continue;
-    const sdk::BatchSent r = s.channel->send_batch(*s.outbox);
-    if (r.status == sdk::SendStatus::Full) {
-      h.log->warn("{} replies dropped: link full", s.outbox->size() - r.sent);
-    }
-    s.outbox->clear();
-  }
-}
-
-void Runtime::wait_for_input(std::chrono::steady_clock::time_point until) {
+void Runtime::Impl::wait_for_input(std::chrono::steady_clock::time_point until) {
   using Steady = std::chrono::steady_clock;
   std::vector<pollfd> fds;
-  std::vector<std::pair<Host*, std::size_t>> owners;
+  std::vector<std::pair<RobotHost*, std::size_t>> owners;
+  std::vector<RobotHost::WaitHandle> handles;
   // A session stopped at its limit: serve it again without waiting.
-  bool busy = input_waiting_;
-  input_waiting_ = false;
+  bool busy = false;
+  for (RobotHost* r : robots_) busy = r->take_input_waiting() || busy;
   for (;;) {
     const auto now = Steady::now();
     if (now >= until) return;
     fds.clear();
     owners.clear();
-    for (auto& h : hosts_) {
-      if (!h->server) continue;
-      for (std::size_t i = 0; i < h->sessions.size(); ++i) {
-        if (h->sessions[i].id == 0) continue;
-        const int fd = h->sessions[i].channel->wait_handle();
-        if (fd < 0) continue;  // a transport without a handle is served at the ticks
-        fds.push_back(pollfd{fd, POLLIN, 0});
-        owners.emplace_back(h.get(), i);
+    for (RobotHost* r : robots_) {
+      handles.clear();
+      r->wait_handles(handles);
+      for (const auto& w : handles) {
+        fds.push_back(pollfd{w.fd, POLLIN, 0});
+        owners.emplace_back(r, w.session);
       }
     }
     if (fds.empty()) {
@@ -470,63 +294,72 @@ void Runtime::wait_for_input(std::chrono::steady_clock::time_point until) {
     const double t_s = clock_->now();
     for (std::size_t k = 0; k < fds.size(); ++k) {
       if (fds[k].revents == 0 && !all) continue;
-      if (take_lines(*owners[k].first, owners[k].second, t_s, kLinesPerWake)) busy = true;
+      if (owners[k].first->take_lines(owners[k].second, t_s, kLinesPerWake)) busy = true;
     }
   }
 }
 
-std::string Runtime::served_address(const std::string& role) const {
-  for (const auto& h : hosts_) {
-    if (h->spec->name == role && h->listener) return h->listener->address();
-  }
-  return "";
-}
-
-void Runtime::pump_links() {
-  for (auto& h : hosts_) {
-    if (h->channel) h->channel->pump();
-    for (auto& s : h->sessions) s.channel->pump();
-  }
-}
-
-Executor::Summary Runtime::run() { return run_until(options_.until_s); }
-
-Executor::Summary Runtime::run_until(double until_s) {
+Executor::Summary Runtime::Impl::run_until(double until_s) {
   Executor::Options opt;
   opt.until_s = std::min(until_s, options_.until_s);
   opt.stop = options_.stop;
-  if (std::any_of(hosts_.begin(), hosts_.end(),
-                  [](const auto& h) { return h->server != nullptr; })) {
+  if (std::any_of(robots_.begin(), robots_.end(),
+                  [](const RobotHost* r) { return r->command_server() != nullptr; })) {
     opt.wait_until = [this](std::chrono::steady_clock::time_point until) { wait_for_input(until); };
   }
-  std::vector<const Host*> operators;
+  std::vector<const RoleHost*> consoles;
   for (const auto& h : hosts_) {
-    if (h->console) operators.push_back(h.get());
+    if (h->slots().console) consoles.push_back(h.get());
   }
-  if (!operators.empty() && !std::isfinite(options_.until_s)) {
-    opt.done = [operators] {
-      return std::all_of(operators.begin(), operators.end(),
-                         [](const Host* h) { return h->console->finished(); });
+  if (!consoles.empty() && !std::isfinite(options_.until_s)) {
+    opt.done = [consoles] {
+      return std::all_of(consoles.begin(), consoles.end(),
+                         [](const RoleHost* h) { return h->finished(); });
     };
   }
   return executor_->run(opt);
 }
 
-void Runtime::stop() noexcept {
+void Runtime::Impl::stop() noexcept {
   if (stopped_) return;
   stopped_ = true;
-  for (auto& h : hosts_) {
-    try {
-      if (h->channel) h->channel->close();
-      for (auto& s : h->sessions) s.channel->close();
-      h->sessions.clear();
-      if (h->listener) h->listener->close();
-    } catch (const std::exception& e) {
-      h->log->warn("closing links: {}", e.what());
-    }
-  }
+  for (auto& h : hosts_) h->close();
   for (auto it = started_.rbegin(); it != started_.rend(); ++it) (*it)->stop();
   started_.clear();
+}
+
+Runtime::Runtime(const Graph& graph, const PluginLoader& loader, RunOptions options)
+    : impl_(std::make_unique<Impl>(graph, loader, std::move(options))) {}
+
+Runtime::~Runtime() = default;
+
+void Runtime::start() { impl_->start(); }
+
+Executor::Summary Runtime::run() { return impl_->run_until(impl_->options_.until_s); }
+
+Executor::Summary Runtime::run_until(double until_s) { return impl_->run_until(until_s); }
+
+void Runtime::stop() noexcept { impl_->stop(); }
+
+sdk::Component* Runtime::component(const std::string& role, const std::string& name) const {
+  RoleHost* h = impl_->host(role);
+  return h ? h->component(name) : nullptr;
+}
+
+const Clock& Runtime::clock() const { return *impl_->clock_; }
+
+void Runtime::set_link_delay(const std::string& link, const DelaySpec& delay) {
+  impl_->set_link_delay(link, delay);
+}
+
+CommandServer* Runtime::command_server(const std::string& role) const {
+  RobotHost* r = impl_->robot(role);
+  return r ? r->command_server() : nullptr;
+}
+
+std::string Runtime::served_address(const std::string& role) const {
+  RobotHost* r = impl_->robot(role);
+  return r ? r->served_address() : "";
 }
 
 }  // namespace rhr::core

@@ -48,6 +48,12 @@ inline constexpr int kNotConnected = 530;  ///< CONNECT first
 inline constexpr int kNoControl = 531;     ///< CONTROL BEGIN first (or observer profile)
 inline constexpr int kRefused = 535;       ///< unknown profile or bad credentials
 inline constexpr int kNoSuchItem = 550;    ///< no such object, parameter or command id
+// A robot's command server (docs/rcp.md, "Reply codes"):
+inline constexpr int kSkillRequired = 452;  ///< USE: no learned skill for the object yet
+inline constexpr int kStoreFailed = 454;    ///< the store refused or failed a request
+inline constexpr int kNoStore = 504;        ///< USE: this graph has no store
+inline constexpr int kMotionFailed = 551;   ///< the component doing the motion failed it
+inline constexpr int kBadSkill = 554;       ///< the stored skill document is malformed
 }  // namespace code
 
 /// True when a KO code says that retrying the same command later may succeed.

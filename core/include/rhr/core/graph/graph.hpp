@@ -3,10 +3,9 @@
 /// Role graphs: a YAML file naming roles, their components, the links between them and
 /// the store, with every node's file, line and column kept for messages.
 
-#include <yaml-cpp/yaml.h>
-
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -50,7 +49,22 @@ const char* to_string(RoleKind kind);
 
 enum class ClockMode { Simulated, Wall };
 
+/// A parameter as the graph file writes it, before it is checked against its plugin.
+struct RawParam {
+  std::string name;
+  std::string text;  ///< the value as YAML text ("0.5", "[1, 2]")
+  SourceLocation key_where;
+  SourceLocation value_where;
+};
+
+namespace detail {
+struct ComponentNodes;  // the parsed YAML of a component, private to core
+}
+
 /// A component of a role, a link's transport or the store: a plugin and its parameters.
+/// In a role, `slot_kind` is the slot the component fills: its name when that is a kind's
+/// ("plant", "perception", ...), else its `kind:`; a component with neither fills no slot
+/// (it ticks and is reachable by name, but its role's own work does not use it).
 struct ComponentSpec {
   std::string name;
   std::string plugin;
@@ -60,10 +74,11 @@ struct ComponentSpec {
   sdk::Params params;                  ///< checked, defaults filled (after checking)
   SourceLocation where;
   std::string path;  ///< dotted path, for messages
-  /// Parameters as written, in file order: (name, value); keys for messages in param_keys.
-  std::vector<std::pair<std::string, YAML::Node>> raw_params;
-  std::vector<YAML::Node> param_keys;  ///< the key node of each raw_params entry
-  YAML::Node plugin_node;
+  /// Parameters as written, in file order.
+  std::vector<RawParam> raw_params;
+  SourceLocation plugin_where;  ///< where the plugin's name is written
+  /// The parsed values of raw_params, which check_components converts.
+  std::shared_ptr<const detail::ComponentNodes> nodes;
 };
 
 /// The delay stage of a link (seed §3.3.1).
@@ -123,10 +138,27 @@ Graph parse_graph(const std::filesystem::path& file);
 /// Same, from text; `file` names it in messages and sets base_dir.
 Graph parse_graph_text(const std::string& text, const std::filesystem::path& file);
 
+/// A slot a role kind has: the kind of component that fills it, and whether the role
+/// needs it filled.
+struct Slot {
+  sdk::Kind kind;
+  bool required = false;
+};
+/// The slots of a role kind, in the order `rhr validate` prints them: a robot has a plant
+/// (needed), perception, locomotion, manipulation and a learner; a teacher a plant, a
+/// demonstrator and a learner (all needed; the plant may be that of the robot it teaches);
+/// an operator a console (needed).
+const std::vector<Slot>& slots_of(RoleKind kind);
+
 /// Checks every component against its plugin: the plugin exists, is of the slot's kind,
 /// and the parameters are known, present, well-typed and in range. Fills kind and
 /// params. Loads plugin libraries to read their descriptors but constructs nothing.
 /// Throws GraphError with every problem found.
 void check_components(Graph& graph, const PluginLoader& loader);
+
+/// Checks that every role has the components its kind needs (slots_of). `rhr validate` and
+/// `rhr run` check this after check_components; the parse itself already refuses a slot
+/// filled twice and a slot the role's kind does not have. Throws GraphError.
+void check_roles(const Graph& graph);
 
 }  // namespace rhr::core

@@ -7,8 +7,8 @@
 /// sessions (CONTROL BEGIN, observers, a local override), authenticates users against a
 /// UserDirectory, and stops the robot when the controlling link is lost.
 ///
-/// Lines are read and written with the SDK's codec (rhr/sdk/rcp.hpp); the protocol rhr
-/// speaks, codes included, is docs/rcp.md.
+/// Lines are read and written with the SDK's codec (rhr/sdk/rcp.hpp), whose
+/// sdk::rcp::code lists every reply code; the protocol rhr speaks is docs/rcp.md.
 
 #include <condition_variable>
 #include <cstdint>
@@ -30,29 +30,6 @@
 #include "rhr/sdk/store.hpp"
 
 namespace rhr::core {
-
-/// Reply codes (the codec's table, sdk::rcp::code): the first digit says whether retrying
-/// can help (4: later, 5: not as sent).
-namespace rcp_code {
-inline constexpr int kServiceUnavailable = sdk::rcp::code::kServiceUnavailable;
-inline constexpr int kSyntax = sdk::rcp::code::kSyntax;              ///< not a command
-inline constexpr int kUnavailable = sdk::rcp::code::kUnavailable;    ///< no component does it
-inline constexpr int kBadArgument = sdk::rcp::code::kBadArgument;    ///< argument malformed
-inline constexpr int kNotConnected = sdk::rcp::code::kNotConnected;  ///< CONNECT first
-inline constexpr int kNoControl = sdk::rcp::code::kNoControl;        ///< CONTROL BEGIN first
-inline constexpr int kBusy = sdk::rcp::code::kBusy;                  ///< pre-empted or busy
-inline constexpr int kLinkLost = sdk::rcp::code::kLinkLost;          ///< controlling link lost
-inline constexpr int kControlHeld = sdk::rcp::code::kControlHeld;    ///< another session holds it
-inline constexpr int kLineTooLong = sdk::rcp::code::kLineTooLong;    ///< line too long
-inline constexpr int kRefused = sdk::rcp::code::kRefused;            ///< bad profile/credentials
-inline constexpr int kNoSuchItem = sdk::rcp::code::kNoSuchItem;      ///< no such parameter or id
-// The server's own codes (docs/rcp.md, "Reply codes"):
-inline constexpr int kSkillRequired = 452;  ///< USE: no learned skill for the object yet
-inline constexpr int kStoreFailed = 454;    ///< the store refused or failed a request
-inline constexpr int kNoStore = 504;        ///< USE: this graph has no store
-inline constexpr int kBadSkill = 554;       ///< the stored skill document is malformed
-inline constexpr int kMotionFailed = 551;   ///< the component doing the motion failed it
-}  // namespace rcp_code
 
 /// Longest command line the server takes, bytes (without the newline); tighter than the
 /// protocol's sdk::rcp::kMaxLine because commands are short and the robot is small.
@@ -162,6 +139,15 @@ class CommandServer {
     std::vector<sdk::SkillRecord> skills;  // the offered versions (document not loaded)
   };
   class Verifier;
+  struct Dispatch;  // std::visit over rcp::Command
+  /// The joints MOVE HEAD turns, found in the plant's model: on the chain to the cameras,
+  /// the joint whose axis is nearest the vertical pans and the one nearest the lateral
+  /// axis tilts; `*_sign` turns LEFT and UP into the joint's positive or negative sense.
+  struct HeadJoints {
+    std::optional<std::size_t> pan, tilt;
+    double pan_sign = 1, tilt_sign = 1;
+  };
+  static HeadJoints find_head_joints(const sdk::Plant& plant);
 
   Session* find(SessionId id);
   const Session* find(SessionId id) const;
@@ -173,6 +159,10 @@ class CommandServer {
   void handle(Session& s, const std::string& line, double t_s);
   void execute(Session& s, std::uint64_t id, const sdk::rcp::Command& command, double t_s);
   void connect(Session& s, std::uint64_t id, const sdk::rcp::Connect& c);
+  void disconnect(Session& s, std::uint64_t id, double t_s);
+  void control_end(Session& s, std::uint64_t id, double t_s);
+  void tick_logins(double t_s);
+  void tick_motion(double dt);
   void connected(Session& s, std::uint64_t id, const std::string& name, bool observer);
   void control_begin(Session& s, std::uint64_t id);
   bool may_move(Session& s, std::uint64_t id, const std::string& what);
@@ -196,6 +186,7 @@ class CommandServer {
   std::string holder_name() const;
 
   sdk::Plant& plant_;
+  HeadJoints head_;  // found once, at construction
   sdk::Locomotion* locomotion_;
   sdk::Manipulation* manipulation_;
   sdk::Store* store_;

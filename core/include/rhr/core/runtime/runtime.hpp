@@ -4,12 +4,9 @@
 /// lifecycle configure -> start -> run -> stop, and reports errors naming the component.
 
 #include <atomic>
-#include <chrono>
 #include <limits>
-#include <map>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "rhr/core/graph/graph.hpp"
 #include "rhr/core/plugin/loader.hpp"
@@ -48,7 +45,7 @@ class Runtime {
 
   /// A component by role and name, or nullptr.
   sdk::Component* component(const std::string& role, const std::string& name) const;
-  const Clock& clock() const { return *clock_; }
+  const Clock& clock() const;
 
   /// Changes the delay stage of a link while running (seed §3.3.1), on every end of it
   /// this process holds and for connections made later; messages in flight keep their
@@ -61,32 +58,9 @@ class Runtime {
   /// chose), or "".
   std::string served_address(const std::string& role) const;
 
-  struct Host;
-  struct Link;
-
  private:
-  DelaySpec delay_of(const std::string& link) const;
-  void serve(Host& host, const LinkSpec& link, double t_s);
-  // Hands the lines waiting on session `index` to the command server (at most `max`) and
-  // sends its replies; true when it stopped at `max` (more may be waiting).
-  bool take_lines(Host& host, std::size_t index, double t_s, int max);
-  // Sends every session's replies held since the last flush, each session's in one batch.
-  void flush(Host& host);
-  // Wall clock, between ticks: waits on the robots' sessions and serves lines as they come.
-  void wait_for_input(std::chrono::steady_clock::time_point until);
-  void pump_links();
-
-  const Graph& graph_;
-  RunOptions options_;
-  std::unique_ptr<Clock> clock_;
-  std::unique_ptr<Executor> executor_;
-  std::vector<std::unique_ptr<Host>> hosts_;
-  std::map<std::string, std::unique_ptr<Link>> links_;
-  std::vector<std::pair<std::string, ComponentHandle>> components_;  // label, handle
-  std::vector<sdk::Component*> started_;
-  std::map<std::string, DelaySpec> delays_;  // changed while running
-  bool stopped_ = false;
-  bool input_waiting_ = false;  // a tick left lines in a session's channel
+  class Impl;  // the links, the store, the role hosts and the executor
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace rhr::core

@@ -1,0 +1,133 @@
+#include "rhr/core/roles/command_server.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "command_server_detail.hpp"
+
+#include "rhr/sdk/skill_io.hpp"
+
+namespace rhr::core {
+
+using namespace cs;
+
+namespace {
+
+// A task name RCP can carry as a strategy: the `name` rule of the grammar.
+bool is_name(const std::string& text) {
+  const rcp::ParseResult r = rcp::parse("USE STRATEGY FOR 1 " + text);
+  return r && std::get<rcp::UseStrategy>(r.value()).strategy == text;
+}
+
+}  // namespace
+
+void CommandServer::use_object(Session& s, std::uint64_t id, const std::string& object) {
+  if (!may_move(s, id, "USE")) return;
+  std::size_t waiting = 0;
+  for (const auto& c : choices_) waiting += c.session == s.id ? 1 : 0;
+  if (waiting >= kMaxChoices) {
+    ko(s, id, rcp::code::kBusy,
+       std::to_string(waiting) + " USE commands already wait for a strategy; answer them first");
+    return;
+  }
+  std::vector<sdk::SkillRecord> listed;
+  try {
+    listed = store_->list_skills(object);
+  } catch (const std::exception& e) {
+    ko(s, id, rcp::code::kStoreFailed,
+       "the store cannot list the skills of " + object_ref(object) + ": " + e.what());
+    return;
+  }
+  // One strategy per task, by name; only names a line can carry.
+  std::sort(listed.begin(), listed.end(),
+            [](const sdk::SkillRecord& a, const sdk::SkillRecord& b) { return a.task < b.task; });
+  std::vector<sdk::SkillRecord> skills;
+  rcp::SelectStrategy select{id, {}};
+  for (auto& r : listed) {
+    if (skills.size() >= kMaxStrategies) break;
+    if (!is_name(r.task) || (!skills.empty() && skills.back().task == r.task)) continue;
+    r.document.clear();  // downloaded again once chosen
+    select.strategies.push_back(r.task);
+    skills.push_back(std::move(r));
+  }
+  ok(s, id, rcp::Progress::Queued);
+  if (skills.empty()) {
+    send_to(s, rcp::NotifySkillRequired{id, object});
+    ko(s, id, rcp::code::kSkillRequired,
+       "no skill for " + object_ref(object) + " in the store; teach one, then send USE " +
+           object_ref(object) + " again");
+    return;
+  }
+  send_to(s, select);
+  choices_.push_back({s.id, id, object, std::move(skills)});
+}
+
+void CommandServer::use_strategy(Session& s, std::uint64_t id, const rcp::UseStrategy& u) {
+  auto it = std::find_if(choices_.begin(), choices_.end(), [&](const Choice& c) {
+    return c.session == s.id && c.id == u.command_id;
+  });
+  if (it == choices_.end()) {
+    ko(s, id, rcp::code::kNoSuchItem,
+       "no USE command " + std::to_string(u.command_id) + " waits for a strategy");
+    return;
+  }
+  auto skill = std::find_if(it->skills.begin(), it->skills.end(),
+                            [&](const sdk::SkillRecord& r) { return r.task == u.strategy; });
+  if (skill == it->skills.end()) {
+    std::string offered;
+    for (const auto& r : it->skills) offered += (offered.empty() ? "" : ", ") + r.task;
+    ko(s, id, rcp::code::kNoSuchItem,
+       "no strategy '" + u.strategy + "' for command " + std::to_string(u.command_id) + " (" +
+           offered + ")");
+    return;
+  }
+  // The choice is taken; what follows is the USE command's own outcome.
+  const sdk::SkillRecord chosen = *skill;
+  const Choice choice = std::move(*it);
+  choices_.erase(it);
+  ok(s, id, rcp::Progress::Completed);
+  const std::string what = "skill " + chosen.task + " v" + std::to_string(chosen.version) + " of " +
+                           object_ref(choice.object);
+  std::optional<sdk::SkillRecord> record;
+  try {
+    record = store_->download_skill(choice.object, chosen.task, chosen.version);
+  } catch (const std::exception& e) {
+    ko(s, choice.id, rcp::code::kStoreFailed, "the store cannot give " + what + ": " + e.what());
+    return;
+  }
+  if (!record) {
+    ko(s, choice.id, rcp::code::kNoSuchItem, what + " is no longer in the store");
+    return;
+  }
+  try {
+    (void)sdk::from_document(record->document, chosen.task + " v" + std::to_string(chosen.version));
+  } catch (const std::exception& e) {
+    ko(s, choice.id, rcp::code::kBadSkill, what + " is malformed: " + e.what());
+    return;
+  }
+  ko(s, choice.id, rcp::code::kUnavailable,
+     manipulation_
+         ? "reproducing " + what +
+               " needs a learner to turn the skill into a policy, and this robot's command "
+               "server is given none"
+         : "reproducing " + what +
+               " needs a manipulation component, which this graph does not have");
+}
+
+void CommandServer::direct(Session& s, std::uint64_t id, const std::string& text) {
+  // DIRECT <component> <text>: the first word names a component of the robot's role.
+  const std::string name = text.substr(0, text.find_first_of(" \t"));
+  if (named_.find(name) == named_.end()) {
+    std::string names;
+    for (const auto& [n, c] : named_) names += (names.empty() ? "" : ", ") + n;
+    ko(s, id, rcp::code::kNoSuchItem,
+       "no component '" + name + "' in this robot (" + (names.empty() ? "none" : names) + ")");
+    return;
+  }
+  ko(s, id, rcp::code::kUnavailable, "component '" + name + "' has no direct interface");
+}
+
+}  // namespace rhr::core

@@ -1,0 +1,181 @@
+#include "robot_host.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+
+#include "rhr/sdk/rcp.hpp"
+
+namespace rhr::core {
+
+namespace {
+
+constexpr double kHostRateHz = 100;
+constexpr std::size_t kMaxSessions = 256;  // connections a robot serves at once
+constexpr int kAcceptsPerTick = 32;        // a burst of 1,000 is taken in ~0.3 s
+constexpr int kLinesPerTick = 64;          // per session and tick: one session cannot starve
+constexpr std::chrono::milliseconds kNoWait{0};
+
+}  // namespace
+
+RobotHost::RobotHost(const RoleSpec& spec, HostServices services)
+    : RoleHost(spec, std::move(services)) {}
+
+RobotHost::~RobotHost() = default;
+
+void RobotHost::start(const std::map<std::string, std::unique_ptr<Link>>& links) {
+  if (spec().serves_rcp.empty()) return;
+  const Graph& graph = *services().graph;
+  Link& link = *links.at(spec().serves_rcp);
+  try {
+    listener_ = link.api->listen(link.spec->address);
+  } catch (const std::exception& e) {
+    throw RuntimeError("roles." + name() + ": cannot serve RCP on link '" + link.spec->name +
+                       "' at '" + link.spec->address + "': " + e.what());
+  }
+  log().info("serving RCP on link '{}' at {}", link.spec->name, listener_->address());
+  CommandServerOptions so;
+  if (!spec().users_file.empty()) {
+    const auto file = std::filesystem::path(spec().users_file).is_absolute()
+                          ? std::filesystem::path(spec().users_file)
+                          : graph.base_dir / spec().users_file;
+    try {
+      so.users = UserDirectory::load(file);
+    } catch (const std::exception& e) {
+      throw RuntimeError("roles." + name() + ".serves.users: " + e.what());
+    }
+    log().info("{} users from {}", so.users->users.size(), file.string());
+  }
+  CommandServerComponents parts;
+  parts.locomotion = slots().locomotion;
+  parts.manipulation = slots().manipulation;
+  parts.store = services().store;
+  parts.named = components();
+  server_ = std::make_unique<CommandServer>(*slots().plant, std::move(parts), std::move(so));
+  link_version_ = link.version;
+  const LinkSpec* ls = link.spec;
+  services().executor->add(
+      "roles." + name() + ".command_server",
+      [this, ls](const sdk::TickContext& tc) { serve(*ls, tc.time_s); },
+      std::min(kHostRateHz, 1.0 / graph.step_s));
+}
+
+std::string RobotHost::served_address() const { return listener_ ? listener_->address() : ""; }
+
+void RobotHost::serve(const LinkSpec& ls, double t_s) {
+  const HostServices& hs = services();
+  for (int n = 0; n < kAcceptsPerTick; ++n) {
+    std::unique_ptr<sdk::Channel> ch = listener_->accept(kNoWait);
+    if (!ch) break;
+    if (sessions_.size() >= kMaxSessions) {
+      // The codec's KO without an id: no command was refused, the connection was.
+      ch->send(sdk::rcp::format(
+          sdk::rcp::Ko{std::nullopt, sdk::rcp::code::kServiceUnavailable, "the server is full"}));
+      ch->close();
+      continue;
+    }
+    Session s;
+    const DelaySpec d = hs.delay_of(ls.name);
+    const Clock* clock = hs.clock;
+    s.channel = std::make_unique<DelayedChannel>(
+        std::move(ch), d, [clock] { return clock->now(); },
+        hs.graph->seed ^ 0x5eed ^ sessions_.size(), link_version_);
+    log().debug("operator connected from {}", s.channel->peer());
+    s.outbox = std::make_shared<std::vector<std::string>>();
+    // A CONNECT needs the link's delay to arrive on top of the login timeout.
+    s.id = server_->open(
+        [outbox = s.outbox, this](const std::string& line) {
+          log().debug("> {}", line);
+          outbox->push_back(line);
+        },
+        d.one_way_s + d.jitter_s);
+    sessions_.push_back(std::move(s));
+  }
+  for (std::size_t i = 0; i < sessions_.size(); ++i) {
+    if (take_lines(i, t_s, kLinesPerTick)) input_waiting_ = true;
+  }
+  server_->tick(t_s);
+  flush();
+  for (auto& s : sessions_) {
+    if (s.id != 0 && server_->finished(s.id)) {
+      server_->link_lost(s.id, t_s);  // forgets the finished session
+      s.channel->close();             // what was sent still arrives
+      s.id = 0;
+    }
+    s.channel->pump();
+  }
+  // Closed channels go once nothing of theirs is in flight.
+  sessions_.erase(
+      std::remove_if(sessions_.begin(), sessions_.end(),
+                     [](const Session& s) { return s.id == 0 && s.channel->in_flight() == 0; }),
+      sessions_.end());
+}
+
+bool RobotHost::take_lines(std::size_t index, double t_s, int max) {
+  Session& s = sessions_[index];
+  if (s.id == 0) return false;
+  bool more = true;
+  for (int n = 0; n < max; ++n) {
+    sdk::Received r = s.channel->receive(kNoWait);
+    if (r.status == sdk::Received::Closed) {
+      if (!server_->finished(s.id)) log().info("link of session {} lost", s.id);
+      server_->link_lost(s.id, t_s);
+      s.id = 0;
+      more = false;
+      break;
+    }
+    if (r.status != sdk::Received::Message) {
+      more = false;
+      break;
+    }
+    log().debug("< {}", r.message);
+    server_->on_line(s.id, r.message, t_s);
+  }
+  // The replies to everything taken leave together, before the next session's lines.
+  flush();
+  return more;
+}
+
+void RobotHost::flush() {
+  for (auto& s : sessions_) {
+    if (!s.outbox || s.outbox->empty()) continue;
+    const sdk::BatchSent r = s.channel->send_batch(*s.outbox);
+    if (r.status == sdk::SendStatus::Full) {
+      log().warn("{} replies dropped: link full", s.outbox->size() - r.sent);
+    }
+    s.outbox->clear();
+  }
+}
+
+void RobotHost::wait_handles(std::vector<WaitHandle>& out) const {
+  if (!server_) return;
+  for (std::size_t i = 0; i < sessions_.size(); ++i) {
+    if (sessions_[i].id == 0) continue;
+    const int fd = sessions_[i].channel->wait_handle();
+    if (fd < 0) continue;  // a transport without a handle is served at the ticks
+    out.push_back({fd, i});
+  }
+}
+
+bool RobotHost::take_input_waiting() { return std::exchange(input_waiting_, false); }
+
+void RobotHost::pump() {
+  for (auto& s : sessions_) s.channel->pump();
+}
+
+void RobotHost::set_delay(const std::string& link, const DelaySpec& delay) {
+  if (spec().serves_rcp != link) return;
+  for (auto& s : sessions_) s.channel->set_delay(delay);
+}
+
+void RobotHost::close() noexcept {
+  try {
+    for (auto& s : sessions_) s.channel->close();
+    sessions_.clear();
+    if (listener_) listener_->close();
+  } catch (const std::exception& e) {
+    log().warn("closing links: {}", e.what());
+  }
+}
+
+}  // namespace rhr::core

@@ -1,0 +1,62 @@
+#pragma once
+// Private to core: the host of a robot role. It owns the role's plant, perception,
+// locomotion, manipulation and learner slots, serves RCP on its link with a command server,
+// and holds one delayed channel per operator session.
+
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+#include "rhr/core/roles/command_server.hpp"
+#include "rhr/core/runtime/delayed_link.hpp"
+#include "role_host.hpp"
+
+namespace rhr::core {
+
+class RobotHost final : public RoleHost {
+ public:
+  RobotHost(const RoleSpec& spec, HostServices services);
+  ~RobotHost() override;
+
+  void start(const std::map<std::string, std::unique_ptr<Link>>& links) override;
+  void close() noexcept override;
+  void pump() override;
+  void set_delay(const std::string& link, const DelaySpec& delay) override;
+
+  /// The command server, once start() served the role's link; or null.
+  CommandServer* command_server() const { return server_.get(); }
+  /// The address RCP is served on (with any port the system chose), or "".
+  std::string served_address() const;
+
+  /// A session's descriptor to wait on between ticks (wall clock).
+  struct WaitHandle {
+    int fd;
+    std::size_t session;
+  };
+  /// The descriptors of the live sessions whose transport has one.
+  void wait_handles(std::vector<WaitHandle>& out) const;
+  /// Hands the lines waiting on session `index` to the command server (at most `max`) and
+  /// sends its replies; true when it stopped at `max` (more may be waiting).
+  bool take_lines(std::size_t index, double t_s, int max);
+  /// True once, after a tick that left lines in a session's channel.
+  bool take_input_waiting();
+
+ private:
+  struct Session {
+    std::unique_ptr<DelayedChannel> channel;
+    CommandServer::SessionId id = 0;
+    // Replies the command server sent since the last flush; they go out in one batch.
+    std::shared_ptr<std::vector<std::string>> outbox;
+  };
+  void serve(const LinkSpec& link, double t_s);
+  // Sends every session's replies held since the last flush, each session's in one batch.
+  void flush();
+
+  std::unique_ptr<sdk::Listener> listener_;
+  std::unique_ptr<CommandServer> server_;
+  sdk::Version link_version_;
+  std::vector<Session> sessions_;
+  bool input_waiting_ = false;
+};
+
+}  // namespace rhr::core
