@@ -1,15 +1,26 @@
 find_package(OpenSSL 3 REQUIRED)  # TLS (Debian: libssl-dev)
 
+# The transport, built once for the plugin and its tests; each of them adds the component's
+# registration (src/tcp_plugin.cpp), which a plugin and a static test build compile
+# differently.
+add_library(rhr_tcp_transport STATIC src/address.cpp src/channel.cpp src/connection.cpp
+  src/io_thread.cpp src/listener.cpp src/sockets.cpp src/tcp_transport.cpp src/tls.cpp)
+# Linked into the plugin module: position-independent, and exporting nothing from it.
+set_target_properties(rhr_tcp_transport PROPERTIES POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_link_libraries(rhr_tcp_transport PUBLIC rhr_sdk PRIVATE OpenSSL::SSL OpenSSL::Crypto)
+rhr_project_target(rhr_tcp_transport)
+
 rhr_add_plugin(rhr_tcp VERSION 1.0.0 COMPONENTS tcp:transport
-  SOURCES src/tcp_transport.cpp LINK OpenSSL::SSL OpenSSL::Crypto)
+  SOURCES src/tcp_plugin.cpp LINK rhr_tcp_transport)
 if(RHR_BUILD_TESTS)
   rhr_add_contract_test(rhr_tcp COMPONENT tcp KIND transport)
   # TcpTransport.* (plain) and TlsTransport.*, Framings/TlsFraming.* (TLS, with a test PKI
   # made at run time by tls_test_pki.cpp).
   rhr_add_static_plugin_test(rhr_tcp_tests
     TESTS tests/tcp_transport_test.cpp tests/tls_transport_test.cpp tests/tls_test_pki.cpp
-    SOURCES src/tcp_transport.cpp VERSION 1.0.0)
-  target_link_libraries(rhr_tcp_tests PRIVATE OpenSSL::SSL OpenSSL::Crypto)
+    SOURCES src/tcp_plugin.cpp VERSION 1.0.0)
+  target_link_libraries(rhr_tcp_tests PRIVATE rhr_tcp_transport OpenSSL::SSL OpenSSL::Crypto)
 
   # The transport contract suite over TLS: a fixture writes a throwaway PKI into the build
   # tree, then the runner configures the tcp plugin with it (one transport serves both ends).
