@@ -8,7 +8,9 @@ add_library(rhr_sdk SHARED
   src/parameter.cpp
   src/paths.cpp
   src/plant.cpp
-  src/rcp.cpp
+  src/rcp_format.cpp
+  src/rcp_lexer.cpp
+  src/rcp_parse.cpp
   src/task_space.cpp
   src/skill_io.cpp
 )
