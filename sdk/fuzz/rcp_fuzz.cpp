@@ -1,11 +1,17 @@
 // libFuzzer target for the RCP parser: any bytes must give a command or a ParseError,
 // never a crash, hang or leak; what parses must format to a canonical line that parses
 // back to the same command, and errors must point inside the line with printable text.
+// The input read as one token must also be a name and a number exactly when parse() takes
+// it as a strategy and as a coordinate.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <optional>
 #include <stdexcept>
+#include <string>
 #include <string_view>
+#include <variant>
 
 #include "rhr/sdk/rcp.hpp"
 
@@ -37,6 +43,21 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!again || !(again.value() == r.value())) std::abort();
     if (rcp::format(again.value()) != canonical) std::abort();
     (void)rcp::verb_of(line);
+  }
+
+  const std::string token(line);
+  const rcp::ParseResult strategy = rcp::parse("USE STRATEGY FOR 1 " + token);
+  const bool is_strategy =
+      strategy && std::get<rcp::UseStrategy>(strategy.value()).strategy == token;
+  if (rcp::is_name(line) != is_strategy) std::abort();
+  if (token.find_first_of(" \t") == std::string::npos) {
+    const std::optional<double> number = rcp::parse_number(line);
+    const rcp::ParseResult position = rcp::parse("POSITION " + token + " 0 0");
+    if (number && std::abs(*number) <= rcp::kMaxCoordinate) {
+      if (!position || std::get<rcp::Position>(position.value()).x.value != *number) std::abort();
+    } else if (position) {
+      std::abort();  // a coordinate that is no number, or one out of range
+    }
   }
   return 0;
 }

@@ -1,5 +1,5 @@
 // The RCP codec's words: names, keywords, numbers, verbs and the MOVE rules, shared by
-// the parser and the formatter.
+// the parser and the formatter, and the readers rcp.hpp exports.
 #include "rcp_lexer.hpp"
 
 #include <algorithm>
@@ -136,6 +136,14 @@ bool count_allowed(const MoveRule* r, double count) {
 }
 
 }  // namespace detail
+
+bool is_name(std::string_view text) { return detail::is_name(text); }
+
+std::optional<double> parse_number(std::string_view text) {
+  const std::optional<Number> number = detail::parse_decimal(text);
+  if (!number) return std::nullopt;
+  return number->value;
+}
 
 std::string sanitize(std::string_view text, std::size_t max_bytes) {
   std::string out;

@@ -8,9 +8,12 @@
 #include <cctype>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <variant>
 #include <vector>
 
 namespace rhr::sdk::rcp {
@@ -657,6 +660,130 @@ TEST(RcpProperty, RandomBytesAreRefusedCleanly) {
       EXPECT_NO_THROW(format(r.value()));
     }
   }
+}
+
+// ---- the exported readers: the grammar's name and number, without a line --------------
+
+// What parse() takes as the strategy of USE STRATEGY: a name, if it comes back unchanged.
+bool parsed_as_strategy(const std::string& text) {
+  const ParseResult r = parse("USE STRATEGY FOR 1 " + text);
+  return r && std::get<UseStrategy>(r.value()).strategy == text;
+}
+
+// What parse() reads as POSITION's x, whose range is ±kMaxCoordinate.
+std::optional<double> parsed_as_coordinate(const std::string& text) {
+  const ParseResult r = parse("POSITION " + text + " 0 0");
+  if (!r) return std::nullopt;
+  return std::get<Position>(r.value()).x.value;
+}
+
+TEST(Rcp, IsNameIsTheGrammarsNameRule) {
+  const std::vector<std::pair<std::string, bool>> cases = {
+      {"pour_left", true},
+      {"a", true},
+      {"Z9", true},
+      {"arm-1.grip:left/2@lab", true},
+      {"...", true},
+      {"-", true},
+      {std::string(kMaxName, 'x'), true},
+      {std::string(kMaxName + 1, 'x'), false},
+      {"", false},
+      {" a", false},
+      {"a ", false},
+      {"a b", false},
+      {"a\tb", false},
+      {"a\n", false},
+      {"a\r\n", false},
+      {std::string("a\0b", 3), false},
+      {"a,b", false},
+      {"a(b)", false},
+      {"[a]", false},
+      {"a=b", false},
+      {"a#b", false},
+      {"caf\xc3\xa9", false},
+      {"\xff", false},
+  };
+  for (const auto& [text, expected] : cases) {
+    EXPECT_EQ(is_name(text), expected) << "'" << sanitize(text) << "'";
+    EXPECT_EQ(parsed_as_strategy(text), expected) << "'" << sanitize(text) << "'";
+  }
+}
+
+TEST(Rcp, ParseNumberReadsTheCodecsDecimals) {
+  const std::string thirty_decimals = "0." + std::string(29, '0') + "1";
+  const std::string forty_digits = "1" + std::string(kMaxNumber - 1, '0');
+  const std::vector<std::pair<std::string, std::optional<double>>> cases = {
+      {"0", 0.0},
+      {"-12.5", -12.5},
+      {"007", 7.0},
+      {"1.000", 1.0},
+      {"0.1", 0.1},
+      {"123456789.125", 123456789.125},
+      {"-1000000000", -1e9},
+      {thirty_decimals, 1e-30},
+      {forty_digits, 1e39},
+      {"0." + std::string(30, '0') + "1", std::nullopt},
+      {forty_digits + "0", std::nullopt},
+      {"", std::nullopt},
+      {"-", std::nullopt},
+      {"+1", std::nullopt},
+      {"--1", std::nullopt},
+      {"1e3", std::nullopt},
+      {"1E3", std::nullopt},
+      {"inf", std::nullopt},
+      {"-inf", std::nullopt},
+      {"nan", std::nullopt},
+      {"NaN", std::nullopt},
+      {".5", std::nullopt},
+      {"5.", std::nullopt},
+      {"1.2.3", std::nullopt},
+      {"0x10", std::nullopt},
+      {"1,5", std::nullopt},
+      {" 1", std::nullopt},
+      {"1 ", std::nullopt},
+      {"1\n", std::nullopt},
+      {"\xd9\xa1", std::nullopt},
+  };
+  for (const auto& [text, expected] : cases) {
+    EXPECT_EQ(parse_number(text), expected) << "'" << sanitize(text) << "'";
+    const bool blank_around = !text.empty() && (text.front() == ' ' || text.back() == ' ');
+    if (!blank_around && !(expected && std::abs(*expected) > kMaxCoordinate)) {
+      EXPECT_EQ(parsed_as_coordinate(text), expected) << "'" << sanitize(text) << "'";
+    }
+  }
+  const std::optional<double> negative_zero = parse_number("-0.0");
+  ASSERT_TRUE(negative_zero);
+  EXPECT_TRUE(std::signbit(*negative_zero));
+  EXPECT_FALSE(parsed_as_coordinate(forty_digits)) << "coordinates have a range; numbers not";
+}
+
+TEST(RcpProperty, IsNameAndParseNumberAgreeWithParse) {
+  // Random short tokens over the bytes that matter to either rule.
+  const std::string alphabet = "az09_-.:/@+eE,()[] \t\x01\xc3\xa9";
+  std::mt19937 rng(11);
+  int names = 0;
+  int numbers = 0;
+  for (int i = 0; i < 20000; ++i) {
+    std::string token(1 + rng() % 8, ' ');
+    for (char& ch : token) ch = alphabet[rng() % alphabet.size()];
+    if (i % 2 == 0) {
+      // Mostly digits, so that numbers come up often.
+      for (char& ch : token) {
+        if (rng() % 3 != 0) ch = static_cast<char>('0' + rng() % 10);
+      }
+    }
+    const bool name = is_name(token);
+    ASSERT_EQ(name, parsed_as_strategy(token)) << "'" << sanitize(token) << "'";
+    names += name ? 1 : 0;
+    const bool blank = token.find_first_of(" \t") != std::string::npos;
+    if (!blank) {
+      const std::optional<double> number = parse_number(token);
+      ASSERT_EQ(number, parsed_as_coordinate(token)) << "'" << sanitize(token) << "'";
+      numbers += number ? 1 : 0;
+    }
+  }
+  EXPECT_GT(names, 1000);
+  EXPECT_GT(numbers, 1000);
 }
 
 }  // namespace

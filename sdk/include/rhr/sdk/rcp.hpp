@@ -368,6 +368,20 @@ ParseResult parse(std::string_view line, std::size_t max_line = kMaxLine);
 /// character or with spaces at either end, a line over kMaxLine).
 std::string format(const Command& command);
 
+/// Whether `text` is a name (profile, user, label, object id, strategy, parameter) by the
+/// grammar's `name` rule: 1 to kMaxName bytes of letters, digits and `_-.:/@`, with nothing
+/// around it (no blanks, no terminator). Exactly what parse() takes as the strategy of
+/// `USE STRATEGY FOR <cmd_id> <strategy>`, so a name can be checked without building a
+/// line. Never fails on any bytes.
+bool is_name(std::string_view text);
+
+/// The value of `text` read as one of the codec's numbers, as parse() reads each number of
+/// a line: `["-"] 1*DIGIT ["." 1*DIGIT]`, at most kMaxNumber characters and 30 decimals,
+/// and all of `text` (no blanks, `+`, exponent, `inf` or `nan`). nullopt for anything
+/// else. Ranges are the caller's: parse() further keeps coordinates (POSITION, GOTO) within
+/// kMaxCoordinate and MOVE counts within their movement's limits.
+std::optional<double> parse_number(std::string_view text);
+
 /// `text` made safe to embed in a line: control bytes and invalid UTF-8 become `?`,
 /// at most `max_bytes` bytes (cut at a character boundary), spaces at the ends trimmed.
 std::string sanitize(std::string_view text, std::size_t max_bytes = 256);
