@@ -1,5 +1,7 @@
 // The RCP formatter: the canonical line for a command, with every field checked so that
 // parse() reads the line back as the same command.
+#include "rhr/sdk/rcp.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>

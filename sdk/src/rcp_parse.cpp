@@ -1,5 +1,7 @@
 // The RCP parser: a hand-written single pass over one line (no regex, no allocation
 // beyond the command's own strings), one sub-parser per verb.
+#include "rhr/sdk/rcp.hpp"
+
 #include <array>
 #include <cmath>
 #include <type_traits>
