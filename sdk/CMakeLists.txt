@@ -9,6 +9,7 @@ add_library(rhr_sdk SHARED
   src/paths.cpp
   src/plant.cpp
   src/rcp.cpp
+  src/store_support.cpp
   src/task_space.cpp
   src/skill_io.cpp
 )

@@ -18,6 +18,7 @@
 #include "rhr/sdk/skill.hpp"
 #include "rhr/sdk/skill_io.hpp"
 #include "rhr/sdk/store.hpp"
+#include "rhr/sdk/store_support.hpp"
 #include "rhr/sdk/task_space.hpp"
 #include "rhr/sdk/transport.hpp"
 #include "rhr/sdk/types.hpp"
