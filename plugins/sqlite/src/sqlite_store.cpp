@@ -11,24 +11,20 @@
 #include <spdlog/spdlog.h>
 #include <sqlite3.h>
 
-#include <algorithm>
-#include <chrono>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
-#include <limits>
 #include <map>
-#include <memory>
 #include <mutex>
 #include <string>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
 #include "rhr/sdk/plugin.hpp"
-#include "rhr/sdk/skill_io.hpp"
 #include "rhr/sdk/store.hpp"
+#include "rhr/sdk/store_support.hpp"
+#include "sqlite_database.hpp"
 #include "sqlite_schema.hpp"
 
 namespace rhr::plugins::sqlite_store {
@@ -44,183 +40,10 @@ using sdk::SkillRecord;
 using sdk::StoreError;
 using sdk::StoreEvent;
 
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
-// The connection and its prepared statements. Not thread-safe: the store locks around it.
-class Database {
- public:
-  Database() = default;
-  Database(const Database&) = delete;
-  Database& operator=(const Database&) = delete;
-  ~Database() { close(); }
-
-  void open(const std::filesystem::path& path, bool create, int busy_timeout_ms,
-            std::string where) {
-    where_ = std::move(where);
-    busy_timeout_ms_ = busy_timeout_ms;
-    int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX;
-    if (create) flags |= SQLITE_OPEN_CREATE;
-    if (!create && !std::filesystem::exists(path)) {
-      throw StoreError(where_ + ": no such store file (create is false)");
-    }
-    const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
-    if (rc != SQLITE_OK) {
-      const std::string why = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
-      close();
-      throw StoreError(where_ + ": cannot open: " + why);
-    }
-    sqlite3_extended_result_codes(db_, 1);
-    sqlite3_busy_timeout(db_, busy_timeout_ms);
-  }
-
-  void close() noexcept {
-    for (auto& entry : statements_) sqlite3_finalize(entry.second);
-    statements_.clear();
-    if (db_) sqlite3_close_v2(db_);
-    db_ = nullptr;
-  }
-
-  bool is_open() const { return db_ != nullptr; }
-  const std::string& where() const { return where_; }
-
-  // Runs fixed SQL text (pragmas, DDL, transaction control); never user data.
-  void exec(const char* sql, const char* what) {
-    char* message = nullptr;
-    const int rc = sqlite3_exec(db_, sql, nullptr, nullptr, &message);
-    if (rc != SQLITE_OK) {
-      const std::string why = message ? message : sqlite3_errstr(rc);
-      sqlite3_free(message);
-      fail(what, rc, why);
-    }
-  }
-
-  [[noreturn]] void fail(const std::string& what, int rc, const std::string& why) const {
-    const int primary = rc & 0xff;
-    if (primary == SQLITE_NOTADB) {
-      throw StoreError(where_ + ": not an SQLite database (" + why + ")");
-    }
-    if (primary == SQLITE_BUSY || primary == SQLITE_LOCKED) {
-      throw StoreError(where_ + ": " + what + ": the store stayed locked by another writer for " +
-                       std::to_string(busy_timeout_ms_) + " ms (busy_timeout_ms): " + why);
-    }
-    throw StoreError(where_ + ": " + what + ": " + why);
-  }
-  [[noreturn]] void fail(const std::string& what, int rc) const {
-    fail(what, rc, sqlite3_errmsg(db_));
-  }
-
-  // The prepared statement for `sql`, prepared once per connection.
-  sqlite3_stmt* statement(const std::string& sql) {
-    auto it = statements_.find(sql);
-    if (it != statements_.end()) return it->second;
-    sqlite3_stmt* s = nullptr;
-    const int rc = sqlite3_prepare_v3(db_, sql.c_str(), static_cast<int>(sql.size()),
-                                      SQLITE_PREPARE_PERSISTENT, &s, nullptr);
-    if (rc != SQLITE_OK) fail("preparing a statement", rc);
-    statements_.emplace(sql, s);
-    return s;
-  }
-
-  sqlite3* handle() const { return db_; }
-
- private:
-  sqlite3* db_ = nullptr;
-  std::string where_;
-  int busy_timeout_ms_ = 0;
-  std::unordered_map<std::string, sqlite3_stmt*> statements_;
-};
-
-// One use of a prepared statement: bind, step, read; reset (and unbound) when it ends.
-class Query {
- public:
-  Query(Database& db, const std::string& sql, const char* what)
-      : db_(db), s_(db.statement(sql)), what_(what) {}
-  ~Query() {
-    sqlite3_reset(s_);
-    sqlite3_clear_bindings(s_);
-  }
-  Query(const Query&) = delete;
-  Query& operator=(const Query&) = delete;
-
-  // Texts and blobs are bound without copying: they outlive the query.
-  Query& bind(int i, const std::string& text) {
-    check(sqlite3_bind_text(s_, i, text.data(), static_cast<int>(text.size()), SQLITE_STATIC));
-    return *this;
-  }
-  Query& bind_blob(int i, const std::string& bytes) {
-    // A non-null pointer even for zero bytes: a null one would bind NULL.
-    static const char empty = 0;
-    const char* data = bytes.empty() ? &empty : bytes.data();
-    check(sqlite3_bind_blob64(s_, i, data, bytes.size(), SQLITE_STATIC));
-    return *this;
-  }
-  Query& bind(int i, std::int64_t v) {
-    check(sqlite3_bind_int64(s_, i, v));
-    return *this;
-  }
-  Query& bind(int i, double v) {
-    check(sqlite3_bind_double(s_, i, v));
-    return *this;
-  }
-
-  // True while there is a row to read.
-  bool step() {
-    const int rc = sqlite3_step(s_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    db_.fail(what_, rc);
-  }
-  void run() {
-    while (step()) {
-    }
-  }
-
-  std::int64_t integer(int col) const { return sqlite3_column_int64(s_, col); }
-  double real(int col) const { return sqlite3_column_double(s_, col); }
-  std::string text(int col) const {
-    const auto* p = sqlite3_column_blob(s_, col);  // no conversion: the bytes as stored
-    const int n = sqlite3_column_bytes(s_, col);
-    return p ? std::string(static_cast<const char*>(p), static_cast<std::size_t>(n))
-             : std::string();
-  }
-
- private:
-  void check(int rc) {
-    if (rc != SQLITE_OK) db_.fail(what_, rc);
-  }
-  Database& db_;
-  sqlite3_stmt* s_;
-  const char* what_;
-};
-
-// A transaction that rolls back unless committed. Writers take the write lock at BEGIN
-// (IMMEDIATE), so a transaction never fails half-way for want of it.
-class Transaction {
- public:
-  Transaction(Database& db, bool write) : db_(db) {
-    db_.exec(write ? "BEGIN IMMEDIATE" : "BEGIN", write ? "starting a write" : "starting a read");
-  }
-  ~Transaction() {
-    if (!done_) sqlite3_exec(db_.handle(), "ROLLBACK", nullptr, nullptr, nullptr);
-  }
-  Transaction(const Transaction&) = delete;
-  Transaction& operator=(const Transaction&) = delete;
-  void commit() {
-    db_.exec("COMMIT", "committing");
-    done_ = true;
-  }
-
- private:
-  Database& db_;
-  bool done_ = false;
-};
-
 class SqliteStore : public sdk::Store {
  public:
   static std::vector<ParamSpec> parameters() {
-    return {
+    std::vector<ParamSpec> specs = {
         ParamSpec::text("path", "store.sqlite")
             .describe("the store file, relative to the graph's directory"),
         ParamSpec::boolean("create", true)
@@ -229,16 +52,13 @@ class SqliteStore : public sdk::Store {
             .range(0, 600000)
             .in("ms")
             .describe("how long a write waits for another process's write to finish"),
-        ParamSpec::integer("max_document_bytes", std::int64_t{4} << 20)
-            .range(1, static_cast<double>(sdk::kMaxSkillDocumentBytes))
-            .in("B")
-            .describe("largest skill document accepted; larger uploads are refused"),
-        ParamSpec::boolean("validate_documents", true)
-            .describe("refuse uploads that are not valid skill documents (skill_io.hpp)"),
-        ParamSpec::choice("synchronous", {"full", "normal"}, "full")
-            .describe("full: a commit survives power loss; normal: it survives a crash of "
-                      "the process only, and commits are faster"),
     };
+    const auto documents = sdk::DocumentPolicy::parameters();
+    specs.insert(specs.end(), documents.begin(), documents.end());
+    specs.push_back(ParamSpec::choice("synchronous", {"full", "normal"}, "full")
+                        .describe("full: a commit survives power loss; normal: it survives a "
+                                  "crash of the process only, and commits are faster"));
+    return specs;
   }
 
   ~SqliteStore() override = default;
@@ -247,8 +67,7 @@ class SqliteStore : public sdk::Store {
     Store::configure(context, params);
     path_ = context.resolve(params.get_string("path"));
     where_ = "sqlite:" + path_.string();
-    max_document_bytes_ = static_cast<std::size_t>(params.get_int("max_document_bytes"));
-    validate_ = params.get_bool("validate_documents");
+    documents_ = sdk::DocumentPolicy::from(params);
     std::lock_guard<std::mutex> lock(mutex_);
     db_.close();
     db_.open(path_, params.get_bool("create"), static_cast<int>(params.get_int("busy_timeout_ms")),
@@ -285,7 +104,7 @@ class SqliteStore : public sdk::Store {
   }
 
   void put_object(const ObjectRecord& object) override {
-    if (object.id.empty()) throw StoreError(where_ + ": an object needs an id");
+    sdk::check_object(where_, object);
     std::lock_guard<std::mutex> lock(mutex_);
     ready();
     Transaction txn(db_, true);
@@ -365,13 +184,13 @@ class SqliteStore : public sdk::Store {
 
   std::int64_t upload_skill(const std::string& object_id, const std::string& task,
                             const std::string& document, const Provenance& provenance) override {
-    check_document(object_id, task, document);
+    sdk::check_skill(where_, documents_, object_id, task, document);
     SkillRecord record;
     record.object_id = object_id;
     record.task = task;
     record.document = document;
     record.provenance = provenance;
-    record.created_s = now_s();
+    record.created_s = sdk::store_time_s();
     std::lock_guard<std::mutex> lock(mutex_);
     ready();
     Transaction txn(db_, true);
@@ -395,11 +214,7 @@ class SqliteStore : public sdk::Store {
   }
 
   void restore_skill(const SkillRecord& record) override {
-    check_document(record.object_id, record.task, record.document);
-    if (record.version < 1) {
-      throw StoreError(where_ + ": cannot restore " + record.object_id + "/" + record.task +
-                       " version " + std::to_string(record.version) + ": versions start at 1");
-    }
+    sdk::check_restore(where_, documents_, record);
     std::lock_guard<std::mutex> lock(mutex_);
     ready();
     Transaction txn(db_, true);
@@ -411,11 +226,7 @@ class SqliteStore : public sdk::Store {
       q.bind(1, record.object_id).bind(2, record.task);
       if (q.step()) latest = q.integer(0);
     }
-    if (record.version <= latest) {
-      throw StoreError(where_ + ": cannot restore " + record.object_id + "/" + record.task +
-                       " version " + std::to_string(record.version) +
-                       ": the store is already at version " + std::to_string(latest));
-    }
+    sdk::check_restore_above(where_, record, latest);
     Query(db_,
           "INSERT INTO skill_heads (object_id, task, latest) VALUES (?1, ?2, ?3) "
           "ON CONFLICT (object_id, task) DO UPDATE SET latest = excluded.latest",
@@ -481,7 +292,7 @@ class SqliteStore : public sdk::Store {
   }
 
   void put_behaviour(const Behaviour& behaviour) override {
-    if (behaviour.name.empty()) throw StoreError(where_ + ": a behaviour needs a name");
+    sdk::check_behaviour(where_, behaviour);
     std::lock_guard<std::mutex> lock(mutex_);
     ready();
     Transaction txn(db_, true);
@@ -554,58 +365,26 @@ class SqliteStore : public sdk::Store {
   int subscribe(std::function<void(const StoreEvent&)> callback) override {
     std::lock_guard<std::mutex> lock(mutex_);
     ready();
-    const int id = next_subscription_++;
-    subscriptions_[id] = Subscription{std::move(callback), max_sequence()};
-    return id;
+    return subscribers_.add(std::move(callback), max_sequence());
   }
 
-  void unsubscribe(int subscription) override {
-    std::lock_guard<std::mutex> lock(mutex_);
-    subscriptions_.erase(subscription);
-  }
+  void unsubscribe(int subscription) override { subscribers_.remove(subscription); }
 
   std::size_t poll_notifications() override {
-    std::vector<std::pair<int, std::vector<StoreEvent>>> due;
+    std::vector<sdk::StoreSubscribers::Batch> due;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (subscriptions_.empty() || !db_.is_open()) return 0;
+      if (subscribers_.empty() || !db_.is_open()) return 0;
       // data_version changes when another connection commits; our own commits set wrote_.
       // Nothing changed: no table is read.
       const std::int64_t dv = data_version();
       if (dv == data_version_ && !wrote_) return 0;
       data_version_ = dv;
       wrote_ = false;
-      std::int64_t oldest = std::numeric_limits<std::int64_t>::max();
-      for (const auto& entry : subscriptions_) oldest = std::min(oldest, entry.second.seen);
-      const std::vector<StoreEvent> events = read_events(oldest);
-      if (events.empty()) return 0;
-      for (auto& [id, sub] : subscriptions_) {
-        std::vector<StoreEvent> mine;
-        for (const auto& e : events) {
-          if (e.sequence > sub.seen) mine.push_back(e);
-        }
-        if (mine.empty()) continue;
-        sub.seen = mine.back().sequence;
-        due.emplace_back(id, std::move(mine));
-      }
+      due = subscribers_.take(read_events(subscribers_.oldest_seen()));
     }
-    // Callbacks run unlocked, so they may call the store; one unsubscribed meanwhile
-    // hears nothing more.
-    std::size_t delivered = 0;
-    for (const auto& [id, events] : due) {
-      std::function<void(const StoreEvent&)> callback;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        auto it = subscriptions_.find(id);
-        if (it == subscriptions_.end()) continue;
-        callback = it->second.callback;
-      }
-      for (const auto& e : events) {
-        callback(e);
-        ++delivered;
-      }
-    }
-    return delivered;
+    // Callbacks run unlocked, so they may call the store.
+    return subscribers_.deliver(due);
   }
 
   void acknowledge(const Acknowledgement& ack) override {
@@ -616,10 +395,7 @@ class SqliteStore : public sdk::Store {
       Query q(db_, "SELECT 1 FROM skills WHERE object_id = ?1 AND task = ?2 AND version = ?3",
               "checking an acknowledgement");
       q.bind(1, ack.object_id).bind(2, ack.task).bind(3, ack.version);
-      if (!q.step()) {
-        throw StoreError(where_ + ": cannot acknowledge " + ack.object_id + "/" + ack.task +
-                         " version " + std::to_string(ack.version) + ": no such version");
-      }
+      if (!q.step()) throw sdk::unknown_version_error(where_, ack);
     }
     Query(db_,
           "INSERT INTO acknowledgements (robot, object_id, task, version, time_s) "
@@ -655,11 +431,6 @@ class SqliteStore : public sdk::Store {
   static constexpr const char* kSelectSkill =
       "SELECT object_id, task, version, document, taught_by, robot, demonstrations, created_s "
       "FROM skills";
-
-  struct Subscription {
-    std::function<void(const StoreEvent&)> callback;
-    std::int64_t seen = 0;
-  };
 
   void ready() const {
     if (!db_.is_open()) throw StoreError(where_ + ": the store is not open (stopped?)");
@@ -717,32 +488,10 @@ class SqliteStore : public sdk::Store {
     }
   }
 
-  void check_document(const std::string& object_id, const std::string& task,
-                      const std::string& document) const {
-    const std::string skill = "'" + object_id + "'/'" + task + "'";
-    if (object_id.empty() || task.empty()) {
-      throw StoreError(where_ + ": a skill needs an object id and a task (got " + skill + ")");
-    }
-    if (document.size() > max_document_bytes_) {
-      throw StoreError(where_ + ": skill document for " + skill + " is " +
-                       std::to_string(document.size()) + " bytes, above max_document_bytes (" +
-                       std::to_string(max_document_bytes_) + ")");
-    }
-    if (!validate_) return;
-    try {
-      (void)sdk::from_document(document, object_id + "/" + task);
-    } catch (const sdk::SkillDocumentError& e) {
-      throw StoreError(where_ + ": refused a malformed skill document: " + e.what());
-    }
-  }
-
   void require_object(const std::string& object_id, const std::string& task) {
     Query q(db_, "SELECT 1 FROM objects WHERE id = ?1", "checking the object");
     q.bind(1, object_id);
-    if (!q.step()) {
-      throw StoreError(where_ + ": cannot store skill '" + task + "' for unknown object '" +
-                       object_id + "' (put_object it first)");
-    }
+    if (!q.step()) throw sdk::unknown_object_error(where_, object_id, task);
   }
 
   void insert_version(const SkillRecord& r) {
@@ -855,16 +604,14 @@ class SqliteStore : public sdk::Store {
     return q.step() ? q.integer(0) : 0;
   }
 
-  // Guards the connection, its statements and the subscriptions: a store may be called
-  // from several threads.
+  // Guards the connection, its statements and what poll_notifications() last saw: a store
+  // may be called from several threads (the subscribers guard themselves).
   mutable std::mutex mutex_;
   mutable Database db_;
   std::filesystem::path path_;
   std::string where_ = "sqlite:(not configured)";
-  std::size_t max_document_bytes_ = std::size_t{4} << 20;
-  bool validate_ = true;
-  std::map<int, Subscription> subscriptions_;
-  int next_subscription_ = 1;
+  sdk::DocumentPolicy documents_;
+  sdk::StoreSubscribers subscribers_;
   std::int64_t data_version_ = 0;
   bool wrote_ = false;
 };
