@@ -16,8 +16,10 @@ if(NOT LIBPQ_FOUND)
   message(FATAL_ERROR "RHR_WITH_POSTGRES is ON but libpq was not found (Debian: libpq-dev)")
 endif()
 
+set(postgres_sources src/postgres_store.cpp src/postgres_connection.cpp
+                     src/postgres_records.cpp src/postgres_notifications.cpp)
 rhr_add_plugin(rhr_postgres VERSION 1.0.0 COMPONENTS postgres:store
-  SOURCES src/postgres_store.cpp LINK PkgConfig::LIBPQ)
+  SOURCES ${postgres_sources} LINK PkgConfig::LIBPQ)
 if(RHR_BUILD_TESTS)
   # Against the server named by RHR_TEST_POSTGRES_URL (scripts/postgres-test-server.sh);
   # skipped, saying why, when it is unset or unreachable. Documents are opaque bytes to
@@ -26,7 +28,7 @@ if(RHR_BUILD_TESTS)
     ARGS --param-env url=RHR_TEST_POSTGRES_URL --param schema=rhr_contract
          --param validate_documents=false --skip-if-unavailable)
   rhr_add_static_plugin_test(rhr_postgres_tests TESTS tests/postgres_store_test.cpp
-    SOURCES src/postgres_store.cpp VERSION 1.0.0 RUN_SERIAL)
+    SOURCES ${postgres_sources} VERSION 1.0.0 RUN_SERIAL)
   target_include_directories(rhr_postgres_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src
                                                         ${PROJECT_SOURCE_DIR}/tests/support)
   target_link_libraries(rhr_postgres_tests PRIVATE PkgConfig::LIBPQ)

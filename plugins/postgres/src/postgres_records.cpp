@@ -1,0 +1,358 @@
+// The postgres store's records: objects with their attributes, skill versions with their
+// provenance and figures, behaviours with their steps, and acknowledgements. A record and
+// its parts are read in one statement, so in one snapshot.
+
+#include <utility>
+
+#include "postgres_store.hpp"
+
+namespace rhr::plugins::postgres_store {
+
+using sdk::Acknowledgement;
+using sdk::Behaviour;
+using sdk::ObjectRecord;
+using sdk::Provenance;
+using sdk::SkillRecord;
+
+namespace {
+
+// The rows of `s` (skills) followed by their figures, in one statement and one snapshot.
+constexpr const char* kSkillsUnion =
+    "SELECT 0 AS part, object_id, task, version, document, taught_by, robot, demonstrations, "
+    "created_s, NULL::text AS key, NULL::text AS value FROM s UNION ALL SELECT 1, f.object_id, "
+    "f.task, f.version, NULL, NULL, NULL, NULL, NULL, f.key, f.value FROM skill_figures f "
+    "JOIN s USING (object_id, task, version) ORDER BY part, task, version";
+constexpr const char* kSelectBehaviours =
+    "SELECT b.name, b.goal, s.object_id, s.task FROM behaviours b LEFT JOIN behaviour_steps s "
+    "ON s.behaviour = b.name";
+constexpr const char* kSelectObjects =
+    "SELECT o.id, o.name, a.key, a.value FROM objects o LEFT JOIN object_attributes a ON "
+    "a.object_id = o.id";
+
+std::string skills_query(const std::string& where) {
+  return "WITH s AS MATERIALIZED (SELECT object_id, task, version, document, taught_by, robot, "
+         "demonstrations, created_s FROM skills " +
+         where + ") " + kSkillsUnion;
+}
+
+std::vector<ObjectRecord> objects_from(const Result& r) {
+  std::vector<ObjectRecord> out;
+  for (int i = 0; i < r.rows(); ++i) {
+    const std::string id = r.text(i, 0);
+    if (out.empty() || out.back().id != id) out.push_back(ObjectRecord{id, r.text(i, 1), {}});
+    if (!r.null(i, 2)) out.back().attributes[r.text(i, 2)] = r.text(i, 3);
+  }
+  return out;
+}
+
+std::vector<SkillRecord> skills_from(const Result& r) {
+  std::vector<SkillRecord> out;
+  for (int i = 0; i < r.rows(); ++i) {
+    if (r.integer(i, 0) == 0) {
+      SkillRecord s;
+      s.object_id = r.text(i, 1);
+      s.task = r.text(i, 2);
+      s.version = r.integer(i, 3);
+      s.document = r.bytes(i, 4);
+      s.provenance.taught_by = r.text(i, 5);
+      s.provenance.robot = r.text(i, 6);
+      s.provenance.demonstrations = static_cast<int>(r.integer(i, 7));
+      s.created_s = r.real(i, 8);
+      out.push_back(std::move(s));
+      continue;
+    }
+    const std::string object_id = r.text(i, 1), task = r.text(i, 2);
+    const std::int64_t version = r.integer(i, 3);
+    for (auto& s : out) {
+      if (s.object_id == object_id && s.task == task && s.version == version) {
+        s.provenance.figures[r.text(i, 9)] = r.text(i, 10);
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<Behaviour> behaviours_from(const Result& r) {
+  std::vector<Behaviour> out;
+  for (int i = 0; i < r.rows(); ++i) {
+    const std::string name = r.text(i, 0);
+    if (out.empty() || out.back().name != name) out.push_back(Behaviour{name, r.text(i, 1), {}});
+    if (!r.null(i, 2)) out.back().steps.push_back({r.text(i, 2), r.text(i, 3)});
+  }
+  return out;
+}
+
+}  // namespace
+
+void PostgresStore::put_object(const ObjectRecord& object) {
+  sdk::check_object(where_, object);
+  std::lock_guard<std::mutex> lock(mutex_);
+  write([&] {
+    db_.run(
+        "INSERT INTO objects (id, name) VALUES ($1, $2) "
+        "ON CONFLICT (id) DO UPDATE SET name = excluded.name",
+        Args().text(object.id).text(object.name), "storing an object");
+    db_.run("DELETE FROM object_attributes WHERE object_id = $1", Args().text(object.id),
+            "replacing attributes");
+    for (const auto& [key, value] : object.attributes) {
+      db_.run("INSERT INTO object_attributes (object_id, key, value) VALUES ($1, $2, $3)",
+              Args().text(object.id).text(key).text(value), "storing an attribute");
+    }
+    return 0;
+  });
+}
+
+std::optional<ObjectRecord> PostgresStore::get_object(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  auto objects = objects_from(db_.run(std::string(kSelectObjects) + " WHERE o.id = $1",
+                                      Args().text(id), "reading an object"));
+  if (objects.empty()) return std::nullopt;
+  return objects.front();
+}
+
+std::vector<ObjectRecord> PostgresStore::find_objects(
+    const std::map<std::string, std::string>& attributes) const {
+  // One EXISTS per attribute; the text holds placeholders only, values are bound.
+  std::string sql = std::string(kSelectObjects) + " WHERE TRUE";
+  Args args;
+  int n = 1;
+  for (const auto& [key, value] : attributes) {
+    sql += " AND EXISTS (SELECT 1 FROM object_attributes m WHERE m.object_id = o.id AND m.key = $" +
+           std::to_string(n) + " AND m.value = $" + std::to_string(n + 1) + ")";
+    n += 2;
+    args.text(key).text(value);
+  }
+  sql += " ORDER BY o.id";
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  return objects_from(db_.run(sql, args, "finding objects"));
+}
+
+bool PostgresStore::remove_object(const std::string& id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return write([&] {
+    db_.run("DELETE FROM acknowledgements WHERE object_id = $1", Args().text(id),
+            "removing acknowledgements");
+    // Figures and attributes go by cascade; skill_heads stay, so versions never repeat.
+    db_.run("DELETE FROM skills WHERE object_id = $1", Args().text(id), "removing skills");
+    return db_.run("DELETE FROM objects WHERE id = $1", Args().text(id), "removing an object")
+               .affected() > 0;
+  });
+}
+
+std::int64_t PostgresStore::upload_skill(const std::string& object_id, const std::string& task,
+                                         const std::string& document,
+                                         const Provenance& provenance) {
+  sdk::check_skill(where_, documents_, object_id, task, document);
+  SkillRecord record;
+  record.object_id = object_id;
+  record.task = task;
+  record.document = document;
+  record.provenance = provenance;
+  std::lock_guard<std::mutex> lock(mutex_);
+  const std::int64_t version = write([&] {
+    require_object(object_id, task);
+    // The upsert locks the head row until commit: concurrent uploads of this skill wait
+    // here and each gets the next number.
+    record.version =
+        db_.run(
+               "INSERT INTO skill_heads (object_id, task, latest) VALUES ($1, $2, 1) "
+               "ON CONFLICT (object_id, task) DO UPDATE SET latest = skill_heads.latest + 1 "
+               "RETURNING latest",
+               Args().text(object_id).text(task), "assigning a version")
+            .integer(0, 0);
+    record.created_s = sdk::store_time_s();
+    insert_version(record);
+    return record.version;
+  });
+  wrote_ = true;
+  log().debug("{}: stored {}/{} version {}", where_, object_id, task, version);
+  return version;
+}
+
+void PostgresStore::restore_skill(const SkillRecord& record) {
+  sdk::check_restore(where_, documents_, record);
+  std::lock_guard<std::mutex> lock(mutex_);
+  write([&] {
+    require_object(record.object_id, record.task);
+    const Result head =
+        db_.run("SELECT latest FROM skill_heads WHERE object_id = $1 AND task = $2 FOR UPDATE",
+                Args().text(record.object_id).text(record.task), "reading a version");
+    sdk::check_restore_above(where_, record, head.rows() ? head.integer(0, 0) : 0);
+    db_.run(
+        "INSERT INTO skill_heads (object_id, task, latest) VALUES ($1, $2, $3) "
+        "ON CONFLICT (object_id, task) DO UPDATE SET latest = excluded.latest",
+        Args().text(record.object_id).text(record.task).text(record.version),
+        "restoring a version");
+    insert_version(record);
+    return 0;
+  });
+  wrote_ = true;
+}
+
+std::optional<SkillRecord> PostgresStore::download_skill(
+    const std::string& object_id, const std::string& task,
+    std::optional<std::int64_t> version) const {
+  Args args;
+  args.text(object_id).text(task);
+  if (version) args.text(*version);
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  auto skills = skills_from(db_.run(
+      skills_query(version ? "WHERE object_id = $1 AND task = $2 AND version = $3"
+                           : "WHERE object_id = $1 AND task = $2 ORDER BY version DESC LIMIT 1"),
+      args, "reading a skill"));
+  if (skills.empty()) return std::nullopt;
+  return std::move(skills.front());
+}
+
+std::vector<std::int64_t> PostgresStore::skill_versions(const std::string& object_id,
+                                                        const std::string& task) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  const Result r =
+      db_.run("SELECT version FROM skills WHERE object_id = $1 AND task = $2 ORDER BY version",
+              Args().text(object_id).text(task), "listing versions");
+  std::vector<std::int64_t> out;
+  for (int i = 0; i < r.rows(); ++i) out.push_back(r.integer(i, 0));
+  return out;
+}
+
+std::vector<SkillRecord> PostgresStore::list_skills(const std::string& object_id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  return skills_from(db_.run(
+      "WITH s AS MATERIALIZED (SELECT DISTINCT ON (task) object_id, task, version, document, "
+      "taught_by, robot, demonstrations, created_s FROM skills WHERE object_id = $1 "
+      "ORDER BY task, version DESC) " +
+          std::string(kSkillsUnion),
+      Args().text(object_id), "listing skills"));
+}
+
+void PostgresStore::require_object(const std::string& object_id, const std::string& task) {
+  // KEY SHARE: the object cannot be removed until this transaction ends.
+  if (db_.run("SELECT 1 FROM objects WHERE id = $1 FOR KEY SHARE", Args().text(object_id),
+              "checking the object")
+          .rows() == 0) {
+    throw sdk::unknown_object_error(where_, object_id, task);
+  }
+}
+
+void PostgresStore::insert_version(const SkillRecord& r) {
+  db_.run(
+      "INSERT INTO skills (object_id, task, version, document, taught_by, robot, "
+      "demonstrations, created_s) VALUES ($1, $2, $3, $4, $5, $6, $7, $8)",
+      Args()
+          .text(r.object_id)
+          .text(r.task)
+          .text(r.version)
+          .bytes(r.document)
+          .text(r.provenance.taught_by)
+          .text(r.provenance.robot)
+          .text(static_cast<std::int64_t>(r.provenance.demonstrations))
+          .text(r.created_s),
+      "storing a skill version");
+  for (const auto& [key, value] : r.provenance.figures) {
+    db_.run(
+        "INSERT INTO skill_figures (object_id, task, version, key, value) "
+        "VALUES ($1, $2, $3, $4, $5)",
+        Args().text(r.object_id).text(r.task).text(r.version).text(key).text(value),
+        "storing a training figure");
+  }
+  // Last, so the counter's lock is held only until the commit that follows.
+  db_.run(
+      "WITH c AS (UPDATE event_counter SET value = value + 1 RETURNING value), "
+      "e AS (INSERT INTO events (sequence, object_id, task, version) "
+      "SELECT value, $1, $2, $3 FROM c RETURNING sequence) "
+      "SELECT pg_notify($4, sequence::text) FROM e",
+      Args().text(r.object_id).text(r.task).text(r.version).text(channel_), "logging the event");
+}
+
+void PostgresStore::put_behaviour(const Behaviour& behaviour) {
+  sdk::check_behaviour(where_, behaviour);
+  std::lock_guard<std::mutex> lock(mutex_);
+  write([&] {
+    db_.run(
+        "INSERT INTO behaviours (name, goal) VALUES ($1, $2) "
+        "ON CONFLICT (name) DO UPDATE SET goal = excluded.goal",
+        Args().text(behaviour.name).text(behaviour.goal), "storing a behaviour");
+    db_.run("DELETE FROM behaviour_steps WHERE behaviour = $1", Args().text(behaviour.name),
+            "replacing steps");
+    std::int64_t position = 0;
+    for (const auto& step : behaviour.steps) {
+      db_.run(
+          "INSERT INTO behaviour_steps (behaviour, position, object_id, task) "
+          "VALUES ($1, $2, $3, $4)",
+          Args().text(behaviour.name).text(position++).text(step.object_id).text(step.task),
+          "storing a step");
+    }
+    return 0;
+  });
+}
+
+std::optional<Behaviour> PostgresStore::get_behaviour(const std::string& name) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  auto found = behaviours_from(
+      db_.run(std::string(kSelectBehaviours) + " WHERE b.name = $1 ORDER BY b.name, s.position",
+              Args().text(name), "reading a behaviour"));
+  if (found.empty()) return std::nullopt;
+  return found.front();
+}
+
+bool PostgresStore::remove_behaviour(const std::string& name) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  // One statement: the steps go by cascade in the same implicit transaction.
+  return db_.run("DELETE FROM behaviours WHERE name = $1", Args().text(name),
+                 "removing a behaviour")
+             .affected() > 0;
+}
+
+std::vector<Behaviour> PostgresStore::list_behaviours() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  return behaviours_from(db_.run(std::string(kSelectBehaviours) + " ORDER BY b.name, s.position",
+                                 Args(), "listing behaviours"));
+}
+
+void PostgresStore::acknowledge(const Acknowledgement& ack) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  // One statement: stored only if that version exists; a repeated receipt updates the
+  // time.
+  const auto stored =
+      db_.run(
+             "INSERT INTO acknowledgements (robot, object_id, task, version, time_s) "
+             "SELECT $1, $2, $3, $4::bigint, $5::double precision WHERE EXISTS (SELECT 1 FROM "
+             "skills WHERE object_id = $2 AND task = $3 AND version = $4::bigint) "
+             "ON CONFLICT (object_id, task, version, robot) DO UPDATE SET time_s = "
+             "excluded.time_s",
+             Args()
+                 .text(ack.robot)
+                 .text(ack.object_id)
+                 .text(ack.task)
+                 .text(ack.version)
+                 .text(ack.time_s),
+             "storing an acknowledgement")
+          .affected();
+  if (stored == 0) throw sdk::unknown_version_error(where_, ack);
+}
+
+std::vector<Acknowledgement> PostgresStore::acknowledgements(const std::string& object_id,
+                                                             const std::string& task) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  const Result r = db_.run(
+      "SELECT robot, version, time_s FROM acknowledgements WHERE object_id = $1 AND task = $2 "
+      "ORDER BY version, robot",
+      Args().text(object_id).text(task), "reading acknowledgements");
+  std::vector<Acknowledgement> out;
+  for (int i = 0; i < r.rows(); ++i) {
+    out.push_back(Acknowledgement{r.text(i, 0), object_id, task, r.integer(i, 1), r.real(i, 2)});
+  }
+  return out;
+}
+
+}  // namespace rhr::plugins::postgres_store
