@@ -145,11 +145,8 @@ std::int64_t PostgresStore::upload_skill(const std::string& object_id, const std
                                          const std::string& document,
                                          const Provenance& provenance) {
   sdk::check_skill(where_, documents_, object_id, task, document);
-  SkillRecord record;
-  record.object_id = object_id;
-  record.task = task;
-  record.document = document;
-  record.provenance = provenance;
+  // The version and the time are assigned in the transaction.
+  SkillRecord record{object_id, task, 0, document, provenance, 0};
   std::lock_guard<std::mutex> lock(mutex_);
   const std::int64_t version = write([&] {
     require_object(object_id, task);

@@ -185,12 +185,8 @@ class SqliteStore : public sdk::Store {
   std::int64_t upload_skill(const std::string& object_id, const std::string& task,
                             const std::string& document, const Provenance& provenance) override {
     sdk::check_skill(where_, documents_, object_id, task, document);
-    SkillRecord record;
-    record.object_id = object_id;
-    record.task = task;
-    record.document = document;
-    record.provenance = provenance;
-    record.created_s = sdk::store_time_s();
+    // The version is assigned in the transaction.
+    SkillRecord record{object_id, task, 0, document, provenance, sdk::store_time_s()};
     std::lock_guard<std::mutex> lock(mutex_);
     ready();
     Transaction txn(db_, true);
