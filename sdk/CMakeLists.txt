@@ -11,6 +11,7 @@ add_library(rhr_sdk SHARED
   src/rcp_format.cpp
   src/rcp_lexer.cpp
   src/rcp_parse.cpp
+  src/store_support.cpp
   src/task_space.cpp
   src/skill_io.cpp
   src/skill_reader.cpp
