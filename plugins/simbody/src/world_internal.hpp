@@ -1,0 +1,266 @@
+#pragma once
+// World's internals, shared by its source files (world_build, world_step, world_sensors,
+// world_geometry): the Simbody system, rhr's own record of its bodies, frames, joints,
+// solids and contact points, and the geometry they are built from. Every file that
+// includes this includes Simbody, so it must be compiled with -UNDEBUG (see CMakeLists.txt).
+
+#include <Simbody.h>
+#include <urdf_model/model.h>
+
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "world.hpp"
+
+namespace rhr::plugins::simbody {
+
+inline Eigen::Vector3d to_eigen(const SimTK::Vec3& v) { return {v[0], v[1], v[2]}; }
+inline SimTK::Vec3 to_simtk(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+inline Eigen::Isometry3d to_eigen(const SimTK::Transform& x) {
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) out.linear()(r, c) = x.R().asMat33()(r, c);
+  }
+  out.translation() = to_eigen(x.p());
+  return out;
+}
+
+inline SimTK::Transform to_simtk(const Eigen::Isometry3d& x) {
+  SimTK::Mat33 m;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) m(r, c) = x.linear()(r, c);
+  }
+  return SimTK::Transform(SimTK::Rotation(m, true), to_simtk(x.translation()));
+}
+
+// Geometry (world_geometry.cpp).
+Eigen::Isometry3d urdf_pose(const urdf::Pose& p);
+/// Inertia of a uniform solid about its own centre, in its own frame, per kg.
+Eigen::Matrix3d unit_inertia(const Shape& s);
+/// Signed distance from point p (world) to a solid at world pose x, with the outward
+/// normal at the nearest surface point.
+double signed_distance(const Shape& s, const Eigen::Isometry3d& x, const Eigen::Vector3d& p,
+                       Eigen::Vector3d& normal);
+/// Points that stand for a solid in contact: corners, rims, or a sphere's centre; each
+/// with its radius.
+void contact_points(const Shape& s, std::vector<std::pair<Eigen::Vector3d, double>>& out);
+/// A URDF collision or visual solid; `where` names it in the ModelError.
+Shape shape_from_urdf(const urdf::Geometry& g, const urdf::Pose& origin, const std::string& where);
+/// Geometry for Simbody's visualizer (drawn only when it is shown).
+void decorate(SimTK::MobilizedBody& mb, const Shape& s);
+
+struct World::Impl {
+  struct Body {
+    std::string name;
+    SimTK::MobilizedBody mb;
+    double mass = 0;
+    Eigen::Vector3d com = Eigen::Vector3d::Zero();  // body frame
+    bool robot = true;
+    int object = -1;
+    bool hand = false;  // objects do not collide with hands, so that they can be grasped
+    double friction = 0.8;
+    double k = 0, c = 0;  // stiffness and damping of this body's contact points
+    Eigen::Isometry3d x = Eigen::Isometry3d::Identity();
+    // Angular and linear velocity at the body origin, world.
+    Eigen::Vector3d w = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d inertia_com = Eigen::Matrix3d::Zero();  // body frame
+    int parent = -1;  // body index of the inboard body; -1 for ground
+    bool free = false;
+    int u0 = 0;  // first mobility
+    // A pin's axis, in the body frame and in the world.
+    Eigen::Vector3d axis_local = Eigen::Vector3d::UnitZ(), axis_w = Eigen::Vector3d::UnitZ();
+  };
+  struct Frame {
+    int body = 0;
+    Eigen::Isometry3d offset = Eigen::Isometry3d::Identity();
+  };
+  struct Joint {
+    int body = 0;
+    int q = 0, u = 0;
+    sdk::JointMode mode = sdk::JointMode::Position;
+    double target = 0;
+    double ref_q = 0, ref_u = 0;  // the servo's moving set point
+    double kp = 0, kd = 0, kv = 0;
+    double effort = 0;  // last applied torque
+  };
+  struct Solid {
+    int body = -1;  // -1: static, pose is in the world
+    Shape shape;
+    double friction = 0.8;
+    double reach = 0;  // bounding radius around the body origin (or world pose)
+  };
+  struct Point {
+    int body = 0;
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    double radius = 0;
+    int sensor = -1;
+    std::vector<int> solids;  // candidates; -2 is the ground
+    bool active = false;
+    int touching = -3;
+    Eigen::Vector3d anchor = Eigen::Vector3d::Zero();  // in the touched solid's frame
+    double fn = 0;
+  };
+  struct Wrench {
+    int body = 0;
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();
+    sdk::Wrench wrench;
+    double remaining = 0;
+    bool once = false;
+  };
+
+  SimTK::MultibodySystem system;
+  SimTK::SimbodyMatterSubsystem matter{system};
+  SimTK::State state;
+  std::unique_ptr<SimTK::Visualizer> visualizer;
+  double last_frame = -1;
+  std::vector<Body> bodies;  // index 0 is the robot base
+  std::map<std::string, Frame> frames;
+  std::vector<Joint> joints;
+  std::vector<Solid> solids;
+  std::vector<Point> points;
+  std::vector<Wrench> wrenches;
+  std::vector<std::string> contact_sensor_names;
+  std::vector<int> object_body;  // scene object index -> body
+  int imu_body = 0;
+  Eigen::Isometry3d imu_offset = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d imu_velocity = Eigen::Vector3d::Zero(),
+                  imu_acceleration = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gravity{0, 0, -9.81};
+  int nu = 0;
+
+  // Scratch, kept to avoid allocation per step.
+  SimTK::Vector mobility_forces, residual, zero_udot, qdot, u_new;
+  SimTK::Vector_<SimTK::SpatialVec> body_forces;
+  SimTK::Matrix m_simtk;  // Simbody's own mass matrix, for the benchmark peer only
+  Eigen::MatrixXd a;
+  Eigen::VectorXd rhs, u, du;
+  Eigen::Matrix<double, 3, Eigen::Dynamic> jac;
+  std::vector<int> cols;
+  std::vector<Eigen::Vector3d> col_vec, ang_vec;
+
+  void cache_kinematics() {
+    system.realize(state, SimTK::Stage::Velocity);
+    for (auto& b : bodies) {
+      b.x = to_eigen(b.mb.getBodyTransform(state));
+      const auto& vel = b.mb.getBodyVelocity(state);
+      b.w = to_eigen(vel[0]);
+      b.v = to_eigen(vel[1]);
+      b.axis_w = b.x.linear() * b.axis_local;
+    }
+  }
+
+  Eigen::Vector3d point_velocity(int body, const Eigen::Vector3d& p_world) const {
+    const Body& b = bodies[static_cast<std::size_t>(body)];
+    return b.v + b.w.cross(p_world - b.x.translation());
+  }
+
+  void add_force(int body, const Eigen::Vector3d& p_world, const Eigen::Vector3d& f) {
+    const Body& b = bodies[static_cast<std::size_t>(body)];
+    const Eigen::Vector3d torque = (p_world - b.x.translation()).cross(f);
+    auto& sv = body_forces[b.mb.getMobilizedBodyIndex()];
+    sv[0] += to_simtk(torque);
+    sv[1] += to_simtk(f);
+  }
+
+  // The joint-space mass matrix, sum over bodies of J^T diag(m, I) J at each centre of
+  // mass, added to `a`. Exact, and cheaper than Simbody's column-by-column calcM.
+  void add_mass_matrix() {
+    for (std::size_t b = 0; b < bodies.size(); ++b) {
+      const Body& body = bodies[b];
+      const Eigen::Vector3d c = body.x * body.com;
+      const Eigen::Matrix3d ic = body.x.linear() * body.inertia_com * body.x.linear().transpose();
+      cols.clear();
+      col_vec.clear();
+      ang_vec.clear();
+      for (int k = static_cast<int>(b); k >= 0; k = bodies[static_cast<std::size_t>(k)].parent) {
+        const Body& link = bodies[static_cast<std::size_t>(k)];
+        if (link.free) {
+          for (int i = 0; i < 3; ++i) {
+            cols.push_back(link.u0 + i);
+            col_vec.push_back(Eigen::Vector3d::Unit(i).cross(c - link.x.translation()));
+            ang_vec.push_back(Eigen::Vector3d::Unit(i));
+          }
+          for (int i = 0; i < 3; ++i) {
+            cols.push_back(link.u0 + 3 + i);
+            col_vec.push_back(Eigen::Vector3d::Unit(i));
+            ang_vec.push_back(Eigen::Vector3d::Zero());
+          }
+        } else {
+          cols.push_back(link.u0);
+          col_vec.push_back(link.axis_w.cross(c - link.x.translation()));
+          ang_vec.push_back(link.axis_w);
+        }
+      }
+      for (std::size_t i = 0; i < cols.size(); ++i) {
+        const Eigen::Vector3d iw = ic * ang_vec[i];
+        for (std::size_t j = 0; j <= i; ++j) {
+          const double v = body.mass * col_vec[i].dot(col_vec[j]) + ang_vec[j].dot(iw);
+          a(cols[i], cols[j]) += v;
+          if (j != i) a(cols[j], cols[i]) += v;
+        }
+      }
+    }
+  }
+
+  // Columns of the Jacobian of a world point fixed to `body`, over the mobilities of its
+  // chain to the ground: a pin turns about its axis, a free body moves in all six.
+  void point_columns(int body, const Eigen::Vector3d& p, double sign) {
+    for (int b = body; b >= 0; b = bodies[static_cast<std::size_t>(b)].parent) {
+      const Body& link = bodies[static_cast<std::size_t>(b)];
+      if (link.free) {
+        const Eigen::Vector3d r = p - link.x.translation();
+        for (int i = 0; i < 3; ++i) {
+          cols.push_back(link.u0 + i);
+          col_vec.push_back(sign * Eigen::Vector3d::Unit(i).cross(r));
+        }
+        for (int i = 0; i < 3; ++i) {
+          cols.push_back(link.u0 + 3 + i);
+          col_vec.push_back(sign * Eigen::Vector3d::Unit(i));
+        }
+      } else {
+        cols.push_back(link.u0);
+        col_vec.push_back(sign * link.axis_w.cross(p - link.x.translation()));
+      }
+    }
+  }
+
+  // Adds J^T (h C3 + h^2 K3) J to the system matrix and -h^2 J^T K3 J u to the rhs, J being
+  // the relative Jacobian of a point on body `a_body` against body `b_body` (-1: static).
+  void add_implicit_point(int a_body, int b_body, const Eigen::Vector3d& p_world,
+                          const Eigen::Matrix3d& k3, const Eigen::Matrix3d& c3, double h) {
+    cols.clear();
+    col_vec.clear();
+    point_columns(a_body, p_world, 1.0);
+    if (b_body >= 0) point_columns(b_body, p_world, -1.0);
+    const auto m = static_cast<Eigen::Index>(cols.size());
+    jac.resize(3, m);
+    for (Eigen::Index c = 0; c < m; ++c) jac.col(c) = col_vec[static_cast<std::size_t>(c)];
+    Eigen::Vector3d ju = Eigen::Vector3d::Zero();
+    for (Eigen::Index c = 0; c < m; ++c) ju += jac.col(c) * u[cols[static_cast<std::size_t>(c)]];
+    const Eigen::Matrix3d s = h * c3 + h * h * k3;
+    const Eigen::Matrix<double, 3, Eigen::Dynamic> sj = s * jac;
+    const Eigen::Vector3d kju = (h * h) * (k3 * ju);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const int ri = cols[static_cast<std::size_t>(i)];
+      rhs[ri] -= jac.col(i).dot(kju);
+      for (Eigen::Index j = 0; j < m; ++j) {
+        a(ri, cols[static_cast<std::size_t>(j)]) += jac.col(i).dot(sj.col(j));
+      }
+    }
+  }
+
+  double ground_distance(const Scene& scene, const Eigen::Vector3d& p,
+                         Eigen::Vector3d& normal) const {
+    normal = Eigen::Vector3d::UnitZ();
+    for (const auto& c : scene.ground.craters) {
+      if ((p.head<2>() - c.centre).norm() < c.radius) return p.z() + c.depth;
+    }
+    return p.z();
+  }
+};
+
+}  // namespace rhr::plugins::simbody
