@@ -1,4 +1,21 @@
 # Benchmarks: each prints one JSON line per figure (see bench_report.hpp).
+
+# Peers (peers/): programs a benchmark runs beside its own figure, built into peers/ of the
+# build tree where scripts/bench.sh passes them on. peers/sklearn_gmm.py runs from the source.
+# opencv_segmentation is the peer of a perception benchmark to come; no benchmark runs it yet.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc ml)
+add_executable(rhr_peer_opencv_em peers/opencv_em.cpp)
+target_link_libraries(rhr_peer_opencv_em PRIVATE opencv_core opencv_ml)
+add_executable(rhr_peer_opencv_segmentation peers/opencv_segmentation.cpp)
+target_link_libraries(rhr_peer_opencv_segmentation PRIVATE opencv_core opencv_imgproc)
+add_executable(rhr_peer_tcp_echo_limit peers/tcp_echo_limit.cpp)
+target_link_libraries(rhr_peer_tcp_echo_limit PRIVATE Threads::Threads)
+foreach(peer opencv_em opencv_segmentation tcp_echo_limit)
+  set_target_properties(rhr_peer_${peer} PROPERTIES OUTPUT_NAME ${peer}
+    RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/peers")
+  rhr_project_target(rhr_peer_${peer})
+endforeach()
+
 add_executable(rhr_bench_executor executor_bench.cpp)
 target_link_libraries(rhr_bench_executor PRIVATE rhr_core)
 rhr_project_target(rhr_bench_executor)
@@ -12,6 +29,7 @@ rhr_project_target(rhr_bench_graph_load)
 
 add_executable(rhr_bench_learning learning_bench.cpp)
 target_link_libraries(rhr_bench_learning PRIVATE rhr_learn rhr_sdk yaml-cpp)
+add_dependencies(rhr_bench_learning rhr_peer_opencv_em)
 rhr_project_target(rhr_bench_learning)
 
 add_executable(rhr_bench_accuracy accuracy_bench.cpp)
@@ -36,7 +54,7 @@ rhr_project_target(rhr_bench_store)
 add_executable(rhr_bench_rcp rcp_bench.cpp)
 target_link_libraries(rhr_bench_rcp PRIVATE rhr_core)
 target_compile_definitions(rhr_bench_rcp PRIVATE RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
-add_dependencies(rhr_bench_rcp rhr_tcp rhr_kinematic)
+add_dependencies(rhr_bench_rcp rhr_tcp rhr_kinematic rhr_peer_tcp_echo_limit)
 rhr_project_target(rhr_bench_rcp)
 
 if(TARGET rhr_simbody_world)

@@ -1,6 +1,6 @@
 // RCP figures: parse + format time per command against a std::istringstream tokenizer;
 // the round trip of QUERY POSITION against a blocking TCP echo of one RCP line on the same
-// loopback in the same run (the floor of ../shared/bench/peers/tcp_echo_limit.cpp);
+// loopback in the same run (the floor of peers/tcp_echo_limit.cpp);
 // pipelined commands per second; memory per tcp connection.
 //
 // The round trips and the pipelined figure go the way a user's do: an operator's tcp
@@ -192,7 +192,7 @@ long rss_kib() {
   return 0;
 }
 
-// Runs the peer program ../shared/bench/peers/tcp_echo_limit.cpp (built by bench.sh) and
+// Runs the peer program peers/tcp_echo_limit.cpp (built with the benchmarks) and
 // returns its rtt_us_p50, or 0.
 double peer_program_p50(const std::string& program) {
   FILE* p = ::popen(program.c_str(), "r");
