@@ -144,8 +144,8 @@ int main(int argc, char** argv) {
     std::printf(
         "{\"bench\":\"em_7000x4_k6\",\"metric\":\"mean_log_likelihood_gap\","
         "\"value\":%.6g,\"unit\":\"nats/point\",\"peer\":\"scikit-learn "
-        "GaussianMixture (%.6g)\",\"ratio\":%.6g}\n",
-        ours_ll - ll, ll, ll != 0 ? ours_ll / ll : 0.0);
+        "GaussianMixture (%.6g)\",\"ratio\":%s}\n",
+        ours_ll - ll, ll, rhr::bench::json_ratio(ll != 0 ? ours_ll / ll : std::nan(""), 6).c_str());
   }
   if (!opencv.empty()) {
     double ll = std::nan("");
