@@ -4,9 +4,15 @@
 # Usage: test.sh [--sanitize] [--all]
 #   --sanitize: under ASan + UBSan, in build-asan/: the runtime and the bad-input tests
 #               (ctest label `sanitize`); with --all, every test.
+# The postgres store's tests and benchmark run against RHR_TEST_POSTGRES_URL when it is
+# set, and otherwise against a throwaway PostgreSQL server that this script starts on
+# loopback and stops on exit (scripts/postgres-for-tests.sh). The `sanitize` tests do not
+# use one.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/install-deps.sh"
+# shellcheck source=postgres-for-tests.sh
+source "$root/scripts/postgres-for-tests.sh"
 sanitize=0
 all=0
 for a in "$@"; do
@@ -22,6 +28,7 @@ if [ "$sanitize" = 1 ]; then
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
   if [ "$all" = 1 ]; then
     "$root/scripts/build.sh" --sanitize "$build"
+    postgres_for_tests "$build"
     ctest --test-dir "$build" --output-on-failure -j2 --timeout 600
   else
     "$root/scripts/build.sh" --sanitize --target rhr_sanitize_set "$build"
@@ -30,6 +37,7 @@ if [ "$sanitize" = 1 ]; then
 else
   build=$root/build
   "$root/scripts/build.sh" "$build"
+  postgres_for_tests "$build"
   ctest --test-dir "$build" --output-on-failure -j2 --timeout 600
   "$root/scripts/bench.sh" "$build"
 fi
