@@ -1,29 +1,32 @@
 #!/usr/bin/env bash
 # Runs every benchmark of a build; each prints one JSON line per figure.
+# Usage: bench.sh [BUILD_DIR]
+# The peers come from tests/bench/peers/: the C++ ones are built with the benchmarks (into
+# BUILD_DIR/peers/), and sklearn_gmm.py runs when Debian's python3-sklearn is installed. A
+# figure whose peer did not run has "ratio": null. The store benchmark measures PostgreSQL
+# too, against RHR_TEST_POSTGRES_URL or a throwaway server (scripts/postgres-for-tests.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$root/build}
-# Peers (../shared/bench/peers beside the repository, as CI lays it out).
-peers=${RHR_PEERS_DIR:-$root/../shared/bench/peers}
+# shellcheck source=postgres-for-tests.sh
+source "$root/scripts/postgres-for-tests.sh"
 learning_args=()
 rcp_args=()
-if [ -d "$peers" ]; then
-  [ -f "$peers/sklearn_gmm.py" ] && /usr/bin/python3 -c 'import sklearn' 2>/dev/null &&
-    learning_args+=(--sklearn "$peers/sklearn_gmm.py")
-  [ -f "$peers/tcp_echo_limit.cpp" ] && mkdir -p "$build/peers" && g++ -O2 -std=c++17 -pthread \
-    "$peers/tcp_echo_limit.cpp" -o "$build/peers/tcp_echo_limit" && rcp_args+=(--echo-peer "$build/peers/tcp_echo_limit")
-  if [ -f "$peers/opencv_em.cpp" ]; then
-    mkdir -p "$build/peers"
-    g++ -O2 -std=c++17 "$peers/opencv_em.cpp" -o "$build/peers/opencv_em" \
-      $(pkg-config --cflags --libs opencv4) && learning_args+=(--opencv-em "$build/peers/opencv_em")
-  fi
+if /usr/bin/python3 -c 'import sklearn' 2>/dev/null; then
+  learning_args+=(--sklearn "$root/tests/bench/peers/sklearn_gmm.py")
+else
+  echo "bench.sh: no scikit-learn for /usr/bin/python3 (python3-sklearn); its peer is skipped" >&2
 fi
+[ -x "$build/peers/opencv_em" ] && learning_args+=(--opencv-em "$build/peers/opencv_em")
+[ -x "$build/peers/tcp_echo_limit" ] && rcp_args+=(--echo-peer "$build/peers/tcp_echo_limit")
 for b in "$build"/bin/rhr_bench_*; do
   [ -x "$b" ] || continue
   case "$(basename "$b")" in
     rhr_bench_learning) "$b" "${learning_args[@]}" ;;
-    # SQLite always; PostgreSQL too when RHR_TEST_POSTGRES_URL names a server (.ci/run).
-    rhr_bench_store) "$b" ;;
+    rhr_bench_store)
+      postgres_for_tests "$build"
+      "$b"
+      ;;
     rhr_bench_rcp) "$b" "${rcp_args[@]}" ;;
     *) "$b" ;;
   esac
