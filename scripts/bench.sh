@@ -8,7 +8,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$root/build}
-# shellcheck source=postgres-for-tests.sh
+# shellcheck source=SCRIPTDIR/postgres-for-tests.sh
 source "$root/scripts/postgres-for-tests.sh"
 learning_args=()
 rcp_args=()

@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # Sourced by test.sh and bench.sh. `postgres_for_tests BUILD_DIR` leaves RHR_TEST_POSTGRES_URL
 # naming a server for the postgres store's tests and benchmark, so that every run executes
 # them, as CI's does:

@@ -11,7 +11,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/install-deps.sh"
-# shellcheck source=postgres-for-tests.sh
+# shellcheck source=SCRIPTDIR/postgres-for-tests.sh
 source "$root/scripts/postgres-for-tests.sh"
 sanitize=0
 all=0
