@@ -4,11 +4,29 @@ add_executable(rhr rhr/main.cpp rhr/skill_command.cpp rhr/store_command.cpp rhr/
 find_path(EDIT_INCLUDE_DIR editline/readline.h REQUIRED)
 find_library(EDIT_LIBRARY edit REQUIRED)
 target_include_directories(rhr PRIVATE ${EDIT_INCLUDE_DIR})
-target_link_libraries(rhr PRIVATE rhr_core spdlog::spdlog opencv_imgproc opencv_imgcodecs
-                                  ${EDIT_LIBRARY})
+target_link_libraries(rhr PRIVATE rhr_core spdlog::spdlog ${EDIT_LIBRARY} ${CMAKE_DL_LIBS})
 target_compile_definitions(rhr PRIVATE RHR_VERSION="${PROJECT_VERSION}")
 rhr_project_target(rhr)
 install(TARGETS rhr EXPORT rhrTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# PNG figures go through cairo (Debian's libcairo2-dev) in a module that `rhr` loads only
+# when it writes one: linked into rhr, cairo would bring fontconfig, FreeType and X11 into
+# the start of every command. The module sits in lib/rhr/ of both the build and the
+# installed tree, found relative to the executable.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+set(RHR_FIGURE_MODULE_DIR "${CMAKE_INSTALL_LIBDIR}/rhr")
+add_library(rhr_figure_png MODULE rhr/figure_png.cpp)
+set_target_properties(rhr_figure_png PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${RHR_FIGURE_MODULE_DIR}")
+target_link_libraries(rhr_figure_png PRIVATE PkgConfig::CAIRO Eigen3::Eigen)
+rhr_project_target(rhr_figure_png)
+install(TARGETS rhr_figure_png LIBRARY DESTINATION ${RHR_FIGURE_MODULE_DIR})
+file(RELATIVE_PATH figure_module_from_bin "${CMAKE_INSTALL_FULL_BINDIR}"
+     "${CMAKE_INSTALL_FULL_LIBDIR}/rhr")
+target_compile_definitions(rhr PRIVATE
+  RHR_FIGURE_PNG_MODULE="${figure_module_from_bin}/$<TARGET_FILE_NAME:rhr_figure_png>")
+add_dependencies(rhr rhr_figure_png)
 
 if(RHR_BUILD_TESTS)
   add_executable(rhr_contract_runner contract/main.cpp)

@@ -8,6 +8,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev
   libopencv-dev
+  libcairo2-dev
   libsimbody-dev
   libboost-dev libboost-filesystem-dev libboost-system-dev
   libspdlog-dev libfmt-dev

@@ -1,10 +1,11 @@
 #include "figure.hpp"
 
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 
@@ -30,6 +31,33 @@ std::string escape(const std::string& s) {
       out += ch;
   }
   return out;
+}
+
+// The PNG writer lives in a module beside the executable's libraries, loaded on first use
+// and never unloaded (cairo and fontconfig keep caches for the life of the process).
+WritePngFn png_writer() {
+  static std::once_flag once;
+  static WritePngFn fn = nullptr;
+  static std::string problem;
+  std::call_once(once, [] {
+    std::error_code ec;
+    const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    if (ec) {
+      problem = "cannot find the rhr executable's directory: " + ec.message();
+      return;
+    }
+    const std::filesystem::path module =
+        (exe.parent_path() / RHR_FIGURE_PNG_MODULE).lexically_normal();
+    void* lib = ::dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+      problem = std::string("cannot load the PNG writer: ") + ::dlerror();
+      return;
+    }
+    fn = reinterpret_cast<WritePngFn>(::dlsym(lib, kWritePngSymbol));
+    if (!fn) problem = module.string() + ": no " + kWritePngSymbol;
+  });
+  if (!fn) throw std::runtime_error(problem);
+  return fn;
 }
 }  // namespace
 
@@ -57,138 +85,106 @@ Eigen::Vector2d Figure::to_px(const Eigen::Vector2d& p) const {
 
 void Figure::polyline(const std::vector<Eigen::Vector2d>& points, Colour colour, double width_px,
                       double opacity) {
-  Item it;
-  it.kind = Item::Line;
-  it.points = points;
-  it.colour = colour;
-  it.width = width_px;
-  it.opacity = opacity;
-  items_.push_back(std::move(it));
+  PixelShape sh;
+  sh.kind = PixelShape::Line;
+  sh.points = points;
+  sh.colour = colour;
+  sh.width = width_px;
+  sh.opacity = opacity;
+  shapes_.push_back(std::move(sh));
 }
 
 void Figure::ellipse(const Eigen::Vector2d& c, double a, double b, double angle, Colour fill,
                      double fill_opacity, Colour stroke) {
-  Item it;
-  it.kind = Item::Ellipse;
-  it.points = std::vector<Eigen::Vector2d>{c};
-  it.a = a;
-  it.b = b;
-  it.angle = angle;
-  it.colour = fill;
-  it.fill_opacity = fill_opacity;
-  it.stroke = stroke;
-  items_.push_back(std::move(it));
+  PixelShape sh;
+  sh.kind = PixelShape::Ellipse;
+  sh.points = std::vector<Eigen::Vector2d>{c};
+  sh.rx = a;
+  sh.ry = b;
+  sh.angle = angle;
+  sh.colour = fill;
+  sh.opacity = fill_opacity;
+  sh.stroke = stroke;
+  shapes_.push_back(std::move(sh));
 }
 
 void Figure::marker(const Eigen::Vector2d& p, Colour colour, double size_px) {
-  Item it;
-  it.kind = Item::Marker;
-  it.points = std::vector<Eigen::Vector2d>{p};
-  it.colour = colour;
-  it.width = size_px;
-  items_.push_back(std::move(it));
+  PixelShape sh;
+  sh.kind = PixelShape::Marker;
+  sh.points = std::vector<Eigen::Vector2d>{p};
+  sh.colour = colour;
+  sh.width = size_px;
+  shapes_.push_back(std::move(sh));
 }
 
 void Figure::text(const Eigen::Vector2d& p_px, const std::string& s, double size_px,
                   Colour colour) {
-  Item it;
-  it.kind = Item::Text;
-  it.points = std::vector<Eigen::Vector2d>{p_px};
-  it.text = s;
-  it.width = size_px;
-  it.colour = colour;
-  items_.push_back(std::move(it));
+  PixelShape sh;
+  sh.kind = PixelShape::Text;
+  sh.points = std::vector<Eigen::Vector2d>{p_px};
+  sh.text = s;
+  sh.width = size_px;
+  sh.colour = colour;
+  shapes_.push_back(std::move(sh));
+}
+
+PixelFigure Figure::pixels() const {
+  PixelFigure out;
+  out.width = w_;
+  out.height = h_;
+  out.title = title_;
+  out.shapes = shapes_;
+  const double s = scale();
+  for (auto& sh : out.shapes) {
+    if (sh.kind == PixelShape::Text) continue;
+    for (auto& p : sh.points) p = to_px(p);
+    sh.rx *= s;
+    sh.ry *= s;
+  }
+  return out;
 }
 
 std::string Figure::svg() const {
+  const PixelFigure fig = pixels();
   std::ostringstream os;
   os.precision(6);
-  os << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w_ << "\" height=\"" << h_
-     << "\" viewBox=\"0 0 " << w_ << ' ' << h_
+  os << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << fig.width << "\" height=\""
+     << fig.height << "\" viewBox=\"0 0 " << fig.width << ' ' << fig.height
      << "\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  os << "<title>" << escape(title_) << "</title>\n";
-  const double s = scale();
-  for (const auto& it : items_) {
-    switch (it.kind) {
-      case Item::Line: {
-        os << "<polyline fill=\"none\" stroke=\"" << hex(it.colour) << "\" stroke-width=\""
-           << it.width << "\" stroke-opacity=\"" << it.opacity << "\" points=\"";
-        for (const auto& p : it.points) {
-          const auto q = to_px(p);
-          os << q.x() << ',' << q.y() << ' ';
-        }
+  os << "<title>" << escape(fig.title) << "</title>\n";
+  for (const auto& sh : fig.shapes) {
+    switch (sh.kind) {
+      case PixelShape::Line: {
+        os << "<polyline fill=\"none\" stroke=\"" << hex(sh.colour) << "\" stroke-width=\""
+           << sh.width << "\" stroke-opacity=\"" << sh.opacity
+           << "\" stroke-linejoin=\"round\" stroke-linecap=\"round\" points=\"";
+        for (const auto& p : sh.points) os << p.x() << ',' << p.y() << ' ';
         os << "\"/>\n";
         break;
       }
-      case Item::Ellipse: {
-        const auto c = to_px(it.points[0]);
-        os << "<ellipse cx=\"" << c.x() << "\" cy=\"" << c.y() << "\" rx=\"" << it.a * s
-           << "\" ry=\"" << it.b * s << "\" transform=\"rotate(" << -it.angle * 180 / M_PI << ' '
-           << c.x() << ' ' << c.y() << ")\" fill=\"" << hex(it.colour) << "\" fill-opacity=\""
-           << it.fill_opacity << "\" stroke=\"" << hex(it.stroke) << "\" stroke-width=\"1.2\"/>\n";
+      case PixelShape::Ellipse: {
+        const auto& c = sh.points[0];
+        os << "<ellipse cx=\"" << c.x() << "\" cy=\"" << c.y() << "\" rx=\"" << sh.rx << "\" ry=\""
+           << sh.ry << "\" transform=\"rotate(" << -sh.angle * 180 / M_PI << ' ' << c.x() << ' '
+           << c.y() << ")\" fill=\"" << hex(sh.colour) << "\" fill-opacity=\"" << sh.opacity
+           << "\" stroke=\"" << hex(sh.stroke) << "\" stroke-width=\"1.2\"/>\n";
         break;
       }
-      case Item::Marker: {
-        const auto c = to_px(it.points[0]);
-        os << "<circle cx=\"" << c.x() << "\" cy=\"" << c.y() << "\" r=\"" << it.width / 2
-           << "\" fill=\"" << hex(it.colour) << "\"/>\n";
+      case PixelShape::Marker: {
+        const auto& c = sh.points[0];
+        os << "<circle cx=\"" << c.x() << "\" cy=\"" << c.y() << "\" r=\"" << sh.width / 2
+           << "\" fill=\"" << hex(sh.colour) << "\"/>\n";
         break;
       }
-      case Item::Text:
-        os << "<text x=\"" << it.points[0].x() << "\" y=\"" << it.points[0].y()
-           << "\" font-family=\"sans-serif\" font-size=\"" << it.width << "\" fill=\""
-           << hex(it.colour) << "\">" << escape(it.text) << "</text>\n";
+      case PixelShape::Text:
+        os << "<text x=\"" << sh.points[0].x() << "\" y=\"" << sh.points[0].y()
+           << "\" font-family=\"sans-serif\" font-size=\"" << sh.width << "\" fill=\""
+           << hex(sh.colour) << "\">" << escape(sh.text) << "</text>\n";
         break;
     }
   }
   os << "</svg>\n";
   return os.str();
-}
-
-void Figure::render_png(const std::filesystem::path& path) const {
-  // Drawn at twice the size and scaled down, for smooth, even lines.
-  const int k = 2;
-  cv::Mat img(h_ * k, w_ * k, CV_8UC3, cv::Scalar(255, 255, 255));
-  auto pt = [&](const Eigen::Vector2d& p) {
-    return cv::Point(static_cast<int>(std::lround(p.x() * k)),
-                     static_cast<int>(std::lround(p.y() * k)));
-  };
-  auto bgr = [](Colour c) { return cv::Scalar(c.b, c.g, c.r); };
-  const double s = scale();
-  for (const auto& it : items_) {
-    switch (it.kind) {
-      case Item::Line: {
-        std::vector<cv::Point> pts;
-        for (const auto& p : it.points) pts.push_back(pt(to_px(p)));
-        cv::Mat layer = img.clone();
-        cv::polylines(layer, pts, false, bgr(it.colour),
-                      std::max(1, static_cast<int>(it.width * k)), cv::LINE_AA);
-        cv::addWeighted(layer, it.opacity, img, 1 - it.opacity, 0, img);
-        break;
-      }
-      case Item::Ellipse: {
-        const cv::Point c = pt(to_px(it.points[0]));
-        const cv::Size axes(static_cast<int>(it.a * s * k), static_cast<int>(it.b * s * k));
-        const double deg = -it.angle * 180 / M_PI;
-        cv::Mat layer = img.clone();
-        cv::ellipse(layer, c, axes, deg, 0, 360, bgr(it.colour), cv::FILLED, cv::LINE_AA);
-        cv::addWeighted(layer, it.fill_opacity, img, 1 - it.fill_opacity, 0, img);
-        cv::ellipse(img, c, axes, deg, 0, 360, bgr(it.stroke), 2, cv::LINE_AA);
-        break;
-      }
-      case Item::Marker:
-        cv::circle(img, pt(to_px(it.points[0])), static_cast<int>(it.width * k / 2), bgr(it.colour),
-                   cv::FILLED, cv::LINE_AA);
-        break;
-      case Item::Text:
-        cv::putText(img, it.text, pt(it.points[0]), cv::FONT_HERSHEY_SIMPLEX, it.width * k / 28.0,
-                    bgr(it.colour), k, cv::LINE_AA);
-        break;
-    }
-  }
-  cv::Mat out;
-  cv::resize(img, out, cv::Size(w_, h_), 0, 0, cv::INTER_AREA);
-  if (!cv::imwrite(path.string(), out)) throw std::runtime_error("cannot write " + path.string());
 }
 
 void Figure::save(const std::filesystem::path& path) const {
@@ -198,7 +194,10 @@ void Figure::save(const std::filesystem::path& path) const {
     out << svg();
     if (!out) throw std::runtime_error("cannot write " + path.string());
   } else if (ext == ".png") {
-    render_png(path);
+    std::string error;
+    if (!png_writer()(pixels(), path.c_str(), &error)) {
+      throw std::runtime_error("cannot write " + path.string() + ": " + error);
+    }
   } else {
     throw std::runtime_error(path.string() +
                              ": the figure format is chosen by the extension, "

@@ -1,17 +1,16 @@
 #pragma once
 // A small vector figure: lines, ellipses, markers and text in data coordinates, written
-// as SVG or rendered to PNG with OpenCV. For the pictures rhr's commands produce.
+// as SVG, or as PNG through the cairo module (figure_raster.hpp). For the pictures rhr's
+// commands produce.
 
 #include <Eigen/Core>
 #include <filesystem>
 #include <string>
 #include <vector>
 
-namespace rhr::apps {
+#include "figure_raster.hpp"
 
-struct Colour {
-  unsigned char r = 0, g = 0, b = 0;
-};
+namespace rhr::apps {
 
 class Figure {
  public:
@@ -31,23 +30,17 @@ class Figure {
   /// Writes SVG for a .svg path and PNG for a .png path; other extensions throw.
   void save(const std::filesystem::path& path) const;
   std::string svg() const;
+  /// Every shape in pixel coordinates, for the current view.
+  PixelFigure pixels() const;
 
  private:
-  struct Item {
-    enum Kind { Line, Ellipse, Marker, Text } kind = Line;
-    std::vector<Eigen::Vector2d> points;  // data units (pixels for Text)
-    double a = 0, b = 0, angle = 0, width = 1, opacity = 1, fill_opacity = 0;
-    Colour colour, stroke;
-    std::string text;
-  };
   Eigen::Vector2d to_px(const Eigen::Vector2d& p) const;
   double scale() const;
-  void render_png(const std::filesystem::path& path) const;
 
   int w_, h_;
   std::string title_;
   double x0_ = 0, y0_ = 0, x1_ = 1, y1_ = 1;
-  std::vector<Item> items_;
+  std::vector<PixelShape> shapes_;  // points and ellipse axes in data units (Text: px)
 };
 
 }  // namespace rhr::apps
