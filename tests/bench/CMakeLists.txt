@@ -56,3 +56,13 @@ target_link_libraries(rhr_bench_tls PRIVATE rhr_core OpenSSL::Crypto)
 target_compile_definitions(rhr_bench_tls PRIVATE RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
 add_dependencies(rhr_bench_tls rhr_tcp)
 rhr_project_target(rhr_bench_tls)
+
+# Whole `rhr` processes: start-up beside /bin/true, and `rhr skill learn` beside
+# scikit-learn's fit alone (tests/bench/peers/sklearn_gmm.py; no ratio without it).
+add_executable(rhr_bench_startup startup_bench.cpp)
+target_compile_definitions(rhr_bench_startup PRIVATE
+  RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RHR_BENCH_PEERS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/peers")
+add_dependencies(rhr_bench_startup rhr rhr_inproc rhr_kinematic rhr_scripted_operator
+                 rhr_seds_gmm)
+rhr_project_target(rhr_bench_startup)
