@@ -37,4 +37,14 @@ if(RHR_BUILD_TESTS)
   target_link_options(rhr_contract_runner PRIVATE "LINKER:--no-as-needed")
   rhr_project_target(rhr_contract_runner)
   install(TARGETS rhr_contract_runner EXPORT rhrTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+  # `rhr skill plot` to PNG and SVG, and what `rhr` loads at start.
+  include(GoogleTest)
+  add_executable(rhr_skill_plot_tests tests/skill_plot_test.cpp)
+  target_link_libraries(rhr_skill_plot_tests PRIVATE GTest::gtest_main PkgConfig::CAIRO)
+  target_compile_definitions(rhr_skill_plot_tests PRIVATE RHR_BINARY="$<TARGET_FILE:rhr>")
+  add_dependencies(rhr_skill_plot_tests rhr rhr_seds_gmm)
+  rhr_project_target(rhr_skill_plot_tests)
+  gtest_discover_tests(rhr_skill_plot_tests TEST_PREFIX cli. DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 120)
 endif()
