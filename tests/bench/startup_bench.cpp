@@ -180,7 +180,7 @@ PeerFit sklearn_fit(const fs::path& script, const fs::path& csv) {
   if (status != 0 || last.find("\"peer\"") == std::string::npos) {
     peer.problem = "failed (status " + std::to_string(status) + ")";
   } else if (n != 7000.0 || k != 6.0) {
-    peer.problem = "fitted other data than asked: " + last.substr(0, last.find('\n'));
+    peer.problem = "its n and k are not the 7000 points and K = 6 it was given";
   } else {
     peer.fit_s = number_after(last, "\"fit_s_median\"");
     peer.mean_log_likelihood = number_after(last, "\"avg_loglik\"");
@@ -212,20 +212,19 @@ int main() {
     fs::create_directories(work);
     const fs::path csv = work / "demos.csv";
     write_demonstrations(csv);
-    const Command learn_gmr = {
-        rhr,       "skill", "learn",      "--demos", csv.string(),
-        "--state", "x,y",   "--velocity", "vx,vy",   "--method",
-        "gmr",     "--k",   "6",          "--out",   (work / "gmr.yaml").string()};
-    Command learn_seds = learn_gmr;
-    learn_seds[10] = "seds";
-    learn_seds.back() = (work / "seds.yaml").string();
+    auto learn = [&](const std::string& method) {
+      return Command{
+          rhr,       "skill", "learn",      "--demos", csv.string(),
+          "--state", "x,y",   "--velocity", "vx,vy",   "--method",
+          method,    "--k",   "6",          "--out",   (work / (method + ".yaml")).string()};
+    };
 
     const auto quick = medians({{"true", {"/bin/true"}},
                                 {"version", {rhr, "--version"}},
                                 {"validate", {rhr, "validate", hello}}},
                                41);
-    const auto learning = medians({{"gmr", learn_gmr}}, 15);
-    const auto seds = medians({{"seds", learn_seds}}, 3);
+    const auto learning = medians({{"gmr", learn("gmr")}}, 15);
+    const auto seds = medians({{"seds", learn("seds")}}, 3);
     const PeerFit peer = sklearn_fit(fs::path(RHR_BENCH_PEERS_DIR) / "sklearn_gmm.py", csv);
 
     const std::string bin_true = "/bin/true (" + fixed(quick.at("true") * 1e3, 2) + " ms)";
