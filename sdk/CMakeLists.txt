@@ -51,7 +51,7 @@ install(EXPORT rhrTargets NAMESPACE rhr:: DESTINATION ${RHR_CMAKE_INSTALL_DIR})
 configure_package_config_file(cmake/rhrConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/rhrConfig.cmake
   INSTALL_DESTINATION ${RHR_CMAKE_INSTALL_DIR}
-  PATH_VARS RHR_PLUGIN_INSTALL_DIR)
+  PATH_VARS RHR_PLUGIN_INSTALL_DIR CMAKE_INSTALL_INCLUDEDIR)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/rhrConfigVersion.cmake
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES

@@ -20,10 +20,11 @@
 #include <vector>
 
 #include "rhr/sdk/skill_io.hpp"
+#include "rhr/sdk/types.hpp"
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using rhr::sdk::kPi;
 constexpr double kDeg = kPi / 180.0;
 
 // Three joints; position targets are approached at each joint's velocity limit, or
@@ -37,7 +38,7 @@ class TestPlant : public rhr::sdk::Plant {
   }
 
   std::uint32_t capabilities() const override { return 0; }
-  std::string robot_description() const override { return "<robot name='test'/>"; }
+  std::string robot_description() const override { return description_; }
   const std::vector<std::string>& joint_names() const override { return names_; }
   std::vector<rhr::sdk::JointLimits> joint_limits() const override {
     return {{-90 * kDeg, 90 * kDeg, 1.0, 5.0},
@@ -103,6 +104,11 @@ class TestPlant : public rhr::sdk::Plant {
     return Eigen::Isometry3d::Identity();
   }
 
+  // Another model: joint names in the plant's order and the URDF that describes them.
+  void describe(std::vector<std::string> names, std::string urdf) {
+    names_ = std::move(names);
+    description_ = std::move(urdf);
+  }
   double position(std::size_t j) const { return q_[static_cast<Eigen::Index>(j)]; }
   double target(std::size_t j) const { return target_[static_cast<Eigen::Index>(j)]; }
   int commands = 0;
@@ -110,6 +116,7 @@ class TestPlant : public rhr::sdk::Plant {
  private:
   bool instant_;
   std::vector<std::string> names_ = {"head_pan", "head_tilt", "r_elbow"};
+  std::string description_ = "<robot name='test'/>";
   Eigen::VectorXd q_, qd_, target_;
   double time_ = 0;
 };
@@ -210,6 +217,62 @@ TEST_F(CommandServerTest, MoveNeedsControl) {
   for (int i = 0; i < 10; ++i) tick();
   EXPECT_EQ(plant_.commands, 0);
   EXPECT_DOUBLE_EQ(plant_.position(0), 0);
+}
+
+// A neck whose joints are named nothing like head_pan and head_tilt, whose pitch axis is
+// +y (positive looks down) and whose plant lists the joints in another order than the
+// model: the server finds pan and tilt on the camera's chain, by their axes.
+TEST(CommandServerHead, PanAndTiltComeFromTheModelsCameraChain) {
+  const std::string urdf = R"(<robot name="neck">
+  <link name="base"/><link name="neck"/><link name="head"/><link name="eye_camera"/>
+  <link name="forearm"/>
+  <joint name="neck_yaw" type="revolute"><parent link="base"/><child link="neck"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="neck_pitch" type="revolute"><parent link="neck"/><child link="head"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="eye_mount" type="fixed"><parent link="head"/><child link="eye_camera"/>
+    <origin xyz="0.05 0 0"/></joint>
+  <joint name="r_elbow" type="revolute"><parent link="base"/><child link="forearm"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="0" effort="1" velocity="1"/></joint>
+</robot>)";
+  TestPlant plant(true);
+  plant.describe({"neck_pitch", "neck_yaw", "r_elbow"}, urdf);
+  std::vector<std::string> replies;
+  rhr::core::CommandServer server(plant, nullptr);
+  const auto session = server.open([&](const std::string& l) { replies.push_back(l); });
+  double t = 0;
+  auto run = [&](const std::string& line, const std::string& done) {
+    server.on_line(session, line, t);
+    for (int i = 0; i < 2000 && std::find(replies.begin(), replies.end(), done) == replies.end();
+         ++i) {
+      server.tick(t);
+      plant.step(0.001);
+      t += 0.001;
+    }
+    return std::find(replies.begin(), replies.end(), done) != replies.end();
+  };
+  ASSERT_TRUE(run("CONNECT operator", "OK COMMAND 1 COMPLETED"));
+  ASSERT_TRUE(run("CONTROL BEGIN", "OK COMMAND 2 COMPLETED"));
+  ASSERT_TRUE(run("MOVE HEAD UP 10 DEGREES", "OK COMMAND 3 COMPLETED"));
+  EXPECT_NEAR(plant.position(0), -10 * kDeg, 1e-9) << "about +y, up is the negative sense";
+  EXPECT_NEAR(plant.position(1), 0, 1e-12);
+  ASSERT_TRUE(run("MOVE HEAD LEFT 20 DEGREES", "OK COMMAND 4 COMPLETED"));
+  EXPECT_NEAR(plant.position(1), 20 * kDeg, 1e-9) << "the yaw joint pans";
+  EXPECT_NEAR(plant.position(2), 0, 1e-12) << "the elbow is off the camera's chain";
+}
+
+// A model without a head: MOVE HEAD is refused, naming what is missing.
+TEST(CommandServerHead, AModelWithoutAHeadRefusesMoveHead) {
+  TestPlant plant(true);
+  plant.describe({"a", "b", "c"}, "<robot name='test'/>");
+  std::vector<std::string> replies;
+  rhr::core::CommandServer server(plant, nullptr);
+  const auto session = server.open([&](const std::string& l) { replies.push_back(l); });
+  server.on_line(session, "CONNECT operator", 0);
+  server.on_line(session, "CONTROL BEGIN", 0);
+  server.on_line(session, "MOVE HEAD DOWN 5 DEGREES", 0);
+  ASSERT_EQ(replies.size(), 3u);
+  EXPECT_EQ(replies[2], "KO COMMAND 3 502 this robot's model has no head joint that tilts");
 }
 
 TEST_F(CommandServerTest, MoveHeadLeftGoesThroughItsStates) {

@@ -559,6 +559,95 @@ TEST(GraphDiagnostics, RobotWithoutPlant) {
   EXPECT_EQ(diags[1].path, "roles.bare.components");
 }
 
+TEST(GraphDiagnostics, OneComponentPerSlot) {
+  const auto diags = errors_of(
+      "rhr: 1\n"                                            // 1
+      "roles:\n"                                            // 2
+      "  robot:\n"                                          // 3
+      "    kind: robot\n"                                   // 4
+      "    components:\n"                                   // 5
+      "      plant: { plugin: kinematic }\n"                // 6
+      "      body: { plugin: kinematic, kind: plant }\n"    // 7
+      "      eyes: { plugin: camera, kind: perception }\n"  // 8
+      "      perception: { plugin: camera }\n"              // 9
+      "      spare: { plugin: kinematic }\n");              // 10 no slot: allowed
+  ASSERT_EQ(diags.size(), 2u) << dump(diags);
+  EXPECT_EQ(diags[0].str(),
+            "g.yaml:7:7: roles.robot.components.body: the plant slot is filled twice: by "
+            "'plant' (line 6) and by 'body'; a role has one component per slot");
+  EXPECT_EQ(diags[1].where.line, 9);
+  EXPECT_EQ(diags[1].path, "roles.robot.components.perception");
+}
+
+TEST(GraphDiagnostics, ASlotTheRoleKindDoesNotHave) {
+  const auto diags = errors_of(
+      "rhr: 1\n"                                                 // 1
+      "roles:\n"                                                 // 2
+      "  robot:\n"                                               // 3
+      "    kind: robot\n"                                        // 4
+      "    components:\n"                                        // 5
+      "      plant: { plugin: kinematic }\n"                     // 6
+      "      console: { plugin: scripted_operator }\n"           // 7
+      "      store: { plugin: sqlite }\n"                        // 8
+      "  op:\n"                                                  // 9
+      "    kind: operator\n"                                     // 10
+      "    components:\n"                                        // 11
+      "      legs: { plugin: lipm_walk, kind: locomotion }\n");  // 12
+  ASSERT_EQ(diags.size(), 3u) << dump(diags);
+  EXPECT_EQ(diags[0].str(),
+            "g.yaml:7:7: roles.robot.components.console: a robot role has no console slot "
+            "(its slots: plant, perception, locomotion, manipulation, learner)");
+  EXPECT_EQ(diags[1].where.line, 8);
+  EXPECT_TRUE(contains(diags[1].message, "the store is the graph's own 'store:'"))
+      << diags[1].message;
+  EXPECT_EQ(diags[2].str(),
+            "g.yaml:12:7: roles.op.components.legs: an operator role has no locomotion slot "
+            "(its slots: console)");
+}
+
+TEST(GraphRoles, EachRoleKindNeedsItsSlots) {
+  const Graph g = rhr::core::parse_graph_text(
+      "rhr: 1\n"                                             // 1
+      "roles:\n"                                             // 2
+      "  robot:\n"                                           // 3
+      "    kind: robot\n"                                    // 4
+      "    components: { plant: { plugin: kinematic } }\n"   // 5
+      "  coach:\n"                                           // 6
+      "    kind: teacher\n"                                  // 7
+      "    components: { learner: { plugin: seds_gmm } }\n"  // 8
+      "  tutor:\n"                                           // 9
+      "    kind: teacher\n"                                  // 10
+      "    teaches: robot\n"                                 // 11
+      "    components:\n"                                    // 12
+      "      demonstrator: { plugin: scripted_teacher }\n"   // 13
+      "      learner: { plugin: seds_gmm }\n"                // 14
+      "  op:\n"                                              // 15
+      "    kind: operator\n",                                // 16
+      "g.yaml");
+  std::vector<Diagnostic> diags;
+  try {
+    rhr::core::check_roles(g);
+  } catch (const GraphError& e) {
+    diags = e.diagnostics();
+  }
+  ASSERT_EQ(diags.size(), 3u) << dump(diags);
+  EXPECT_EQ(diags[0].str(),
+            "g.yaml:6:3: roles.coach.components: a teacher role needs a plant (a component "
+            "named 'plant' or with kind: plant), or 'teaches:' naming the robot whose plant "
+            "it uses");
+  EXPECT_EQ(diags[1].str(),
+            "g.yaml:6:3: roles.coach.components: a teacher role needs a demonstrator (a "
+            "component named 'demonstrator' or with kind: demonstrator)");
+  EXPECT_EQ(diags[2].str(),
+            "g.yaml:15:3: roles.op.components: an operator role needs a console (a component "
+            "named 'console' or with kind: console)");
+  // The tutor teaches a robot of this graph and uses its plant.
+  for (const auto& d : diags) EXPECT_NE(d.path, "roles.tutor.components") << d.str();
+
+  EXPECT_TRUE(rhr::core::slots_of(rhr::core::RoleKind::Robot).at(0).required);
+  EXPECT_EQ(rhr::core::slots_of(rhr::core::RoleKind::Operator).size(), 1u);
+}
+
 TEST(GraphDiagnostics, PlantByKindKey) {
   const Graph g = rhr::core::parse_graph_text(
       "rhr: 1\n"

@@ -5,6 +5,17 @@
 # sources, and writes the manifest <target>.rhr.yaml next to the library so the runtime
 # can list the plugin without loading it. The COMPONENTS given here must be the ones the
 # sources register with RHR_REGISTER_COMPONENT; the runtime cross-checks the two.
+# The kinds of component, from the SDK's own list (rhr/sdk/detail/kinds.def): RHR_KINDS.
+if(NOT RHR_KINDS_FILE)
+  set(RHR_KINDS_FILE "${CMAKE_CURRENT_LIST_DIR}/../include/rhr/sdk/detail/kinds.def")
+endif()
+file(STRINGS "${RHR_KINDS_FILE}" _rhr_kind_lines REGEX "^RHR_KIND\\(")
+set(RHR_KINDS "")
+foreach(_rhr_line IN LISTS _rhr_kind_lines)
+  string(REGEX REPLACE "^RHR_KIND\\([A-Za-z]+, *([a-z_]+)\\).*" "\\1" _rhr_kind "${_rhr_line}")
+  list(APPEND RHR_KINDS ${_rhr_kind})
+endforeach()
+
 function(rhr_add_plugin target)
   cmake_parse_arguments(ARG "NO_INSTALL" "VERSION;OUTPUT_DIRECTORY" "COMPONENTS;SOURCES;LINK" ${ARGN})
   if(NOT ARG_VERSION)
@@ -48,6 +59,11 @@ function(rhr_add_plugin target)
     endif()
     list(GET parts 0 cname)
     list(GET parts 1 ckind)
+    if(NOT ckind IN_LIST RHR_KINDS)
+      string(REPLACE ";" ", " known "${RHR_KINDS}")
+      message(FATAL_ERROR "rhr_add_plugin(${target}): component '${cname}' has kind '${ckind}'; "
+                          "the kinds are ${known}")
+    endif()
     string(APPEND manifest "  - { name: ${cname}, kind: ${ckind} }\n")
   endforeach()
   # Written aside at configure time and put beside the library when the library is built,

@@ -8,32 +8,21 @@
 namespace rhr::sdk {
 
 const std::vector<Kind>& all_kinds() {
-  static const std::vector<Kind> kinds = {Kind::Plant,        Kind::Perception,   Kind::Locomotion,
-                                          Kind::Manipulation, Kind::Learner,      Kind::Store,
-                                          Kind::Transport,    Kind::Demonstrator, Kind::Console};
+  static const std::vector<Kind> kinds = {
+#define RHR_KIND(kind, name) Kind::kind,
+#include "rhr/sdk/detail/kinds.def"
+#undef RHR_KIND
+  };
   return kinds;
 }
 
 const char* to_string(Kind kind) {
   switch (kind) {
-    case Kind::Plant:
-      return "plant";
-    case Kind::Perception:
-      return "perception";
-    case Kind::Locomotion:
-      return "locomotion";
-    case Kind::Manipulation:
-      return "manipulation";
-    case Kind::Learner:
-      return "learner";
-    case Kind::Store:
-      return "store";
-    case Kind::Transport:
-      return "transport";
-    case Kind::Demonstrator:
-      return "demonstrator";
-    case Kind::Console:
-      return "console";
+#define RHR_KIND(kind, name) \
+  case Kind::kind:           \
+    return #name;
+#include "rhr/sdk/detail/kinds.def"
+#undef RHR_KIND
   }
   return "?";
 }

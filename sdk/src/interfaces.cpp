@@ -12,18 +12,12 @@
 
 namespace rhr::sdk {
 Component::~Component() = default;
-Plant::~Plant() = default;
-Perception::~Perception() = default;
-Locomotion::~Locomotion() = default;
-Manipulation::~Manipulation() = default;
-Learner::~Learner() = default;
+#define RHR_KIND(kind, name) kind::~kind() = default;
+#include "rhr/sdk/detail/kinds.def"
+#undef RHR_KIND
 Policy::~Policy() = default;
-Store::~Store() = default;
-Transport::~Transport() = default;
 Channel::~Channel() = default;
 Listener::~Listener() = default;
-Demonstrator::~Demonstrator() = default;
-Console::~Console() = default;
 
 BatchSent Channel::send_batch(const std::vector<std::string>& messages) {
   BatchSent r;

@@ -7,7 +7,7 @@ namespace rhr::sdk {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using rhr::sdk::kPi;
 constexpr double kSmallAngle = 1e-6;
 
 // Principal axis-angle, angle in [0, pi].

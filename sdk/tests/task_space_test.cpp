@@ -5,12 +5,13 @@
 #include <cmath>
 
 #include "rhr/sdk/task_space.hpp"
+#include "rhr/sdk/types.hpp"
 
 using rhr::sdk::AxisAngle;
 using rhr::sdk::continuous_axis_angle;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using rhr::sdk::kPi;
 }
 
 TEST(AxisAngle, PrincipalValues) {

@@ -35,7 +35,7 @@ rhr_add_plugin(test_demonstrator VERSION 1.0.0 COMPONENTS test_demonstrator:demo
 rhr_add_contract_test(test_demonstrator COMPONENT test_demonstrator KIND demonstrator)
 
 # The suites simulate minutes of robot time; keep a hung component from stalling CTest.
-foreach(kind perception locomotion manipulation learner store demonstrator)
+foreach(kind IN LISTS RHR_KINDS)
   if(TEST contract.${kind}.test_${kind})
     set_tests_properties(contract.${kind}.test_${kind} PROPERTIES TIMEOUT 300)
   endif()

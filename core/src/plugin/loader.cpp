@@ -92,48 +92,22 @@ LoadError::LoadError(LoadErrorCode code, std::string plugin, std::string reason,
 
 sdk::Version interface_version(sdk::Kind kind) {
   switch (kind) {
-    case sdk::Kind::Plant:
-      return sdk::Plant::interface_version;
-    case sdk::Kind::Perception:
-      return sdk::Perception::interface_version;
-    case sdk::Kind::Locomotion:
-      return sdk::Locomotion::interface_version;
-    case sdk::Kind::Manipulation:
-      return sdk::Manipulation::interface_version;
-    case sdk::Kind::Learner:
-      return sdk::Learner::interface_version;
-    case sdk::Kind::Store:
-      return sdk::Store::interface_version;
-    case sdk::Kind::Transport:
-      return sdk::Transport::interface_version;
-    case sdk::Kind::Demonstrator:
-      return sdk::Demonstrator::interface_version;
-    case sdk::Kind::Console:
-      return sdk::Console::interface_version;
+#define RHR_KIND(kind, name) \
+  case sdk::Kind::kind:      \
+    return sdk::kind::interface_version;
+#include "rhr/sdk/detail/kinds.def"
+#undef RHR_KIND
   }
   return {};
 }
 
 const char* interface_name(sdk::Kind kind) {
   switch (kind) {
-    case sdk::Kind::Plant:
-      return sdk::Plant::interface_name;
-    case sdk::Kind::Perception:
-      return sdk::Perception::interface_name;
-    case sdk::Kind::Locomotion:
-      return sdk::Locomotion::interface_name;
-    case sdk::Kind::Manipulation:
-      return sdk::Manipulation::interface_name;
-    case sdk::Kind::Learner:
-      return sdk::Learner::interface_name;
-    case sdk::Kind::Store:
-      return sdk::Store::interface_name;
-    case sdk::Kind::Transport:
-      return sdk::Transport::interface_name;
-    case sdk::Kind::Demonstrator:
-      return sdk::Demonstrator::interface_name;
-    case sdk::Kind::Console:
-      return sdk::Console::interface_name;
+#define RHR_KIND(kind, name) \
+  case sdk::Kind::kind:      \
+    return sdk::kind::interface_name;
+#include "rhr/sdk/detail/kinds.def"
+#undef RHR_KIND
   }
   return "?";
 }

@@ -15,7 +15,7 @@ using namespace cs;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using rhr::sdk::kPi;
 constexpr double kHeadTolerance = 0.5 * kPi / 180.0;  // a head move is done within 0.5°
 
 }  // namespace

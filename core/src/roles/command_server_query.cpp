@@ -12,16 +12,6 @@ namespace rhr::core {
 
 using namespace cs;
 
-namespace {
-
-std::optional<double> read_number(const std::string& text) {
-  const rcp::ParseResult r = rcp::parse("POSITION " + text + " 0 0");
-  if (!r) return std::nullopt;  // the codec's decimals: no exponent, inf or nan
-  return std::get<rcp::Position>(r.value()).x.value;
-}
-
-}  // namespace
-
 void CommandServer::query_position(Session& s, std::uint64_t id) {
   sdk::Pose2D p;
   if (locomotion_) {
@@ -60,7 +50,7 @@ std::optional<std::pair<int, std::string>> CommandServer::set_param(const std::s
   };
   for (const auto& r : ranges) {
     if (name != r.name) continue;
-    const auto v = read_number(value);
+    const auto v = rcp::parse_number(value);
     if (!v || *v < r.lo || *v > r.hi) {
       return std::make_pair(rcp::code::kBadArgument, name + " must be a number in [" +
                                                          number(r.lo) + ", " + number(r.hi) +

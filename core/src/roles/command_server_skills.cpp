@@ -14,16 +14,6 @@ namespace rhr::core {
 
 using namespace cs;
 
-namespace {
-
-// A task name RCP can carry as a strategy: the `name` rule of the grammar.
-bool is_name(const std::string& text) {
-  const rcp::ParseResult r = rcp::parse("USE STRATEGY FOR 1 " + text);
-  return r && std::get<rcp::UseStrategy>(r.value()).strategy == text;
-}
-
-}  // namespace
-
 void CommandServer::use_object(Session& s, std::uint64_t id, const std::string& object) {
   if (!may_move(s, id, "USE")) return;
   std::size_t waiting = 0;
@@ -48,7 +38,7 @@ void CommandServer::use_object(Session& s, std::uint64_t id, const std::string& 
   rcp::SelectStrategy select{id, {}};
   for (auto& r : listed) {
     if (skills.size() >= kMaxStrategies) break;
-    if (!is_name(r.task) || (!skills.empty() && skills.back().task == r.task)) continue;
+    if (!rcp::is_name(r.task) || (!skills.empty() && skills.back().task == r.task)) continue;
     r.document.clear();  // downloaded again once chosen
     select.strategies.push_back(r.task);
     skills.push_back(std::move(r));

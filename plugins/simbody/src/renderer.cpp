@@ -4,12 +4,14 @@
 #include <array>
 #include <cmath>
 
+#include "rhr/sdk/types.hpp"
+
 namespace rhr::plugins::simbody {
 namespace {
 
 using Eigen::Vector3f;
 constexpr float kNear = 0.005f;
-constexpr float kPi = 3.14159265358979f;
+constexpr float kPi = static_cast<float>(sdk::kPi);
 
 void add_quad(std::vector<std::array<Vector3f, 3>>& out, const Vector3f& a, const Vector3f& b,
               const Vector3f& c, const Vector3f& d) {

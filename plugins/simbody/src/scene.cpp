@@ -8,10 +8,12 @@
 #include <set>
 #include <sstream>
 
+#include "rhr/sdk/types.hpp"
+
 namespace rhr::plugins::simbody {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using rhr::sdk::kPi;
 
 // Reads one scene file, keeping the source name for every error.
 class Reader {

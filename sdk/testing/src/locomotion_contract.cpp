@@ -9,6 +9,7 @@
 
 #include "motion_support.hpp"
 #include "rhr/sdk/locomotion.hpp"
+#include "rhr/sdk/types.hpp"
 #include "suite_support.hpp"
 
 namespace rhr::testing {
@@ -19,7 +20,7 @@ using sdk::LocomotionRequest;
 using sdk::MotionStatus;
 
 constexpr int kMaxUpdates = 100000;  // 1000 s at 100 Hz
-constexpr double kPi = 3.14159265358979323846;
+using rhr::sdk::kPi;
 
 class LocomotionContract : public detail::ContractTest<Locomotion> {
  protected:

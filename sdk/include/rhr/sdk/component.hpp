@@ -22,16 +22,11 @@ namespace rhr::sdk {
 
 /// What a component is for. Each kind has one interface class (plant.hpp, ...), and each
 /// interface has its own version.
+/// The list is rhr/sdk/detail/kinds.def.
 enum class Kind : std::uint8_t {
-  Plant,
-  Perception,
-  Locomotion,
-  Manipulation,
-  Learner,
-  Store,
-  Transport,
-  Demonstrator,
-  Console,
+#define RHR_KIND(kind, name) kind,
+#include "rhr/sdk/detail/kinds.def"
+#undef RHR_KIND
 };
 
 /// All kinds, in declaration order.

@@ -8,6 +8,9 @@
 
 namespace rhr::sdk {
 
+/// π, for every angle the SDK and its users convert.
+inline constexpr double kPi = 3.14159265358979323846;
+
 /// A force and torque applied at a point of a link, expressed in the world frame.
 struct Wrench {
   Eigen::Vector3d force = Eigen::Vector3d::Zero();   ///< N
