@@ -36,7 +36,6 @@ CommandServer::CommandServer(sdk::Plant& plant, sdk::Locomotion* locomotion,
 CommandServer::CommandServer(sdk::Plant& plant, CommandServerComponents components,
                              CommandServerOptions options)
     : plant_(plant),
-      head_(find_head_joints(plant)),
       locomotion_(components.locomotion),
       manipulation_(components.manipulation),
       store_(components.store),

@@ -134,16 +134,17 @@ CommandServer::HeadJoints CommandServer::find_head_joints(const sdk::Plant& plan
 void CommandServer::move_head(Session& s, std::uint64_t id, const rcp::Move& m) {
   // The codec has checked the shape: UP|DOWN|LEFT|RIGHT, [0, 360], DEGREES.
   const double count = m.count.value;
+  if (!head_) head_ = find_head_joints(plant_);
   const bool pan = m.direction == "LEFT" || m.direction == "RIGHT";
-  const std::optional<std::size_t> joint = pan ? head_.pan : head_.tilt;
+  const std::optional<std::size_t> joint = pan ? head_->pan : head_->tilt;
   if (!joint) {
     ko(s, id, rcp::code::kUnavailable,
        std::string("this robot's model has no head joint that ") + (pan ? "pans" : "tilts"));
     return;
   }
   const std::size_t index = *joint;
-  const double sign = pan ? (m.direction == "LEFT" ? head_.pan_sign : -head_.pan_sign)
-                          : (m.direction == "UP" ? head_.tilt_sign : -head_.tilt_sign);
+  const double sign = pan ? (m.direction == "LEFT" ? head_->pan_sign : -head_->pan_sign)
+                          : (m.direction == "UP" ? head_->tilt_sign : -head_->tilt_sign);
   // The target is relative to where the previous queued move ends.
   double from = plant_.joint_state().position[static_cast<Eigen::Index>(index)];
   for (const auto& r : queue_) {

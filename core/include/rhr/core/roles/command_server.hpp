@@ -186,7 +186,8 @@ class CommandServer {
   std::string holder_name() const;
 
   sdk::Plant& plant_;
-  HeadJoints head_;  // found once, at construction
+  // Found at the first MOVE HEAD: reading the model costs a robot's start ~0.5 ms.
+  std::optional<HeadJoints> head_;
   sdk::Locomotion* locomotion_;
   sdk::Manipulation* manipulation_;
   sdk::Store* store_;
