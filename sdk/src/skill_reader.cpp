@@ -12,6 +12,25 @@ class FastParser {
  public:
   struct Unsupported {};  // thrown to hand the text to yaml-cpp
 
+  // Skill documents nest a few levels; deeper text goes to yaml-cpp, whose own guard
+  // refuses it with an error, instead of overflowing this reader's stack.
+  static constexpr int kMaxDepth = 64;
+  class Nesting {
+   public:
+    explicit Nesting(int& depth) : depth_(depth) {
+      if (++depth_ > kMaxDepth) {
+        --depth_;
+        throw Unsupported{};
+      }
+    }
+    ~Nesting() { --depth_; }
+    Nesting(const Nesting&) = delete;
+    Nesting& operator=(const Nesting&) = delete;
+
+   private:
+    int& depth_;
+  };
+
   explicit FastParser(std::string_view text) : s_(text) {}
 
   // The root mapping's index in tree; throws Unsupported.
@@ -172,6 +191,7 @@ class FastParser {
   }
 
   std::uint32_t flow_seq() {
+    const Nesting nesting(depth_);
     const std::uint32_t node = add(FastTree::Kind::Sequence, mark());
     const std::size_t from = stack_.size();
     ++pos_;
@@ -195,6 +215,7 @@ class FastParser {
   }
 
   std::uint32_t flow_map() {
+    const Nesting nesting(depth_);
     const std::uint32_t node = add(FastTree::Kind::Map, mark());
     const std::size_t from = stack_.size();
     ++pos_;
@@ -252,6 +273,7 @@ class FastParser {
   }
 
   std::uint32_t block_map(std::size_t ind) {
+    const Nesting nesting(depth_);
     const std::uint32_t node = add(FastTree::Kind::Map, FastMark{line_, static_cast<int>(ind)});
     const std::size_t from = stack_.size();
     while (true) {
@@ -283,6 +305,7 @@ class FastParser {
   }
 
   std::uint32_t block_seq(std::size_t ind) {
+    const Nesting nesting(depth_);
     const std::uint32_t node =
         add(FastTree::Kind::Sequence, FastMark{line_, static_cast<int>(ind)});
     const std::size_t from = stack_.size();
@@ -309,6 +332,7 @@ class FastParser {
   std::string_view s_;
   std::size_t pos_ = 0, line_start_ = 0;
   int line_ = 0;
+  int depth_ = 0;  // open flow and block collections
   FastTree* tree_ = nullptr;
   std::vector<std::uint32_t> stack_;
 };

@@ -433,3 +433,29 @@ TEST(SkillDocument, EveryLayoutOfTheSameModelReadsTheSame) {
   EXPECT_EQ(error_of(with_line("method", "method:")),
             "spoon.yaml: method: expected a string, got nothing (line 4, column 1)");
 }
+
+namespace {
+
+// 200,000 nested flow collections, a few hundred KB: the fast reader once recursed once per
+// level and overflowed the stack (of the robot too, for a strategy stored so); now the
+// document is refused with an error that names it.
+TEST(SkillDocument, DeepNestingIsAnErrorNotACrash) {
+  for (const char* open : {"[", "{a: "}) {
+    SCOPED_TRACE(open);
+    std::string text = "rhr_skill: 1\ntask: ";
+    for (int i = 0; i < 200000; ++i) text += open;
+    const std::string message = error_of(text + "\n");
+    EXPECT_NE(message.find("spoon.yaml"), std::string::npos) << message;
+    EXPECT_EQ(message.find("unexpected exception"), std::string::npos) << message;
+    EXPECT_NE(message, "no error");
+  }
+  // Nesting within the limit is still read: a parameter 40 lists deep.
+  std::string ok = "rhr_skill: 1\ntask: ";
+  for (int i = 0; i < 40; ++i) ok += "[";
+  ok += "1";
+  for (int i = 0; i < 40; ++i) ok += "]";
+  const std::string message = error_of(ok + "\n");
+  EXPECT_EQ(message.find("unexpected exception"), std::string::npos) << message;
+}
+
+}  // namespace
