@@ -113,7 +113,7 @@ std::optional<ObjectRecord> PostgresStore::get_object(const std::string& id) con
 
 std::vector<ObjectRecord> PostgresStore::find_objects(
     const std::map<std::string, std::string>& attributes) const {
-  // One EXISTS per attribute; the text holds placeholders only, values are bound.
+  // One EXISTS per attribute; the SQL text holds only parameter markers, values are bound.
   std::string sql = std::string(kSelectObjects) + " WHERE TRUE";
   Args args;
   int n = 1;

@@ -138,7 +138,7 @@ class SqliteStore : public sdk::Store {
 
   std::vector<ObjectRecord> find_objects(
       const std::map<std::string, std::string>& attributes) const override {
-    // One EXISTS per attribute; the text holds placeholders only, values are bound.
+    // One EXISTS per attribute; the SQL text holds only parameter markers, values are bound.
     std::string sql = "SELECT id FROM objects o WHERE 1";
     for (std::size_t i = 0; i < attributes.size(); ++i) {
       const std::string k = std::to_string(2 * i + 1), v = std::to_string(2 * i + 2);
