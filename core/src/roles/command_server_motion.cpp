@@ -155,12 +155,9 @@ void CommandServer::move_head(Session& s, std::uint64_t id, const rcp::Move& m) 
   const auto limits = plant_.joint_limits()[index];
   const double target = std::clamp(from + sign * count * kPi / 180.0, limits.lower, limits.upper);
   Running r;
-  r.session = s.id;
-  r.id = id;
   r.joints = {index};
   r.targets = {target};
-  queue_.push_back(std::move(r));
-  ok(s, id, rcp::Progress::Queued);
+  enqueue(s, id, std::move(r));
 }
 
 void CommandServer::goal(Session& s, std::uint64_t id, const rcp::Command& command) {
@@ -176,14 +173,10 @@ void CommandServer::goal(Session& s, std::uint64_t id, const rcp::Command& comma
     return;
   }
   if (std::holds_alternative<rcp::DropObject>(command)) {
-    sdk::ManipulationRequest req;
-    req.type = sdk::ManipulationRequest::Release;
     Running r;
-    r.session = s.id;
-    r.id = id;
-    r.arm = req;
-    queue_.push_back(std::move(r));
-    ok(s, id, rcp::Progress::Queued);
+    r.arm = sdk::ManipulationRequest{};
+    r.arm->type = sdk::ManipulationRequest::Release;
+    enqueue(s, id, std::move(r));
     return;
   }
   // An object is found by perception; the command server is given none, so it cannot
@@ -196,10 +189,14 @@ void CommandServer::goal(Session& s, std::uint64_t id, const rcp::Command& comma
 
 void CommandServer::walk(Session& s, std::uint64_t id, const sdk::LocomotionRequest& request) {
   Running r;
-  r.session = s.id;
-  r.id = id;
   r.legs = request;
-  queue_.push_back(std::move(r));
+  enqueue(s, id, std::move(r));
+}
+
+void CommandServer::enqueue(Session& s, std::uint64_t id, Running motion) {
+  motion.session = s.id;
+  motion.id = id;
+  queue_.push_back(std::move(motion));
   ok(s, id, rcp::Progress::Queued);
 }
 

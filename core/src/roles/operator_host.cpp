@@ -7,9 +7,7 @@ namespace rhr::core {
 
 namespace {
 
-constexpr double kHostRateHz = 100;
 constexpr int kLinesPerTick = 256;  // lines a console takes per tick
-constexpr std::chrono::milliseconds kNoWait{0};
 constexpr std::chrono::milliseconds kConnectTimeout{2000};
 
 }  // namespace

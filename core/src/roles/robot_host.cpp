@@ -10,11 +10,9 @@ namespace rhr::core {
 
 namespace {
 
-constexpr double kHostRateHz = 100;
 constexpr std::size_t kMaxSessions = 256;  // connections a robot serves at once
 constexpr int kAcceptsPerTick = 32;        // a burst of 1,000 is taken in ~0.3 s
 constexpr int kLinesPerTick = 64;          // per session and tick: one session cannot starve
-constexpr std::chrono::milliseconds kNoWait{0};
 
 }  // namespace
 

@@ -5,6 +5,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <functional>
 #include <map>
 #include <memory>
@@ -34,6 +35,11 @@ struct Link {
   sdk::Transport* api = nullptr;
   sdk::Version version;  ///< the transport's interface version: 1.1 batches and waits
 };
+
+/// The rate of a host's own entries (serving, a console's session) when nothing sets one.
+inline constexpr double kHostRateHz = 100;
+/// Hosts never block the executor on a channel.
+inline constexpr std::chrono::milliseconds kNoWait{0};
 
 /// What the runtime gives every host when it starts it.
 struct HostServices {

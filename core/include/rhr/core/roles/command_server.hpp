@@ -177,6 +177,8 @@ class CommandServer {
   std::optional<std::pair<int, std::string>> unserved(sdk::rcp::Verb verb) const;
   void goal(Session& s, std::uint64_t id, const sdk::rcp::Command& command);
   void walk(Session& s, std::uint64_t id, const sdk::LocomotionRequest& request);
+  // Queues a motion for the session's command `id` and replies QUEUED.
+  void enqueue(Session& s, std::uint64_t id, Running motion);
   // Advances a motion of locomotion or manipulation one tick; true when it has ended (its
   // reply sent).
   bool tick_legs(Running& r, Session* owner);
