@@ -3,6 +3,7 @@ add_library(rhr_sdk SHARED
   src/component.cpp
   src/demonstration_io.cpp
   src/descriptor.cpp
+  src/input_limits.cpp
   src/interfaces.cpp
   src/kinematics.cpp
   src/parameter.cpp

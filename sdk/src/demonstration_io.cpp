@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "io_support.hpp"
+#include "rhr/sdk/input_limits.hpp"
 
 namespace rhr::sdk {
 namespace {
@@ -159,10 +160,8 @@ DemonstrationSet read_demonstrations(const fs::path& path,
                                      const std::vector<std::string>& velocity_columns) {
   check_request(state_columns, velocity_columns);
   const std::string file = path.string();
-  if (const std::string error =
-          detail::check_input_file(path, kMaxDemonstrationFileBytes, "256 MiB");
-      !error.empty()) {
-    fail(file, error);
+  if (const auto problem = check_input_file(path, kMaxDemonstrationFileBytes)) {
+    fail(file, problem->message);
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(file, "cannot open for reading");

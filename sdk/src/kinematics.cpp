@@ -3,11 +3,12 @@
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 #include <algorithm>
-#include <fstream>
-#include <functional>
 #include <map>
 #include <mutex>
-#include <sstream>
+#include <utility>
+#include <vector>
+
+#include "rhr/sdk/input_limits.hpp"
 
 namespace rhr::sdk {
 
@@ -40,30 +41,22 @@ Eigen::Isometry3d to_isometry(const urdf::Pose& p) {
   return t;
 }
 
-constexpr std::size_t kMaxUrdfBytes = 16u << 20;
-
 }  // namespace
 
 RobotModel RobotModel::from_urdf_file(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw KinematicsError(path.string() + ": robot description not found (not a regular file)");
+  std::string xml;
+  if (const auto problem = read_input_file(path, kMaxUrdfBytes, xml)) {
+    throw KinematicsError(problem->str(path.string()));
   }
-  auto size = std::filesystem::file_size(path, ec);
-  if (ec || size > kMaxUrdfBytes) {
-    throw KinematicsError(path.string() + ": robot description is larger than 16 MiB");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw KinematicsError(path.string() + ": cannot open robot description");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return from_urdf_string(ss.str(), path.string());
+  return from_urdf_string(xml, path.string());
 }
 
 RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::string& source) {
-  if (xml.size() > kMaxUrdfBytes) {
-    throw KinematicsError(source + ": robot description is larger than 16 MiB");
+  if (const auto problem = check_input_size(xml.size(), kMaxUrdfBytes)) {
+    throw KinematicsError(source + ": robot description " + problem->message);
   }
+  // tinyxml recurses once per element, with no limit of its own.
+  if (const auto problem = check_xml_nesting(xml)) throw KinematicsError(problem->str(source));
   urdf::ModelInterfaceSharedPtr urdf_model;
   std::string parser_messages;
   {
@@ -91,68 +84,73 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
   model.name_ = urdf_model->getName();
 
   // Depth-first from the root, children ordered by joint name, so numbering depends on
-  // nothing but the description.
-  std::function<void(const urdf::LinkConstSharedPtr&, int)> visit =
-      [&](const urdf::LinkConstSharedPtr& link, int parent) {
-        Link l;
-        l.name = link->name;
-        l.parent = parent;
-        if (link->inertial) {
-          l.mass = link->inertial->mass;
-          l.com = to_isometry(link->inertial->origin).translation();
-        }
-        if (auto j = link->parent_joint) {
-          l.origin = to_isometry(j->parent_to_joint_origin_transform);
-          Eigen::Vector3d axis(j->axis.x, j->axis.y, j->axis.z);
-          switch (j->type) {
-            case urdf::Joint::FIXED:
-              break;
-            case urdf::Joint::REVOLUTE:
-            case urdf::Joint::CONTINUOUS:
-            case urdf::Joint::PRISMATIC: {
-              if (axis.norm() < 1e-12) {
-                throw KinematicsError(source + ": joint '" + j->name + "' has a zero axis");
-              }
-              l.axis = axis.normalized();
-              l.prismatic = j->type == urdf::Joint::PRISMATIC;
-              l.joint = static_cast<int>(model.joint_names_.size());
-              model.joint_names_.push_back(j->name);
-              JointLimits lim;
-              if (j->type == urdf::Joint::CONTINUOUS) {
-                lim.lower = -std::numeric_limits<double>::infinity();
-                lim.upper = std::numeric_limits<double>::infinity();
-              }
-              if (j->limits) {
-                if (j->type != urdf::Joint::CONTINUOUS) {
-                  lim.lower = j->limits->lower;
-                  lim.upper = j->limits->upper;
-                }
-                lim.velocity = j->limits->velocity;
-                lim.effort = j->limits->effort;
-              }
-              if (j->type != urdf::Joint::CONTINUOUS && !(lim.lower <= lim.upper)) {
-                throw KinematicsError(source + ": joint '" + j->name +
-                                      "' has lower limit above its upper limit");
-              }
-              model.limits_.push_back(lim);
-              model.joint_link_.push_back(static_cast<int>(model.links_.size()));
-              break;
-            }
-            default:
-              throw KinematicsError(source + ": joint '" + j->name +
-                                    "' is floating or planar; rhr models a fixed base");
+  // nothing but the description. The stack is explicit: a chain of links is as long as
+  // the file makes it.
+  std::vector<std::pair<urdf::LinkConstSharedPtr, int>> pending;
+  pending.emplace_back(root, -1);
+  while (!pending.empty()) {
+    const urdf::LinkConstSharedPtr link = pending.back().first;
+    const int parent = pending.back().second;
+    pending.pop_back();
+    Link l;
+    l.name = link->name;
+    l.parent = parent;
+    if (link->inertial) {
+      l.mass = link->inertial->mass;
+      l.com = to_isometry(link->inertial->origin).translation();
+    }
+    if (auto j = link->parent_joint) {
+      l.origin = to_isometry(j->parent_to_joint_origin_transform);
+      Eigen::Vector3d axis(j->axis.x, j->axis.y, j->axis.z);
+      switch (j->type) {
+        case urdf::Joint::FIXED:
+          break;
+        case urdf::Joint::REVOLUTE:
+        case urdf::Joint::CONTINUOUS:
+        case urdf::Joint::PRISMATIC: {
+          if (axis.norm() < 1e-12) {
+            throw KinematicsError(source + ": joint '" + j->name + "' has a zero axis");
           }
+          l.axis = axis.normalized();
+          l.prismatic = j->type == urdf::Joint::PRISMATIC;
+          l.joint = static_cast<int>(model.joint_names_.size());
+          model.joint_names_.push_back(j->name);
+          JointLimits lim;
+          if (j->type == urdf::Joint::CONTINUOUS) {
+            lim.lower = -std::numeric_limits<double>::infinity();
+            lim.upper = std::numeric_limits<double>::infinity();
+          }
+          if (j->limits) {
+            if (j->type != urdf::Joint::CONTINUOUS) {
+              lim.lower = j->limits->lower;
+              lim.upper = j->limits->upper;
+            }
+            lim.velocity = j->limits->velocity;
+            lim.effort = j->limits->effort;
+          }
+          if (j->type != urdf::Joint::CONTINUOUS && !(lim.lower <= lim.upper)) {
+            throw KinematicsError(source + ": joint '" + j->name +
+                                  "' has lower limit above its upper limit");
+          }
+          model.limits_.push_back(lim);
+          model.joint_link_.push_back(static_cast<int>(model.links_.size()));
+          break;
         }
-        int index = static_cast<int>(model.links_.size());
-        model.links_.push_back(l);
-        std::vector<urdf::JointSharedPtr> children = link->child_joints;
-        std::sort(children.begin(), children.end(),
-                  [](const auto& a, const auto& b) { return a->name < b->name; });
-        for (const auto& cj : children) {
-          visit(urdf_model->getLink(cj->child_link_name), index);
-        }
-      };
-  visit(root, -1);
+        default:
+          throw KinematicsError(source + ": joint '" + j->name +
+                                "' is floating or planar; rhr models a fixed base");
+      }
+    }
+    int index = static_cast<int>(model.links_.size());
+    model.links_.push_back(l);
+    std::vector<urdf::JointSharedPtr> children = link->child_joints;
+    // Pushed last name first, so the first name is taken next.
+    std::sort(children.begin(), children.end(),
+              [](const auto& a, const auto& b) { return a->name > b->name; });
+    for (const auto& cj : children) {
+      pending.emplace_back(urdf_model->getLink(cj->child_link_name), index);
+    }
+  }
   return model;
 }
 

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "io_support.hpp"
+#include "rhr/sdk/input_limits.hpp"
 #include "skill_reader.hpp"
 
 namespace rhr::sdk {
@@ -551,10 +552,8 @@ std::string to_document(const SkillModel& model) {
 }
 
 SkillModel from_document(const std::string& text, const std::string& source) {
-  if (text.size() > kMaxSkillDocumentBytes) {
-    fail(source, "",
-         "document is " + std::to_string(text.size()) + " bytes; the limit is " +
-             std::to_string(kMaxSkillDocumentBytes) + " (16 MiB)");
+  if (const auto problem = check_input_size(text.size(), kMaxSkillDocumentBytes)) {
+    fail(source, "", "document " + problem->message);
   }
   if (const std::size_t at = find_control_byte(text); at != std::string::npos) {
     char hex[8];
@@ -575,6 +574,8 @@ SkillModel from_document(const std::string& text, const std::string& source) {
     } catch (const SkillDocumentError&) {
     }
   }
+  // The fast reader stops at kMaxInputDepth too; yaml-cpp recurses once per level.
+  if (const auto problem = check_yaml_nesting(text)) throw SkillDocumentError(problem->str(source));
   YAML::Node root;
   try {
     // Not YAML::LoadAll: in yaml-cpp 0.7 it can loop forever on malformed input like ",".
@@ -603,8 +604,9 @@ void save_skill(const SkillModel& model, const fs::path& path) {
 
 SkillModel load_skill(const fs::path& path) {
   std::string text;
-  const std::string error = detail::read_file_limited(path, kMaxSkillDocumentBytes, "16 MiB", text);
-  if (!error.empty()) fail(path.string(), "", error);
+  if (const auto problem = read_input_file(path, kMaxSkillDocumentBytes, text)) {
+    throw SkillDocumentError(problem->str(path.string()));
+  }
   return from_document(text, path.string());
 }
 

@@ -5,6 +5,8 @@
 #include <cstddef>
 #include <utility>
 
+#include "rhr/sdk/input_limits.hpp"
+
 namespace rhr::sdk::detail {
 namespace {
 
@@ -12,9 +14,9 @@ class FastParser {
  public:
   struct Unsupported {};  // thrown to hand the text to yaml-cpp
 
-  // Skill documents nest a few levels; deeper text goes to yaml-cpp, whose own guard
-  // refuses it with an error, instead of overflowing this reader's stack.
-  static constexpr int kMaxDepth = 64;
+  // Skill documents nest a few levels; deeper text is handed on, and refused there by
+  // check_yaml_nesting with its place, instead of overflowing this reader's stack.
+  static constexpr int kMaxDepth = static_cast<int>(kMaxInputDepth);
   class Nesting {
    public:
     explicit Nesting(int& depth) : depth_(depth) {

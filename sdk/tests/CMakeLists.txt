@@ -1,7 +1,8 @@
 include(GoogleTest)
 add_executable(rhr_sdk_tests parameter_test.cpp kinematics_test.cpp skill_io_test.cpp task_space_test.cpp
-                             demonstration_io_test.cpp)
-target_link_libraries(rhr_sdk_tests PRIVATE rhr_sdk GTest::gtest_main)
+                             demonstration_io_test.cpp input_limits_test.cpp)
+# yaml-cpp: the nesting scan is checked against yaml-cpp's own trees.
+target_link_libraries(rhr_sdk_tests PRIVATE rhr_sdk GTest::gtest_main yaml-cpp)
 target_compile_definitions(rhr_sdk_tests PRIVATE RHR_TEST_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 target_include_directories(rhr_sdk_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 rhr_project_target(rhr_sdk_tests)

@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
 
 #include "rhr/sdk/kinematics.hpp"
+#include "rhr_test/temp_dir.hpp"
 
 using rhr::sdk::KinematicsError;
 using rhr::sdk::RobotModel;
@@ -115,6 +119,62 @@ TEST(RobotModel, ErrorsNameTheSource) {
   auto m = RobotModel::from_urdf_string(kArm, "arm");
   EXPECT_THROW(m.link_pose(q3(0, 0, 0), "nope"), std::out_of_range);
   EXPECT_THROW(m.link_pose(Eigen::VectorXd::Zero(2), "tool"), std::invalid_argument);
+}
+
+// tinyxml, URDF's parser, recursed once per element without a limit: 200,000 nested
+// elements (600 KB) overflowed the stack of whatever read the model.
+TEST(RobotModel, DeepElementsAreAnErrorNotACrash) {
+  std::string deep = "<robot name=\"r\">\n  <link name=\"a\">";
+  for (int i = 0; i < 200000; ++i) deep += "<visual>";
+  try {
+    RobotModel::from_urdf_string(deep, "deep.urdf");
+    FAIL() << "read";
+  } catch (const KinematicsError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "deep.urdf:2:" + std::to_string(18 + 62 * 8) +
+                  ": nesting is too deep: more than 64 levels of elements");
+  }
+}
+
+TEST(RobotModel, OversizedDescriptionsAreRefusedUnread) {
+  const std::string big(rhr::sdk::kMaxUrdfBytes + 1, ' ');
+  try {
+    RobotModel::from_urdf_string(big, "big.urdf");
+    FAIL() << "read";
+  } catch (const KinematicsError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "big.urdf: robot description is 16777217 bytes; the limit is 16777216 (16 MiB)");
+  }
+  rhr_test::TempDir dir;
+  const auto file = dir.path() / "big.urdf";
+  std::ofstream(file).close();
+  std::filesystem::resize_file(file, std::uintmax_t{1} << 32);  // sparse: nothing is written
+  try {
+    RobotModel::from_urdf_file(file);
+    FAIL() << "read";
+  } catch (const KinematicsError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              file.string() + ": file is 4294967296 bytes; the limit is 16777216 (16 MiB)");
+  }
+}
+
+// A chain of links is walked without recursion: 20,000 links one below the other once
+// overflowed the stack.
+TEST(RobotModel, LongChainsAreWalkedWithoutRecursion) {
+  std::string chain = "<robot name=\"snake\"><link name=\"l0\"/>";
+  const int n = 20000;
+  for (int i = 1; i <= n; ++i) {
+    const std::string link = "l" + std::to_string(i);
+    chain += "<link name=\"" + link + "\"/><joint name=\"j" + std::to_string(i) +
+             "\" type=\"continuous\"><parent link=\"l" + std::to_string(i - 1) +
+             "\"/><child link=\"" + link + "\"/><axis xyz=\"0 0 1\"/></joint>";
+  }
+  chain += "</robot>";
+  const RobotModel m = RobotModel::from_urdf_string(chain, "snake.urdf");
+  ASSERT_EQ(m.dof(), static_cast<std::size_t>(n));
+  EXPECT_EQ(m.joint_names().front(), "j1");
+  EXPECT_EQ(m.joint_names().back(), "j" + std::to_string(n));
+  EXPECT_EQ(m.link_names().back(), "l" + std::to_string(n));
 }
 
 TEST(Hoap3, ModelHas28JointsAndPublishedMass) {

@@ -363,7 +363,8 @@ TEST(SkillDocument, GarbageIsRefusedWithoutCrashing) {
             "spoon.yaml:2:1: not a text document (control byte 0x00)");
   EXPECT_EQ(error_of("[1, 2]"),
             "spoon.yaml: expected a mapping of fields, got a list (line 1, column 1)");
-  EXPECT_EQ(error_of(std::string(5000, '[')), "spoon.yaml:1:1: not valid YAML: nested too deeply");
+  EXPECT_EQ(error_of(std::string(5000, '[')),
+            "spoon.yaml:1:65: nesting is too deep: more than 64 levels");
   // Inputs that hang some yaml-cpp versions' parsers (LoadAll on ",", the scanner on "{:").
   EXPECT_EQ(error_of(","),
             "spoon.yaml: expected a mapping of fields, got nothing (line 1, column 1)");
@@ -440,15 +441,27 @@ namespace {
 // level and overflowed the stack (of the robot too, for a strategy stored so); now the
 // document is refused with an error that names it.
 TEST(SkillDocument, DeepNestingIsAnErrorNotACrash) {
-  for (const char* open : {"[", "{a: "}) {
-    SCOPED_TRACE(open);
+  struct Case {
+    const char* open;
+    const char* place;  // of the 64th opener, at depth 65
+  };
+  for (const Case& c : {Case{"[", "2:70"}, Case{"{a: ", "2:259"}, Case{"- ", "3:129"}}) {
+    SCOPED_TRACE(c.open);
     std::string text = "rhr_skill: 1\ntask: ";
-    for (int i = 0; i < 200000; ++i) text += open;
-    const std::string message = error_of(text + "\n");
-    EXPECT_NE(message.find("spoon.yaml"), std::string::npos) << message;
-    EXPECT_EQ(message.find("unexpected exception"), std::string::npos) << message;
-    EXPECT_NE(message, "no error");
+    if (std::string(c.open) == "- ") text += "\n  ";
+    for (int i = 0; i < 200000; ++i) text += c.open;
+    EXPECT_EQ(error_of(text + "\n"),
+              std::string("spoon.yaml:") + c.place + ": nesting is too deep: more than 64 levels");
   }
+  // Aliases that would build a tree deeper than the text, or one without end.
+  std::string chain = "format: rhr-skill\na0: &a0 [1]\n";
+  for (int i = 1; i <= 8; ++i) {
+    chain += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [[[[[[[[[[*a" +
+             std::to_string(i - 1) + "]]]]]]]]]]\n";
+  }
+  EXPECT_NE(error_of(chain).find("spoon.yaml:9:"), std::string::npos) << error_of(chain);
+  EXPECT_EQ(error_of("format: rhr-skill\nmetadata: &m {a: *m}\n"),
+            "spoon.yaml:2:18: alias '*m' is inside the node it names (a cycle)");
   // Nesting within the limit is still read: a parameter 40 lists deep.
   std::string ok = "rhr_skill: 1\ntask: ";
   for (int i = 0; i < 40; ++i) ok += "[";

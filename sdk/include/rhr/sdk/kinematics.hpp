@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstddef>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -15,6 +16,10 @@
 #include "rhr/sdk/plant.hpp"
 
 namespace rhr::sdk {
+
+/// Robot descriptions above this size are refused unread (16 MiB); their elements nest
+/// at most kMaxInputDepth levels (input_limits.hpp).
+inline constexpr std::size_t kMaxUrdfBytes = std::size_t{16} << 20;
 
 /// A URDF that cannot be read or that rhr cannot use; the message names the source.
 class KinematicsError : public std::runtime_error {
