@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "rhr/core/plugin/loader.hpp"
+#include "rhr/sdk/input_limits.hpp"
 #include "rhr/sdk/skill_io.hpp"
 #include "rhr/sdk/store.hpp"
 
@@ -46,6 +47,9 @@ rm      removes an object (with its skills and receipts) or a behaviour
 
 constexpr const char* kExportFormat = "rhr-store-export";
 constexpr int kExportVersion = 1;
+// An export holds every skill version of a store; a few kB each, so 64 MiB is tens of
+// thousands of them. yaml-cpp takes many times the file's size in memory.
+constexpr std::size_t kMaxExportBytes = std::size_t{64} << 20;
 
 class UsageError : public std::runtime_error {
  public:
@@ -438,11 +442,13 @@ class FileReader {
 };
 
 Imported read_export(const std::string& file) {
+  std::string text;
+  auto problem = sdk::read_input_file(file, kMaxExportBytes, text);
+  if (!problem) problem = sdk::check_yaml_nesting(text);
+  if (problem) throw std::runtime_error(problem->str(file));
   YAML::Node root;
   try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::BadFile&) {
-    throw std::runtime_error(file + ": cannot read");
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(file + ": " + e.what());
   }
@@ -554,6 +560,8 @@ int cmd_rm(const StoreHandle& h, const Options& o) {
 }
 
 }  // namespace
+
+void read_store_export(const std::string& file) { (void)read_export(file); }
 
 int run_store_command(const std::vector<std::string>& args) {
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {

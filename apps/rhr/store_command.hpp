@@ -11,4 +11,9 @@ namespace rhr::apps {
 /// plugin is loaded by name through the runtime (--path directories first).
 int run_store_command(const std::vector<std::string>& args);
 
+/// Reads and checks the export file `file` as `rhr store import` does, writing nothing;
+/// throws std::runtime_error naming the file (and the place in it). The fuzz target's
+/// entry point.
+void read_store_export(const std::string& file);
+
 }  // namespace rhr::apps

@@ -17,10 +17,12 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "rhr/sdk/skill_io.hpp"
 #include "rhr/sdk/types.hpp"
+#include "rhr_test/temp_dir.hpp"
 
 namespace {
 
@@ -890,6 +892,33 @@ TEST(Users, LoadsAndChecksTheFile) {
       "no profile 'root'");
   fails("[1, 2", "users.yaml");
   std::filesystem::remove_all(dir);
+}
+
+// 200,000 nested collections once went to yaml-cpp, whose guard answered "bad file";
+// a users file of any size was read whole.
+TEST(Users, DeepAndOversizedFilesAreRefusedWithThePlace) {
+  rhr_test::TempDir dir;
+  std::string deep = "profiles: { operator: operator }\nusers: ";
+  for (int i = 0; i < 200000; ++i) deep += "{a: ";
+  const auto deep_file = dir.write("deep.yaml", deep);
+  std::string huge(std::size_t{1} << 20, '#');
+  huge += "\n";
+  const auto huge_file = dir.write("huge.yaml", huge);
+  const auto cycle_file = dir.write("cycle.yaml", "profiles: &p { operator: *p }\nusers: {}\n");
+  const std::vector<std::pair<std::filesystem::path, std::string>> cases = {
+      {deep_file, deep_file.string() + ":2:" + std::to_string(8 + 63 * 4) +
+                      ": nesting is too deep: more than 64 levels"},
+      {huge_file, huge_file.string() + ": file is 1048577 bytes; the limit is 1048576 (1 MiB)"},
+      {cycle_file, cycle_file.string() + ":1:26: alias '*p' is inside the node it names (a cycle)"},
+  };
+  for (const auto& [file, message] : cases) {
+    try {
+      rhr::core::UserDirectory::load(file);
+      ADD_FAILURE() << "loaded " << file;
+    } catch (const std::runtime_error& e) {
+      EXPECT_EQ(std::string(e.what()), message);
+    }
+  }
 }
 
 // ---- USE OBJECT through the store, GOTO / GRAB / DROP, DIRECT ----------------------------

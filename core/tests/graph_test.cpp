@@ -960,7 +960,7 @@ TEST(GraphBadInput, TooBigFile) {
   const fs::path file = tmp.write("big.yaml", text);
   const auto diags = errors_of_file(file);
   ASSERT_EQ(diags.size(), 1u) << dump(diags);
-  EXPECT_EQ(diags[0].str(), file.string() + ": graph is " + std::to_string(text.size()) +
+  EXPECT_EQ(diags[0].str(), file.string() + ": file is " + std::to_string(text.size()) +
                                 " bytes; the limit is 4194304 (4 MiB)");
 }
 
@@ -975,41 +975,50 @@ TEST(GraphBadInput, ExactlyAtAndJustOverTheLimit) {
   EXPECT_TRUE(contains(diags[0].message, "the limit is 4194304")) << diags[0].message;
 }
 
+// Nesting deeper than 64 levels is refused where it passes the limit, before yaml-cpp
+// (which recursed up to its own guard of 2000 levels, and called that "bad file").
 TEST(GraphBadInput, DeepFlowSequences) {
-  const auto open = errors_of(std::string(10000, '['));
+  const auto open = errors_of(std::string(200000, '['));
   ASSERT_EQ(open.size(), 1u) << dump(open);
-  EXPECT_TRUE(contains(open[0].message, "nesting is too deep")) << open[0].message;
+  EXPECT_EQ(open[0].str(), "g.yaml:1:65: nesting is too deep: more than 64 levels");
 
-  const auto closed = errors_of(std::string(10000, '[') + std::string(10000, ']'));
+  const auto closed = errors_of(std::string(200000, '[') + std::string(200000, ']'));
   ASSERT_EQ(closed.size(), 1u) << dump(closed);
-  EXPECT_TRUE(contains(closed[0].message, "nesting is too deep")) << closed[0].message;
+  EXPECT_EQ(closed[0].str(), "g.yaml:1:65: nesting is too deep: more than 64 levels");
+
+  // 64 levels are within the limit (and then a graph error of their own).
+  const auto within = errors_of(std::string(64, '[') + std::string(64, ']'));
+  ASSERT_EQ(within.size(), 1u) << dump(within);
+  EXPECT_TRUE(contains(within[0].message, "must be a mapping")) << within[0].message;
 }
 
 TEST(GraphBadInput, DeepFlowMappings) {
   std::string text;
-  for (int i = 0; i < 10000; ++i) text += "{a: ";
+  for (int i = 0; i < 200000; ++i) text += "{a: ";
   text += "1";
-  text += std::string(10000, '}');
+  text += std::string(200000, '}');
   const auto diags = errors_of(text);
   ASSERT_EQ(diags.size(), 1u) << dump(diags);
-  EXPECT_TRUE(contains(diags[0].message, "nesting is too deep")) << diags[0].message;
+  EXPECT_EQ(diags[0].str(), "g.yaml:1:" + std::to_string(1 + 64 * 4) +
+                                ": nesting is too deep: more than 64 levels");
 
   // The same inside an otherwise plausible graph.
   std::string inside = std::string(kMinimal) + "name: ";
-  for (int i = 0; i < 10000; ++i) inside += "{a: ";
+  for (int i = 0; i < 200000; ++i) inside += "{a: ";
   const auto nested = errors_of(inside);
   ASSERT_EQ(nested.size(), 1u) << dump(nested);
   EXPECT_TRUE(contains(nested[0].message, "nesting is too deep")) << nested[0].message;
   EXPECT_EQ(nested[0].where.line, 10);
+  EXPECT_EQ(nested[0].where.column, 7 + 63 * 4);
 }
 
 TEST(GraphBadInput, DeepBlockSequences) {
   std::string text;
-  for (int i = 0; i < 10000; ++i) text += "- ";
+  for (int i = 0; i < 200000; ++i) text += "- ";
   text += "x\n";
   const auto diags = errors_of(text);
   ASSERT_EQ(diags.size(), 1u) << dump(diags);
-  EXPECT_TRUE(contains(diags[0].message, "nesting is too deep")) << diags[0].message;
+  EXPECT_EQ(diags[0].str(), "g.yaml:1:129: nesting is too deep: more than 64 levels");
 }
 
 TEST(GraphBadInput, DeepBlockMappings) {
@@ -1019,7 +1028,28 @@ TEST(GraphBadInput, DeepBlockMappings) {
   ASSERT_LT(text.size(), rhr::core::kMaxGraphBytes);
   const auto diags = errors_of(text);
   ASSERT_EQ(diags.size(), 1u) << dump(diags);
-  EXPECT_TRUE(contains(diags[0].message, "nesting is too deep")) << diags[0].message;
+  EXPECT_EQ(diags[0].str(), "g.yaml:65:65: nesting is too deep: more than 64 levels");
+}
+
+TEST(GraphBadInput, AliasesCountAsDeepAsWhatTheyName) {
+  // Each anchor names the one before it 10 levels down: 11 levels of text, 70 of tree.
+  std::string chain = std::string(kMinimal) + "seed: 1\nclock:\n  a0: &a0 [1]\n";
+  for (int i = 1; i <= 7; ++i) {
+    chain += "  a" + std::to_string(i) + ": &a" + std::to_string(i) + " [[[[[[[[[[*a" +
+             std::to_string(i - 1) + "]]]]]]]]]]\n";
+  }
+  const auto deep = errors_of(chain);
+  ASSERT_EQ(deep.size(), 1u) << dump(deep);
+  EXPECT_TRUE(contains(deep[0].message, "with what alias '*a6' names")) << deep[0].message;
+  EXPECT_EQ(deep[0].where.line, 19);
+
+  // A component's parameter that contains itself is infinitely deep.
+  const std::string line =
+      "      console: { plugin: scripted_operator, params: { script: &s [*s] } }\n";
+  const auto cycle = errors_of(std::string(kMinimal) + line);
+  ASSERT_EQ(cycle.size(), 1u) << dump(cycle);
+  EXPECT_EQ(cycle[0].str(), "g.yaml:10:" + std::to_string(line.find('*') + 1) +
+                                ": alias '*s' is inside the node it names (a cycle)");
 }
 
 TEST(GraphBadInput, WrongTypesEverywhere) {

@@ -16,6 +16,7 @@
 
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/core/text.hpp"
+#include "rhr/sdk/input_limits.hpp"
 
 namespace rhr::core {
 
@@ -591,10 +592,8 @@ std::size_t find_binary(const std::string& text) {
 
 Graph parse_graph_text(const std::string& text, const fs::path& file) {
   SourceLocation whole{file.string(), 0, 0};
-  if (text.size() > kMaxGraphBytes) {
-    throw GraphError({{whole, "",
-                       "graph is " + std::to_string(text.size()) + " bytes; the limit is " +
-                           std::to_string(kMaxGraphBytes) + " (4 MiB)"}});
+  if (const auto problem = sdk::check_input_size(text.size(), kMaxGraphBytes)) {
+    throw GraphError({{whole, "", "graph " + problem->message}});
   }
   if (std::size_t at = find_binary(text); at != std::string::npos) {
     std::size_t line = 1 + static_cast<std::size_t>(std::count(
@@ -616,6 +615,12 @@ Graph parse_graph_text(const std::string& text, const fs::path& file) {
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
     throw GraphError({{whole, "", "the graph file is empty"}});
   }
+  if (const auto problem = sdk::check_yaml_nesting(text)) {
+    throw GraphError({{{file.string(), static_cast<int>(problem->line),
+                        static_cast<int>(problem->column)},
+                       "",
+                       problem->message}});
+  }
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -634,22 +639,11 @@ Graph parse_graph_text(const std::string& text, const fs::path& file) {
 }
 
 Graph parse_graph(const fs::path& file) {
-  SourceLocation whole{file.string(), 0, 0};
-  std::error_code ec;
-  if (!fs::exists(file, ec)) throw GraphError({{whole, "", "no such file"}});
-  if (!fs::is_regular_file(file, ec)) throw GraphError({{whole, "", "not a regular file"}});
-  auto size = fs::file_size(file, ec);
-  if (ec) throw GraphError({{whole, "", "cannot read: " + ec.message()}});
-  if (size > kMaxGraphBytes) {
-    throw GraphError({{whole, "",
-                       "graph is " + std::to_string(size) + " bytes; the limit is " +
-                           std::to_string(kMaxGraphBytes) + " (4 MiB)"}});
+  std::string text;
+  if (const auto problem = sdk::read_input_file(file, kMaxGraphBytes, text)) {
+    throw GraphError({{{file.string(), 0, 0}, "", problem->message}});
   }
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw GraphError({{whole, "", "cannot open for reading"}});
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_graph_text(ss.str(), file);
+  return parse_graph_text(text, file);
 }
 
 }  // namespace rhr::core

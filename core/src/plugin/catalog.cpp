@@ -4,11 +4,10 @@
 
 #include <algorithm>
 #include <cstdlib>
-#include <fstream>
 #include <set>
-#include <sstream>
 
 #include "rhr/core/text.hpp"
+#include "rhr/sdk/input_limits.hpp"
 
 namespace rhr::core {
 
@@ -16,7 +15,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr std::uintmax_t kMaxManifestBytes = 1u << 20;
+constexpr std::size_t kMaxManifestBytes = std::size_t{1} << 20;
 const char* const kManifestSuffix = ".rhr.yaml";
 
 bool is_manifest(const fs::path& p) {
@@ -37,17 +36,13 @@ std::vector<CatalogEntry> read_manifest(const fs::path& file) {
   auto invalid = [&](const std::string& at, const std::string& why) {
     return LoadError(LoadErrorCode::ManifestInvalid, "", at + ": " + why);
   };
-  std::error_code ec;
-  auto size = fs::file_size(file, ec);
-  if (ec) throw invalid(file.string(), "cannot read manifest: " + ec.message());
-  if (size > kMaxManifestBytes) throw invalid(file.string(), "manifest is larger than 1 MiB");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw invalid(file.string(), "cannot open manifest");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  std::string text;
+  auto problem = sdk::read_input_file(file, kMaxManifestBytes, text);
+  if (!problem) problem = sdk::check_yaml_nesting(text);
+  if (problem) throw LoadError(LoadErrorCode::ManifestInvalid, "", problem->str(file.string()));
   YAML::Node root;
   try {
-    root = YAML::Load(ss.str());
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw invalid(file.string() + ":" + std::to_string(e.mark.line + 1) + ":" +
                       std::to_string(e.mark.column + 1),

@@ -5,9 +5,14 @@
 
 #include <stdexcept>
 
+#include "rhr/sdk/input_limits.hpp"
+
 namespace rhr::core {
 
 namespace {
+
+// A users file names a few dozen people; a megabyte is far beyond any real one.
+constexpr std::size_t kMaxUsersFileBytes = std::size_t{1} << 20;
 
 void init_sodium() {
   // sodium_init is idempotent and thread-safe; < 0 only when no entropy source exists.
@@ -37,9 +42,13 @@ bool verify_password(const std::string& hash, std::string_view password) {
 
 UserDirectory UserDirectory::load(const std::filesystem::path& file) {
   const std::string where = file.string();
+  std::string text;
+  auto problem = sdk::read_input_file(file, kMaxUsersFileBytes, text);
+  if (!problem) problem = sdk::check_yaml_nesting(text);
+  if (problem) throw std::runtime_error(problem->str(where));
   YAML::Node root;
   try {
-    root = YAML::LoadFile(where);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(where + ": " + e.what());
   }

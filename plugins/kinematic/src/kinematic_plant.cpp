@@ -2,9 +2,8 @@
 // and never leave their position limits. Fast and exact, for tests that need no physics.
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
+#include "rhr/sdk/input_limits.hpp"
 #include "rhr/sdk/kinematics.hpp"
 #include "rhr/sdk/paths.hpp"
 #include "rhr/sdk/plant.hpp"
@@ -32,10 +31,9 @@ class KinematicPlant : public sdk::Plant {
   void configure(const sdk::ComponentContext& ctx, const sdk::Params& params) override {
     Plant::configure(ctx, params);
     const auto path = sdk::find_data_file(params.get_string("model"), ctx);
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    description_ = ss.str();
+    if (const auto problem = sdk::read_input_file(path, sdk::kMaxUrdfBytes, description_)) {
+      throw std::invalid_argument(problem->str(path.string()));
+    }
     model_ = sdk::RobotModel::from_urdf_string(description_, path.string());
     const std::size_t n = model_.dof();
     for (const auto& lim : model_.joint_limits()) {

@@ -4,10 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 
+#include "rhr/sdk/input_limits.hpp"
 #include "rhr/sdk/types.hpp"
 
 namespace rhr::plugins::simbody {
@@ -291,6 +291,10 @@ double Shape::bounding_radius() const {
 }
 
 Scene parse_scene(const std::string& yaml, const std::string& source) {
+  if (const auto problem = sdk::check_input_size(yaml.size(), kMaxSceneBytes)) {
+    throw SceneError(source + ": scene " + problem->message);
+  }
+  if (const auto problem = sdk::check_yaml_nesting(yaml)) throw SceneError(problem->str(source));
   YAML::Node root;
   try {
     root = YAML::Load(yaml);
@@ -313,12 +317,10 @@ Scene load_scene(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(path, ec)) {
     throw SceneError(path.string() + ": is a directory, not a scene file");
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError(path.string() + ": cannot open the scene file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
-  if (text.size() > (8u << 20)) throw SceneError(path.string() + ": over 8 MiB; not a scene");
+  std::string text;
+  if (const auto problem = sdk::read_input_file(path, kMaxSceneBytes, text)) {
+    throw SceneError(problem->str(path.string()));
+  }
   if (text.find('\0') != std::string::npos) {
     throw SceneError(path.string() + ": binary data; not a scene file");
   }

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -12,6 +13,10 @@
 #include <vector>
 
 namespace rhr::plugins::simbody {
+
+/// Scene files above this size are refused unread (8 MiB); they nest at most
+/// sdk::kMaxInputDepth levels.
+inline constexpr std::size_t kMaxSceneBytes = std::size_t{8} << 20;
 
 /// A scene file that cannot be used; the message starts with `file:line:col:`.
 class SceneError : public std::runtime_error {

@@ -3,12 +3,11 @@
 
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 
 #include <spdlog/spdlog.h>
 #include "renderer.hpp"
 
+#include "rhr/sdk/input_limits.hpp"
 #include "rhr/sdk/kinematics.hpp"
 #include "rhr/sdk/paths.hpp"
 #include "rhr/sdk/plant.hpp"
@@ -88,11 +87,9 @@ class SimbodyPlant : public sdk::Plant {
   void configure(const sdk::ComponentContext& ctx, const sdk::Params& params) override {
     Plant::configure(ctx, params);
     const auto model_path = sdk::find_data_file(params.get_string("model"), ctx);
-    std::ifstream in(model_path, std::ios::binary);
-    if (!in) throw std::invalid_argument(model_path.string() + ": cannot open the robot model");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    description_ = ss.str();
+    if (const auto problem = sdk::read_input_file(model_path, sdk::kMaxUrdfBytes, description_)) {
+      throw std::invalid_argument(problem->str(model_path.string()));
+    }
 
     Scene scene;
     const auto& scene_name = params.get_string("scene");
