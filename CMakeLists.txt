@@ -84,13 +84,14 @@ add_custom_target(rhr_runtime)
 add_dependencies(rhr_runtime rhr ${shipped})
 
 # What CI runs under the sanitizers: the tests of bad input (graphs, plugin libraries, skill
-# documents, demonstration files, protocol lines, scene files), labelled `sanitize`, and the
-# plugins their `rhr` processes load. Every target with a `sanitize` test must be listed:
-# ctest does not see the tests of a target that was not built.
+# documents, demonstration files, protocol lines, scene files, store exports, users files,
+# URDF models), labelled `sanitize`, and the plugins their `rhr` processes load. Every
+# target with a `sanitize` test must be listed: ctest does not see the tests of a target
+# that was not built.
 if(RHR_BUILD_TESTS)
   add_custom_target(rhr_sanitize_set)
   add_dependencies(rhr_sanitize_set rhr rhr_inproc rhr_kinematic rhr_scripted_operator rhr_tcp
-                   rhr_sdk_tests rhr_sdk_rcp_tests rhr_core_tests rhr_loader_tests
+                   rhr_sqlite rhr_sdk_tests rhr_sdk_rcp_tests rhr_core_tests rhr_loader_tests
                    rhr_cli_tests rhr_teleop_cli_tests rhr_sqlite_tests rhr_simbody_tests
                    ${RHR_FIXTURE_TARGETS})
 endif()

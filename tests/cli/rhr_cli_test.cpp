@@ -10,6 +10,8 @@
 #include <random>
 #include <sstream>
 #include <thread>
+#include <utility>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -239,6 +241,29 @@ TEST_F(Cli, BadInputFilesGetAClearErrorNeverACrash) {
     auto run = rhr("run '" + file.string() + "'");
     EXPECT_EQ(run.exit_code, 1) << file;
   }
+}
+
+// What `rhr store import` reads is held to the same limits as every reader: 200,000
+// nested collections (refused by yaml-cpp as "bad file" before), an alias cycle, and a
+// file above 64 MiB are refused with the place, and the store is left as it was.
+TEST_F(Cli, StoreImportRefusesDeepAndOversizedExports) {
+  const std::string head = "format: rhr-store-export\nformat_version: 1\nobjects: ";
+  const auto deep = write("deep.yaml", head + std::string(200000, '['));
+  const auto cycle = write("cycle.yaml", head + "&o [*o]\nbehaviours: []\n");
+  const auto big = write("big.yaml", head + "[]\nbehaviours: []\n");
+  fs::resize_file(big, std::uintmax_t{1} << 32);  // sparse: nothing is written
+  const std::vector<std::pair<fs::path, std::string>> cases = {
+      {deep, deep.string() + ":3:73: nesting is too deep: more than 64 levels"},
+      {cycle, cycle.string() + ":3:14: alias '*o' is inside the node it names (a cycle)"},
+      {big, big.string() + ": file is 4294967296 bytes; the limit is 67108864 (64 MiB)"},
+  };
+  for (const auto& [file, message] : cases) {
+    const auto r = rhr("store import --url sqlite:s.sqlite --in '" + file.string() + "'");
+    EXPECT_EQ(r.exit_code, 1) << file << ": " << r.err;
+    EXPECT_TRUE(has(r.err, message)) << r.err;
+  }
+  const auto ls = rhr("store ls --url sqlite:s.sqlite");
+  EXPECT_TRUE(has(ls.out, "0 objects")) << ls.out << ls.err;
 }
 
 TEST_F(Cli, PluginPathWithFilesAndBrokenLibraries) {

@@ -1,8 +1,12 @@
 // The kinematic plant beyond its contract: the HOAP-3 model, rate limits, velocity mode.
 // The plugin's own source is linked in statically (RHR_STATIC_COMPONENTS).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
 
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/sdk/kinematics.hpp"
@@ -97,4 +101,22 @@ TEST(KinematicPlant, BadParametersAreClearErrors) {
   rhr::sdk::Params m;
   m.set("model", std::string("no/such/robot.urdf"));
   EXPECT_THROW(Fixture f(m), std::runtime_error);
+}
+
+// The model file was read whole, whatever its size, before the URDF reader's own limit.
+TEST(KinematicPlant, AnOversizedModelIsRefusedUnread) {
+  const auto big = std::filesystem::temp_directory_path() /
+                   ("rhr_kinematic_big_" + std::to_string(::getpid()) + ".urdf");
+  std::ofstream(big).close();
+  std::filesystem::resize_file(big, std::uintmax_t{1} << 32);  // sparse: nothing is written
+  rhr::sdk::Params p;
+  p.set("model", big.string());
+  try {
+    Fixture f(p);
+    ADD_FAILURE() << "configured";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              big.string() + ": file is 4294967296 bytes; the limit is 16777216 (16 MiB)");
+  }
+  std::filesystem::remove(big);
 }

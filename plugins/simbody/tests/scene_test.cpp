@@ -2,6 +2,11 @@
 // names the file, the line and the problem.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "rhr_test/temp_dir.hpp"
 #include "scene.hpp"
 
 namespace {
@@ -60,7 +65,8 @@ void expect_error(const std::string& yaml, const std::string& fragment, int line
   } catch (const SceneError& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find(fragment), std::string::npos) << what;
-    EXPECT_EQ(what.rfind("bad.yaml:" + std::to_string(line) + ":", 0), 0u) << what;
+    const std::string place = line > 0 ? "bad.yaml:" + std::to_string(line) + ":" : "bad.yaml: ";
+    EXPECT_EQ(what.rfind(place, 0), 0u) << what;
   }
 }
 
@@ -91,6 +97,32 @@ TEST(Scene, BadScenesNameTheFileLineAndProblem) {
       "[300, 0, 0]} ]\n",
       "0..255", 2);
   expect_error("rhr_scene: [1\n", "not valid YAML", 2);
+}
+
+// 200,000 nested collections once reached yaml-cpp (whose guard said "bad file"), and a
+// scene file was read whole before its size was checked.
+TEST(Scene, DeepAndOversizedScenesAreRefusedWithThePlace) {
+  for (const char* open : {"[", "{a: "}) {
+    SCOPED_TRACE(open);
+    std::string deep = "rhr_scene: 1\nobjects: ";
+    for (int i = 0; i < 200000; ++i) deep += open;
+    expect_error(deep, "nesting is too deep: more than 64 levels", 2);
+  }
+  expect_error("rhr_scene: 1\nstatic: &s [*s]\n", "alias '*s' is inside the node it names", 2);
+  expect_error(std::string(rhr::plugins::simbody::kMaxSceneBytes + 1, '#'),
+               "bad.yaml: scene is 8388609 bytes; the limit is 8388608 (8 MiB)", 0);
+
+  rhr_test::TempDir dir;
+  const auto big = dir.path() / "big.yaml";
+  std::ofstream(big).close();
+  std::filesystem::resize_file(big, std::uintmax_t{1} << 32);  // sparse: nothing is written
+  try {
+    load_scene(big);
+    ADD_FAILURE() << "read";
+  } catch (const SceneError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              big.string() + ": file is 4294967296 bytes; the limit is 8388608 (8 MiB)");
+  }
 }
 
 TEST(Scene, FilesThatAreNotScenesAreRefused) {
