@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "rhr/sdk/rcp.hpp"
+#include "utf8.hpp"
 
 // Hidden, so that the codec's files call one another directly rather than through the
 // shared library's symbol table, as when they were one file.
@@ -53,28 +54,7 @@ inline bool is_name(std::string_view s) {
 /// The grammar's `keyword`: a letter, then letters, digits or _, at most kMaxKeyword.
 bool is_keyword(std::string_view s);
 
-// Length of the well-formed UTF-8 sequence at s[i], 0 when it is not one (overlong forms
-// and surrogates included).
-inline std::size_t utf8_length(std::string_view s, std::size_t i) {
-  const auto b = [&](std::size_t k) { return static_cast<unsigned char>(s[i + k]); };
-  const auto cont = [&](std::size_t k) { return i + k < s.size() && (b(k) & 0xC0) == 0x80; };
-  const unsigned char c = b(0);
-  if (c < 0x80) return 1;
-  if (c >= 0xC2 && c <= 0xDF) return cont(1) ? 2 : 0;
-  if (c >= 0xE0 && c <= 0xEF) {
-    if (!cont(1) || !cont(2)) return 0;
-    if (c == 0xE0 && b(1) < 0xA0) return 0;   // overlong
-    if (c == 0xED && b(1) >= 0xA0) return 0;  // surrogate
-    return 3;
-  }
-  if (c >= 0xF0 && c <= 0xF4) {
-    if (!cont(1) || !cont(2) || !cont(3)) return 0;
-    if (c == 0xF0 && b(1) < 0x90) return 0;   // overlong
-    if (c == 0xF4 && b(1) >= 0x90) return 0;  // beyond U+10FFFF
-    return 4;
-  }
-  return 0;
-}
+using sdk::detail::utf8_length;
 
 inline bool is_control(char c) {
   const auto u = static_cast<unsigned char>(c);

@@ -18,6 +18,7 @@
 #include "io_support.hpp"
 #include "rhr/sdk/input_limits.hpp"
 #include "skill_reader.hpp"
+#include "utf8.hpp"
 
 namespace rhr::sdk {
 namespace {
@@ -84,14 +85,31 @@ void check_covariance(const Eigen::MatrixXd& c, const std::string& source,
   if (llt.info() != Eigen::Success) fail(source, field, "not symmetric positive definite");
 }
 
+// Text that is not UTF-8 would not survive a write: YAML writers replace such bytes.
+void check_text(const std::string& text, const std::string& source, const std::string& field) {
+  const std::size_t at = detail::first_invalid_utf8(text);
+  if (at == std::string::npos) return;
+  char hex[8];
+  std::snprintf(hex, sizeof hex, "%02x", static_cast<unsigned char>(text[at]));
+  fail(source, field,
+       std::string("not valid UTF-8 (byte 0x") + hex + " at " + std::to_string(at) + ")");
+}
+
 void check_model(const SkillModel& m, const std::string& source) {
   if (m.method.empty()) fail(source, "method", "must name the learning method");
+  check_text(m.method, source, "method");
+  check_text(m.frame, source, "frame");
+  for (const auto& [key, value] : m.metadata) {
+    check_text(key, source, "metadata");
+    check_text(value, source, "metadata." + detail::printable(key));
+  }
   const std::size_t d = m.dimension();
   if (d == 0) fail(source, "state", "must name at least one state");
   std::set<std::string> seen;
   for (std::size_t i = 0; i < d; ++i) {
     const std::string& name = m.state_names[i];
     if (name.empty()) fail(source, indexed("state", i), "a state name cannot be empty");
+    check_text(name, source, indexed("state", i));
     if (!seen.insert(name).second) {
       fail(source, indexed("state", i), "state '" + name + "' is named twice");
     }
@@ -560,6 +578,12 @@ SkillModel from_document(const std::string& text, const std::string& source) {
     std::snprintf(hex, sizeof hex, "%02x", static_cast<unsigned char>(text[at]));
     throw SkillDocumentError(source + ":" + line_column(text, at) +
                              ": not a text document (control byte 0x" + hex + ")");
+  }
+  if (const std::size_t at = detail::first_invalid_utf8(text); at != std::string::npos) {
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "%02x", static_cast<unsigned char>(text[at]));
+    throw SkillDocumentError(source + ":" + line_column(text, at) +
+                             ": not a text document (invalid UTF-8, byte 0x" + hex + ")");
   }
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
     fail(source, "", "the document is empty");

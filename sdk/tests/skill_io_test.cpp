@@ -440,6 +440,30 @@ namespace {
 // 200,000 nested flow collections, a few hundred KB: the fast reader once recursed once per
 // level and overflowed the stack (of the robot too, for a strategy stored so); now the
 // document is refused with an error that names it.
+// Found by the fuzz target: a metadata value with bytes that are not UTF-8 was read, then
+// written with U+FFFD in their place, so the model changed on its way through a file.
+TEST(SkillDocument, TextThatIsNotUtf8IsRefusedBothWays) {
+  EXPECT_EQ(error_of(with_line("metadata", "metadata: {note: \"stabil\x8e\x8by\"}")),
+            "spoon.yaml:14:25: not a text document (invalid UTF-8, byte 0x8e)");
+  EXPECT_EQ(error_of(with_line("frame", "frame: \xc0\xaf")),
+            "spoon.yaml:5:8: not a text document (invalid UTF-8, byte 0xc0)");
+  SkillModel m = make_model();
+  m.metadata["note"] = "stabil\x8e\x8by";
+  try {
+    to_document(m);
+    FAIL() << "written";
+  } catch (const SkillDocumentError& e) {
+    EXPECT_EQ(std::string(e.what()), "<model>: metadata.note: not valid UTF-8 (byte 0x8e at 6)");
+  }
+  m = make_model();
+  m.state_names[0] = "\xff";
+  EXPECT_THROW(to_document(m), SkillDocumentError);
+  // Characters written as escapes are text like any other, and survive.
+  const SkillModel escaped = from_document(with_line("frame", "frame: \"caf\\u00e9 \\x8e\""));
+  EXPECT_EQ(escaped.frame, "caf\xc3\xa9 \xc2\x8e");
+  EXPECT_EQ(from_document(to_document(escaped)).frame, escaped.frame);
+}
+
 TEST(SkillDocument, DeepNestingIsAnErrorNotACrash) {
   struct Case {
     const char* open;
