@@ -251,11 +251,21 @@ TEST_F(Cli, StoreImportRefusesDeepAndOversizedExports) {
   const auto deep = write("deep.yaml", head + std::string(200000, '['));
   const auto cycle = write("cycle.yaml", head + "&o [*o]\nbehaviours: []\n");
   const auto big = write("big.yaml", head + "[]\nbehaviours: []\n");
+  // Found by the fuzz target: yaml-cpp's base64 decoder read outside its table on a byte
+  // above 0x7f, and `rhr store import` died of SIGSEGV.
+  const auto base64 = write("base64.yaml", head +
+                                               "\n  - id: x\n    name: x\n    attributes: {}\n"
+                                               "    skills:\n      - task: t\n        versions:\n"
+                                               "          - {version: 1, created_s: 0, taught_by: "
+                                               "a, robot: r, demonstrations: 1, figures: {}, "
+                                               "acknowledgements: [], document_base64: "
+                                               "\"Zm9y\xff\xff" "bWF0\"}\nbehaviours: []\n");
   fs::resize_file(big, std::uintmax_t{1} << 32);  // sparse: nothing is written
   const std::vector<std::pair<fs::path, std::string>> cases = {
       {deep, deep.string() + ":3:73: nesting is too deep: more than 64 levels"},
       {cycle, cycle.string() + ":3:14: alias '*o' is inside the node it names (a cycle)"},
       {big, big.string() + ": file is 4294967296 bytes; the limit is 67108864 (64 MiB)"},
+      {base64, base64.string() + ":10:135: 'document_base64' is not base64"},
   };
   for (const auto& [file, message] : cases) {
     const auto r = rhr("store import --url sqlite:s.sqlite --in '" + file.string() + "'");
