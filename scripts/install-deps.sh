@@ -14,6 +14,7 @@ packages=(
   libspdlog-dev libfmt-dev
   libyaml-cpp-dev
   liburdfdom-dev
+  libtinyxml-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libsqlite3-dev sqlite3
   libpq-dev postgresql

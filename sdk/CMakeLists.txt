@@ -26,9 +26,14 @@ target_include_directories(rhr_sdk PUBLIC
 target_compile_features(rhr_sdk PUBLIC cxx_std_17)
 # Boost.DLL is told to use std::filesystem, so plugins need no Boost library to link.
 target_compile_definitions(rhr_sdk PUBLIC BOOST_DLL_USE_STD_FS)
+# tinyxml (Debian's libtinyxml-dev, urdfdom's own XML parser): the URDF's joints are read
+# before urdfdom builds its tree.
+find_path(TINYXML_INCLUDE_DIR tinyxml.h REQUIRED)
+find_library(TINYXML_LIBRARY tinyxml REQUIRED)
+target_include_directories(rhr_sdk SYSTEM PRIVATE ${TINYXML_INCLUDE_DIR})
 target_link_libraries(rhr_sdk
   PUBLIC Eigen3::Eigen opencv_core spdlog::spdlog Boost::headers
-  PRIVATE urdfdom::urdfdom_model yaml-cpp)
+  PRIVATE urdfdom::urdfdom_model yaml-cpp ${TINYXML_LIBRARY})
 rhr_project_target(rhr_sdk)
 
 install(TARGETS rhr_sdk EXPORT rhrTargets

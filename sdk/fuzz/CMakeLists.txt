@@ -29,7 +29,8 @@ target_include_directories(rhr_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/sdk/inc
 target_compile_definitions(rhr_fuzz_readers PUBLIC BOOST_DLL_USE_STD_FS)
 target_compile_options(rhr_fuzz_readers PRIVATE ${fuzz_compile})
 target_link_libraries(rhr_fuzz_readers PUBLIC Eigen3::Eigen opencv_core spdlog::spdlog Boost::headers
-  urdfdom::urdfdom_model yaml-cpp ${SODIUM_LIBRARY} Threads::Threads ${CMAKE_DL_LIBS})
+  urdfdom::urdfdom_model yaml-cpp ${TINYXML_LIBRARY} ${SODIUM_LIBRARY} Threads::Threads
+  ${CMAKE_DL_LIBS})
 rhr_project_target(rhr_fuzz_readers)
 
 # The RCP codec on its own.

@@ -1,10 +1,12 @@
 #include "rhr/sdk/kinematics.hpp"
 
 #include <console_bridge/console.h>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 #include <algorithm>
 #include <map>
 #include <mutex>
+#include <set>
 #include <utility>
 #include <vector>
 
@@ -41,6 +43,52 @@ Eigen::Isometry3d to_isometry(const urdf::Pose& p) {
   return t;
 }
 
+// urdfdom hangs each joint's child under its parent with shared pointers as it reads:
+// joints that form a loop keep one another alive when a later joint is refused (a leak),
+// and no walk from the root ends. So the joints are read first as urdfdom reads them (the
+// same tinyxml, the same elements), and a link with two parents or a loop is refused.
+std::string find_joint_loop(const std::string& xml) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  const TiXmlElement* robot = doc.Error() ? nullptr : doc.FirstChildElement("robot");
+  if (!robot) return {};  // urdfdom refuses it, in its own words
+  struct Parent {
+    std::string link;
+    std::string joint;
+  };
+  std::map<std::string, Parent> parent_of;  // by child link
+  for (const TiXmlElement* j = robot->FirstChildElement("joint"); j;
+       j = j->NextSiblingElement("joint")) {
+    const TiXmlElement* parent = j->FirstChildElement("parent");
+    const TiXmlElement* child = j->FirstChildElement("child");
+    const char* parent_link = parent ? parent->Attribute("link") : nullptr;
+    const char* child_link = child ? child->Attribute("link") : nullptr;
+    if (!parent_link || !child_link) continue;
+    const std::string joint = j->Attribute("name") ? j->Attribute("name") : "";
+    const auto [it, first] = parent_of.emplace(child_link, Parent{parent_link, joint});
+    if (!first) {
+      return "link '" + it->first + "' is the child of two joints, '" + it->second.joint +
+             "' and '" + joint + "'; a kinematic tree gives each link one parent";
+    }
+  }
+  // Each link has one parent at most: climb from every link, marking the climbs done.
+  std::set<std::string> done;
+  for (const auto& entry : parent_of) {
+    std::set<std::string> climb;
+    for (std::string at = entry.first; !done.count(at);) {
+      if (!climb.insert(at).second) {
+        return "joint '" + parent_of.at(at).joint + "' closes a loop through link '" + at +
+               "'; a kinematic tree has none";
+      }
+      const auto up = parent_of.find(at);
+      if (up == parent_of.end()) break;
+      at = up->second.link;
+    }
+    done.insert(climb.begin(), climb.end());
+  }
+  return {};
+}
+
 }  // namespace
 
 RobotModel RobotModel::from_urdf_file(const std::filesystem::path& path) {
@@ -57,6 +105,9 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
   }
   // tinyxml recurses once per element, with no limit of its own.
   if (const auto problem = check_xml_nesting(xml)) throw KinematicsError(problem->str(source));
+  if (const std::string loop = find_joint_loop(xml); !loop.empty()) {
+    throw KinematicsError(source + ": " + loop);
+  }
   urdf::ModelInterfaceSharedPtr urdf_model;
   std::string parser_messages;
   {
@@ -92,6 +143,9 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
     const urdf::LinkConstSharedPtr link = pending.back().first;
     const int parent = pending.back().second;
     pending.pop_back();
+    if (!link || model.links_.size() >= urdf_model->links_.size()) {
+      throw KinematicsError(source + ": the links do not form a tree");  // read as urdfdom did
+    }
     Link l;
     l.name = link->name;
     l.parent = parent;

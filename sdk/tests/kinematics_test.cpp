@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "rhr/sdk/kinematics.hpp"
 #include "rhr_test/temp_dir.hpp"
@@ -175,6 +176,43 @@ TEST(RobotModel, LongChainsAreWalkedWithoutRecursion) {
   EXPECT_EQ(m.joint_names().front(), "j1");
   EXPECT_EQ(m.joint_names().back(), "j" + std::to_string(n));
   EXPECT_EQ(m.link_names().back(), "l" + std::to_string(n));
+}
+
+// Found by the fuzz target: urdfdom hangs each child under its parent as it reads, so a
+// loop of joints kept itself alive (a leak) when a later joint was refused, and the walk
+// from the root never ended (a stack overflow, then with an explicit stack bad_alloc).
+TEST(RobotModel, JointLoopsAndSecondParentsAreRefused) {
+  const auto joint = [](const std::string& name, const std::string& parent,
+                        const std::string& child) {
+    return "<joint name=\"" + name + "\" type=\"continuous\"><parent link=\"" + parent +
+           "\"/><child link=\"" + child + "\"/><axis xyz=\"0 0 1\"/></joint>";
+  };
+  const std::string links = "<link name=\"l0\"/><link name=\"l1\"/><link name=\"l2\"/>";
+  struct Case {
+    std::string joints;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {joint("j1", "l0", "l1") + joint("j2", "l1", "l2") + joint("j3", "l2", "l1"),
+       "loop.urdf: link 'l1' is the child of two joints, 'j1' and 'j3'; a kinematic tree gives "
+       "each link one parent"},
+      {joint("j1", "l1", "l2") + joint("j2", "l2", "l1"),
+       "loop.urdf: joint 'j2' closes a loop through link 'l1'; a kinematic tree has none"},
+      {joint("j1", "l0", "l0"),
+       "loop.urdf: joint 'j1' closes a loop through link 'l0'; a kinematic tree has none"},
+      // The loop, then a joint urdfdom refuses: the case that leaked.
+      {joint("j1", "l1", "l2") + joint("j2", "l2", "l1") + "<joint name=\"j9\" type=\"fixed\"/>",
+       "loop.urdf: joint 'j2' closes a loop through link 'l1'; a kinematic tree has none"},
+  };
+  for (const auto& c : cases) {
+    try {
+      RobotModel::from_urdf_string("<robot name=\"r\">" + links + c.joints + "</robot>",
+                                   "loop.urdf");
+      ADD_FAILURE() << "read " << c.joints;
+    } catch (const KinematicsError& e) {
+      EXPECT_EQ(std::string(e.what()), c.message);
+    }
+  }
 }
 
 TEST(Hoap3, ModelHas28JointsAndPublishedMass) {
