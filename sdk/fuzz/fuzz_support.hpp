@@ -18,12 +18,17 @@ inline std::string_view as_text(const std::uint8_t* data, std::size_t size) {
   return {reinterpret_cast<const char*>(data), size};
 }
 
-// A directory of this process's own under the temporary directory, made once and
-// removed at exit.
+// A directory of this process's own, made once and removed at exit: in memory (/dev/shm)
+// when the machine has it, since a file written per input costs ~5 ms on some disks and
+// ~40 us in tmpfs; otherwise under the temporary directory.
 inline const std::filesystem::path& scratch_dir() {
   static const std::filesystem::path dir = [] {
-    const auto d = std::filesystem::temp_directory_path() /
-                   ("rhr-fuzz-" + std::to_string(::getpid()));
+    std::error_code ec;
+    const bool shm =
+        std::filesystem::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0;
+    const auto d =
+        (shm ? std::filesystem::path("/dev/shm") : std::filesystem::temp_directory_path()) /
+        ("rhr-fuzz-" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
     std::atexit([] {
       std::error_code ec;

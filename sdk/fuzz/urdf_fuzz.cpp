@@ -18,7 +18,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     rhr::fuzz::expect_named(e.what(), "fuzz.urdf");
     return 0;
   }
-  const Eigen::VectorXd q = model.clamp(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.dof())));
+  const Eigen::VectorXd q =
+      model.clamp(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.dof())));
   const auto poses = model.forward_kinematics(q);
   if (poses.size() != model.link_names().size()) std::abort();
   for (const auto& link : model.link_names()) (void)model.jacobian(q, link);
