@@ -421,7 +421,13 @@ class FileReader {
     const YAML::Node v = field(n, key);
     if (!v.IsMap()) fail(v, std::string("'") + key + "' must be a mapping");
     std::map<std::string, std::string> out;
-    for (const auto& kv : v) out[kv.first.as<std::string>()] = kv.second.as<std::string>();
+    for (const auto& kv : v) {
+      try {
+        out[kv.first.as<std::string>()] = kv.second.as<std::string>();
+      } catch (const YAML::Exception&) {
+        fail(kv.first, std::string("'") + key + "' must map names to text");
+      }
+    }
     return out;
   }
   const YAML::Node seq(const YAML::Node& n, const char* key) const {

@@ -253,6 +253,11 @@ TEST_F(Cli, StoreImportRefusesDeepAndOversizedExports) {
   const auto big = write("big.yaml", head + "[]\nbehaviours: []\n");
   // Found by the fuzz target: yaml-cpp's base64 decoder read outside its table on a byte
   // above 0x7f, and `rhr store import` died of SIGSEGV.
+  // Found by the fuzz target too: a figure that is a mapping gave yaml-cpp's bare "bad
+  // conversion", naming neither the file nor the place.
+  const auto figures = write("figures.yaml", head +
+                                                 "\n  - {id: x, name: x, attributes: {a: {b: 1}}, "
+                                                 "skills: []}\nbehaviours: []\n");
   const auto base64 = write("base64.yaml", head +
                                                "\n  - id: x\n    name: x\n    attributes: {}\n"
                                                "    skills:\n      - task: t\n        versions:\n"
@@ -266,6 +271,7 @@ TEST_F(Cli, StoreImportRefusesDeepAndOversizedExports) {
       {cycle, cycle.string() + ":3:14: alias '*o' is inside the node it names (a cycle)"},
       {big, big.string() + ": file is 4294967296 bytes; the limit is 67108864 (64 MiB)"},
       {base64, base64.string() + ":10:135: 'document_base64' is not base64"},
+      {figures, figures.string() + ":4:35: 'attributes' must map names to text"},
   };
   for (const auto& [file, message] : cases) {
     const auto r = rhr("store import --url sqlite:s.sqlite --in '" + file.string() + "'");
