@@ -16,9 +16,10 @@
 # libsodium are Debian's. Each target starts from its committed corpus
 # sdk/fuzz/corpus/<NAME> (YAML and XML targets with the dictionary sdk/fuzz/<yaml|xml>.dict)
 # and keeps what it finds in build-fuzz/corpus/<NAME>. Exits non-zero on a crash, a hang
-# (>10 s per input), a leak or more than 2 GB of memory; the failing input is left in
-# build-fuzz/ (crash-*, timeout-*, leak-*, oom-*), and replays with
-# `build-fuzz/bin/rhr_<NAME>_fuzz FILE`.
+# (>10 s per input), a leak, more than 2 GB of memory, or a broken promise of the reader
+# (an error that does not name its input, a model that does not read back the same, ...:
+# each target's comment says what it checks); the failing input is left in build-fuzz/
+# (crash-*, timeout-*, leak-*, oom-*), and replays with `build-fuzz/bin/rhr_<NAME>_fuzz FILE`.
 # RHR_FUZZ_SEED=N fixes libFuzzer's seed, so a run repeats what it tried (CI); unset, every
 # run explores anew. RHR_FUZZ_BUILD_JOBS sets the build's parallelism (default 1).
 set -euo pipefail

@@ -7,7 +7,8 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "RHR_BUILD_FUZZ needs clang++ (-DCMAKE_CXX_COMPILER=clang++)")
 endif()
-set(fuzz_compile -g -O1 -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined
+set(fuzz_compile -gline-tables-only -O1 -fno-omit-frame-pointer
+                 -fsanitize=fuzzer-no-link,address,undefined
                  -fno-sanitize-recover=undefined)
 set(fuzz_link -fsanitize=fuzzer,address,undefined)
 
