@@ -441,9 +441,9 @@ class FileReader {
       // yaml-cpp 0.7's decoder indexes its table with the signed byte: a byte above 0x7f
       // read far outside it (a crash). Only the base64 alphabet may reach it.
       const YAML::Node v = field(n, name.c_str());
-      if (v.IsScalar() && v.Scalar().find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmn"
-                                                       "opqrstuvwxyz0123456789+/= \t\r\n") !=
-                              std::string::npos) {
+      if (v.IsScalar() &&
+          v.Scalar().find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmn"
+                                       "opqrstuvwxyz0123456789+/= \t\r\n") != std::string::npos) {
         fail(v, "'" + name + "' is not base64");
       }
       const auto b = as<YAML::Binary>(n, name.c_str());

@@ -213,18 +213,19 @@ TEST(Catalog, SearchPathReportsMissingAndNonDirectoryPlaces) {
 TEST(Catalog, DeepAndOversizedManifestsAreInvalidWithThePlace) {
   const fs::path dir = fs::temp_directory_path() / ("rhr_manifests_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  std::ofstream(dir / "deep.rhr.yaml") << "rhr_manifest: 1\ncomponents: " << std::string(200000, '[');
+  std::ofstream(dir / "deep.rhr.yaml")
+      << "rhr_manifest: 1\ncomponents: " << std::string(200000, '[');
   std::ofstream(dir / "huge.rhr.yaml") << std::string((1u << 20) + 1, '#');
   SearchPath p;
   p.add(dir, "test");
   const auto cat = PluginCatalog::discover(p);
   EXPECT_TRUE(cat.entries().empty());
   ASSERT_EQ(cat.problems().size(), 2u);
-  EXPECT_EQ(cat.problems()[0].reason(), (dir / "deep.rhr.yaml").string() +
-                                            ":2:76: nesting is too deep: more than 64 levels");
-  EXPECT_EQ(cat.problems()[1].reason(),
-            (dir / "huge.rhr.yaml").string() +
-                ": file is 1048577 bytes; the limit is 1048576 (1 MiB)");
+  EXPECT_EQ(cat.problems()[0].reason(),
+            (dir / "deep.rhr.yaml").string() + ":2:76: nesting is too deep: more than 64 levels");
+  EXPECT_EQ(
+      cat.problems()[1].reason(),
+      (dir / "huge.rhr.yaml").string() + ": file is 1048577 bytes; the limit is 1048576 (1 MiB)");
   EXPECT_EQ(cat.searched()[0].status, "0 manifests, 2 invalid");
   fs::remove_all(dir);
 }

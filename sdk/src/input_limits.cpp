@@ -17,7 +17,8 @@ namespace {
 InputProblem problem_at(std::string_view text, std::size_t at, std::string message) {
   at = std::min(at, text.size());
   const std::string_view before = text.substr(0, at);
-  const std::size_t line = 1 + static_cast<std::size_t>(std::count(before.begin(), before.end(), '\n'));
+  const std::size_t line =
+      1 + static_cast<std::size_t>(std::count(before.begin(), before.end(), '\n'));
   const std::size_t line_start = before.rfind('\n');
   const std::size_t column = line_start == std::string_view::npos ? at + 1 : at - line_start;
   return {line, column, std::move(message)};
@@ -60,20 +61,22 @@ class YamlNesting {
     std::string anchor;   // its anchor, if it has one
   };
   struct Anchor {
-    std::size_t height = 0;  // collection levels of the anchored node, itself included
-    std::size_t open_at = 0; // while the node is still open: its depth; otherwise 0
+    std::size_t height = 0;   // collection levels of the anchored node, itself included
+    std::size_t open_at = 0;  // while the node is still open: its depth; otherwise 0
   };
 
   bool end(std::size_t i) const { return i >= s_.size(); }
   bool is_break(std::size_t i) const { return end(i) || s_[i] == '\n' || s_[i] == '\r'; }
   bool is_blank(std::size_t i) const { return is_break(i) || s_[i] == ' ' || s_[i] == '\t'; }
   bool is_flow_indicator(std::size_t i) const {
-    return !end(i) && (s_[i] == ',' || s_[i] == '[' || s_[i] == ']' || s_[i] == '{' || s_[i] == '}');
+    return !end(i) &&
+           (s_[i] == ',' || s_[i] == '[' || s_[i] == ']' || s_[i] == '{' || s_[i] == '}');
   }
   // A '#' starts a comment at the start of a line or after a blank.
   bool comment_starts(std::size_t i) const {
-    return !end(i) && s_[i] == '#' && (i == 0 || s_[i - 1] == ' ' || s_[i - 1] == '\t' ||
-                                       s_[i - 1] == '\n' || s_[i - 1] == '\r');
+    return !end(i) && s_[i] == '#' &&
+           (i == 0 || s_[i - 1] == ' ' || s_[i - 1] == '\t' || s_[i - 1] == '\n' ||
+            s_[i - 1] == '\r');
   }
   long column() const { return static_cast<long>(p_ - line_start_); }
   long block_indent() const { return stack_.empty() ? -1 : stack_.back().indent; }
@@ -192,8 +195,8 @@ class YamlNesting {
   // From a '[' or '{' to its match (or the end of the text).
   void flow() {
     const std::size_t base = stack_.size();
-    bool node_start = true;  // where a node may begin: quotes and properties mean something
-    bool after_node = false; // after a quoted scalar or a collection, ':' is an indicator
+    bool node_start = true;   // where a node may begin: quotes and properties mean something
+    bool after_node = false;  // after a quoted scalar or a collection, ':' is an indicator
     while (!end(p_)) {
       const char c = s_[p_];
       if (c == '\n') {
@@ -460,8 +463,8 @@ std::optional<InputProblem> check_xml_nesting(std::string_view text, std::size_t
       continue;
     }
     const auto next = rest.size() > 1 ? static_cast<unsigned char>(rest[1]) : 0;
-    const bool element = (next >= 'a' && next <= 'z') || (next >= 'A' && next <= 'Z') ||
-                         next == '_' || next > 126;
+    const bool element =
+        (next >= 'a' && next <= 'z') || (next >= 'A' && next <= 'Z') || next == '_' || next > 126;
     if (!element) {
       p = skip_past(">", p + 1);
       continue;

@@ -31,14 +31,12 @@ std::size_t least_depth(const std::string& text, Check check) {
   return 500;
 }
 std::size_t yaml_depth(const std::string& text) {
-  return least_depth(text, [](const std::string& t, std::size_t d) {
-    return check_yaml_nesting(t, d);
-  });
+  return least_depth(text,
+                     [](const std::string& t, std::size_t d) { return check_yaml_nesting(t, d); });
 }
 std::size_t xml_depth(const std::string& text) {
-  return least_depth(text, [](const std::string& t, std::size_t d) {
-    return check_xml_nesting(t, d);
-  });
+  return least_depth(text,
+                     [](const std::string& t, std::size_t d) { return check_xml_nesting(t, d); });
 }
 
 // How deep yaml-cpp's tree of the first document is (collections on the longest path),
@@ -127,8 +125,8 @@ TEST(YamlNesting, RefusesAt65LevelsWithThePlace) {
     EXPECT_EQ(p->line, 2u);
     EXPECT_EQ(p->column, 4 + 63 * std::string(open).size());  // the 64th opener; "b" is 1
     EXPECT_EQ(p->message, "nesting is too deep: more than 64 levels");
-    EXPECT_EQ(p->str("g.yaml"),
-              "g.yaml:2:" + std::to_string(p->column) + ": nesting is too deep: more than 64 levels");
+    EXPECT_EQ(p->str("g.yaml"), "g.yaml:2:" + std::to_string(p->column) +
+                                    ": nesting is too deep: more than 64 levels");
   }
   const auto compact = check_yaml_nesting(repeat("- ", 200000) + "x\n");
   ASSERT_TRUE(compact);

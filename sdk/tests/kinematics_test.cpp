@@ -131,9 +131,8 @@ TEST(RobotModel, DeepElementsAreAnErrorNotACrash) {
     RobotModel::from_urdf_string(deep, "deep.urdf");
     FAIL() << "read";
   } catch (const KinematicsError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "deep.urdf:2:" + std::to_string(18 + 62 * 8) +
-                  ": nesting is too deep: more than 64 levels of elements");
+    EXPECT_EQ(std::string(e.what()), "deep.urdf:2:" + std::to_string(18 + 62 * 8) +
+                                         ": nesting is too deep: more than 64 levels of elements");
   }
 }
 

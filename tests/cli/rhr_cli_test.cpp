@@ -264,7 +264,8 @@ TEST_F(Cli, StoreImportRefusesDeepAndOversizedExports) {
                                                "          - {version: 1, created_s: 0, taught_by: "
                                                "a, robot: r, demonstrations: 1, figures: {}, "
                                                "acknowledgements: [], document_base64: "
-                                               "\"Zm9y\xff\xff" "bWF0\"}\nbehaviours: []\n");
+                                               "\"Zm9y\xff\xff"
+                                               "bWF0\"}\nbehaviours: []\n");
   fs::resize_file(big, std::uintmax_t{1} << 32);  // sparse: nothing is written
   const std::vector<std::pair<fs::path, std::string>> cases = {
       {deep, deep.string() + ":3:73: nesting is too deep: more than 64 levels"},

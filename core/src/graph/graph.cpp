@@ -616,10 +616,10 @@ Graph parse_graph_text(const std::string& text, const fs::path& file) {
     throw GraphError({{whole, "", "the graph file is empty"}});
   }
   if (const auto problem = sdk::check_yaml_nesting(text)) {
-    throw GraphError({{{file.string(), static_cast<int>(problem->line),
-                        static_cast<int>(problem->column)},
-                       "",
-                       problem->message}});
+    throw GraphError(
+        {{{file.string(), static_cast<int>(problem->line), static_cast<int>(problem->column)},
+          "",
+          problem->message}});
   }
   YAML::Node root;
   try {
