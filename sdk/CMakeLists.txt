@@ -15,6 +15,7 @@ add_library(rhr_sdk SHARED
   src/task_space.cpp
   src/skill_io.cpp
   src/skill_reader.cpp
+  src/stability.cpp
 )
 add_library(rhr::sdk ALIAS rhr_sdk)
 set_target_properties(rhr_sdk PROPERTIES OUTPUT_NAME rhr_sdk EXPORT_NAME sdk VERSION ${PROJECT_VERSION}

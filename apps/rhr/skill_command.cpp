@@ -15,6 +15,7 @@
 #include "rhr/sdk/demonstration_io.hpp"
 #include "rhr/sdk/learner.hpp"
 #include "rhr/sdk/skill_io.hpp"
+#include "rhr/sdk/stability.hpp"
 
 namespace rhr::apps {
 
@@ -186,15 +187,15 @@ int learn(const Options& o) {
   model.metadata["source"] = o.get("--demos");
   model.metadata["learner"] = h.handle.info().name + " " + h.handle.info().plugin_version;
   sdk::save_skill(model, o.get("--out"));
-  double worst = -std::numeric_limits<double>::infinity();
-  for (double m : model.stability_margins) worst = std::max(worst, m);
+  const sdk::StabilityCertificate cert = sdk::certify(model);
+  const double worst = *std::max_element(cert.max_eigenvalues.begin(), cert.max_eigenvalues.end());
   std::printf(
       "%s: %s, %zu-D, K=%zu, from %zu demonstrations in %.2f s; %s\n", o.get("--out").c_str(),
       model.method.c_str(), model.dimension(), model.components(), demos.demos.size(), secs,
-      sdk::is_certified(model)
+      cert.certified
           ? ("certified stable (largest eigenvalue of A+A^T: " + std::to_string(worst) + ")")
                 .c_str()
-          : "NOT certified stable");
+          : ("NOT certified stable: " + cert.reason).c_str());
   return 0;
 }
 
@@ -211,6 +212,17 @@ std::vector<Eigen::VectorXd> rollout(const sdk::Policy& policy, Eigen::VectorXd 
     if ((x - target).norm() < 1e-6 * start) break;
   }
   return path;
+}
+
+// The CLI executes a model only when the certificate recomputed from its parameters holds,
+// whatever the document or the learner claims.
+void require_certified(const sdk::SkillModel& model, const Options& o) {
+  if (o.allow_uncertified) return;
+  const sdk::StabilityCertificate cert = sdk::certify(model);
+  if (!cert.certified) {
+    throw std::runtime_error(o.get("--model") + ": not certified stable (" + cert.reason +
+                             "); pass --allow-uncertified to reproduce it anyway");
+  }
 }
 
 int reproduce(const Options& o) {
@@ -230,6 +242,7 @@ int reproduce(const Options& o) {
   const double dt = parse_number(o.get("--dt", "0.01"), "--dt");
   const double steps = parse_number(o.get("--steps", "100000"), "--steps");
   if (!(dt > 0) || !(steps >= 1)) throw UsageError("--dt and --steps must be positive");
+  require_certified(model, o);
   sdk::Params p;
   if (o.allow_uncertified) p.set("allow_uncertified", true);
   auto h = make_learner(o, p);
@@ -263,6 +276,7 @@ int plot(const Options& o) {
   }
   const sdk::SkillModel model = sdk::load_skill(o.get("--model"));
   const sdk::DemonstrationSet demos = sdk::read_demonstrations(o.get("--demos"), model.state_names);
+  require_certified(model, o);
   sdk::Params p;
   if (o.allow_uncertified) p.set("allow_uncertified", true);
   auto h = make_learner(o, p);
@@ -336,7 +350,7 @@ int plot(const Options& o) {
   fig.marker(model.target.head<2>(), {0, 0, 0}, 10);
   fig.text({16, 28},
            model.method + " model, K=" + std::to_string(model.components()) +
-               (sdk::is_certified(model) ? ", certified stable" : ", NOT certified"),
+               (sdk::certify(model).certified ? ", certified stable" : ", NOT certified"),
            18, {20, 20, 20});
   fig.text({16, 52},
            "grey: demonstrations  red: reproductions  blue: streamlines  orange: Gaussians", 14,

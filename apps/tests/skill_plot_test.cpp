@@ -127,6 +127,37 @@ TEST_F(SkillPlot, RefusesAnUnknownFigureFormat) {
   EXPECT_NE(r.output.find(".svg or .png"), std::string::npos) << r.output;
 }
 
+TEST_F(SkillPlot, AHandWrittenCertificateDoesNotMakeAModelStable) {
+  // The GMR model claims a certificate it does not have; rhr recomputes it and refuses.
+  std::string doc;
+  {
+    std::ifstream in(path("skill.yaml"));
+    std::stringstream ss;
+    ss << in.rdbuf();
+    doc = ss.str();
+  }
+  const std::string none = "certificate: {max_eigenvalues: [], certified: false}";
+  const std::size_t at = doc.find(none);
+  ASSERT_NE(at, std::string::npos) << doc;
+  doc.replace(at, none.size(), "certificate: {max_eigenvalues: [-1, -1, -1], certified: true}");
+  std::ofstream(path("claimed.yaml")) << doc;
+  const std::string reproduce = rhr_ + " skill reproduce --model " + path("claimed.yaml") +
+                                " --from 5,5 --out " + path("traj.csv");
+  const ProcessResult refused = run(reproduce);
+  EXPECT_NE(refused.status, 0);
+  EXPECT_NE(refused.output.find("claimed.yaml: not certified stable (component "),
+            std::string::npos)
+      << refused.output;
+  EXPECT_FALSE(fs::exists(path("traj.csv")));
+  const ProcessResult plotted = run(rhr_ + " skill plot --model " + path("claimed.yaml") +
+                                    " --demos " + path("demos.csv") + " --out " + path("c.svg"));
+  EXPECT_NE(plotted.status, 0);
+  EXPECT_NE(plotted.output.find("not certified stable"), std::string::npos) << plotted.output;
+  // The user may still run it, knowingly.
+  const ProcessResult allowed = run(reproduce + " --allow-uncertified --steps 100");
+  EXPECT_EQ(allowed.status, 0) << allowed.output;
+}
+
 TEST(RhrStart, LoadsNoImageLibrary) {
   // What the dynamic loader maps at start, as ldd lists it.
   const ProcessResult r = run("LD_TRACE_LOADED_OBJECTS=1 " + std::string(RHR_BINARY));

@@ -1021,16 +1021,18 @@ class IdleLocomotion : public rhr::sdk::Locomotion {
   rhr::sdk::Pose2D odometry() const override { return {}; }
 };
 
-// A valid skill document (D = 1, K = 1).
-std::string skill_document() {
+// A valid, stable skill document (D = 1, K = 1): ẋ = −(x − x_mean) + v_mean, so with the
+// default means the field is ẋ = −x, whose attractor is the target 0.
+std::string skill_document(double x_mean = 0, double v_mean = 0) {
   rhr::sdk::SkillModel m;
   m.method = "seds";
   m.state_names = {"x"};
   m.frame = "target";
   m.target = Eigen::VectorXd::Zero(1);
   m.priors = Eigen::VectorXd::Ones(1);
-  m.means = {Eigen::VectorXd::Zero(2)};
-  m.covariances = {Eigen::MatrixXd::Identity(2, 2)};
+  m.means = {Eigen::Vector2d(x_mean, v_mean)};
+  m.covariances = {(Eigen::MatrixXd(2, 2) << 1, -1, -1, 2).finished()};  // A = −1
+  m.stability_margins = {-2};
   return rhr::sdk::to_document(m);
 }
 
@@ -1152,6 +1154,25 @@ TEST_F(CommandServerGraphTest, WithManipulationTheReproductionNeedsALearner) {
                    "KO COMMAND 3 502 reproducing skill push_left v1 of OBJECT(door_handle) "
                    "needs a learner to turn the skill into a policy, and this robot's command "
                    "server is given none"}));
+}
+
+TEST_F(CommandServerGraphTest, ASkillWhoseCertificateDoesNotHoldIsRefused) {
+  // The document claims a certificate (margin −2, certified: true), but its velocity mean
+  // was edited: the field now vanishes at x = 0.5, not at the target.
+  store_.put_object({"lever", "lever", {}});
+  store_.upload_skill("lever", "yank", skill_document(0, 0.5), {});
+  IdleManipulation arm;
+  CommandServerComponents parts;
+  parts.store = &store_;
+  parts.manipulation = &arm;
+  make(std::move(parts));
+  connect_and_control();
+  ASSERT_EQ(send("USE OBJECT(lever)").size(), 2u);
+  const Lines r = send("USE STRATEGY FOR 3 yank");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r[1],
+            "KO COMMAND 3 554 skill yank v1 of OBJECT(lever) is not certified stable: component "
+            "0: its field vanishes 0.5 from the target, not at it (tolerance 1e-06)");
 }
 
 TEST_F(CommandServerGraphTest, StopAndControlEndEndAWaitingUse) {

@@ -9,6 +9,7 @@
 #include "command_server_detail.hpp"
 
 #include "rhr/sdk/skill_io.hpp"
+#include "rhr/sdk/stability.hpp"
 
 namespace rhr::core {
 
@@ -92,10 +93,17 @@ void CommandServer::use_strategy(Session& s, std::uint64_t id, const rcp::UseStr
     ko(s, choice.id, rcp::code::kNoSuchItem, what + " is no longer in the store");
     return;
   }
+  sdk::StabilityCertificate cert;
   try {
-    (void)sdk::from_document(record->document, chosen.task + " v" + std::to_string(chosen.version));
+    cert = sdk::certify(
+        sdk::from_document(record->document, chosen.task + " v" + std::to_string(chosen.version)));
   } catch (const std::exception& e) {
     ko(s, choice.id, rcp::code::kBadSkill, what + " is malformed: " + e.what());
+    return;
+  }
+  // The robot executes only what is stable by its own parameters, not by its document's word.
+  if (!cert.certified) {
+    ko(s, choice.id, rcp::code::kBadSkill, what + " is not certified stable: " + cert.reason);
     return;
   }
   ko(s, choice.id, rcp::code::kUnavailable,

@@ -11,6 +11,7 @@
 #include "gmr.hpp"
 #include "rhr/sdk/learner.hpp"
 #include "rhr/sdk/plugin.hpp"
+#include "rhr/sdk/stability.hpp"
 #include "seds.hpp"
 #include "velocity_estimate.hpp"
 
@@ -232,14 +233,12 @@ class SedsGmmLearner : public sdk::Learner {
         model.covariances.size() != model.components()) {
       throw std::invalid_argument("skill model is incomplete (dimension or components missing)");
     }
-    const bool certified =
-        model.stability_margins.size() == model.components() &&
-        std::all_of(model.stability_margins.begin(), model.stability_margins.end(),
-                    [](double m) { return m < 0; });
-    if (!certified && !allow_uncertified_) {
-      throw std::invalid_argument(
-          "skill model has no stability certificate (method '" + model.method +
-          "'); refusing to reproduce it (set allow_uncertified to override)");
+    // The stored margins are a claim; the certificate is recomputed from the parameters.
+    const sdk::StabilityCertificate cert = sdk::certify(model);
+    if (!cert.certified && !allow_uncertified_) {
+      throw std::invalid_argument("skill model (method '" + model.method +
+                                  "') is not certified stable: " + cert.reason +
+                                  "; refusing to reproduce it (set allow_uncertified to override)");
     }
     return std::make_unique<GmrPolicy>(learn::Gmr(to_gmm(model), model.dimension()));
   }

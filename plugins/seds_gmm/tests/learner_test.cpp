@@ -4,6 +4,7 @@
 
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/sdk/learner.hpp"
+#include "rhr/sdk/stability.hpp"
 #include "rhr/sdk/task_space.hpp"
 
 namespace {
@@ -74,6 +75,14 @@ TEST(SedsGmmLearner, LearnsACertifiedModelThatReachesTheTarget) {
   EXPECT_NEAR(model.target.norm(), 0, 1e-9);
   EXPECT_NEAR(model.priors.sum(), 1, 1e-9);
   EXPECT_EQ(model.metadata.at("demonstrations"), "4");
+  // The certificate recomputed from the stored mixture is the one the learner claims.
+  const rhr::sdk::StabilityCertificate cert = rhr::sdk::certify(model);
+  EXPECT_TRUE(cert.certified) << cert.reason;
+  ASSERT_EQ(cert.max_eigenvalues.size(), model.components());
+  for (std::size_t k = 0; k < model.components(); ++k) {
+    EXPECT_NEAR(cert.max_eigenvalues[k], model.stability_margins[k], 1e-9) << "component " << k;
+    EXPECT_LT(cert.attractor_offsets[k], cert.attractor_tolerance) << "component " << k;
+  }
   auto policy = f.learner->policy(model);
   const auto set = spiral_demos(false);
   for (const auto& d : set.demos) {
@@ -118,6 +127,39 @@ TEST(SedsGmmLearner, GmrModelsAreRefusedUnlessAllowed) {
   p.set("allow_uncertified", true);
   Fixture g(p);
   EXPECT_NO_THROW(g.learner->policy(model));
+}
+
+TEST(SedsGmmLearner, ACertificateWrittenIntoAModelIsNotTrusted) {
+  // A GMR model given a hand-written certificate (every margin negative) is still refused:
+  // policy() recomputes the conditions from the mixture itself.
+  rhr::sdk::Params p;
+  p.set("method", std::string("gmr"));
+  Fixture f(p);
+  auto gmr = f.learner->learn(spiral_demos(true), nullptr);
+  gmr.stability_margins.assign(gmr.components(), -1.0);
+  try {
+    (void)f.learner->policy(gmr);
+    FAIL() << "an uncertified GMR model was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("is not certified stable: component "), std::string::npos)
+        << e.what();
+  }
+  // A SEDS model whose means were edited keeps its (true) eigenvalues but no longer has
+  // its attractor at the target: refused too, naming the component.
+  Fixture g;
+  auto seds = g.learner->learn(spiral_demos(false), nullptr);
+  ASSERT_TRUE(rhr::sdk::certify(seds).certified);
+  const std::size_t last = seds.components() - 1;
+  seds.means[last].tail(2) += Eigen::Vector2d(0.05, -0.05);
+  try {
+    (void)g.learner->policy(seds);
+    FAIL() << "a SEDS model with an edited mean was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("component " + std::to_string(last) + ": its field vanishes"),
+        std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(SedsGmmLearner, BadDemonstrationsAreClearErrors) {

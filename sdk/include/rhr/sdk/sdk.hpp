@@ -17,6 +17,7 @@
 #include "rhr/sdk/plugin.hpp"
 #include "rhr/sdk/skill.hpp"
 #include "rhr/sdk/skill_io.hpp"
+#include "rhr/sdk/stability.hpp"
 #include "rhr/sdk/store.hpp"
 #include "rhr/sdk/store_support.hpp"
 #include "rhr/sdk/task_space.hpp"

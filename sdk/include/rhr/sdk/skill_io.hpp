@@ -74,8 +74,10 @@ void save_skill(const SkillModel& model, const std::filesystem::path& path);
 /// name the path. Throws SkillDocumentError.
 SkillModel load_skill(const std::filesystem::path& path);
 
-/// Whether the model carries a stability certificate: one margin per component, every
-/// one of them negative (A_k + A_kᵀ negative definite for all k).
+/// Whether the model *claims* a stability certificate: one stored margin per component,
+/// every one of them negative. This is what a document's `certificate.certified` flag
+/// must agree with; it is not evidence. Before executing a model, recompute the
+/// certificate from its parameters with certify() (rhr/sdk/stability.hpp).
 bool is_certified(const SkillModel& model);
 
 }  // namespace rhr::sdk
