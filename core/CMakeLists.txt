@@ -7,6 +7,7 @@ add_library(rhr_core SHARED
   src/graph/graph_check.cpp
   src/runtime/executor.cpp
   src/runtime/delayed_link.cpp
+  src/runtime/run_report.cpp
   src/runtime/runtime.cpp
   src/roles/role_host.cpp
   src/roles/robot_host.cpp
@@ -18,6 +19,8 @@ add_library(rhr_core SHARED
   src/roles/command_server_query.cpp
   src/roles/command_server_skills.cpp
   src/roles/users.cpp
+  src/roles/body_tracker.cpp
+  src/roles/command_log.cpp
 )
 add_library(rhr::core ALIAS rhr_core)
 set_target_properties(rhr_core PROPERTIES OUTPUT_NAME rhr_core EXPORT_NAME core VERSION ${PROJECT_VERSION}

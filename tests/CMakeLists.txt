@@ -12,6 +12,16 @@ add_dependencies(rhr_cli_tests rhr rhr_inproc rhr_kinematic rhr_scripted_operato
 rhr_project_target(rhr_cli_tests)
 gtest_discover_tests(rhr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS sanitize)
 
+# `rhr run --report`: the JSON report of a run, on the kinematic and the Simbody plant.
+add_executable(rhr_run_report_tests cli/run_report_test.cpp)
+target_link_libraries(rhr_run_report_tests PRIVATE GTest::gtest_main)
+target_compile_definitions(rhr_run_report_tests PRIVATE
+  RHR_BINARY="$<TARGET_FILE:rhr>"
+  RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(rhr_run_report_tests rhr rhr_inproc rhr_kinematic rhr_scripted_operator rhr_simbody)
+rhr_project_target(rhr_run_report_tests)
+gtest_discover_tests(rhr_run_report_tests TEST_PREFIX cli. DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
 # config/examples/teleop.yaml in two processes over tcp, `rhr rcp --script`, and bad input
 # against the running robot (loopback; a free port per test).
 add_executable(rhr_teleop_cli_tests cli/teleop_cli_test.cpp)

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -54,7 +55,8 @@ options:
   --help             this text; `rhr <command> --help` for a command's own
 )";
 
-const char* const kRunHelp = R"(usage: rhr run GRAPH [--role ROLE] [--until SECONDS] [--path DIRS]
+const char* const kRunHelp = R"(usage: rhr run GRAPH [--role ROLE] [--until SECONDS] [--report FILE]
+               [--path DIRS]
 
 Validates GRAPH, then creates, configures and starts its components and runs them on the
 graph's clock. Without --until the run ends when every operator console is finished (or
@@ -62,6 +64,9 @@ on SIGINT/SIGTERM).
 
   --role ROLE      run only this role (one role per process)
   --until SECONDS  stop at this clock time
+  --report FILE    when the run ends, write a JSON report of it to FILE: each robot's
+                   ground-truth pose, whether it fell, the distance it walked, and every
+                   command each operator sent with its outcome (README.md, "Run reports")
   --path DIRS      extra plugin directories (colon-separated), searched first
 )";
 
@@ -92,7 +97,8 @@ struct Args {
 
 std::optional<Args> parse(int argc, char** argv, std::string& error) {
   Args a;
-  static const std::vector<std::string> with_value = {"--role", "--until", "--path", "--log-level"};
+  static const std::vector<std::string> with_value = {"--role", "--until", "--path", "--log-level",
+                                                      "--report"};
   for (int i = 1; i < argc; ++i) {
     std::string s = argv[i];
     if (s == "--help" || s == "-h") {
@@ -199,6 +205,20 @@ int cmd_validate(const Args& a) {
   return kOk;
 }
 
+// Written beside the target and renamed over it, so a reader never sees half a report.
+void write_report(const rhr::core::RunReport& report, const std::string& file) {
+  const std::string tmp = file + ".tmp";
+  const std::string json = report.to_json();
+  FILE* f = std::fopen(tmp.c_str(), "w");
+  bool ok = f && std::fwrite(json.data(), 1, json.size(), f) == json.size();
+  if (f) ok = std::fclose(f) == 0 && ok;
+  if (!ok || std::rename(tmp.c_str(), file.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write the run report to '" + file + "': " + why);
+  }
+}
+
 int cmd_run(const Args& a) {
   if (a.help) return std::printf("%s", kRunHelp), kOk;
   if (a.positional.size() != 1) {
@@ -216,6 +236,21 @@ int cmd_run(const Args& a) {
       return kUsage;
     }
   }
+  std::string report_file;
+  if (auto it = a.options.find("--report"); it != a.options.end()) {
+    report_file = it->second;
+    opt.record = true;
+    // Found out now, not after a long run.
+    const std::string probe = report_file + ".tmp";
+    FILE* f = std::fopen(probe.c_str(), "w");
+    if (!f) {
+      std::fprintf(stderr, "rhr run: cannot write the --report file '%s': %s\n",
+                   report_file.c_str(), std::strerror(errno));
+      return kUsage;
+    }
+    std::fclose(f);
+    std::remove(probe.c_str());
+  }
   auto [g, loader] = load_checked(a, a.positional[0]);
   opt.stop = &g_stop;
   std::signal(SIGINT, on_signal);
@@ -225,11 +260,17 @@ int cmd_run(const Args& a) {
   rhr::core::Executor::Summary s;
   try {
     s = runtime.run();
-  } catch (...) {
+  } catch (const std::exception& e) {
     runtime.stop();
+    if (!report_file.empty()) {
+      rhr::core::RunReport r = runtime.report();
+      r.error = e.what();
+      write_report(r, report_file);
+    }
     throw;
   }
   runtime.stop();
+  if (!report_file.empty()) write_report(runtime.report(), report_file);
   const double factor = s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0;
   std::printf("%s: ran %.3f s of clock time in %.3f s (%.1fx real time), %llu component ticks%s\n",
               a.positional[0].c_str(), s.sim_time_s, s.wall_time_s, factor,

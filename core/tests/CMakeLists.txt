@@ -26,11 +26,14 @@ add_executable(rhr_core_tests
   executor_test.cpp
   delayed_link_test.cpp
   command_server_test.cpp
+  command_log_test.cpp
   runtime_delay_test.cpp
 )
 target_link_libraries(rhr_core_tests PRIVATE rhr_core GTest::gtest_main)
 target_compile_definitions(rhr_core_tests PRIVATE RHR_TEST_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
 add_dependencies(rhr_core_tests rhr_inproc rhr_kinematic rhr_scripted_operator)
-target_include_directories(rhr_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+# command_log_test.cpp tests a class private to core's role hosts.
+target_include_directories(rhr_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support
+                                                  ${PROJECT_SOURCE_DIR}/core/src/roles)
 rhr_project_target(rhr_core_tests)
 gtest_discover_tests(rhr_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sanitize)

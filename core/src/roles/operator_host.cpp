@@ -37,6 +37,7 @@ void OperatorHost::start(const std::map<std::string, std::unique_ptr<Link>>& lin
       std::move(channel), hs.delay_of(link.spec->name), [clock] { return clock->now(); },
       hs.graph->seed ^ 0x0e47, link.version);
   log().info("connected to link '{}'", link.spec->name);
+  if (hs.record) log_.emplace(name());
   if (sdk::Console* console = slots().console) {
     const double rate = std::min(console->default_rate_hz(), 1.0 / hs.graph->step_s);
     hs.executor->add(
@@ -54,11 +55,14 @@ void OperatorHost::exchange(double t_s) {
       peer_closed_ = true;
     }
     if (r.status != sdk::Received::Message) break;
+    if (log_) log_->received(r.message, t_s);
     console.receive(r.message, t_s);
   }
   for (const auto& line : console.outgoing(t_s)) {
     if (channel_->send(line) != sdk::SendStatus::Sent) {
       log().warn("could not send '{}': link closed or full", line);
+    } else if (log_) {
+      log_->sent(line, t_s);
     }
   }
   channel_->pump();
@@ -80,6 +84,10 @@ void OperatorHost::close() noexcept {
   } catch (const std::exception& e) {
     log().warn("closing links: {}", e.what());
   }
+}
+
+void OperatorHost::report(RunReport& out) const {
+  if (log_) out.commands.insert(out.commands.end(), log_->records().begin(), log_->records().end());
 }
 
 }  // namespace rhr::core

@@ -3,7 +3,9 @@
 // through a delayed channel and passes lines between it and the role's console.
 
 #include <memory>
+#include <optional>
 
+#include "command_log.hpp"
 #include "rhr/core/runtime/delayed_link.hpp"
 #include "role_host.hpp"
 
@@ -20,6 +22,7 @@ class OperatorHost final : public RoleHost {
   void set_delay(const std::string& link, const DelaySpec& delay) override;
   /// True when the role has no console or its console is finished.
   bool finished() const override;
+  void report(RunReport& out) const override;
 
  private:
   // One session tick: what arrived goes to the console, what it has to say goes out.
@@ -27,6 +30,7 @@ class OperatorHost final : public RoleHost {
 
   std::unique_ptr<DelayedChannel> channel_;
   bool peer_closed_ = false;
+  std::optional<CommandLog> log_;  // when the run is recorded
 };
 
 }  // namespace rhr::core

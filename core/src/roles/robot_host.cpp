@@ -22,6 +22,15 @@ RobotHost::RobotHost(const RoleSpec& spec, HostServices services)
 RobotHost::~RobotHost() = default;
 
 void RobotHost::start(const std::map<std::string, std::unique_ptr<Link>>& links) {
+  if (services().record && slots().plant) {
+    body_.emplace();
+    sdk::Plant* plant = slots().plant;
+    body_->sample(plant->ground_truth());
+    services().executor->add(
+        "roles." + name() + ".report",
+        [this, plant](const sdk::TickContext&) { body_->sample(plant->ground_truth()); },
+        std::min(BodyTracker::kRateHz, 1.0 / services().graph->step_s));
+  }
   if (spec().serves_rcp.empty()) return;
   const Graph& graph = *services().graph;
   Link& link = *links.at(spec().serves_rcp);
@@ -174,6 +183,10 @@ void RobotHost::close() noexcept {
   } catch (const std::exception& e) {
     log().warn("closing links: {}", e.what());
   }
+}
+
+void RobotHost::report(RunReport& out) const {
+  if (body_) out.robots[name()] = body_->record();
 }
 
 }  // namespace rhr::core

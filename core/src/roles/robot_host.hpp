@@ -5,8 +5,10 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <vector>
 
+#include "body_tracker.hpp"
 #include "rhr/core/roles/command_server.hpp"
 #include "rhr/core/runtime/delayed_link.hpp"
 #include "role_host.hpp"
@@ -22,6 +24,7 @@ class RobotHost final : public RoleHost {
   void close() noexcept override;
   void pump() override;
   void set_delay(const std::string& link, const DelaySpec& delay) override;
+  void report(RunReport& out) const override;
 
   /// The command server, once start() served the role's link; or null.
   CommandServer* command_server() const { return server_.get(); }
@@ -52,6 +55,7 @@ class RobotHost final : public RoleHost {
   // Sends every session's replies held since the last flush, each session's in one batch.
   void flush();
 
+  std::optional<BodyTracker> body_;  // with a plant, when the run is recorded
   std::unique_ptr<sdk::Listener> listener_;
   std::unique_ptr<CommandServer> server_;
   sdk::Version link_version_;

@@ -15,6 +15,7 @@
 #include "rhr/core/graph/graph.hpp"
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/core/runtime/executor.hpp"
+#include "rhr/core/runtime/run_report.hpp"
 #include "rhr/sdk/console.hpp"
 #include "rhr/sdk/demonstrator.hpp"
 #include "rhr/sdk/learner.hpp"
@@ -52,6 +53,8 @@ struct HostServices {
   std::function<DelaySpec(const std::string&)> delay_of;
   /// This process runs one role only (`--role`): peers are in other processes.
   bool single_role = false;
+  /// Keep what the run report needs (robots' ground truth, operators' commands).
+  bool record = false;
 };
 
 /// The components of a role by slot; a null pointer is an empty slot.
@@ -104,6 +107,8 @@ class RoleHost {
   /// False while the role has work that should keep a run without a time limit going (an
   /// operator console with lines to send).
   virtual bool finished() const { return true; }
+  /// Adds what the role recorded to the run report (when HostServices::record is set).
+  virtual void report(RunReport& out) const { (void)out; }
 
  protected:
   const HostServices& services() const { return services_; }

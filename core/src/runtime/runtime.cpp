@@ -28,6 +28,7 @@ class Runtime::Impl {
   ~Impl();
 
   void start();
+  RunReport report() const;
   Executor::Summary run_until(double until_s);
   void stop() noexcept;
 
@@ -59,6 +60,7 @@ class Runtime::Impl {
   std::vector<sdk::Component*> started_;
   std::map<std::string, DelaySpec> delays_;  // changed while running
   bool stopped_ = false;
+  double wall_time_s_ = 0;  // over every run_until
 };
 
 Runtime::Impl::Impl(const Graph& graph, const PluginLoader& loader, RunOptions options)
@@ -113,6 +115,7 @@ Runtime::Impl::Impl(const Graph& graph, const PluginLoader& loader, RunOptions o
   services.store = store_ ? store_.as<sdk::Store>() : nullptr;
   services.delay_of = [this](const std::string& link) { return delay_of(link); };
   services.single_role = !options_.role.empty();
+  services.record = options_.record;
   for (const RoleSpec* r : roles) {
     auto host = make_role_host(*r, services);
     for (const auto& c : r->components) host->add(c, create(loader, c, r->name + "." + c.name));
@@ -317,7 +320,9 @@ Executor::Summary Runtime::Impl::run_until(double until_s) {
                          [](const RoleHost* h) { return h->finished(); });
     };
   }
-  return executor_->run(opt);
+  const Executor::Summary s = executor_->run(opt);
+  wall_time_s_ += s.wall_time_s;
+  return s;
 }
 
 void Runtime::Impl::stop() noexcept {
@@ -340,6 +345,17 @@ Executor::Summary Runtime::run() { return impl_->run_until(impl_->options_.until
 Executor::Summary Runtime::run_until(double until_s) { return impl_->run_until(until_s); }
 
 void Runtime::stop() noexcept { impl_->stop(); }
+
+RunReport Runtime::report() const { return impl_->report(); }
+
+RunReport Runtime::Impl::report() const {
+  RunReport r;
+  r.graph = graph_.name;
+  r.sim_time_s = clock_->now();
+  r.wall_time_s = wall_time_s_;
+  for (const auto& h : hosts_) h->report(r);
+  return r;
+}
 
 sdk::Component* Runtime::component(const std::string& role, const std::string& name) const {
   RoleHost* h = impl_->host(role);

@@ -11,6 +11,7 @@
 #include "rhr/core/graph/graph.hpp"
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/core/runtime/executor.hpp"
+#include "rhr/core/runtime/run_report.hpp"
 
 namespace rhr::core {
 
@@ -21,6 +22,8 @@ struct RunOptions {
   std::string role;
   double until_s = std::numeric_limits<double>::infinity();
   const std::atomic<bool>* stop = nullptr;
+  /// Record what report() gives: the robots' ground truth and the operators' commands.
+  bool record = false;
 };
 
 class Runtime {
@@ -42,6 +45,10 @@ class Runtime {
   Executor::Summary run_until(double until_s);
   /// Stops every started component in reverse order; never throws.
   void stop() noexcept;
+
+  /// What happened so far: clock and wall time of the runs, and (with RunOptions::record)
+  /// each robot's ground-truth body and each operator's commands with their outcomes.
+  RunReport report() const;
 
   /// A component by role and name, or nullptr.
   sdk::Component* component(const std::string& role, const std::string& name) const;

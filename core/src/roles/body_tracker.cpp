@@ -1,0 +1,39 @@
+#include "body_tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "rhr/sdk/types.hpp"
+
+namespace rhr::core {
+
+void BodyTracker::sample(const sdk::GroundTruth& truth) {
+  const Eigen::Vector3d p = truth.base.translation();
+  const Eigen::Matrix3d r = truth.base.rotation();
+  RobotRecord& rec = record_;
+  if (rec.samples == 0) {
+    rec.standing_height_m = p.z();
+    rec.min_base_height_m = p.z();
+  } else {
+    rec.distance_walked_m += std::hypot(p.x() - rec.x, p.y() - rec.y);
+  }
+  ++rec.samples;
+  rec.x = p.x();
+  rec.y = p.y();
+  rec.z = p.z();
+  // Z-Y-X (yaw, pitch, roll) angles of the base.
+  const double deg = 180 / sdk::kPi;
+  rec.yaw_deg = std::atan2(r(1, 0), r(0, 0)) * deg;
+  const double pitch = std::asin(std::clamp(-r(2, 0), -1.0, 1.0)) * deg;
+  const double roll = std::atan2(r(2, 1), r(2, 2)) * deg;
+  const double tilt = std::max(std::abs(pitch), std::abs(roll));
+  rec.min_base_height_m = std::min(rec.min_base_height_m, p.z());
+  rec.max_tilt_deg = std::max(rec.max_tilt_deg, tilt);
+  const bool down = p.z() < kFallHeightFraction * rec.standing_height_m || tilt > kFallTiltDeg;
+  if (down && !rec.fell) {
+    rec.fell = true;
+    rec.fell_at_s = truth.time_s;
+  }
+}
+
+}  // namespace rhr::core

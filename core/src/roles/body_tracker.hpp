@@ -1,0 +1,21 @@
+#pragma once
+// Private to core: follows a robot's base in its plant's ground truth for the run report.
+
+#include "rhr/core/runtime/run_report.hpp"
+#include "rhr/sdk/plant.hpp"
+
+namespace rhr::core {
+
+class BodyTracker {
+ public:
+  /// Ground-truth samples per second of clock time; a fall takes some tenths of a second.
+  static constexpr double kRateHz = 200;
+
+  void sample(const sdk::GroundTruth& truth);
+  const RobotRecord& record() const { return record_; }
+
+ private:
+  RobotRecord record_;
+};
+
+}  // namespace rhr::core

@@ -1,0 +1,136 @@
+// `rhr run --report FILE` as a user runs it: the JSON report of a run, from real runs of
+// the kinematic and the Simbody plant.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The number after `"key": ` in `json`, searched from `from`; NaN when absent.
+double number(const std::string& json, const std::string& key, std::size_t from = 0) {
+  const std::size_t at = json.find("\"" + key + "\": ", from);
+  if (at == std::string::npos) return std::nan("");
+  return std::strtod(json.c_str() + at + key.size() + 4, nullptr);
+}
+
+class RunReport : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("rhr_run_report_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  int rhr(const std::string& args, std::string* err = nullptr) {
+    const std::string cmd = "cd '" + dir_.string() + "' && timeout 120 '" RHR_BINARY "' " + args +
+                            " >'" + (dir_ / "stdout").string() + "' 2>'" +
+                            (dir_ / "stderr").string() + "'";
+    const int status = std::system(cmd.c_str());
+    if (err) *err = slurp(dir_ / "stderr");
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+  fs::path write(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name) << text;
+    return dir_ / name;
+  }
+  // A robot on the Simbody plant with nothing to do but stand, in `gravity`.
+  fs::path standing_graph(const std::string& gravity) {
+    return write("stand.yaml",
+                 "rhr: 1\nname: stand\nclock: { mode: simulated, step_s: 0.001 }\n"
+                 "roles:\n  robot:\n    kind: robot\n    components:\n"
+                 "      plant: { plugin: simbody, params: { gravity: " +
+                     gravity + " } }\n");
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(RunReport, EveryCommandWithItsOutcome) {
+  ASSERT_EQ(rhr("run " RHR_SOURCE_DIR "/config/examples/hello.yaml --report report.json"), 0);
+  const std::string j = slurp(dir_ / "report.json");
+  EXPECT_NE(j.find("{\"graph\": \"hello\", \"sim_time_s\": 0.28,"), std::string::npos) << j;
+  EXPECT_GT(number(j, "wall_time_s"), 0);
+  // Nine lines, ids counted from 1, in the order sent; each has its final answer.
+  const std::regex command(
+      R"re(\{"role": "operator", "id": (\d+), "line": "([^"]*)", "result": "([^"]*)", "sent_s": ([0-9.]+), "done_s": ([0-9.]+)\})re");
+  std::vector<std::smatch> found;
+  for (auto it = std::sregex_iterator(j.begin(), j.end(), command); it != std::sregex_iterator();
+       ++it)
+    found.push_back(*it);
+  ASSERT_EQ(found.size(), 9u) << j;
+  double last_sent = 0;
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    EXPECT_EQ(std::stoul(found[i][1]), i + 1);
+    const double sent = std::stod(found[i][4]), done = std::stod(found[i][5]);
+    EXPECT_GE(sent, last_sent);
+    EXPECT_GT(done, sent) << "an answer comes back a tick later at the soonest";
+    last_sent = sent;
+  }
+  EXPECT_EQ(found[0][2], "CONNECT operator");
+  EXPECT_EQ(found[2][2], "MOVE HEAD LEFT 30 DEGREES");
+  EXPECT_EQ(found[2][3], "COMPLETED") << "QUEUED and STARTED are not final";
+  EXPECT_EQ(found[6][2], "MOVE WALKING FORWARD 3 STEPS");
+  EXPECT_EQ(found[6][3],
+            "KO 502 MOVE WALKING needs a locomotion component, which this graph does not have");
+  EXPECT_FALSE(fs::exists(dir_ / "report.json.tmp"));
+}
+
+TEST_F(RunReport, AStandingRobotHasNotFallen) {
+  standing_graph("[0, 0, -9.81]");
+  ASSERT_EQ(rhr("run stand.yaml --until 1 --report report.json"), 0);
+  const std::string j = slurp(dir_ / "report.json");
+  const std::size_t robot = j.find("\"robot\": {\"base_ground_truth\"");
+  ASSERT_NE(robot, std::string::npos) << j;
+  EXPECT_NE(j.find("\"fell\": false, \"fell_at_s\": null", robot), std::string::npos) << j;
+  const double standing = number(j, "standing_height_m", robot);
+  EXPECT_GT(standing, 0.15) << "the HOAP-3's base stands some 0.2 m up";
+  EXPECT_LT(standing, 0.40);
+  EXPECT_GT(number(j, "min_base_height_m", robot), 0.9 * standing);
+  EXPECT_NEAR(number(j, "z", robot), standing, 0.05 * standing);
+  EXPECT_LT(number(j, "max_tilt_deg", robot), 10);
+  EXPECT_LT(number(j, "distance_walked_m", robot), 0.05) << "standing still";
+  EXPECT_NEAR(number(j, "samples", robot), 201, 2) << "200 samples a second, and the first";
+  EXPECT_NE(j.find("\"commands\": []"), std::string::npos) << "no operator, no commands";
+}
+
+TEST_F(RunReport, ARobotPushedOverByASidewaysPullHasFallen) {
+  standing_graph("[0, 8, -9.81]");
+  ASSERT_EQ(rhr("run stand.yaml --until 2 --report report.json"), 0);
+  const std::string j = slurp(dir_ / "report.json");
+  EXPECT_NE(j.find("\"fell\": true"), std::string::npos) << j;
+  const double at = number(j, "fell_at_s");
+  EXPECT_GT(at, 0);
+  EXPECT_LT(at, 2);
+  EXPECT_GT(number(j, "max_tilt_deg"), 45);
+}
+
+TEST_F(RunReport, AReportThatCannotBeWrittenIsRefusedBeforeTheRun) {
+  std::string err;
+  EXPECT_EQ(
+      rhr("run " RHR_SOURCE_DIR "/config/examples/hello.yaml --report no/such/dir/r.json", &err),
+      2);
+  EXPECT_NE(err.find("cannot write the --report file 'no/such/dir/r.json'"), std::string::npos)
+      << err;
+  EXPECT_FALSE(fs::exists(dir_ / "hello-transcript.txt")) << "nothing ran";
+}
+
+}  // namespace
