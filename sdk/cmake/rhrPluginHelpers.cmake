@@ -4,7 +4,14 @@
 # Builds a plugin library linked against the SDK only, defines RHR_PLUGIN_VERSION for its
 # sources, and writes the manifest <target>.rhr.yaml next to the library so the runtime
 # can list the plugin without loading it. The COMPONENTS given here must be the ones the
-# sources register with RHR_REGISTER_COMPONENT; the runtime cross-checks the two.
+# sources register with RHR_REGISTER_COMPONENT; the runtime cross-checks the two. A
+# changed COMPONENTS list rewrites the manifest on the next build even when the library
+# itself need not be relinked.
+#
+# `cmake --install` puts the library and its manifest in <prefix>/lib/rhr/plugins
+# (RHR_PLUGIN_INSTALL_DIR, relative to the install prefix) unless NO_INSTALL is given:
+# installed into rhr's own prefix, `rhr` finds the plugin with no --path; installed
+# elsewhere, name that directory in RHR_PLUGIN_PATH.
 # The kinds of component, from the SDK's own list (rhr/sdk/detail/kinds.def): RHR_KINDS.
 if(NOT RHR_KINDS_FILE)
   set(RHR_KINDS_FILE "${CMAKE_CURRENT_LIST_DIR}/../include/rhr/sdk/detail/kinds.def")
@@ -74,12 +81,27 @@ function(rhr_add_plugin target)
   add_custom_command(TARGET ${target} POST_BUILD
     COMMAND ${CMAKE_COMMAND} -E copy_if_different "${staged_manifest}" "${manifest_file}"
     VERBATIM)
+  # The manifest also follows what it is made from when only COMPONENTS changed (nothing
+  # to relink): it depends on the staged text and, so that it never appears before its
+  # library, on the library file.
+  add_custom_command(OUTPUT "${manifest_file}"
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different "${staged_manifest}" "${manifest_file}"
+    DEPENDS "${staged_manifest}" "$<TARGET_FILE:${target}>"
+    COMMENT "Manifest of ${target}"
+    VERBATIM)
+  add_custom_target(${target}_manifest ALL DEPENDS "${manifest_file}")
   set_property(TARGET ${target} PROPERTY RHR_MANIFEST "${manifest_file}")
 
-  if(NOT ARG_NO_INSTALL AND RHR_IN_TREE)
-    set_property(GLOBAL APPEND PROPERTY RHR_SHIPPED_PLUGINS ${target})
-    install(TARGETS ${target} LIBRARY DESTINATION ${RHR_PLUGIN_INSTALL_DIR})
-    install(FILES "${staged_manifest}" DESTINATION ${RHR_PLUGIN_INSTALL_DIR})
+  if(NOT ARG_NO_INSTALL)
+    if(RHR_IN_TREE)
+      set_property(GLOBAL APPEND PROPERTY RHR_SHIPPED_PLUGINS ${target})
+      set(install_dir "${RHR_PLUGIN_INSTALL_DIR}")
+    else()
+      include(GNUInstallDirs)
+      set(install_dir "${CMAKE_INSTALL_LIBDIR}/rhr/plugins")
+    endif()
+    install(TARGETS ${target} LIBRARY DESTINATION "${install_dir}")
+    install(FILES "${staged_manifest}" DESTINATION "${install_dir}")
   endif()
 endfunction()
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs rhr from the build tree into a fresh prefix, builds the pendulum plugin out of
 # tree against it with find_package(rhr), and runs the plant contract suite on it through
-# the installed runtime. Usage: run.sh BUILD_DIR WORK_DIR
+# the installed runtime; then installs the plugin where the installed rhr finds it, and
+# checks that its manifest follows COMPONENTS. Usage: run.sh BUILD_DIR WORK_DIR
 set -euo pipefail
 build=$1
 work=$2
@@ -18,3 +19,32 @@ test -f "$work/build/plugins/pendulum.rhr.yaml"
 "$work/prefix/bin/rhr" plugins --path "$work/build/plugins" | grep -E '^pendulum +plant +1\.0\.0 +1\.0 +ok'
 "$work/prefix/bin/rhr" describe pendulum --path "$work/build/plugins" | grep -q 'length'
 ctest --test-dir "$work/build" --output-on-failure
+
+# `cmake --install` of the plugin project into rhr's prefix: the installed rhr finds it
+# without --path.
+cmake --install "$work/build" --prefix "$work/prefix" > "$work/plugin-install.log"
+test -f "$work/prefix/lib/rhr/plugins/libpendulum.so"
+test -f "$work/prefix/lib/rhr/plugins/pendulum.rhr.yaml"
+"$work/prefix/bin/rhr" plugins | grep -E '^pendulum +plant +1\.0\.0 +1\.0 +ok'
+
+# A manifest follows COMPONENTS when nothing needs relinking: list a component the
+# library does not register, build, then put it right and build again.
+cp -r "$here/pendulum" "$work/src"
+sed -i 's/COMPONENTS pendulum:plant/COMPONENTS pendulum:plant ghost:plant/' "$work/src/CMakeLists.txt"
+cmake -S "$work/src" -B "$work/build2" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" > "$work/configure2.log"
+cmake --build "$work/build2" -j2 > "$work/build2.log"
+grep -q ghost "$work/build2/plugins/pendulum.rhr.yaml"
+sed -i 's/ ghost:plant//' "$work/src/CMakeLists.txt"
+cmake --build "$work/build2" -j2 > "$work/build2b.log"
+if grep -q ghost "$work/build2/plugins/pendulum.rhr.yaml"; then
+  echo "run.sh: the manifest kept a component removed from COMPONENTS" >&2
+  exit 1
+fi
+# A kind that does not exist is refused when the project is configured.
+sed -i 's/COMPONENTS pendulum:plant/COMPONENTS pendulum:plants/' "$work/src/CMakeLists.txt"
+if cmake -S "$work/src" -B "$work/build3" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" > "$work/configure3.log" 2>&1; then
+  echo "run.sh: an unknown kind was accepted at configure time" >&2
+  exit 1
+fi
+grep -q "has kind 'plants'" "$work/configure3.log"
+echo "out-of-tree: built, tested, installed and found; manifests follow COMPONENTS"
