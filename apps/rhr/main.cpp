@@ -317,7 +317,15 @@ int cmd_describe(const Args& a) {
     return kUsage;
   }
   rhr::core::PluginLoader loader(catalog_for(a, {}));
-  auto info = loader.describe(a.positional[0]);
+  rhr::core::ComponentInfo info;
+  try {
+    info = loader.describe(a.positional[0]);
+  } catch (const LoadError& e) {
+    // What "N invalid" in the search path's summary means, with each manifest's place.
+    std::fprintf(stderr, "%s\n", e.what());
+    for (const auto& p : loader.catalog().problems()) std::fprintf(stderr, "%s\n", p.what());
+    return kFailed;
+  }
   std::printf("%s: %s %s (interface %s %s, SDK %s, ABI %s)\n  library: %s\n", info.name.c_str(),
               rhr::sdk::to_string(info.kind), info.plugin_version.c_str(),
               info.interface_name.c_str(), info.interface_version.str().c_str(),

@@ -105,6 +105,13 @@ TEST(Loader, UnresolvedSymbolCarriesTheDynamicLoadersMessage) {
   EXPECT_TRUE(contains(e.loader_message(), "rhr_fixture_symbol_nobody_defines"))
       << e.loader_message();
   EXPECT_TRUE(contains(e.what(), "loader said:")) << e.what();
+  // The one-line reason (what `rhr validate` prints) names the symbol too, and nothing of
+  // an unrelated errno or a stray parenthesis follows dlerror's text.
+  EXPECT_EQ(e.reason(),
+            "the dynamic loader could not open the library (undefined symbol: "
+            "rhr_fixture_symbol_nobody_defines)");
+  EXPECT_FALSE(contains(e.loader_message(), "Bad file descriptor")) << e.loader_message();
+  EXPECT_EQ(e.loader_message().back(), 's') << e.loader_message();
 }
 
 TEST(Loader, NotASharedLibrary) {

@@ -156,14 +156,26 @@ PluginLoader::~PluginLoader() = default;
 
 namespace {
 
+// Boost.DLL words a failure "... (dlerror system message: <dlerror>): <errno text>"; the
+// errno text is unrelated (dlopen does not set errno), so only dlerror's message is kept.
 std::string dl_message(const std::exception& e) {
   std::string what = e.what();
   const std::string marker = "dlerror system message: ";
   auto at = what.find(marker);
   if (at == std::string::npos) return what;
   std::string msg = what.substr(at + marker.size());
-  if (!msg.empty() && msg.back() == ')') msg.pop_back();
+  if (const auto end = msg.rfind("): "); end != std::string::npos) {
+    msg.erase(end);
+  } else if (!msg.empty() && msg.back() == ')') {
+    msg.pop_back();
+  }
   return msg;
+}
+
+// dlerror's message without the library path it starts with (the error names it already).
+std::string dl_cause(const std::string& message, const std::string& library) {
+  if (message.rfind(library + ": ", 0) == 0) return message.substr(library.size() + 2);
+  return message;
 }
 
 LoadErrorCode classify_dl_failure(const std::string& message) {
@@ -287,9 +299,10 @@ PluginLoader::Resolved PluginLoader::resolve(const std::string& name,
                             boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
         } catch (const std::exception& e) {
           std::string msg = dl_message(e);
-          throw LoadError(classify_dl_failure(msg), name,
-                          "the dynamic loader could not open the library", catalog_.searched(),
-                          where, msg);
+          throw LoadError(
+              classify_dl_failure(msg), name,
+              "the dynamic loader could not open the library (" + dl_cause(msg, where) + ")",
+              catalog_.searched(), where, msg);
         }
         libraries_[where] = lib;
         r.library = lib;

@@ -31,6 +31,9 @@
 #define RHR_DETAIL_DESCRIBE_BODY(CLASS, NAME, VERSION)                                            \
   static_assert(std::is_base_of_v<::rhr::sdk::Component, CLASS>,                                  \
                 #CLASS " must derive from an rhr::sdk interface");                                \
+  static_assert(!std::is_abstract_v<CLASS>,                                                       \
+                #CLASS " is abstract: it does not override every pure virtual call of its "       \
+                       "interface (the compiler's note above names the missing ones)");           \
   static_assert(std::is_default_constructible_v<CLASS>, #CLASS " must be default-constructible"); \
   inline ::rhr::sdk::Component* create() { return new CLASS(); }                                  \
   inline void destroy(::rhr::sdk::Component* c) noexcept { delete c; }                            \
