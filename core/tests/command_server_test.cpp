@@ -577,8 +577,8 @@ using rhr::core::CommandServerOptions;
 struct Console {
   CommandServer::SessionId id = 0;
   Lines lines;
-  Console(CommandServer& server) {  // NOLINT: implicit for brevity
-    id = server.open([this](const std::string& l) { lines.push_back(l); });
+  Console(CommandServer& server, const std::string& source = {}) {  // NOLINT: implicit
+    id = server.open([this](const std::string& l) { lines.push_back(l); }, 0, source);
   }
   bool saw(const std::string& l) const {
     return std::find(lines.begin(), lines.end(), l) != lines.end();
@@ -619,11 +619,11 @@ TEST_F(CommandServerTest, RuntimeParameters) {
   EXPECT_EQ(send("QUERY PARAM head_speed"),
             (Lines{"PARAM head_speed 20", "OK COMMAND 6 COMPLETED"}));
   EXPECT_EQ(send("SET head_speed 400"),
-            (Lines{"KO COMMAND 7 501 head_speed must be a number in [0, 360] (degrees/s; 0: the "
-                   "joints' limits)"}));
+            (Lines{"KO COMMAND 7 501 head_speed must be a number in [0, 360] degrees/s; 0: the "
+                   "joints' own limits (bounds set by the robot's graph)"}));
   EXPECT_EQ(send("SET head_speed fast"),
-            (Lines{"KO COMMAND 8 501 head_speed must be a number in [0, 360] (degrees/s; 0: the "
-                   "joints' limits)"}));
+            (Lines{"KO COMMAND 8 501 head_speed must be a number in [0, 360] degrees/s; 0: the "
+                   "joints' own limits (bounds set by the robot's graph)"}));
   EXPECT_EQ(send("SET control alice"),
             (Lines{"KO COMMAND 9 501 parameter 'control' is read-only"}));
   const auto unknown = send("SET warp 9");
@@ -861,6 +861,25 @@ TEST(Users, HashesAreSaltedAndVerify) {
   EXPECT_FALSE(rhr::core::verify_password("", ""));
 }
 
+TEST(Users, TheDecoyHashCostsWhatTheUsersHashesCost) {
+  rhr::core::UserDirectory d;
+  d.profiles = {{"operator", rhr::core::ProfileRole::Operator}};
+  for (const char* name : {"a", "b"}) {
+    d.users[name] = {name, rhr::core::hash_password("pw", rhr::core::HashCost::Minimal),
+                     {"operator"}};
+  }
+  auto parameters = [](const std::string& hash) {  // "$argon2id$v=19$m=..,t=..,p=1"
+    std::size_t at = 0;
+    for (int i = 0; i < 3; ++i) at = hash.find('$', at + 1);
+    return hash.substr(0, at);
+  };
+  const std::string decoy = rhr::core::decoy_hash(d);
+  EXPECT_EQ(parameters(decoy), parameters(d.users["a"].hash)) << decoy;
+  EXPECT_NE(decoy, d.users["a"].hash);
+  EXPECT_FALSE(rhr::core::verify_password(decoy, "pw"));
+  EXPECT_FALSE(rhr::core::verify_password(decoy, ""));
+}
+
 TEST(Users, LoadsAndChecksTheFile) {
   const auto dir =
       std::filesystem::temp_directory_path() / ("rhr-users-" + std::to_string(::getpid()));
@@ -890,6 +909,412 @@ TEST(Users, LoadsAndChecksTheFile) {
       "no profile 'root'");
   fails("[1, 2", "users.yaml");
   std::filesystem::remove_all(dir);
+}
+
+// ---- limits: logins, backoff, connection slots, idle sessions, SET bounds, liveness ------
+
+namespace {
+
+using rhr::core::RcpServing;
+
+// A robot with users (hashes of the cheapest cost) and the limits a test gives it; the
+// test owns the clock, and the password checker runs on its own thread in wall time.
+class GuardedServerTest : public ::testing::Test {
+ protected:
+  static CommandServerOptions with_users(RcpServing serving = {}) {
+    CommandServerOptions o;
+    rhr::core::UserDirectory d;
+    d.profiles = {{"operator", rhr::core::ProfileRole::Operator},
+                  {"observer", rhr::core::ProfileRole::Observer}};
+    d.users["alice"] = {"alice",
+                        rhr::core::hash_password("correct horse", rhr::core::HashCost::Minimal),
+                        {"operator", "observer"}};
+    d.users["bob"] = {
+        "bob", rhr::core::hash_password("b0b", rhr::core::HashCost::Minimal), {"observer"}};
+    o.users = std::move(d);
+    o.serving = serving;
+    return o;
+  }
+  void start(CommandServerOptions o) {
+    server_ = std::make_unique<CommandServer>(plant_, nullptr, std::move(o));
+    server_->tick(t_);
+  }
+  std::unique_ptr<Console> console(const std::string& source) {
+    return std::make_unique<Console>(*server_, source);
+  }
+  // Ticks (1 ms of robot time per ms of wall time) until `c` has `n` lines, or 5 s.
+  void settle(const Console& c, std::size_t n) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (c.lines.size() < n && std::chrono::steady_clock::now() < until) {
+      server_->tick(t_ += 0.001);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  // Sends a line and returns the next line it gets once answered.
+  std::string ask(Console& c, const std::string& line) {
+    const std::size_t before = c.lines.size();
+    server_->on_line(c.id, line, t_);
+    settle(c, before + 1);
+    return c.lines.size() > before ? c.lines[before] : "<no reply>";
+  }
+  // Robot time passes with no line.
+  void wait(double seconds) {
+    t_ += seconds;
+    server_->tick(t_);
+  }
+  TestPlant plant_;
+  std::unique_ptr<CommandServer> server_;
+  double t_ = 0;
+};
+
+}  // namespace
+
+TEST_F(GuardedServerTest, ALoginFloodFromOneSourceDoesNotKeepAnotherSourceOut) {
+  start(with_users());  // logins_per_source 2 of pending_logins 16
+  std::vector<std::unique_ptr<Console>> flood;
+  for (int i = 0; i < 24; ++i) {
+    flood.push_back(console("10.0.0.66"));
+    server_->on_line(flood.back()->id, "CONNECT operator alice wrong", t_);
+  }
+  // Connections beyond sessions_per_source (16) were refused; of the rest two are checked.
+  int refused = 0, checked = 0, busy = 0;
+  for (const auto& c : flood) {
+    if (c->id == 0) {
+      EXPECT_EQ(c->lines, (Lines{"KO 421 too many connections from 10.0.0.66 "
+                                 "(sessions_per_source = 16)"}));
+      ++refused;
+    } else if (c->lines.empty()) {
+      ++checked;
+    } else {
+      EXPECT_EQ(c->lines, (Lines{"KO COMMAND 1 421 2 logins from 10.0.0.66 are being checked "
+                                 "(logins_per_source); retry when one is answered"}));
+      ++busy;
+    }
+  }
+  EXPECT_EQ(refused, 8);
+  EXPECT_EQ(checked, 2);
+  EXPECT_EQ(busy, 14);
+  // Meanwhile an operator at another address is checked, and gets in.
+  auto op = console("10.0.0.1");
+  EXPECT_EQ(ask(*op, "CONNECT operator alice correct horse"), "OK COMMAND 1 COMPLETED");
+  EXPECT_EQ(ask(*op, "CONTROL BEGIN"), "OK COMMAND 2 COMPLETED");
+  for (const auto& c : flood) {
+    if (c->id != 0 && !c->lines.empty() && c->lines[0].find(" 421 ") == std::string::npos) {
+      EXPECT_EQ(c->lines, (Lines{"KO COMMAND 1 535 bad user, password or profile"}));
+    }
+  }
+}
+
+TEST_F(GuardedServerTest, FailedLoginsFromASourceBackOffExponentiallyUpToTheCap) {
+  RcpServing lim;
+  lim.login_failures = 3;
+  lim.backoff_s = 1;
+  lim.backoff_max_s = 4;
+  start(with_users(lim));
+  auto c = console("10.0.0.66");
+  for (int i = 1; i <= 3; ++i) {
+    EXPECT_EQ(ask(*c, "CONNECT operator alice guess" + std::to_string(i)),
+              "KO COMMAND " + std::to_string(i) + " 535 bad user, password or profile");
+  }
+  // The third failure starts the backoff: the password is not even checked, right or wrong.
+  EXPECT_EQ(ask(*c, "CONNECT operator alice correct horse"),
+            "KO COMMAND 4 455 too many failed logins from 10.0.0.66; retry in 1 s");
+  wait(1.0);
+  EXPECT_EQ(ask(*c, "CONNECT operator alice guess4"),
+            "KO COMMAND 5 535 bad user, password or profile");
+  EXPECT_EQ(ask(*c, "CONNECT operator alice guess5"),
+            "KO COMMAND 6 455 too many failed logins from 10.0.0.66; retry in 2 s");
+  wait(2.0);
+  ask(*c, "CONNECT operator alice guess6");  // 7: 535, then 4 s
+  EXPECT_EQ(ask(*c, "CONNECT operator alice guess7"),
+            "KO COMMAND 8 455 too many failed logins from 10.0.0.66; retry in 4 s");
+  wait(4.0);
+  ask(*c, "CONNECT operator alice guess8");  // 9: 535, 8 s capped at backoff_max_s
+  EXPECT_EQ(ask(*c, "CONNECT operator alice guess9"),
+            "KO COMMAND 10 455 too many failed logins from 10.0.0.66; retry in 4 s");
+  // Quiet for backoff_max_s after the backoff ended: the failures are forgotten.
+  wait(4.0 + 4.0 + 0.01);
+  EXPECT_EQ(ask(*c, "CONNECT operator alice correct horse"), "OK COMMAND 11 COMPLETED");
+}
+
+TEST_F(GuardedServerTest, AUsersBackoffHoldsBackItsGuessersNotTheUser) {
+  RcpServing lim;
+  lim.backoff_s = 10;
+  lim.backoff_max_s = 60;
+  start(with_users(lim));
+  auto console_of_alice = console("10.0.0.5");
+  EXPECT_EQ(ask(*console_of_alice, "CONNECT operator alice correct horse"),
+            "OK COMMAND 1 COMPLETED");
+  EXPECT_EQ(ask(*console_of_alice, "DISCONNECT"), "OK COMMAND 2 COMPLETED");
+  // Three guessers at three addresses, one guess each: alice's account backs off.
+  for (const char* source : {"10.0.1.1", "10.0.1.2", "10.0.1.3"}) {
+    auto g = console(source);
+    EXPECT_EQ(ask(*g, "CONNECT operator alice guess"),
+              "KO COMMAND 1 535 bad user, password or profile");
+  }
+  auto again = console("10.0.1.1");
+  EXPECT_EQ(ask(*again, "CONNECT operator alice correct horse"),
+            "KO COMMAND 1 455 too many failed logins for alice; retry in 10 s")
+      << "a source that failed for alice is held back, even with her password";
+  // A new address that never failed for alice is checked, and so is alice's own console,
+  // even after a typo of hers.
+  auto elsewhere = console("10.0.2.9");
+  EXPECT_EQ(ask(*elsewhere, "CONNECT observer alice correct horse"), "OK COMMAND 1 COMPLETED");
+  auto home = console("10.0.0.5");
+  EXPECT_EQ(ask(*home, "CONNECT operator alice typo"),
+            "KO COMMAND 1 535 bad user, password or profile");
+  EXPECT_EQ(ask(*home, "CONNECT operator alice correct horse"), "OK COMMAND 2 COMPLETED");
+
+  // A name that does not exist earns the same backoff, with the same words.
+  for (const char* source : {"10.0.3.1", "10.0.3.2", "10.0.3.3"}) {
+    auto g = console(source);
+    EXPECT_EQ(ask(*g, "CONNECT operator mallory guess"),
+              "KO COMMAND 1 535 bad user, password or profile");
+  }
+  auto probe = console("10.0.3.2");
+  EXPECT_EQ(ask(*probe, "CONNECT operator mallory guess"),
+            "KO COMMAND 1 455 too many failed logins for mallory; retry in 10 s");
+}
+
+TEST_F(GuardedServerTest, EveryRefusedLoginIsAPasswordCheck) {
+  start(with_users());
+  // Unknown user, wrong password, a profile the user may not use: none is answered at once
+  // (each waits for the checker, as a right password does), all three alike.
+  for (const char* line : {"CONNECT operator mallory correct horse", "CONNECT operator alice wrong",
+                           "CONNECT operator bob b0b"}) {
+    SCOPED_TRACE(line);
+    auto c = console("");
+    server_->on_line(c->id, line, t_);
+    EXPECT_TRUE(c->lines.empty()) << "answered before a check: " << c->lines.front();
+    settle(*c, 1);
+    EXPECT_EQ(c->lines, (Lines{"KO COMMAND 1 535 bad user, password or profile"}));
+  }
+}
+
+TEST_F(GuardedServerTest, LinesBeyondTheHeldBoundAreEachRefusedWithTheirOwnId) {
+  RcpServing lim;
+  lim.held_lines = 2;
+  start(with_users(lim));
+  auto c = console("10.0.0.1");
+  for (const char* line : {"CONNECT operator alice correct horse", "CONTROL BEGIN",
+                           "QUERY POSITION", "STOP", "QUERY PARAM control"}) {
+    server_->on_line(c->id, line, t_);
+  }
+  EXPECT_TRUE(c->lines.empty());
+  settle(*c, 6);
+  EXPECT_EQ(c->lines,
+            (Lines{"OK COMMAND 1 COMPLETED", "OK COMMAND 2 COMPLETED", "POSITION 0.000 0.000 1.00",
+                   "OK COMMAND 3 COMPLETED",
+                   "KO COMMAND 4 421 line not taken: 2 lines were already waiting for the login "
+                   "check (held_lines)",
+                   "KO COMMAND 5 421 line not taken: 2 lines were already waiting for the login "
+                   "check (held_lines)"}));
+  EXPECT_EQ(ask(*c, "QUERY PARAM command.4"),
+            "PARAM command.4 FAILED 421 line not taken: 2 lines were already waiting for the "
+            "login check (held_lines)");
+  EXPECT_EQ(c->lines.back(), "OK COMMAND 6 COMPLETED") << "ids go on after the refused lines";
+}
+
+TEST_F(GuardedServerTest, ConnectionSlotsPerSourceForTheNotLoggedInAndForOperators) {
+  RcpServing lim;
+  lim.max_sessions = 8;
+  lim.reserved_sessions = 2;
+  lim.sessions_per_source = 3;
+  lim.pending_sessions = 4;
+  CommandServerOptions open_robot;  // no users: CONNECT <profile> is enough
+  open_robot.serving = lim;
+  start(open_robot);
+  std::vector<std::unique_ptr<Console>> a;
+  for (int i = 0; i < 4; ++i) a.push_back(console("10.0.0.66"));
+  EXPECT_NE(a[2]->id, 0u);
+  EXPECT_EQ(a[3]->id, 0u);
+  EXPECT_EQ(a[3]->lines,
+            (Lines{"KO 421 too many connections from 10.0.0.66 (sessions_per_source = 3)"}));
+  // Four not logged in: a fifth makes room by closing the oldest of the busiest source.
+  auto b = console("10.0.0.67");
+  wait(0.1);
+  auto c = console("10.0.0.68");
+  EXPECT_NE(c->id, 0u);
+  EXPECT_TRUE(server_->finished(a[0]->id));
+  EXPECT_EQ(a[0]->lines,
+            (Lines{"KO 421 the server is full; closing this connection, which has not logged in"}))
+      << "the oldest of the source with the most";
+  EXPECT_FALSE(server_->finished(a[1]->id));
+
+  // Observers may fill max_sessions - reserved_sessions = 6 slots, not the last 2.
+  std::vector<std::unique_ptr<Console>> watchers;
+  for (int i = 0; i < 7; ++i) {
+    watchers.push_back(console("10.0.1." + std::to_string(i)));
+    server_->on_line(watchers.back()->id, "CONNECT observer", t_);
+  }
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(watchers[i]->lines, (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(watchers[6]->lines,
+            (Lines{"KO COMMAND 1 421 the server is full: its last 2 of 8 connections are kept "
+                   "for operators (reserved_sessions); closing"}));
+  EXPECT_TRUE(server_->finished(watchers[6]->id));
+  // Six observers and one connection not logged in: an operator still comes in, and another
+  // after it, each closing a connection that had not logged in when the server was full.
+  auto op = console("10.0.2.1");
+  ASSERT_NE(op->id, 0u);
+  server_->on_line(op->id, "CONNECT operator", t_);
+  EXPECT_EQ(op->lines, (Lines{"OK COMMAND 1 COMPLETED"}));
+  auto pending = console("10.0.2.2");
+  ASSERT_NE(pending->id, 0u);
+  auto op2 = console("10.0.2.3");
+  ASSERT_NE(op2->id, 0u) << "the connection not logged in made room";
+  EXPECT_TRUE(server_->finished(pending->id));
+  server_->on_line(op2->id, "CONNECT pilot", t_);
+  EXPECT_EQ(op2->lines, (Lines{"OK COMMAND 1 COMPLETED"}));
+  // Eight logged in: the server is full, and says so.
+  auto late = console("10.0.2.4");
+  EXPECT_EQ(late->id, 0u);
+  EXPECT_EQ(late->lines, (Lines{"KO 421 the server is full"}));
+  // The local override needs no slot.
+  server_->take_local_control(t_);
+  EXPECT_TRUE(op->saw("NOTIFY STATE CONTROL local"));
+  EXPECT_TRUE(watchers[0]->saw("NOTIFY STATE CONTROL local"));
+  EXPECT_EQ(server_->controller(), "local");
+}
+
+TEST_F(GuardedServerTest, LoggedInSessionsWithoutControlAreClosedWhenIdle) {
+  RcpServing lim;
+  lim.idle_timeout_s = 2;
+  CommandServerOptions o;
+  o.serving = lim;
+  start(o);
+  auto watcher = console("10.0.0.1");
+  auto chatty = console("10.0.0.2");
+  auto pilot = console("10.0.0.3");
+  server_->on_line(watcher->id, "CONNECT observer", t_);
+  server_->on_line(chatty->id, "CONNECT observer", t_);
+  server_->on_line(pilot->id, "CONNECT operator", t_);
+  server_->on_line(pilot->id, "CONTROL BEGIN", t_);
+  for (int i = 0; i < 3; ++i) {
+    wait(0.9);
+    server_->on_line(chatty->id, "QUERY PARAM control", t_);
+  }
+  EXPECT_TRUE(server_->finished(watcher->id));
+  EXPECT_EQ(watcher->lines.back(), "KO 421 no line for 2 s (idle_timeout_s); closing");
+  EXPECT_FALSE(server_->finished(chatty->id)) << "a line now and then keeps a session";
+  EXPECT_FALSE(server_->finished(pilot->id)) << "the controller is not idle";
+  EXPECT_EQ(server_->controller(), "operator");
+}
+
+TEST_F(GuardedServerTest, SetStaysWithinTheBoundsTheGraphSets) {
+  RcpServing lim;
+  lim.watchdog_s = {0.5, 0.1, 2};
+  lim.head_speed = {30, 0, 60};
+  CommandServerOptions o;
+  o.serving = lim;
+  start(o);
+  auto c = console("10.0.0.1");
+  EXPECT_EQ(ask(*c, "CONNECT operator"), "OK COMMAND 1 COMPLETED");
+  EXPECT_EQ(ask(*c, "CONTROL BEGIN"), "OK COMMAND 2 COMPLETED");
+  EXPECT_EQ(ask(*c, "SET watchdog_s 86400"),
+            "KO COMMAND 3 501 watchdog_s must be a number in [0.1, 2] s (bounds set by the "
+            "robot's graph)");
+  EXPECT_EQ(ask(*c, "SET watchdog_s 0.05"),
+            "KO COMMAND 4 501 watchdog_s must be a number in [0.1, 2] s (bounds set by the "
+            "robot's graph)");
+  EXPECT_EQ(ask(*c, "SET watchdog_s 2"), "OK COMMAND 5 COMPLETED");
+  EXPECT_EQ(ask(*c, "SET head_speed 61"),
+            "KO COMMAND 6 501 head_speed must be a number in [0, 60] degrees/s, not 0 (the "
+            "joints' own limits, faster than the bound) (bounds set by the robot's graph)");
+  EXPECT_EQ(ask(*c, "SET head_speed 0"),
+            "KO COMMAND 7 501 head_speed must be a number in [0, 60] degrees/s, not 0 (the "
+            "joints' own limits, faster than the bound) (bounds set by the robot's graph)");
+  EXPECT_EQ(ask(*c, "SET head_speed 45"), "OK COMMAND 8 COMPLETED");
+  server_->on_line(c->id, "QUERY PARAM watchdog_s", t_);
+  server_->on_line(c->id, "QUERY PARAM head_speed", t_);
+  EXPECT_EQ(Lines(c->lines.end() - 4, c->lines.end()),
+            (Lines{"PARAM watchdog_s 2", "OK COMMAND 9 COMPLETED", "PARAM head_speed 45",
+                   "OK COMMAND 10 COMPLETED"}));
+}
+
+TEST_F(CommandServerTest, WithoutABoundFromTheGraphAWatchdogOfADayIsRefused) {
+  connect_and_control();
+  EXPECT_EQ(send("SET watchdog_s 86400"),
+            (Lines{"KO COMMAND 3 501 watchdog_s must be a number in [0.001, 5] s (bounds set by "
+                   "the robot's graph)"}));
+  EXPECT_EQ(send("QUERY PARAM watchdog_s"),
+            (Lines{"PARAM watchdog_s 0.5", "OK COMMAND 4 COMPLETED"}));
+}
+
+namespace {
+
+// One robot, one controller moving the head 80 degrees (about 1.4 s), and a liveness rule.
+class LivenessTest : public ::testing::Test {
+ protected:
+  explicit LivenessTest(double liveness_s) : server_(plant_, nullptr, options(liveness_s)) {
+    server_.tick(t_);
+    server_.on_line(pilot_.id, "CONNECT operator", t_);
+    server_.on_line(pilot_.id, "CONTROL BEGIN", t_);
+    server_.on_line(watcher_.id, "CONNECT observer", t_);
+    server_.on_line(pilot_.id, "MOVE HEAD LEFT 80 DEGREES", t_);  // 3
+  }
+  static CommandServerOptions options(double liveness_s) {
+    CommandServerOptions o;
+    o.liveness_s = liveness_s;
+    return o;
+  }
+  // Runs the 1 kHz loop for `seconds`; the pilot sends a line every `every_s` (0: none).
+  void run(double seconds, double every_s = 0) {
+    double next = every_s;
+    for (int i = 0; i < static_cast<int>(seconds / 0.001); ++i) {
+      server_.tick(t_);
+      plant_.step(0.001);
+      t_ += 0.001;
+      if (every_s > 0 && t_ >= next) {
+        server_.on_line(pilot_.id, "QUERY PARAM control", t_);
+        next += every_s;
+      }
+    }
+  }
+  TestPlant plant_;
+  CommandServer server_;
+  double t_ = 0;
+  Console pilot_{server_, "10.0.0.1"};
+  Console watcher_{server_, "10.0.0.2"};
+};
+
+class LivenessOn : public LivenessTest {
+ protected:
+  LivenessOn() : LivenessTest(0.5) {}
+};
+class LivenessOff : public LivenessTest {
+ protected:
+  LivenessOff() : LivenessTest(0) {}
+};
+
+}  // namespace
+
+TEST_F(LivenessOn, ASilentControllerLosesItsMotionsAndControl) {
+  run(0.6);
+  EXPECT_TRUE(pilot_.saw("KO COMMAND 3 451 no line from operator for liveness_s = 0.5 s; "
+                         "stopped"));
+  EXPECT_TRUE(pilot_.saw("NOTIFY STATE CONTROL none")) << "the controller is told too";
+  EXPECT_TRUE(watcher_.saw("NOTIFY STATE CONTROL none"));
+  EXPECT_EQ(server_.controller(), "");
+  const double stopped = plant_.position(0);
+  EXPECT_LT(stopped, 40 * kDeg) << "stopped early, about 0.5 s into the move";
+  run(0.5);
+  EXPECT_NEAR(plant_.position(0), stopped, 1e-9) << "and stays stopped";
+}
+
+TEST_F(LivenessOn, AControllerThatSpeaksKeepsItsMotion) {
+  run(2.0, 0.3);
+  EXPECT_TRUE(pilot_.saw("OK COMMAND 3 COMPLETED"));
+  EXPECT_NEAR(plant_.position(0), 80 * kDeg, 0.5 * kDeg);
+  EXPECT_EQ(server_.controller(), "operator");
+  run(1.0);  // silent with nothing moving: control stays
+  EXPECT_EQ(server_.controller(), "operator");
+}
+
+TEST_F(LivenessOff, ASilentControllerKeepsItsMotionOnALongDelayLink) {
+  run(2.0);
+  EXPECT_TRUE(pilot_.saw("OK COMMAND 3 COMPLETED"));
+  EXPECT_NEAR(plant_.position(0), 80 * kDeg, 0.5 * kDeg);
+  EXPECT_EQ(server_.controller(), "operator");
 }
 
 // ---- USE OBJECT through the store, GOTO / GRAB / DROP, DIRECT ----------------------------

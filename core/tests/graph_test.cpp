@@ -1448,4 +1448,114 @@ TEST_F(CheckComponents, SeveralProblemsTogether) {
   }
 }
 
+// ---------------------------------------------------------------------------------------
+// How a robot serves RCP: limits, runtime parameters and their bounds, the liveness rule
+
+TEST(GraphServing, LimitsRuntimeBoundsAndLivenessAreRead) {
+  const Graph g = rhr::core::parse_graph_text(
+      "rhr: 1\n"
+      "links:\n"
+      "  earth: { plugin: inproc, liveness_s: 2.5 }\n"
+      "roles:\n"
+      "  robot:\n"
+      "    kind: robot\n"
+      "    components:\n"
+      "      plant: { plugin: kinematic }\n"
+      "    serves:\n"
+      "      rcp: earth\n"
+      "      limits: { max_sessions: 64, logins_per_source: 1, backoff_s: 0.5, idle_timeout_s: 0 }\n"
+      "      runtime:\n"
+      "        watchdog_s: { value: 1, min: 0.2, max: 2 }\n"
+      "        head_speed: { value: 30, max: 90 }\n"
+      "        login_timeout_s: 5\n",
+      "g.yaml");
+  const auto& rcp = g.role("robot")->rcp;
+  EXPECT_EQ(g.link("earth")->liveness_s, 2.5);
+  EXPECT_EQ(rcp.max_sessions, 64u);
+  EXPECT_EQ(rcp.reserved_sessions, 4u) << "max_sessions / 16";
+  EXPECT_EQ(rcp.pending_sessions, 16u) << "max_sessions / 4";
+  EXPECT_EQ(rcp.sessions_per_source, 16u);
+  EXPECT_EQ(rcp.logins_per_source, 1u);
+  EXPECT_EQ(rcp.pending_logins, 16u);
+  EXPECT_EQ(rcp.backoff_s, 0.5);
+  EXPECT_EQ(rcp.backoff_max_s, 60);
+  EXPECT_EQ(rcp.idle_timeout_s, 0);
+  EXPECT_EQ(rcp.watchdog_s.value, 1);
+  EXPECT_EQ(rcp.watchdog_s.min, 0.2);
+  EXPECT_EQ(rcp.watchdog_s.max, 2);
+  EXPECT_EQ(rcp.head_speed.value, 30);
+  EXPECT_EQ(rcp.head_speed.max, 90);
+  EXPECT_EQ(rcp.login_timeout_s.value, 5);
+  EXPECT_EQ(rcp.login_timeout_s.max, 300);
+
+  // Without them: the defaults of docs/rcp.md, no liveness rule.
+  const Graph plain = rhr::core::parse_graph_text(kMinimal, "g.yaml");
+  const auto& d = plain.roles.front().rcp;
+  EXPECT_EQ(d.max_sessions, 256u);
+  EXPECT_EQ(d.reserved_sessions, 16u);
+  EXPECT_EQ(d.pending_sessions, 64u);
+  EXPECT_EQ(d.watchdog_s.value, 0.5);
+  EXPECT_EQ(d.watchdog_s.max, 5);
+  for (const auto& l : plain.links) EXPECT_EQ(l.liveness_s, 0);
+}
+
+TEST(GraphServing, BadLimitsAndBoundsAreNamedWhereTheyAre) {
+  const auto diags = errors_of(
+      "rhr: 1\n"                                                          // 1
+      "links:\n"                                                          // 2
+      "  earth: { plugin: inproc, liveness_s: -1 }\n"                     // 3
+      "roles:\n"                                                          // 4
+      "  robot:\n"                                                        // 5
+      "    kind: robot\n"                                                 // 6
+      "    components:\n"                                                 // 7
+      "      plant: { plugin: kinematic }\n"                              // 8
+      "    serves:\n"                                                     // 9
+      "      rcp: earth\n"                                                // 10
+      "      limits:\n"                                                   // 11
+      "        max_sessions: 8\n"                                         // 12
+      "        reserved_sessions: 8\n"                                    // 13
+      "        held_lines: lots\n"                                        // 14
+      "        logins_per_source: 2.5\n"                                  // 15
+      "        backoff_s: 10\n"                                           // 16
+      "        backoff_max_s: 5\n"                                        // 17
+      "        max_session: 3\n"                                          // 18
+      "      runtime:\n"                                                  // 19
+      "        watchdog_s: { value: 9, max: 2 }\n"                        // 20
+      "        head_speed: { max: 60 }\n"                                 // 21
+      "        login_timeout_s: { min: 10, max: 1 }\n"                    // 22
+      "        warp: 9\n");                                               // 23
+  struct Expect {
+    const char* message;
+    int line, column;
+    const char* path;
+  };
+  const Expect expected[] = {
+      {"value -1 is outside [0, 86400]", 3, 40, "links.earth.liveness_s"},
+      {"reserved_sessions 8 must be below max_sessions (8)", 13, 28,
+       "roles.robot.serves.limits.reserved_sessions"},
+      {"expected a whole number, got 'lots'", 14, 21, "roles.robot.serves.limits.held_lines"},
+      {"expected a whole number, got '2.5'", 15, 28,
+       "roles.robot.serves.limits.logins_per_source"},
+      {"backoff_max_s (5 s) must be at least backoff_s (10 s)", 17, 24,
+       "roles.robot.serves.limits.backoff_max_s"},
+      {"unknown key 'max_session' (did you mean 'max_sessions'?)", 18, 9,
+       "roles.robot.serves.limits.max_session"},
+      {"value 9 is outside [0.001, 2]", 20, 30, "roles.robot.serves.runtime.watchdog_s"},
+      {"the default value 0 (the joints' own limits) is not bounded by max 60; give a speed "
+       "within the bounds",
+       21, 21, "roles.robot.serves.runtime.head_speed"},
+      {"min 10 is above max 1", 22, 26, "roles.robot.serves.runtime.login_timeout_s"},
+      {"unknown key 'warp'", 23, 9, "roles.robot.serves.runtime.warp"},
+  };
+  EXPECT_EQ(diags.size(), std::size(expected)) << dump(diags);
+  for (const auto& e : expected) {
+    SCOPED_TRACE(e.message);
+    const auto* d = find_diag(diags, e.message);
+    ASSERT_NE(d, nullptr) << dump(diags);
+    EXPECT_EQ(d->where.line, e.line) << d->str();
+    EXPECT_EQ(d->where.column, e.column) << d->str();
+    EXPECT_EQ(d->path, e.path) << d->str();
+  }
+}
+
 }  // namespace

@@ -84,3 +84,11 @@ target_compile_definitions(rhr_bench_startup PRIVATE
 add_dependencies(rhr_bench_startup rhr rhr_inproc rhr_kinematic rhr_scripted_operator
                  rhr_seds_gmm)
 rhr_project_target(rhr_bench_startup)
+
+# Login figures of the robot's RCP server: failed logins for a known and an unknown user,
+# an operator's login during a flood of guesses from another address.
+add_executable(rhr_bench_login login_bench.cpp)
+target_link_libraries(rhr_bench_login PRIVATE rhr_core)
+target_compile_definitions(rhr_bench_login PRIVATE RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+add_dependencies(rhr_bench_login rhr_tcp rhr_kinematic)
+rhr_project_target(rhr_bench_login)

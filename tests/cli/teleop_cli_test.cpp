@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <fstream>
 #include <memory>
@@ -97,11 +98,19 @@ struct Child {
   }
 };
 
-// A raw loopback client: whatever bytes, lines back.
+// A raw loopback client: whatever bytes, lines back. `source` is the address it connects
+// from: Linux routes all of 127.0.0.0/8 to the loopback, so 127.0.0.2 is another host as
+// far as the robot can tell.
 class Raw {
  public:
-  explicit Raw(int port) {
+  explicit Raw(int port, const char* source = nullptr) {
     fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    if (source) {
+      sockaddr_in from{};
+      from.sin_family = AF_INET;
+      ::inet_pton(AF_INET, source, &from.sin_addr);
+      if (::bind(fd_, reinterpret_cast<sockaddr*>(&from), sizeof from) != 0) return;
+    }
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_port = htons(static_cast<std::uint16_t>(port));
@@ -148,6 +157,14 @@ class Raw {
       }
     }
   }
+  // A line (or "<closed>") if one has come, without waiting for one.
+  std::optional<std::string> line_if_any() {
+    pollfd p{fd_, POLLIN, 0};
+    if (buf_.find('\n') == std::string::npos && !closed_ && ::poll(&p, 1, 0) <= 0) {
+      return std::nullopt;
+    }
+    return line(std::chrono::milliseconds(100));
+  }
   // Sends a line and returns the replies up to the first OK/KO COMMAND ... final one.
   std::string ask(const std::string& l) {
     send(l + "\n");
@@ -170,7 +187,10 @@ class Teleop : public ::testing::Test {
     const std::string address = "address: 127.0.0.1:7400";
     const auto at = graph.find(address);
     ASSERT_NE(at, std::string::npos);
-    graph.replace(at, address.size(), "address: 127.0.0.1:" + std::to_string(port_));
+    graph.replace(at, address.size(), "address: 127.0.0.1:" + std::to_string(port_) + link_);
+    const std::string serves = "serves: { rcp: earth_robot, users: users.yaml }";
+    ASSERT_NE(graph.find(serves), std::string::npos);
+    graph.replace(graph.find(serves), serves.size(), serves_);
     graph_ = dir_.path() / "teleop.yaml";
     std::ofstream(graph_) << graph;
     std::filesystem::copy_file(std::string(RHR_SOURCE_DIR) + "/config/examples/users.yaml",
@@ -201,6 +221,9 @@ class Teleop : public ::testing::Test {
   }
 
   rhr_test::TempDir dir_{"rhr_teleop"};
+  // The robot's `serves:` and more keys of its link; a test may change them before SetUp.
+  std::string serves_ = "serves: { rcp: earth_robot, users: users.yaml }";
+  std::string link_;
   int port_ = 0;
   std::filesystem::path graph_;
   std::unique_ptr<Child> robot_;
@@ -311,9 +334,32 @@ TEST_F(Teleop, AByteASecondDoesNotSlowOthers) {
 }
 
 TEST_F(Teleop, AThousandConnectionsAtOnce) {
+  // From 100 addresses, 10 each: at most pending_sessions (64) of them wait to log in; each
+  // further one closes the oldest of the busiest address. From one address, 16 get in.
+  {
+    std::vector<std::unique_ptr<Raw>> one;
+    for (int i = 0; i < 20; ++i) one.push_back(std::make_unique<Raw>(port_, "127.0.0.9"));
+    int from_one = 0;
+    for (auto& c : one) {
+      const std::string r = c->ask("QUERY POSITION");
+      if (r == "KO COMMAND 1 530 not connected; send CONNECT <profile> first") {
+        ++from_one;
+      } else {
+        EXPECT_EQ(r, "KO 421 too many connections from 127.0.0.9 (sessions_per_source = 16)");
+      }
+    }
+    EXPECT_EQ(from_one, 16);
+  }
   std::vector<std::unique_ptr<Raw>> many;
-  for (int i = 0; i < 1000; ++i) many.push_back(std::make_unique<Raw>(port_));
-  int served = 0, full = 0, other = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const std::string from = "127.0.1." + std::to_string(1 + i % 100);
+    many.push_back(std::make_unique<Raw>(port_, from.c_str()));
+  }
+  // Once the last is answered every one has been taken (in order), and the oldest closed.
+  ASSERT_EQ(many.back()->ask("QUERY POSITION"),
+            "KO COMMAND 1 530 not connected; send CONNECT <profile> first");
+  int served = 1, full = 0, other = 0;
+  many.pop_back();
   for (auto& c : many) {
     if (!c->ok()) {
       ++other;
@@ -322,7 +368,7 @@ TEST_F(Teleop, AThousandConnectionsAtOnce) {
     const std::string r = c->ask("QUERY POSITION");
     if (r == "KO COMMAND 1 530 not connected; send CONNECT <profile> first") {
       ++served;
-    } else if (r == "KO 421 the server is full") {
+    } else if (r == "KO 421 the server is full; closing this connection, which has not logged in") {
       ++full;
       EXPECT_EQ(c->line(), "<closed>") << "a refused connection is closed";
     } else {
@@ -332,7 +378,8 @@ TEST_F(Teleop, AThousandConnectionsAtOnce) {
   }
   EXPECT_EQ(served + full, 1000);
   EXPECT_EQ(other, 0);
-  EXPECT_GE(served, 200);
+  EXPECT_GE(served, 32);
+  EXPECT_LE(served, 64);
   many.clear();
   // Closed sessions are forgotten: a new one is served.
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -362,6 +409,152 @@ TEST_F(Teleop, LostControllingLinkStopsTheRobotAndTheSessionResumes) {
             "PARAM command.4 FAILED 451 link lost; stopped after watchdog_s = 0.5 s");
   EXPECT_EQ(back.line(), "OK COMMAND 5 COMPLETED");
   EXPECT_EQ(back.ask("CONTROL BEGIN"), "OK COMMAND 6 COMPLETED");
+}
+
+TEST_F(Teleop, ALoginFloodFromOneAddressDoesNotLockOutAnOperator) {
+  // Two dozen connections from 127.0.0.2 guess demo's password (each guess a real Argon2id
+  // check of 64 MiB) as fast as the robot answers.
+  std::vector<std::unique_ptr<Raw>> flood;
+  for (int i = 0; i < 24; ++i) flood.push_back(std::make_unique<Raw>(port_, "127.0.0.2"));
+  std::atomic<bool> stop{false};
+  std::atomic<int> refused{0}, busy{0}, backoff{0}, wrong{0};
+  std::vector<std::thread> guessers;
+  for (auto& c : flood) {
+    guessers.emplace_back([&, raw = c.get()] {
+      while (!stop) {
+        const std::string r = raw->ask("CONNECT operator demo guess");
+        if (r.find("too many connections from 127.0.0.2") != std::string::npos) {
+          ++refused;
+          return;
+        }
+        if (r.find(" 421 ") != std::string::npos) ++busy;
+        if (r.find(" 455 too many failed logins") != std::string::npos) ++backoff;
+        if (r.find(" 535 ") != std::string::npos) ++wrong;
+        if (r == "<closed>" || r == "<timeout>") return;
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    });
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  // The operator at another address logs in as demo: checked at once, not refused.
+  Raw op(port_, "127.0.0.1");
+  ASSERT_TRUE(op.ok());
+  const auto t0 = Clock::now();
+  EXPECT_EQ(op.ask("CONNECT operator demo moonwalk"), "OK COMMAND 1 COMPLETED");
+  const auto took = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0);
+  EXPECT_EQ(op.ask("CONTROL BEGIN"), "OK COMMAND 2 COMPLETED");
+  // The flood goes on until its address backs off (three failed checks: slow on a busy
+  // machine).
+  for (int i = 0; i < 1000 && backoff == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  stop = true;
+  for (auto& g : guessers) g.join();
+  RecordProperty("operator_login_ms", static_cast<int>(took.count()));
+  EXPECT_LT(took, std::chrono::seconds(5)) << "a few password checks at most, not the flood's";
+  EXPECT_EQ(refused, 8) << "sessions_per_source = 16";
+  EXPECT_GT(busy, 0) << "logins_per_source = 2";
+  EXPECT_GT(backoff, 0) << "after 3 failures the address backs off";
+  EXPECT_GE(wrong, 3);
+}
+
+TEST_F(Teleop, AnOperatorCannotSetTheWatchdogBeyondTheGraphsBound) {
+  Raw c(port_);
+  EXPECT_EQ(c.ask("CONNECT operator demo moonwalk"), "OK COMMAND 1 COMPLETED");
+  EXPECT_EQ(c.ask("CONTROL BEGIN"), "OK COMMAND 2 COMPLETED");
+  EXPECT_EQ(c.ask("SET watchdog_s 86400"),
+            "KO COMMAND 3 501 watchdog_s must be a number in [0.001, 5] s (bounds set by the "
+            "robot's graph)");
+  EXPECT_EQ(c.ask("SET watchdog_s 5"), "OK COMMAND 4 COMPLETED");
+}
+
+// The same robot with small limits, so that they are hit within a second.
+class TeleopLimits : public Teleop {
+ protected:
+  TeleopLimits() {
+    serves_ =
+        "serves:\n"
+        "      rcp: earth_robot\n"
+        "      users: users.yaml\n"
+        "      limits: { max_sessions: 40, reserved_sessions: 4, sessions_per_source: 8,\n"
+        "                pending_sessions: 20, idle_timeout_s: 0.5 }";
+  }
+};
+
+// The same robot with a liveness rule on its link and a tighter bound on watchdog_s.
+class TeleopLiveness : public Teleop {
+ protected:
+  TeleopLiveness() {
+    serves_ =
+        "serves:\n"
+        "      rcp: earth_robot\n"
+        "      users: users.yaml\n"
+        "      runtime: { watchdog_s: { value: 0.5, max: 1 } }";
+    link_ = "\n    liveness_s: 0.5";
+  }
+};
+
+TEST_F(TeleopLimits, IdleConnectionsThatReconnectAtOnceDoNotKeepAnOperatorOut) {
+  // One address: 8 connections, the rest refused at once.
+  std::vector<std::unique_ptr<Raw>> one;
+  for (int i = 0; i < 12; ++i) one.push_back(std::make_unique<Raw>(port_, "127.0.0.2"));
+  for (int i = 8; i < 12; ++i) {
+    EXPECT_EQ(one[i]->line(), "KO 421 too many connections from 127.0.0.2 (sessions_per_source = 8)");
+    EXPECT_EQ(one[i]->line(), "<closed>");
+  }
+  EXPECT_FALSE(one[7]->line(std::chrono::milliseconds(100)).has_value()) << "the eighth waits";
+  // Eight more addresses keep 64 idle connections open, each reconnecting the moment the
+  // robot closes it.
+  std::atomic<bool> stop{false};
+  std::atomic<int> closed{0};
+  std::thread churn([&] {
+    std::vector<std::unique_ptr<Raw>> idle;
+    std::vector<std::string> from;
+    for (int i = 0; i < 64; ++i) {
+      from.push_back("127.0.0." + std::to_string(3 + i % 8));
+      idle.push_back(std::make_unique<Raw>(port_, from.back().c_str()));
+    }
+    while (!stop) {
+      for (std::size_t i = 0; i < idle.size() && !stop; ++i) {
+        const auto l = idle[i]->line_if_any();
+        if (!l) continue;
+        ++closed;
+        idle[i] = std::make_unique<Raw>(port_, from[i].c_str());
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  Raw op(port_, "127.0.0.1");
+  ASSERT_TRUE(op.ok());
+  EXPECT_EQ(op.ask("CONNECT operator demo moonwalk"), "OK COMMAND 1 COMPLETED");
+  EXPECT_EQ(op.ask("CONTROL BEGIN"), "OK COMMAND 2 COMPLETED");
+  stop = true;
+  churn.join();
+  EXPECT_GT(closed, 0) << "the robot closed idle connections to make room";
+  // A logged-in observer that says nothing gives its slot back after idle_timeout_s.
+  Raw eve(port_, "127.0.0.1");
+  EXPECT_EQ(eve.ask("CONNECT observer watcher moonwalk"), "OK COMMAND 1 COMPLETED");
+  EXPECT_EQ(eve.line(), "KO 421 no line for 0.5 s (idle_timeout_s); closing");
+  EXPECT_EQ(eve.line(), "<closed>");
+}
+
+TEST_F(TeleopLiveness, ASilentControllerLosesItsMotionAndTheGraphBoundsSet) {
+  Raw demo(port_);
+  EXPECT_EQ(demo.ask("CONNECT operator demo moonwalk"), "OK COMMAND 1 COMPLETED");
+  EXPECT_EQ(demo.ask("CONTROL BEGIN"), "OK COMMAND 2 COMPLETED");
+  EXPECT_EQ(demo.ask("SET watchdog_s 2"),
+            "KO COMMAND 3 501 watchdog_s must be a number in [0.001, 1] s (bounds set by the "
+            "robot's graph)");
+  EXPECT_EQ(demo.ask("SET head_speed 5"), "OK COMMAND 4 COMPLETED");
+  EXPECT_EQ(demo.ask("MOVE HEAD LEFT 60 DEGREES"), "OK COMMAND 5 QUEUED");  // 12 s
+  EXPECT_EQ(demo.line(), "OK COMMAND 5 STARTED");
+  // The link stays open; the console says nothing for liveness_s = 0.5 s.
+  const auto t0 = Clock::now();
+  EXPECT_EQ(demo.line(), "KO COMMAND 5 451 no line from demo for liveness_s = 0.5 s; stopped");
+  EXPECT_EQ(demo.line(), "NOTIFY STATE CONTROL none");
+  EXPECT_LT(Clock::now() - t0, std::chrono::milliseconds(1500));
+  EXPECT_EQ(demo.ask("QUERY PARAM control"), "PARAM control none");
 }
 
 }  // namespace

@@ -381,12 +381,15 @@ class Parser {
       l.address = l.name;
       l.where = at(e.key_node);
       if (!expect_map(e.value, path, "a link")) continue;
-      l.transport = component(l.name, e.key_node, e.value, path, false, {"address", "delay"});
+      l.transport =
+          component(l.name, e.key_node, e.value, path, false, {"address", "delay", "liveness_s"});
       l.transport.slot_kind = sdk::Kind::Transport;
       for (const auto& f : entries_quiet(e.value)) {
         const std::string sub = path + "." + f.key;
         if (f.key == "address") {
           if (auto s = scalar(f.value, sub, "'address'")) l.address = *s;
+        } else if (f.key == "liveness_s") {
+          if (auto v = number(f.value, sub, 0, 86400)) l.liveness_s = *v;
         } else if (f.key == "delay") {
           if (!expect_map(f.value, sub, "'delay'")) continue;
           for (const auto& d : entries(f.value, sub, &delay_keys)) {
@@ -448,12 +451,21 @@ class Parser {
           }
         } else if (f.key == "serves" || f.key == "connects") {
           static const std::vector<std::string> link_keys = {"rcp"};
-          static const std::vector<std::string> serve_keys = {"rcp", "users"};
+          static const std::vector<std::string> serve_keys = {"rcp", "users", "limits",
+                                                              "runtime"};
           if (!expect_map(f.value, sub, "'" + f.key + "'")) continue;
           for (const auto& l :
                entries(f.value, sub, f.key == "serves" ? &serve_keys : &link_keys)) {
             if (l.key == "users") {
               if (auto s = scalar(l.value, sub + ".users", "the users file")) r.users_file = *s;
+              continue;
+            }
+            if (l.key == "limits") {
+              serving_limits(l.value, sub + ".limits", r.rcp);
+              continue;
+            }
+            if (l.key == "runtime") {
+              runtime_params(l.value, sub + ".runtime", r.rcp);
               continue;
             }
             if (auto s = scalar(l.value, sub + ".rcp", "the link name")) {
@@ -475,6 +487,147 @@ class Parser {
         continue;
       }
       g.roles.push_back(std::move(r));
+    }
+  }
+
+  std::optional<std::int64_t> whole(const YAML::Node& n, const std::string& path,
+                                    std::int64_t lo, std::int64_t hi) {
+    auto s = scalar(n, path, "the value");
+    if (!s) return std::nullopt;
+    auto v = parse_int(*s);
+    if (!v) {
+      error(n, path, "expected a whole number, got '" + *s + "'");
+      return std::nullopt;
+    }
+    if (*v < lo || *v > hi) {
+      error(n, path,
+            "value " + *s + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      return std::nullopt;
+    }
+    return v;
+  }
+
+  // serves.limits: the RCP server's connection, login and backoff limits. A limit whose
+  // default derives from another (reserved_sessions from max_sessions, ...) follows it.
+  void serving_limits(const YAML::Node& n, const std::string& path, RcpServing& out) {
+    static const std::vector<std::string> keys = {
+        "max_sessions",   "reserved_sessions", "sessions_per_source", "pending_sessions",
+        "idle_timeout_s", "pending_logins",    "logins_per_source",   "held_lines",
+        "login_failures", "backoff_s",         "backoff_max_s"};
+    if (!expect_map(n, path, "'limits'")) return;
+    std::map<std::string, YAML::Node> given;
+    for (const auto& e : entries(n, path, &keys)) {
+      const std::string sub = path + "." + e.key;
+      const bool seconds = e.key.size() > 2 && e.key.compare(e.key.size() - 2, 2, "_s") == 0;
+      if (seconds) {
+        const auto v = number(e.value, sub, 0, 604800);  // a week
+        if (!v) continue;
+        if (e.key == "idle_timeout_s") out.idle_timeout_s = *v;
+        if (e.key == "backoff_s") out.backoff_s = *v;
+        if (e.key == "backoff_max_s") out.backoff_max_s = *v;
+      } else {
+        const std::int64_t lo = e.key == "reserved_sessions" || e.key == "held_lines" ? 0 : 1;
+        const std::int64_t hi = e.key == "held_lines" || e.key == "login_failures" ? 100000
+                                : e.key == "pending_logins"                       ? 1024
+                                                                                  : 65536;
+        const auto v = whole(e.value, sub, lo, hi);
+        if (!v) continue;
+        const auto count = static_cast<std::size_t>(*v);
+        if (e.key == "max_sessions") out.max_sessions = count;
+        if (e.key == "reserved_sessions") out.reserved_sessions = count;
+        if (e.key == "sessions_per_source") out.sessions_per_source = count;
+        if (e.key == "pending_sessions") out.pending_sessions = count;
+        if (e.key == "pending_logins") out.pending_logins = count;
+        if (e.key == "logins_per_source") out.logins_per_source = count;
+        if (e.key == "held_lines") out.held_lines = count;
+        if (e.key == "login_failures") out.login_failures = count;
+      }
+      given.emplace(e.key, e.value);
+    }
+    // Defaults that follow another limit, then the limits that bound one another.
+    const std::size_t max = out.max_sessions;
+    if (!given.count("reserved_sessions")) out.reserved_sessions = max / 16;
+    if (!given.count("pending_sessions")) out.pending_sessions = std::max<std::size_t>(1, max / 4);
+    if (!given.count("sessions_per_source")) {
+      out.sessions_per_source = std::min<std::size_t>(16, max);
+    }
+    if (!given.count("logins_per_source")) {
+      out.logins_per_source = std::min<std::size_t>(2, out.pending_logins);
+    }
+    auto above = [&](const char* key, std::size_t value, const char* bound, std::size_t limit,
+                     bool strict) {
+      if (!given.count(key) || (strict ? value < limit : value <= limit)) return;
+      error(given.at(key), path + "." + key,
+            std::string(key) + " " + std::to_string(value) + " must be " +
+                (strict ? "below " : "at most ") + bound + " (" + std::to_string(limit) + ")");
+    };
+    above("reserved_sessions", out.reserved_sessions, "max_sessions", max, true);
+    above("pending_sessions", out.pending_sessions, "max_sessions", max, false);
+    above("sessions_per_source", out.sessions_per_source, "max_sessions", max, false);
+    above("logins_per_source", out.logins_per_source, "pending_logins", out.pending_logins, false);
+    if (out.backoff_max_s < out.backoff_s) {
+      const char* key = given.count("backoff_max_s") ? "backoff_max_s" : "backoff_s";
+      std::ostringstream os;
+      os << "backoff_max_s (" << out.backoff_max_s << " s) must be at least backoff_s ("
+         << out.backoff_s << " s)";
+      if (given.count(key)) {
+        error(given.at(key), path + "." + key, os.str());
+      } else {
+        error(n, path, os.str());
+      }
+    }
+  }
+
+  // serves.runtime: each runtime parameter's value at start and the bounds of SET, as
+  // `watchdog_s: 0.5` (the value) or `watchdog_s: { value: 0.5, min: 0.1, max: 2 }`.
+  void runtime_params(const YAML::Node& n, const std::string& path, RcpServing& out) {
+    static const std::vector<std::string> keys = {"head_speed", "watchdog_s", "login_timeout_s"};
+    static const std::vector<std::string> fields = {"value", "min", "max"};
+    if (!expect_map(n, path, "'runtime'")) return;
+    for (const auto& e : entries(n, path, &keys)) {
+      const std::string sub = path + "." + e.key;
+      RuntimeParam& p = e.key == "head_speed"   ? out.head_speed
+                        : e.key == "watchdog_s" ? out.watchdog_s
+                                                : out.login_timeout_s;
+      const ParamRange range = e.key == "head_speed"   ? kHeadSpeedRange
+                               : e.key == "watchdog_s" ? kWatchdogRange
+                                                       : kLoginTimeoutRange;
+      RuntimeParam v = p;
+      // Where the value is written; none: the default value is kept. (An optional, since
+      // assigning a YAML::Node writes into the node it refers to.)
+      std::optional<YAML::Node> value_node;
+      bool ok = true;
+      if (e.value.IsMap()) {
+        for (const auto& f : entries(e.value, sub, &fields)) {
+          const auto x = number(f.value, sub + "." + f.key, range.lo, range.hi);
+          ok = ok && x.has_value();
+          if (!x) continue;
+          (f.key == "value" ? v.value : f.key == "min" ? v.min : v.max) = *x;
+          if (f.key == "value") value_node.emplace(f.value);
+        }
+      } else {
+        const auto x = number(e.value, sub, range.lo, range.hi);
+        if (!x) continue;
+        v.value = *x;
+        value_node.emplace(e.value);
+      }
+      if (!ok) continue;
+      const std::string what = value_node ? "value" : "the default value";
+      std::ostringstream os;
+      if (v.min > v.max) {
+        os << "min " << v.min << " is above max " << v.max;
+      } else if (v.value < v.min || v.value > v.max) {
+        os << what << " " << v.value << " is outside [" << v.min << ", " << v.max << "]"
+           << (value_node ? "" : "; give a value within the bounds");
+      } else if (e.key == "head_speed" && v.value == 0 && v.max < range.hi) {
+        os << what << " 0 (the joints' own limits) is not bounded by max " << v.max
+           << "; give a speed within the bounds";
+      }
+      if (!os.str().empty()) {
+        error(value_node ? *value_node : e.value, sub, os.str());
+        continue;
+      }
+      p = v;
     }
   }
 

@@ -41,20 +41,75 @@ CommandServer::CommandServer(sdk::Plant& plant, CommandServerComponents componen
       store_(components.store),
       named_(std::move(components.named)),
       options_(std::move(options)) {
-  if (options_.users) verifier_ = std::make_unique<Verifier>();
+  if (options_.users) {
+    verifier_ = std::make_unique<Verifier>(*options_.users, options_.serving.pending_logins,
+                                           options_.serving.logins_per_source);
+  }
+  guard_ = std::make_unique<LoginGuard>(options_.serving);
 }
 
 CommandServer::~CommandServer() = default;
 
-CommandServer::SessionId CommandServer::open(Send send, double login_grace_s) {
+CommandServer::SessionId CommandServer::open(Send send, double login_grace_s,
+                                             std::string source) {
+  const RcpServing& lim = options_.serving;
+  std::size_t live = 0, pending = 0, same_source = 0;
+  for (const auto& [sid, s] : sessions_) {
+    if (s.lost || s.finished) continue;
+    ++live;
+    pending += !s.connected;
+    same_source += !source.empty() && s.source == source;
+  }
+  auto refuse = [&](const std::string& why) -> SessionId {
+    if (send) send(rcp::format(rcp::Ko{std::nullopt, rcp::code::kServiceUnavailable, why}));
+    return 0;
+  };
+  if (same_source >= lim.sessions_per_source) {
+    return refuse("too many connections from " + source + " (sessions_per_source = " +
+                  std::to_string(lim.sessions_per_source) + ")");
+  }
+  // Room for one more, at the cost of the oldest connection that has not logged in.
+  while (live >= lim.max_sessions || pending >= lim.pending_sessions) {
+    if (!evict_oldest_pending()) return refuse("the server is full");
+    --live;
+    --pending;
+  }
   Session s;
   s.login_grace_s = login_grace_s;
   s.id = next_session_++;
   s.send = std::move(send);
   s.opened_s = last_tick_s_;
+  s.last_line_s = last_tick_s_;
+  s.source = std::move(source);
   const SessionId id = s.id;
   sessions_.emplace(id, std::move(s));
   return id;
+}
+
+bool CommandServer::evict_oldest_pending() {
+  // The oldest connection of the source that holds the most: a flood from a few sources
+  // pays for itself, and an operator's one connection goes last.
+  std::map<std::string, std::size_t> per_source;
+  auto evictable = [](const Session& s) {
+    return !s.lost && !s.finished && !s.connected && !s.authenticating;
+  };
+  for (const auto& [sid, s] : sessions_) {
+    if (evictable(s)) ++per_source[s.source];
+  }
+  Session* oldest = nullptr;
+  for (auto& [sid, s] : sessions_) {  // in id order: ids break ties
+    if (!evictable(s)) continue;
+    if (!oldest || per_source[s.source] > per_source[oldest->source] ||
+        (per_source[s.source] == per_source[oldest->source] && s.opened_s < oldest->opened_s)) {
+      oldest = &s;
+    }
+  }
+  if (!oldest) return false;
+  send_to(*oldest,
+          rcp::Ko{std::nullopt, rcp::code::kServiceUnavailable,
+                  "the server is full; closing this connection, which has not logged in"});
+  oldest->finished = oldest->closed = true;
+  return true;
 }
 
 CommandServer::Session* CommandServer::find(SessionId id) {
@@ -121,15 +176,16 @@ std::string CommandServer::controller() const {
 
 void CommandServer::on_line(SessionId session, const std::string& raw, double t_s) {
   Session* s = find(session);
-  if (!s || s->lost) return;
+  if (!s || s->lost || s->closed) return;
+  s->last_line_s = t_s;
   if (s->authenticating) {
-    // Replies stay in order: what follows a CONNECT waits until its password is checked.
-    if (s->held.size() >= kMaxHeldLines) {
-      send_to(*s, rcp::Ko{std::nullopt, rcp::code::kServiceUnavailable,
-                          "too many lines while the login is checked; line dropped"});
-      return;
+    // Replies stay in order: what follows a CONNECT waits until its password is checked;
+    // beyond held_lines only the count is kept, and each such line is refused in turn.
+    if (s->overflow == 0 && s->held.size() < options_.serving.held_lines) {
+      s->held.push_back(raw);
+    } else {
+      ++s->overflow;
     }
-    s->held.push_back(raw);
     return;
   }
   handle(*s, raw, t_s);
@@ -180,7 +236,7 @@ struct CommandServer::Dispatch {
   double t_s;
   const rcp::Command& command;
 
-  void operator()(const rcp::Connect& c) { server.connect(s, id, c); }
+  void operator()(const rcp::Connect& c) { server.connect(s, id, c, t_s); }
   void operator()(const rcp::Disconnect&) { server.disconnect(s, id, t_s); }
   void operator()(const rcp::ControlBegin&) { server.control_begin(s, id); }
   void operator()(const rcp::ControlEnd&) { server.control_end(s, id, t_s); }
@@ -255,28 +311,56 @@ void CommandServer::tick(double t_s) {
   last_tick_s_ = t_s;
 
   tick_logins(t_s);
-
-  // Sessions that never connected are closed after login_timeout_s.
-  for (auto& [id, s] : sessions_) {
-    if (s.opened_s < 0) s.opened_s = t_s;
-    if (!s.connected && !s.finished && !s.authenticating &&
-        t_s - s.opened_s >= options_.login_timeout_s + s.login_grace_s) {
-      send_to(s, rcp::Ko{std::nullopt, rcp::code::kServiceUnavailable,
-                         "no CONNECT within " + number(options_.login_timeout_s) + " s; closing"});
-      s.finished = true;
-    }
-  }
+  tick_sessions(t_s);
 
   // The watchdog: the controlling link was lost and nobody came back in time.
   if (lost_deadline_s_ >= 0 && t_s >= lost_deadline_s_) {
     const SessionId lost = controller_;
-    cancel_all(rcp::code::kLinkLost,
-               "link lost; stopped after watchdog_s = " + number(options_.watchdog_s) + " s");
+    cancel_all(rcp::code::kLinkLost, "link lost; stopped after watchdog_s = " +
+                                         number(options_.serving.watchdog_s.value) + " s");
     release_control(lost, t_s);
     sessions_.erase(lost);
   }
 
   tick_motion(dt);
+}
+
+void CommandServer::tick_sessions(double t_s) {
+  const RcpServing& lim = options_.serving;
+  for (auto& [id, s] : sessions_) {
+    if (s.opened_s < 0) s.opened_s = t_s;
+    if (s.last_line_s < 0) s.last_line_s = s.opened_s;
+    if (s.finished || s.lost) continue;
+    // Sessions that never connected are closed after login_timeout_s.
+    if (!s.connected && !s.authenticating &&
+        t_s - s.opened_s >= lim.login_timeout_s.value + s.login_grace_s) {
+      send_to(s, rcp::Ko{std::nullopt, rcp::code::kServiceUnavailable,
+                         "no CONNECT within " + number(lim.login_timeout_s.value) +
+                             " s; closing"});
+      s.finished = s.closed = true;
+    }
+    // A logged-in session without control that says nothing gives its slot back; a console
+    // that waits for each answer before its next line is silent for a round trip too.
+    if (s.connected && id != controller_ && lim.idle_timeout_s > 0 &&
+        t_s - s.last_line_s >= lim.idle_timeout_s + 2 * s.login_grace_s) {
+      send_to(s, rcp::Ko{std::nullopt, rcp::code::kServiceUnavailable,
+                         "no line for " + number(lim.idle_timeout_s) +
+                             " s (idle_timeout_s); closing"});
+      s.finished = s.closed = true;
+    }
+  }
+
+  // The liveness rule: motions run for a controller who has gone silent on an open link.
+  if (options_.liveness_s > 0 && controller_ != 0 && lost_deadline_s_ < 0 && !queue_.empty()) {
+    Session* c = find(controller_);
+    if (c && !c->lost && t_s - c->last_line_s >= options_.liveness_s) {
+      cancel_all(rcp::code::kLinkLost, "no line from " + c->name + " for liveness_s = " +
+                                           number(options_.liveness_s) + " s; stopped");
+      controller_ = 0;
+      // Everyone is told, the silent controller too: its link may still deliver.
+      notify_others(0, "CONTROL", "none");
+    }
+  }
 }
 
 std::optional<std::pair<int, std::string>> CommandServer::unserved(rcp::Verb verb) const {

@@ -259,9 +259,9 @@ void CommandServer::tick_motion(double dt) {
   // With head_speed set the server walks the set point; otherwise the plant's own
   // velocity limit paces the move.
   sdk::JointCommand cmd;
-  const double step = options_.head_speed_dps * kPi / 180.0 * dt;
+  const double step = options_.serving.head_speed.value * kPi / 180.0 * dt;
   for (std::size_t k = 0; k < r.joints.size(); ++k) {
-    if (options_.head_speed_dps > 0) {
+    if (options_.serving.head_speed.value > 0) {
       r.commanded[k] += std::clamp(r.targets[k] - r.commanded[k], -step, step);
     } else {
       r.commanded[k] = r.targets[k];

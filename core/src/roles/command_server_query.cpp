@@ -25,9 +25,10 @@ void CommandServer::query_position(Session& s, std::uint64_t id) {
 }
 
 std::optional<std::string> CommandServer::param(const std::string& name) const {
-  if (name == "head_speed") return number(options_.head_speed_dps);
-  if (name == "watchdog_s") return number(options_.watchdog_s);
-  if (name == "login_timeout_s") return number(options_.login_timeout_s);
+  const RcpServing& v = options_.serving;
+  if (name == "head_speed") return number(v.head_speed.value);
+  if (name == "watchdog_s") return number(v.watchdog_s.value);
+  if (name == "login_timeout_s") return number(v.login_timeout_s.value);
   if (name == "control") {
     const std::string c = controller();
     return c.empty() ? "none" : c;
@@ -37,26 +38,34 @@ std::optional<std::string> CommandServer::param(const std::string& name) const {
 
 std::optional<std::pair<int, std::string>> CommandServer::set_param(const std::string& name,
                                                                     const std::string& value) {
-  struct Range {
+  // The graph (the robot's owner) bounds what an operator may set.
+  struct Bounded {
     const char* name;
-    double lo, hi;
-    double* field;
+    RuntimeParam* param;
     const char* unit;
   };
-  const Range ranges[] = {
-      {"head_speed", 0, 360, &options_.head_speed_dps, "degrees/s; 0: the joints' limits"},
-      {"watchdog_s", 0.001, 86400, &options_.watchdog_s, "s"},
-      {"login_timeout_s", 0.001, 86400, &options_.login_timeout_s, "s"},
+  RcpServing& v = options_.serving;
+  const Bounded params[] = {
+      {"head_speed", &v.head_speed, "degrees/s"},
+      {"watchdog_s", &v.watchdog_s, "s"},
+      {"login_timeout_s", &v.login_timeout_s, "s"},
   };
-  for (const auto& r : ranges) {
-    if (name != r.name) continue;
-    const auto v = rcp::parse_number(value);
-    if (!v || *v < r.lo || *v > r.hi) {
-      return std::make_pair(rcp::code::kBadArgument, name + " must be a number in [" +
-                                                         number(r.lo) + ", " + number(r.hi) +
-                                                         "] (" + r.unit + ")");
+  for (const auto& p : params) {
+    if (name != p.name) continue;
+    const auto x = rcp::parse_number(value);
+    const RuntimeParam& b = *p.param;
+    // head_speed 0 is the joints' own limits: no speed bound, so only while max is the top.
+    const bool unbounded_head = name == "head_speed" && b.max < kHeadSpeedRange.hi;
+    if (!x || *x < b.min || *x > b.max || (unbounded_head && *x == 0)) {
+      std::string why = name + " must be a number in [" + number(b.min) + ", " + number(b.max) +
+                        "] " + p.unit;
+      if (name == "head_speed") {
+        why += unbounded_head ? ", not 0 (the joints' own limits, faster than the bound)"
+                              : "; 0: the joints' own limits";
+      }
+      return std::make_pair(rcp::code::kBadArgument, why + " (bounds set by the robot's graph)");
     }
-    *r.field = *v;
+    p.param->value = *x;
     return std::nullopt;
   }
   if (name == "control" || name.rfind("command.", 0) == 0) {

@@ -12,7 +12,7 @@ namespace rhr::core {
 
 using namespace cs;
 
-void CommandServer::connect(Session& s, std::uint64_t id, const rcp::Connect& c) {
+void CommandServer::connect(Session& s, std::uint64_t id, const rcp::Connect& c, double t_s) {
   if (s.connected) {
     ko(s, id, rcp::code::kBusy, "already connected as " + s.name + "; DISCONNECT first");
     return;
@@ -34,24 +34,61 @@ void CommandServer::connect(Session& s, std::uint64_t id, const rcp::Connect& c)
        "this robot needs credentials: CONNECT <profile> <user> <password>");
     return;
   }
-  // An unknown user is checked against no hash, so the reply cannot tell it apart.
-  Verifier::Job job{s.id, id, {}, c.password, c.user, profile->second == ProfileRole::Observer};
-  auto user = users.users.find(c.user);
-  if (user != users.users.end() &&
-      std::find(user->second.profiles.begin(), user->second.profiles.end(), c.profile) !=
-          user->second.profiles.end()) {
-    job.hash = user->second.hash;
-  }
-  if (!verifier_->submit(std::move(job))) {
-    ko(s, id, rcp::code::kServiceUnavailable, "too many logins in progress; try again");
+  // Backoff after failed logins, the same for a name that exists and one that does not.
+  if (const auto wait = guard_->refusal(c.user, s.source, t_s)) {
+    // Tenths of a second, rounded up (a hair of float error is not a tenth).
+    const double in_s = std::ceil(wait->retry_in_s * 10 - 1e-6) / 10;
+    ko(s, id, rcp::code::kBackoff, wait->why + "; retry in " + number(in_s) + " s");
     return;
   }
-  s.authenticating = true;
+  // An unknown user is checked against a decoy hash, a user who may not use the profile
+  // against the user's own: the reply and its time cannot tell them from a wrong password.
+  Verifier::Job job{s.id,     id,       {}, c.password, c.user, s.source,
+                    profile->second == ProfileRole::Observer, false};
+  if (auto user = users.users.find(c.user); user != users.users.end()) {
+    job.hash = user->second.hash;
+    job.allowed = std::find(user->second.profiles.begin(), user->second.profiles.end(),
+                            c.profile) != user->second.profiles.end();
+  }
+  const RcpServing& lim = options_.serving;
+  switch (verifier_->submit(std::move(job))) {
+    case Verifier::Taken::Queued:
+      s.authenticating = true;
+      return;
+    case Verifier::Taken::SourceBusy:
+      ko(s, id, rcp::code::kServiceUnavailable,
+         std::to_string(lim.logins_per_source) + " logins from " + s.source +
+             " are being checked (logins_per_source); retry when one is answered");
+      return;
+    case Verifier::Taken::Busy:
+      ko(s, id, rcp::code::kServiceUnavailable,
+         std::to_string(lim.pending_logins) +
+             " logins are being checked (pending_logins); retry in a moment");
+      return;
+  }
 }
 
 void CommandServer::connected(Session& s, std::uint64_t id, const std::string& name,
                               bool observer) {
+  const RcpServing& lim = options_.serving;
+  if (observer) {
+    // The last reserved_sessions slots are for operators: observers may not fill them.
+    std::size_t observers = 0;
+    for (const auto& [sid, o] : sessions_) {
+      observers += o.connected && o.observer && !o.lost && !o.finished;
+    }
+    if (observers + lim.reserved_sessions >= lim.max_sessions) {
+      ko(s, id, rcp::code::kServiceUnavailable,
+         "the server is full: its last " + std::to_string(lim.reserved_sessions) + " of " +
+             std::to_string(lim.max_sessions) +
+             " connections are kept for operators (reserved_sessions); closing");
+      s.finished = s.closed = true;
+      return;
+    }
+  }
   s.connected = true;
+  // Idle from now: a slow password check is not the session's silence.
+  s.last_line_s = std::max(s.last_line_s, last_tick_s_);
   s.observer = observer;
   s.name = name;
   auto& account = accounts_[name];
@@ -130,9 +167,11 @@ void CommandServer::link_lost(SessionId session, double t_s) {
   if (!s || s->lost) return;
   s->lost = true;
   s->send = nullptr;
+  if (s->authenticating && verifier_) verifier_->cancel(session);
+  s->held.clear();
   if (s->account) s->account->live = false;
   if (controller_ == session && !s->finished) {
-    lost_deadline_s_ = t_s + options_.watchdog_s;
+    lost_deadline_s_ = t_s + options_.serving.watchdog_s.value;
     notify_others(session, "CONTROL", s->name + " (link lost)");
     return;  // kept until the watchdog fires or the user comes back
   }
@@ -164,20 +203,36 @@ void CommandServer::tick_logins(double t_s) {
   // Logins whose password check has finished; then the lines they held, in order.
   if (verifier_) {
     for (auto& r : verifier_->take()) {
+      // A failure counts even when its connection has gone: closing does not dodge backoff.
+      if (r.ok) {
+        guard_->succeeded(r.job.name, r.job.source);
+      } else {
+        guard_->failed(r.job.name, r.job.source, t_s);
+      }
       Session* s = find(r.job.session);
-      if (!s) continue;
+      if (!s || s->lost) continue;
       s->authenticating = false;
       if (r.ok) {
         connected(*s, r.job.id, r.job.name, r.job.observer);
       } else {
         ko(*s, r.job.id, rcp::code::kRefused, "bad user, password or profile");
       }
-      while (!s->held.empty() && !s->authenticating && !s->lost) {
-        const std::string line = std::move(s->held.front());
-        s->held.pop_front();
-        handle(*s, line, t_s);
-      }
+      release_held(*s, t_s);
     }
+  }
+}
+
+void CommandServer::release_held(Session& s, double t_s) {
+  while (!s.held.empty() && !s.authenticating && !s.lost && !s.closed) {
+    const std::string line = std::move(s.held.front());
+    s.held.pop_front();
+    handle(s, line, t_s);
+  }
+  if (s.authenticating || s.lost || s.closed) return;  // a held CONNECT: the rest waits
+  for (; s.overflow > 0; --s.overflow) {
+    ko(s, s.next_id++, rcp::code::kServiceUnavailable,
+       "line not taken: " + std::to_string(options_.serving.held_lines) +
+           " lines were already waiting for the login check (held_lines)");
   }
 }
 

@@ -10,9 +10,26 @@ namespace rhr::core {
 
 namespace {
 
-constexpr std::size_t kMaxSessions = 256;  // connections a robot serves at once
-constexpr int kAcceptsPerTick = 32;        // a burst of 1,000 is taken in ~0.3 s
-constexpr int kLinesPerTick = 64;          // per session and tick: one session cannot starve
+constexpr int kAcceptsPerTick = 32;  // a burst of 1,000 is taken in ~0.3 s
+constexpr int kLinesPerTick = 64;    // per session and tick: one session cannot starve
+
+std::string source_of(const std::string& peer) {
+  // "tcp:127.0.0.2:50312" -> "127.0.0.2", "tls:[::1]:443" -> "::1"; a peer without a port
+  // ("inproc:rcp#client3") is its own source.
+  const auto colon = peer.rfind(':');
+  if (colon == std::string::npos || colon + 1 == peer.size() ||
+      peer.find_first_not_of("0123456789", colon + 1) != std::string::npos) {
+    return peer;
+  }
+  std::string host = peer.substr(0, colon);
+  for (const char* scheme : {"tcp:", "tls:"}) {
+    if (host.rfind(scheme, 0) == 0) host.erase(0, 4);
+  }
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  return host;
+}
 
 }  // namespace
 
@@ -33,6 +50,8 @@ void RobotHost::start(const std::map<std::string, std::unique_ptr<Link>>& links)
   }
   log().info("serving RCP on link '{}' at {}", link.spec->name, listener_->address());
   CommandServerOptions so;
+  so.serving = spec().rcp;
+  so.liveness_s = link.spec->liveness_s;
   if (!spec().users_file.empty()) {
     const auto file = std::filesystem::path(spec().users_file).is_absolute()
                           ? std::filesystem::path(spec().users_file)
@@ -65,13 +84,7 @@ void RobotHost::serve(const LinkSpec& ls, double t_s) {
   for (int n = 0; n < kAcceptsPerTick; ++n) {
     std::unique_ptr<sdk::Channel> ch = listener_->accept(kNoWait);
     if (!ch) break;
-    if (sessions_.size() >= kMaxSessions) {
-      // The codec's KO without an id: no command was refused, the connection was.
-      ch->send(sdk::rcp::format(
-          sdk::rcp::Ko{std::nullopt, sdk::rcp::code::kServiceUnavailable, "the server is full"}));
-      ch->close();
-      continue;
-    }
+    const std::string source = source_of(ch->peer());
     Session s;
     const DelaySpec d = hs.delay_of(ls.name);
     const Clock* clock = hs.clock;
@@ -86,7 +99,15 @@ void RobotHost::serve(const LinkSpec& ls, double t_s) {
           log().debug("> {}", line);
           outbox->push_back(line);
         },
-        d.one_way_s + d.jitter_s);
+        d.one_way_s + d.jitter_s, source);
+    if (s.id == 0) {
+      // Refused (its KO without an id is in the outbox): sent, closed, kept until delivered.
+      log().debug("connection from {} refused: {}", source,
+                 s.outbox->empty() ? std::string("?") : s.outbox->back());
+      s.channel->send_batch(*s.outbox);
+      s.outbox->clear();
+      s.channel->close();
+    }
     sessions_.push_back(std::move(s));
   }
   for (std::size_t i = 0; i < sessions_.size(); ++i) {

@@ -3,7 +3,11 @@
 #include <sodium.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cstdio>
+#include <map>
+#include <optional>
 #include <stdexcept>
+#include <tuple>
 
 namespace rhr::core {
 
@@ -33,6 +37,63 @@ bool verify_password(const std::string& hash, std::string_view password) {
   init_sodium();
   if (hash.empty() || hash.size() >= crypto_pwhash_STRBYTES) return false;
   return crypto_pwhash_str_verify(hash.c_str(), password.data(), password.size()) == 0;
+}
+
+namespace {
+
+// The parameters of a crypto_pwhash_str line: "$argon2id$v=19$m=65536,t=2,p=1$salt$hash".
+struct HashParameters {
+  int alg;
+  unsigned long long memory_kib;
+  unsigned long long passes;
+};
+
+std::optional<HashParameters> parameters_of(const std::string& hash) {
+  HashParameters p{};
+  std::string rest;
+  if (hash.rfind("$argon2id$", 0) == 0) {
+    p.alg = crypto_pwhash_ALG_ARGON2ID13;
+    rest = hash.substr(10);
+  } else if (hash.rfind("$argon2i$", 0) == 0) {
+    p.alg = crypto_pwhash_ALG_ARGON2I13;
+    rest = hash.substr(9);
+  } else {
+    return std::nullopt;
+  }
+  unsigned version = 0, lanes = 0;
+  if (std::sscanf(rest.c_str(), "v=%u$m=%llu,t=%llu,p=%u$", &version, &p.memory_kib, &p.passes,
+                  &lanes) != 4) {
+    return std::nullopt;
+  }
+  return p;
+}
+
+}  // namespace
+
+std::string decoy_hash(const UserDirectory& users) {
+  init_sodium();
+  // The most common parameters; ties go to the costlier, so a decoy never answers faster.
+  std::map<std::tuple<unsigned long long, unsigned long long, int>, int> seen;
+  for (const auto& [name, user] : users.users) {
+    if (auto p = parameters_of(user.hash)) ++seen[{p->memory_kib, p->passes, p->alg}];
+  }
+  HashParameters use{crypto_pwhash_ALG_ARGON2ID13, crypto_pwhash_MEMLIMIT_INTERACTIVE / 1024,
+                     crypto_pwhash_OPSLIMIT_INTERACTIVE};
+  int best = 0;
+  for (const auto& [key, n] : seen) {
+    if (n < best) continue;
+    best = n;
+    use = {std::get<2>(key), std::get<0>(key), std::get<1>(key)};
+  }
+  unsigned char secret[32];
+  randombytes_buf(secret, sizeof secret);
+  char out[crypto_pwhash_STRBYTES];
+  const int rc = crypto_pwhash_str_alg(out, reinterpret_cast<const char*>(secret), sizeof secret,
+                                       use.passes, static_cast<std::size_t>(use.memory_kib) * 1024,
+                                       use.alg);
+  sodium_memzero(secret, sizeof secret);
+  if (rc != 0) throw std::runtime_error("crypto_pwhash_str_alg failed (out of memory?)");
+  return std::string(out);
 }
 
 UserDirectory UserDirectory::load(const std::filesystem::path& file) {

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "rhr/core/roles/rcp_limits.hpp"
 #include "rhr/sdk/component.hpp"
 #include "rhr/sdk/parameter.hpp"
 
@@ -98,6 +99,10 @@ struct LinkSpec {
   ComponentSpec transport;
   std::string address;  ///< defaults to the link's name
   DelaySpec delay;
+  /// The robot's liveness rule on this link (`liveness_s:`): while motions run, a
+  /// controller that sends no line for this long loses them and control. 0: off, the
+  /// default, for long-delay links whose robot must act on its own (docs/rcp.md).
+  double liveness_s = 0;
   SourceLocation where;
 };
 
@@ -108,6 +113,9 @@ struct RoleSpec {
   std::string serves_rcp;    ///< robot: the link it serves RCP on
   std::string connects_rcp;  ///< operator: the link it connects to
   std::string users_file;    ///< robot: `serves: { users: FILE }`, relative to the graph
+  /// robot: `serves: { limits: {...}, runtime: {...} }`, the RCP server's limits and the
+  /// values and bounds of its runtime parameters (docs/rcp.md, "Limits")
+  RcpServing rcp;
   std::string teaches;       ///< teacher: the robot role it teaches
   SourceLocation where;
 };

@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "rhr/core/roles/rcp_limits.hpp"
 #include "rhr/core/roles/users.hpp"
 #include "rhr/sdk/locomotion.hpp"
 #include "rhr/sdk/manipulation.hpp"
@@ -39,10 +40,13 @@ struct CommandServerOptions {
   /// Users and profiles; none: an open robot (no credentials needed), where the profile
   /// `observer` observes and every other profile operates.
   std::optional<UserDirectory> users;
-  double head_speed_dps = 0;    ///< runtime parameter head_speed; 0: the joints' own limits
-  double watchdog_s = 0.5;      ///< runtime parameter watchdog_s
-  double login_timeout_s = 30;  ///< runtime parameter login_timeout_s: CONNECT within this
-  std::size_t history = 256;    ///< commands remembered per session for QUERY PARAM command.<id>
+  /// The limits on connections and logins, and the runtime parameters (head_speed,
+  /// watchdog_s, login_timeout_s) with the bounds SET must keep: the graph's `serves:`.
+  RcpServing serving;
+  /// The link's liveness rule: while motions run, a controller silent for this long loses
+  /// them and control (451). 0: off.
+  double liveness_s = 0;
+  std::size_t history = 256;  ///< commands remembered per session for QUERY PARAM command.<id>
 };
 
 /// The robot role's components the server reaches besides the plant; each may be absent.
@@ -72,7 +76,12 @@ class CommandServer {
 
   /// A new connection; `send` delivers one line to it. `login_grace_s` is added to
   /// login_timeout_s (the link's one-way delay: a CONNECT from Mars takes minutes).
-  SessionId open(Send send, double login_grace_s = 0);
+  /// `source` says where it comes from (its address without the port): connections and
+  /// logins of one source share the per-source limits and backoff; "" for none known, to
+  /// which no per-source limit applies. Returns 0 when the connection is refused (its
+  /// `KO 421 <why>` sent): close it. A full server may close the oldest connection that has
+  /// not logged in to make room (it is then finished()).
+  SessionId open(Send send, double login_grace_s = 0, std::string source = {});
   /// Handles one line received on a session at time `t_s`.
   void on_line(SessionId session, const std::string& line, double t_s);
   /// The session's link closed without DISCONNECT: its motions go on for at most
@@ -113,11 +122,15 @@ class CommandServer {
     bool connected = false;
     bool observer = false;
     bool finished = false;
+    bool closed = false;  // the server closes it (full, idle, timed out): no more lines
     bool lost = false;
     std::string name;  // user, or profile on an open robot
     std::shared_ptr<Account> account;
     bool authenticating = false;
     std::deque<std::string> held;  // lines received while the login is checked
+    std::size_t overflow = 0;      // lines after `held` beyond its bound, refused in turn
+    std::string source;            // address without the port; "" unknown
+    double last_line_s = -1;       // when the last line came (idle timeout, liveness)
   };
   struct Running {
     SessionId session = 0;
@@ -139,7 +152,8 @@ class CommandServer {
     std::vector<sdk::SkillRecord> skills;  // the offered versions (document not loaded)
   };
   class Verifier;
-  struct Dispatch;  // std::visit over rcp::Command
+  class LoginGuard;  // failed logins per source and per user, and their backoff
+  struct Dispatch;   // std::visit over rcp::Command
   /// The joints MOVE HEAD turns, found in the plant's model: on the chain to the cameras,
   /// the joint whose axis is nearest the vertical pans and the one nearest the lateral
   /// axis tilts; `*_sign` turns LEFT and UP into the joint's positive or negative sense.
@@ -158,10 +172,17 @@ class CommandServer {
   void ko_owner(SessionId owner, std::uint64_t id, int code, const std::string& reason);
   void handle(Session& s, const std::string& line, double t_s);
   void execute(Session& s, std::uint64_t id, const sdk::rcp::Command& command, double t_s);
-  void connect(Session& s, std::uint64_t id, const sdk::rcp::Connect& c);
+  void connect(Session& s, std::uint64_t id, const sdk::rcp::Connect& c, double t_s);
   void disconnect(Session& s, std::uint64_t id, double t_s);
   void control_end(Session& s, std::uint64_t id, double t_s);
   void tick_logins(double t_s);
+  // Closes idle sessions and applies the liveness rule.
+  void tick_sessions(double t_s);
+  // Closes the oldest connection that has not logged in and whose login is not checked, to
+  // make room; false when there is none.
+  bool evict_oldest_pending();
+  // Answers the lines held during a login, then those beyond the bound (KO 421 each).
+  void release_held(Session& s, double t_s);
   void tick_motion(double dt);
   void connected(Session& s, std::uint64_t id, const std::string& name, bool observer);
   void control_begin(Session& s, std::uint64_t id);
@@ -205,6 +226,7 @@ class CommandServer {
   std::deque<Running> queue_;    // motions, executed one after another
   std::vector<Choice> choices_;  // USE OBJECT commands waiting for a strategy
   std::unique_ptr<Verifier> verifier_;
+  std::unique_ptr<LoginGuard> guard_;
 };
 
 }  // namespace rhr::core

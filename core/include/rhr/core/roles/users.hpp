@@ -45,5 +45,10 @@ std::string hash_password(std::string_view password, HashCost cost = HashCost::I
 /// True when `password` matches `hash` (constant time in the password); false for any
 /// malformed hash.
 bool verify_password(const std::string& hash, std::string_view password);
+/// A hash of a random password with the Argon2 parameters (algorithm, memory, passes) that
+/// most of the directory's hashes have: checking a password against it costs what checking
+/// a user's hash costs, so a login for an unknown user takes as long as a wrong password.
+/// Throws std::runtime_error when libsodium cannot make it (out of memory).
+std::string decoy_hash(const UserDirectory& users);
 
 }  // namespace rhr::core
