@@ -865,8 +865,8 @@ TEST(Users, TheDecoyHashCostsWhatTheUsersHashesCost) {
   rhr::core::UserDirectory d;
   d.profiles = {{"operator", rhr::core::ProfileRole::Operator}};
   for (const char* name : {"a", "b"}) {
-    d.users[name] = {name, rhr::core::hash_password("pw", rhr::core::HashCost::Minimal),
-                     {"operator"}};
+    d.users[name] = {
+        name, rhr::core::hash_password("pw", rhr::core::HashCost::Minimal), {"operator"}};
   }
   auto parameters = [](const std::string& hash) {  // "$argon2id$v=19$m=..,t=..,p=1"
     std::size_t at = 0;
@@ -1290,8 +1290,9 @@ class LivenessOff : public LivenessTest {
 
 TEST_F(LivenessOn, ASilentControllerLosesItsMotionsAndControl) {
   run(0.6);
-  EXPECT_TRUE(pilot_.saw("KO COMMAND 3 451 no line from operator for liveness_s = 0.5 s; "
-                         "stopped"));
+  EXPECT_TRUE(
+      pilot_.saw("KO COMMAND 3 451 no line from operator for liveness_s = 0.5 s; "
+                 "stopped"));
   EXPECT_TRUE(pilot_.saw("NOTIFY STATE CONTROL none")) << "the controller is told too";
   EXPECT_TRUE(watcher_.saw("NOTIFY STATE CONTROL none"));
   EXPECT_EQ(server_.controller(), "");

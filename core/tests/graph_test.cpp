@@ -1463,7 +1463,8 @@ TEST(GraphServing, LimitsRuntimeBoundsAndLivenessAreRead) {
       "      plant: { plugin: kinematic }\n"
       "    serves:\n"
       "      rcp: earth\n"
-      "      limits: { max_sessions: 64, logins_per_source: 1, backoff_s: 0.5, idle_timeout_s: 0 }\n"
+      "      limits: { max_sessions: 64, logins_per_source: 1, backoff_s: 0.5,\n"
+      "                idle_timeout_s: 0 }\n"
       "      runtime:\n"
       "        watchdog_s: { value: 1, min: 0.2, max: 2 }\n"
       "        head_speed: { value: 30, max: 90 }\n"
@@ -1501,29 +1502,29 @@ TEST(GraphServing, LimitsRuntimeBoundsAndLivenessAreRead) {
 
 TEST(GraphServing, BadLimitsAndBoundsAreNamedWhereTheyAre) {
   const auto diags = errors_of(
-      "rhr: 1\n"                                                          // 1
-      "links:\n"                                                          // 2
-      "  earth: { plugin: inproc, liveness_s: -1 }\n"                     // 3
-      "roles:\n"                                                          // 4
-      "  robot:\n"                                                        // 5
-      "    kind: robot\n"                                                 // 6
-      "    components:\n"                                                 // 7
-      "      plant: { plugin: kinematic }\n"                              // 8
-      "    serves:\n"                                                     // 9
-      "      rcp: earth\n"                                                // 10
-      "      limits:\n"                                                   // 11
-      "        max_sessions: 8\n"                                         // 12
-      "        reserved_sessions: 8\n"                                    // 13
-      "        held_lines: lots\n"                                        // 14
-      "        logins_per_source: 2.5\n"                                  // 15
-      "        backoff_s: 10\n"                                           // 16
-      "        backoff_max_s: 5\n"                                        // 17
-      "        max_session: 3\n"                                          // 18
-      "      runtime:\n"                                                  // 19
-      "        watchdog_s: { value: 9, max: 2 }\n"                        // 20
-      "        head_speed: { max: 60 }\n"                                 // 21
-      "        login_timeout_s: { min: 10, max: 1 }\n"                    // 22
-      "        warp: 9\n");                                               // 23
+      "rhr: 1\n"                                        // 1
+      "links:\n"                                        // 2
+      "  earth: { plugin: inproc, liveness_s: -1 }\n"   // 3
+      "roles:\n"                                        // 4
+      "  robot:\n"                                      // 5
+      "    kind: robot\n"                               // 6
+      "    components:\n"                               // 7
+      "      plant: { plugin: kinematic }\n"            // 8
+      "    serves:\n"                                   // 9
+      "      rcp: earth\n"                              // 10
+      "      limits:\n"                                 // 11
+      "        max_sessions: 8\n"                       // 12
+      "        reserved_sessions: 8\n"                  // 13
+      "        held_lines: lots\n"                      // 14
+      "        logins_per_source: 2.5\n"                // 15
+      "        backoff_s: 10\n"                         // 16
+      "        backoff_max_s: 5\n"                      // 17
+      "        max_session: 3\n"                        // 18
+      "      runtime:\n"                                // 19
+      "        watchdog_s: { value: 9, max: 2 }\n"      // 20
+      "        head_speed: { max: 60 }\n"               // 21
+      "        login_timeout_s: { min: 10, max: 1 }\n"  // 22
+      "        warp: 9\n");                             // 23
   struct Expect {
     const char* message;
     int line, column;
@@ -1534,8 +1535,7 @@ TEST(GraphServing, BadLimitsAndBoundsAreNamedWhereTheyAre) {
       {"reserved_sessions 8 must be below max_sessions (8)", 13, 28,
        "roles.robot.serves.limits.reserved_sessions"},
       {"expected a whole number, got 'lots'", 14, 21, "roles.robot.serves.limits.held_lines"},
-      {"expected a whole number, got '2.5'", 15, 28,
-       "roles.robot.serves.limits.logins_per_source"},
+      {"expected a whole number, got '2.5'", 15, 28, "roles.robot.serves.limits.logins_per_source"},
       {"backoff_max_s (5 s) must be at least backoff_s (10 s)", 17, 24,
        "roles.robot.serves.limits.backoff_max_s"},
       {"unknown key 'max_session' (did you mean 'max_sessions'?)", 18, 9,

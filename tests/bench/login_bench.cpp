@@ -223,28 +223,48 @@ int main() {
   path.add(RHR_PLUGIN_DIR, "bench");
   rhr::core::PluginLoader loader(rhr::core::PluginCatalog::discover(path));
 
-  // The floor: one Argon2id check of the same hash, in this process.
-  const double verify_ms = rhr::bench::median_seconds(
-                               [&] { (void)rhr::core::verify_password(hash, "wrong"); }, 7) *
-                           1e3;
+  // The floor: one Argon2id check of the same hash in this process, measured between the
+  // logins below.
+  std::vector<double> verify;
+  auto check_floor = [&] {
+    verify.push_back(
+        rhr::bench::median_seconds([&] { (void)rhr::core::verify_password(hash, "wrong"); }, 1) *
+        1e3);
+  };
+  double verify_ms = 0;
   {
     Robot robot(loader, dir, "");  // the default limits
     // Failed logins, each from an address of its own (so none is held back by backoff),
-    // known and unknown user interleaved so that a noisy neighbour hits both alike.
-    constexpr int kAttempts = 12;
+    // known user, unknown user and the floor interleaved so that a noisy neighbour hits
+    // all three alike.
+    constexpr int kAttempts = 16;
     std::vector<double> known, unknown;
     for (int i = 0; i < kAttempts; ++i) {
       const std::string refused = "KO COMMAND 1 535 ";
-      if (auto ms = timed_connect(robot.port(), "127.0.2." + std::to_string(1 + i),
-                                  "CONNECT operator demo wrong", refused)) {
-        known.push_back(*ms);
-      }
-      if (auto ms = timed_connect(robot.port(), "127.0.3." + std::to_string(1 + i),
-                                  "CONNECT operator nobody" + std::to_string(i) + " wrong",
-                                  refused)) {
-        unknown.push_back(*ms);
+      auto known_attempt = [&] {
+        if (auto ms = timed_connect(robot.port(), "127.0.2." + std::to_string(1 + i),
+                                    "CONNECT operator demo wrong", refused)) {
+          known.push_back(*ms);
+        }
+      };
+      auto unknown_attempt = [&] {
+        if (auto ms =
+                timed_connect(robot.port(), "127.0.3." + std::to_string(1 + i),
+                              "CONNECT operator nobody" + std::to_string(i) + " wrong", refused)) {
+          unknown.push_back(*ms);
+        }
+      };
+      // Each order half of the time: whatever comes after the floor's check is not favoured.
+      check_floor();
+      if (i % 2 == 0) {
+        known_attempt();
+        unknown_attempt();
+      } else {
+        unknown_attempt();
+        known_attempt();
       }
     }
+    verify_ms = median(verify);
     const double known_ms = median(known), unknown_ms = median(unknown);
     rhr::bench::emit("login", "failed_login_ms.known_user", known_ms, "ms", "argon2id-verify",
                      verify_ms);

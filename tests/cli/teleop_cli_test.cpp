@@ -499,7 +499,8 @@ TEST_F(TeleopLimits, IdleConnectionsThatReconnectAtOnceDoNotKeepAnOperatorOut) {
   std::vector<std::unique_ptr<Raw>> one;
   for (int i = 0; i < 12; ++i) one.push_back(std::make_unique<Raw>(port_, "127.0.0.2"));
   for (int i = 8; i < 12; ++i) {
-    EXPECT_EQ(one[i]->line(), "KO 421 too many connections from 127.0.0.2 (sessions_per_source = 8)");
+    EXPECT_EQ(one[i]->line(),
+              "KO 421 too many connections from 127.0.0.2 (sessions_per_source = 8)");
     EXPECT_EQ(one[i]->line(), "<closed>");
   }
   EXPECT_FALSE(one[7]->line(std::chrono::milliseconds(100)).has_value()) << "the eighth waits";

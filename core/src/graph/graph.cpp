@@ -451,8 +451,7 @@ class Parser {
           }
         } else if (f.key == "serves" || f.key == "connects") {
           static const std::vector<std::string> link_keys = {"rcp"};
-          static const std::vector<std::string> serve_keys = {"rcp", "users", "limits",
-                                                              "runtime"};
+          static const std::vector<std::string> serve_keys = {"rcp", "users", "limits", "runtime"};
           if (!expect_map(f.value, sub, "'" + f.key + "'")) continue;
           for (const auto& l :
                entries(f.value, sub, f.key == "serves" ? &serve_keys : &link_keys)) {
@@ -490,8 +489,8 @@ class Parser {
     }
   }
 
-  std::optional<std::int64_t> whole(const YAML::Node& n, const std::string& path,
-                                    std::int64_t lo, std::int64_t hi) {
+  std::optional<std::int64_t> whole(const YAML::Node& n, const std::string& path, std::int64_t lo,
+                                    std::int64_t hi) {
     auto s = scalar(n, path, "the value");
     if (!s) return std::nullopt;
     auto v = parse_int(*s);
@@ -528,8 +527,8 @@ class Parser {
       } else {
         const std::int64_t lo = e.key == "reserved_sessions" || e.key == "held_lines" ? 0 : 1;
         const std::int64_t hi = e.key == "held_lines" || e.key == "login_failures" ? 100000
-                                : e.key == "pending_logins"                       ? 1024
-                                                                                  : 65536;
+                                : e.key == "pending_logins"                        ? 1024
+                                                                                   : 65536;
         const auto v = whole(e.value, sub, lo, hi);
         if (!v) continue;
         const auto count = static_cast<std::size_t>(*v);

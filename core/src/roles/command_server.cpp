@@ -50,8 +50,7 @@ CommandServer::CommandServer(sdk::Plant& plant, CommandServerComponents componen
 
 CommandServer::~CommandServer() = default;
 
-CommandServer::SessionId CommandServer::open(Send send, double login_grace_s,
-                                             std::string source) {
+CommandServer::SessionId CommandServer::open(Send send, double login_grace_s, std::string source) {
   const RcpServing& lim = options_.serving;
   std::size_t live = 0, pending = 0, same_source = 0;
   for (const auto& [sid, s] : sessions_) {
@@ -65,8 +64,8 @@ CommandServer::SessionId CommandServer::open(Send send, double login_grace_s,
     return 0;
   };
   if (same_source >= lim.sessions_per_source) {
-    return refuse("too many connections from " + source + " (sessions_per_source = " +
-                  std::to_string(lim.sessions_per_source) + ")");
+    return refuse("too many connections from " + source +
+                  " (sessions_per_source = " + std::to_string(lim.sessions_per_source) + ")");
   }
   // Room for one more, at the cost of the oldest connection that has not logged in.
   while (live >= lim.max_sessions || pending >= lim.pending_sessions) {
@@ -105,9 +104,8 @@ bool CommandServer::evict_oldest_pending() {
     }
   }
   if (!oldest) return false;
-  send_to(*oldest,
-          rcp::Ko{std::nullopt, rcp::code::kServiceUnavailable,
-                  "the server is full; closing this connection, which has not logged in"});
+  send_to(*oldest, rcp::Ko{std::nullopt, rcp::code::kServiceUnavailable,
+                           "the server is full; closing this connection, which has not logged in"});
   oldest->finished = oldest->closed = true;
   return true;
 }
@@ -335,17 +333,16 @@ void CommandServer::tick_sessions(double t_s) {
     if (!s.connected && !s.authenticating &&
         t_s - s.opened_s >= lim.login_timeout_s.value + s.login_grace_s) {
       send_to(s, rcp::Ko{std::nullopt, rcp::code::kServiceUnavailable,
-                         "no CONNECT within " + number(lim.login_timeout_s.value) +
-                             " s; closing"});
+                         "no CONNECT within " + number(lim.login_timeout_s.value) + " s; closing"});
       s.finished = s.closed = true;
     }
     // A logged-in session without control that says nothing gives its slot back; a console
     // that waits for each answer before its next line is silent for a round trip too.
     if (s.connected && id != controller_ && lim.idle_timeout_s > 0 &&
         t_s - s.last_line_s >= lim.idle_timeout_s + 2 * s.login_grace_s) {
-      send_to(s, rcp::Ko{std::nullopt, rcp::code::kServiceUnavailable,
-                         "no line for " + number(lim.idle_timeout_s) +
-                             " s (idle_timeout_s); closing"});
+      send_to(
+          s, rcp::Ko{std::nullopt, rcp::code::kServiceUnavailable,
+                     "no line for " + number(lim.idle_timeout_s) + " s (idle_timeout_s); closing"});
       s.finished = s.closed = true;
     }
   }

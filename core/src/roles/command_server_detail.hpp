@@ -75,9 +75,9 @@ class CommandServer::Verifier {
   enum class Taken { Queued, SourceBusy, Busy };
 
   Verifier(UserDirectory users, std::size_t capacity, std::size_t per_source)
-      : capacity_(capacity), per_source_(per_source), thread_([this, u = std::move(users)] {
-          run(u);
-        }) {}
+      : capacity_(capacity),
+        per_source_(per_source),
+        thread_([this, u = std::move(users)] { run(u); }) {}
   ~Verifier() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -189,11 +189,13 @@ class CommandServer::LoginGuard {
     double retry_in_s;
     std::string why;
   };
-  std::optional<Refusal> refusal(const std::string& user, const std::string& source,
-                                 double t_s) {
+  std::optional<Refusal> refusal(const std::string& user, const std::string& source, double t_s) {
     if (!source.empty()) {
       auto it = sources_.find(source);
-      if (it != sources_.end() && stale(it->second, t_s)) it = sources_.erase(it);
+      if (it != sources_.end() && stale(it->second, t_s)) {
+        sources_.erase(it);
+        it = sources_.end();
+      }
       if (it != sources_.end() && t_s < it->second.until_s) {
         return Refusal{it->second.until_s - t_s, "too many failed logins from " + source};
       }
@@ -202,8 +204,8 @@ class CommandServer::LoginGuard {
     if (it == users_.end()) return std::nullopt;
     UserRecord& u = it->second;
     if (stale(u, t_s)) forget_failures(u);
-    const bool held_back = u.failed_from.count(source) > 0 ||
-                           u.failed_from.size() >= cs::kMaxSourcesPerUser;
+    const bool held_back =
+        u.failed_from.count(source) > 0 || u.failed_from.size() >= cs::kMaxSourcesPerUser;
     if (t_s < u.until_s && held_back && !u.trusted.count(source)) {
       return Refusal{u.until_s - t_s, "too many failed logins for " + user};
     }
@@ -222,9 +224,10 @@ class CommandServer::LoginGuard {
     if (u.failed_from.size() < cs::kMaxSourcesPerUser) u.failed_from.insert(source);
     bound(users_);
   }
-  void succeeded(const std::string& user, const std::string& source) {
+  void succeeded(const std::string& user, const std::string& source, double t_s) {
     sources_.erase(source);
     UserRecord& u = users_[user];
+    u.last_s = std::max(u.last_s, t_s);  // kept over records of older failures
     u.failed_from.erase(source);
     if (u.trusted.size() < cs::kMaxSourcesPerUser) u.trusted.insert(source);
     bound(users_);
@@ -253,8 +256,8 @@ class CommandServer::LoginGuard {
     const std::size_t free = std::max<std::size_t>(1, limits_.login_failures);
     if (r.failures < free || limits_.backoff_s <= 0) return;
     const double doubled =
-        limits_.backoff_s * std::ldexp(1.0, static_cast<int>(std::min<std::size_t>(
-                                                r.failures - free, 40)));
+        limits_.backoff_s *
+        std::ldexp(1.0, static_cast<int>(std::min<std::size_t>(r.failures - free, 40)));
     r.until_s = t_s + std::min(doubled, limits_.backoff_max_s);
   }
   // Keeps a map within kMaxFailureRecords: the record whose last failure is oldest goes.

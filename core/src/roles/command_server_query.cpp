@@ -57,8 +57,8 @@ std::optional<std::pair<int, std::string>> CommandServer::set_param(const std::s
     // head_speed 0 is the joints' own limits: no speed bound, so only while max is the top.
     const bool unbounded_head = name == "head_speed" && b.max < kHeadSpeedRange.hi;
     if (!x || *x < b.min || *x > b.max || (unbounded_head && *x == 0)) {
-      std::string why = name + " must be a number in [" + number(b.min) + ", " + number(b.max) +
-                        "] " + p.unit;
+      std::string why =
+          name + " must be a number in [" + number(b.min) + ", " + number(b.max) + "] " + p.unit;
       if (name == "head_speed") {
         why += unbounded_head ? ", not 0 (the joints' own limits, faster than the bound)"
                               : "; 0: the joints' own limits";

@@ -43,8 +43,8 @@ void CommandServer::connect(Session& s, std::uint64_t id, const rcp::Connect& c,
   }
   // An unknown user is checked against a decoy hash, a user who may not use the profile
   // against the user's own: the reply and its time cannot tell them from a wrong password.
-  Verifier::Job job{s.id,     id,       {}, c.password, c.user, s.source,
-                    profile->second == ProfileRole::Observer, false};
+  Verifier::Job job{
+      s.id, id, {}, c.password, c.user, s.source, profile->second == ProfileRole::Observer, false};
   if (auto user = users.users.find(c.user); user != users.users.end()) {
     job.hash = user->second.hash;
     job.allowed = std::find(user->second.profiles.begin(), user->second.profiles.end(),
@@ -205,7 +205,7 @@ void CommandServer::tick_logins(double t_s) {
     for (auto& r : verifier_->take()) {
       // A failure counts even when its connection has gone: closing does not dodge backoff.
       if (r.ok) {
-        guard_->succeeded(r.job.name, r.job.source);
+        guard_->succeeded(r.job.name, r.job.source, t_s);
       } else {
         guard_->failed(r.job.name, r.job.source, t_s);
       }

@@ -103,7 +103,7 @@ void RobotHost::serve(const LinkSpec& ls, double t_s) {
     if (s.id == 0) {
       // Refused (its KO without an id is in the outbox): sent, closed, kept until delivered.
       log().debug("connection from {} refused: {}", source,
-                 s.outbox->empty() ? std::string("?") : s.outbox->back());
+                  s.outbox->empty() ? std::string("?") : s.outbox->back());
       s.channel->send_batch(*s.outbox);
       s.outbox->clear();
       s.channel->close();

@@ -88,9 +88,9 @@ std::string decoy_hash(const UserDirectory& users) {
   unsigned char secret[32];
   randombytes_buf(secret, sizeof secret);
   char out[crypto_pwhash_STRBYTES];
-  const int rc = crypto_pwhash_str_alg(out, reinterpret_cast<const char*>(secret), sizeof secret,
-                                       use.passes, static_cast<std::size_t>(use.memory_kib) * 1024,
-                                       use.alg);
+  const int rc =
+      crypto_pwhash_str_alg(out, reinterpret_cast<const char*>(secret), sizeof secret, use.passes,
+                            static_cast<std::size_t>(use.memory_kib) * 1024, use.alg);
   sodium_memzero(secret, sizeof secret);
   if (rc != 0) throw std::runtime_error("crypto_pwhash_str_alg failed (out of memory?)");
   return std::string(out);

@@ -51,7 +51,7 @@ inline constexpr int kNoSuchItem = 550;    ///< no such object, parameter or com
 // A robot's command server (docs/rcp.md, "Reply codes"):
 inline constexpr int kSkillRequired = 452;  ///< USE: no learned skill for the object yet
 inline constexpr int kStoreFailed = 454;    ///< the store refused or failed a request
-inline constexpr int kBackoff = 455;  ///< CONNECT refused for a while after failed logins
+inline constexpr int kBackoff = 455;        ///< CONNECT refused for a while after failed logins
 inline constexpr int kNoStore = 504;        ///< USE: this graph has no store
 inline constexpr int kMotionFailed = 551;   ///< the component doing the motion failed it
 inline constexpr int kBadSkill = 554;       ///< the stored skill document is malformed

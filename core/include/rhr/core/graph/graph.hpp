@@ -116,7 +116,7 @@ struct RoleSpec {
   /// robot: `serves: { limits: {...}, runtime: {...} }`, the RCP server's limits and the
   /// values and bounds of its runtime parameters (docs/rcp.md, "Limits")
   RcpServing rcp;
-  std::string teaches;       ///< teacher: the robot role it teaches
+  std::string teaches;  ///< teacher: the robot role it teaches
   SourceLocation where;
 };
 

@@ -22,8 +22,8 @@ struct RuntimeParam {
 struct ParamRange {
   double lo, hi;
 };
-inline constexpr ParamRange kHeadSpeedRange{0, 360};         ///< degrees/s; 0: the joints' limits
-inline constexpr ParamRange kWatchdogRange{0.001, 86400};    ///< s
+inline constexpr ParamRange kHeadSpeedRange{0, 360};           ///< degrees/s; 0: the joints' limits
+inline constexpr ParamRange kWatchdogRange{0.001, 86400};      ///< s
 inline constexpr ParamRange kLoginTimeoutRange{0.001, 86400};  ///< s
 
 struct RcpServing {
