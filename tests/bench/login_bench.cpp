@@ -1,8 +1,11 @@
-// Login figures of the robot's RCP server (docs/rcp.md, "Limits"): the time a failed
-// CONNECT takes for a known user with a wrong password and for an unknown user (the same
-// work: a decoy Argon2id check, so the ratio is ~1 and timing tells no names apart), and an
-// operator's login time while two dozen connections from another address guess demo's
-// password, beside the same login on a quiet robot.
+// Login figures of the robot's RCP server (docs/rcp.md, "Limits"): the Argon2id check of
+// the decoy hash beside that of a user's hash; the time a failed CONNECT takes for a known
+// user with a wrong password and for an unknown user (the same work: a decoy check, so the
+// ratio is ~1 and timing tells no names apart); and an operator's login time while two
+// dozen connections from another address guess demo's password, beside the same login on a
+// quiet robot, with the default limits and without backoff (only logins_per_source).
+//
+//   build/bin/rhr_bench_login        (scripts/bench.sh runs it with the others)
 //
 // The robot is the runtime's (`rhr run GRAPH --role robot`: wall clock, kinematic plant, tcp
 // with line framing, default limits) with a users file of libsodium's interactive cost, as
@@ -232,6 +235,23 @@ int main() {
         1e3);
   };
   double verify_ms = 0;
+  {
+    // The work alone: a check against the decoy beside a check against demo's hash.
+    rhr::core::UserDirectory d;
+    d.users["demo"] = {"demo", hash, {"operator"}};
+    const std::string decoy = rhr::core::decoy_hash(d);
+    std::vector<double> user_check, decoy_check;
+    for (int i = 0; i < 10; ++i) {
+      user_check.push_back(
+          rhr::bench::median_seconds([&] { (void)rhr::core::verify_password(hash, "wrong"); }, 1) *
+          1e3);
+      decoy_check.push_back(
+          rhr::bench::median_seconds([&] { (void)rhr::core::verify_password(decoy, "wrong"); }, 1) *
+          1e3);
+    }
+    rhr::bench::emit("login", "decoy_check_ms", median(decoy_check), "ms", "user_hash_check_ms",
+                     median(user_check));
+  }
   {
     Robot robot(loader, dir, "");  // the default limits
     // Failed logins, each from an address of its own (so none is held back by backoff),
