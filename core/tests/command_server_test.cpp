@@ -939,8 +939,10 @@ class GuardedServerTest : public ::testing::Test {
     server_ = std::make_unique<CommandServer>(plant_, nullptr, std::move(o));
     server_->tick(t_);
   }
-  std::unique_ptr<Console> console(const std::string& source) {
-    return std::make_unique<Console>(*server_, source);
+  // A connection from `source`; the fixture keeps it as long as the server may write to it.
+  Console* console(const std::string& source) {
+    consoles_.push_back(std::make_unique<Console>(*server_, source));
+    return consoles_.back().get();
   }
   // Ticks (1 ms of robot time per ms of wall time) until `c` has `n` lines, or 5 s.
   void settle(const Console& c, std::size_t n) {
@@ -964,6 +966,7 @@ class GuardedServerTest : public ::testing::Test {
   }
   TestPlant plant_;
   std::unique_ptr<CommandServer> server_;
+  std::vector<std::unique_ptr<Console>> consoles_;
   double t_ = 0;
 };
 
@@ -971,7 +974,7 @@ class GuardedServerTest : public ::testing::Test {
 
 TEST_F(GuardedServerTest, ALoginFloodFromOneSourceDoesNotKeepAnotherSourceOut) {
   start(with_users());  // logins_per_source 2 of pending_logins 16
-  std::vector<std::unique_ptr<Console>> flood;
+  std::vector<Console*> flood;
   for (int i = 0; i < 24; ++i) {
     flood.push_back(console("10.0.0.66"));
     server_->on_line(flood.back()->id, "CONNECT operator alice wrong", t_);
@@ -1124,17 +1127,18 @@ TEST_F(GuardedServerTest, ConnectionSlotsPerSourceForTheNotLoggedInAndForOperato
   CommandServerOptions open_robot;  // no users: CONNECT <profile> is enough
   open_robot.serving = lim;
   start(open_robot);
-  std::vector<std::unique_ptr<Console>> a;
+  std::vector<Console*> a;
   for (int i = 0; i < 4; ++i) a.push_back(console("10.0.0.66"));
   EXPECT_NE(a[2]->id, 0u);
   EXPECT_EQ(a[3]->id, 0u);
   EXPECT_EQ(a[3]->lines,
             (Lines{"KO 421 too many connections from 10.0.0.66 (sessions_per_source = 3)"}));
   // Four not logged in: a fifth makes room by closing the oldest of the busiest source.
-  auto b = console("10.0.0.67");
+  const Console* b = console("10.0.0.67");
   wait(0.1);
   auto c = console("10.0.0.68");
   EXPECT_NE(c->id, 0u);
+  EXPECT_FALSE(server_->finished(b->id)) << "10.0.0.67 has one, 10.0.0.66 three";
   EXPECT_TRUE(server_->finished(a[0]->id));
   EXPECT_EQ(a[0]->lines,
             (Lines{"KO 421 the server is full; closing this connection, which has not logged in"}))
@@ -1142,7 +1146,7 @@ TEST_F(GuardedServerTest, ConnectionSlotsPerSourceForTheNotLoggedInAndForOperato
   EXPECT_FALSE(server_->finished(a[1]->id));
 
   // Observers may fill max_sessions - reserved_sessions = 6 slots, not the last 2.
-  std::vector<std::unique_ptr<Console>> watchers;
+  std::vector<Console*> watchers;
   for (int i = 0; i < 7; ++i) {
     watchers.push_back(console("10.0.1." + std::to_string(i)));
     server_->on_line(watchers.back()->id, "CONNECT observer", t_);

@@ -89,7 +89,7 @@ class CommandServer::Verifier {
   }
   Taken submit(Job job) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (jobs_.size() + busy_ >= capacity_) return Taken::Busy;
+    if (jobs_.size() + busy_ + done_.size() >= capacity_) return Taken::Busy;
     auto it = from_.find(job.source);
     if (!job.source.empty() && it != from_.end() && it->second >= per_source_) {
       return Taken::SourceBusy;
@@ -112,19 +112,12 @@ class CommandServer::Verifier {
       it = jobs_.erase(it);
     }
   }
-  std::size_t pending_from(const std::string& source) const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    auto it = from_.find(source);
-    return it == from_.end() ? 0 : it->second;
-  }
-  std::size_t pending() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return jobs_.size() + busy_;
-  }
+  // The checked logins; until taken here they count as being checked (not yet answered).
   std::vector<Result> take() {
     std::lock_guard<std::mutex> lock(mutex_);
     std::vector<Result> out;
     out.swap(done_);
+    for (const auto& r : out) release(r.job.source);
     return out;
   }
 
@@ -157,18 +150,17 @@ class CommandServer::Verifier {
       wipe(job.password);
       lock.lock();
       busy_ = 0;
-      release(job.source);
       const bool ok = known && job.allowed && match;
       done_.push_back({std::move(job), ok});
     }
   }
   const std::size_t capacity_;
   const std::size_t per_source_;
-  mutable std::mutex mutex_;
+  std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<Job> jobs_;
   std::vector<Result> done_;
-  std::map<std::string, std::size_t> from_;  // logins queued or checked, per source
+  std::map<std::string, std::size_t> from_;  // logins not yet taken back, per source
   std::size_t busy_ = 0;
   bool quit_ = false;
   std::thread thread_;  // last: it starts at once and uses the members above
