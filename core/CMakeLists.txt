@@ -5,6 +5,7 @@ add_library(rhr_core SHARED
   src/plugin/loader.cpp
   src/graph/graph.cpp
   src/graph/graph_check.cpp
+  src/graph/graph_validate.cpp
   src/runtime/executor.cpp
   src/runtime/delayed_link.cpp
   src/runtime/runtime.cpp

@@ -8,7 +8,10 @@ target_compile_definitions(rhr_cli_tests PRIVATE
   RHR_BINARY="$<TARGET_FILE:rhr>"
   RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   RHR_FIXTURE_DIR="${RHR_TEST_FIXTURE_DIR}")
-add_dependencies(rhr_cli_tests rhr rhr_inproc rhr_kinematic rhr_scripted_operator ${RHR_FIXTURE_TARGETS})
+add_dependencies(rhr_cli_tests rhr rhr_inproc rhr_kinematic rhr_scripted_operator rhr_tcp ${RHR_FIXTURE_TARGETS})
+if(TARGET rhr_simbody)
+  add_dependencies(rhr_cli_tests rhr_simbody)
+endif()
 rhr_project_target(rhr_cli_tests)
 gtest_discover_tests(rhr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS sanitize)
 

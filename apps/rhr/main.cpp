@@ -67,9 +67,10 @@ on SIGINT/SIGTERM).
 
 const char* const kValidateHelp = R"(usage: rhr validate GRAPH [--path DIRS]
 
-Checks GRAPH: its structure, the plugins it names, their kinds and every parameter. Reports
-all problems at once as file:line:col: path: message, and exits non-zero if there is any.
-Nothing is started.
+Checks GRAPH: its structure, the plugins it names, their kinds and every parameter, then
+what the parameters name (scene and model files, addresses, users files) as each plugin
+checks it. Reports all problems at once as file:line:col: path: message, and exits
+non-zero if there is any. Nothing is started.
 )";
 
 const char* const kPluginsHelp = R"(usage: rhr plugins [--path DIRS]
@@ -156,13 +157,16 @@ void report_graph_error(const GraphError& e) {
                e.diagnostics().size() == 1 ? "" : "s");
 }
 
-// Parses and checks a graph, returning it with the loader that resolved its plugins.
+// Parses and checks a graph, returning it with the loader that resolved its plugins. The
+// components' own checks run for `role` (every role when empty), as `rhr run` would start.
 std::pair<rhr::core::Graph, std::unique_ptr<rhr::core::PluginLoader>> load_checked(
-    const Args& a, const std::string& file) {
+    const Args& a, const std::string& file, const std::string& role = "") {
   rhr::core::Graph g = rhr::core::parse_graph(file);
   auto loader = std::make_unique<rhr::core::PluginLoader>(catalog_for(a, g.plugin_paths));
   rhr::core::check_components(g, *loader);
   rhr::core::check_roles(g);
+  if (!role.empty() && !g.role(role)) return {std::move(g), std::move(loader)};  // Runtime says so
+  rhr::core::validate_components(g, *loader, role);
   return {std::move(g), std::move(loader)};
 }
 
@@ -216,7 +220,7 @@ int cmd_run(const Args& a) {
       return kUsage;
     }
   }
-  auto [g, loader] = load_checked(a, a.positional[0]);
+  auto [g, loader] = load_checked(a, a.positional[0], opt.role);
   opt.stop = &g_stop;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

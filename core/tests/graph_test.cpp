@@ -4,6 +4,7 @@
 #include "rhr_test/temp_dir.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -1446,6 +1447,82 @@ TEST_F(CheckComponents, SeveralProblemsTogether) {
     EXPECT_EQ(d->path, e.path) << d->str();
     EXPECT_EQ(d->where.file, "g.yaml");
   }
+}
+
+// ---------------------------------------------------------------------------------------
+// validate_components: what the parameters name, checked by the plugins' own hooks
+
+class ValidateComponents : public CheckComponents {
+ protected:
+  // The graph's problems once its components pass check_components, or none.
+  std::vector<Diagnostic> validation_errors(const std::string& text,
+                                            const std::string& only_role = "") {
+    Graph g = rhr::core::parse_graph_text(text, tmp_.path() / "g.yaml");
+    rhr::core::check_components(g, *loader_);
+    try {
+      rhr::core::validate_components(g, *loader_, only_role);
+    } catch (const GraphError& e) {
+      return e.diagnostics();
+    }
+    return {};
+  }
+  rhr_test::TempDir tmp_;
+};
+
+TEST_F(ValidateComponents, AModelThatCannotBeReadIsReportedAtItsParameter) {
+  auto d = validation_errors(robot_graph("{ plugin: kinematic, params: { model: no/such.urdf } }"));
+  ASSERT_EQ(d.size(), 1u) << dump(d);
+  EXPECT_EQ(d[0].path, "roles.robot.components.plant.params.model");
+  EXPECT_EQ(d[0].where.line, 9);
+  EXPECT_EQ(d[0].where.column, 52);
+  EXPECT_TRUE(contains(d[0].message, "cannot find 'no/such.urdf'; tried:")) << d[0].message;
+
+  d = validation_errors(robot_graph("{ plugin: kinematic, params: { model: /dev/zero } }"));
+  ASSERT_EQ(d.size(), 1u) << dump(d);
+  EXPECT_EQ(d[0].str(), (tmp_.path() / "g.yaml").string() +
+                            ":9:52: roles.robot.components.plant.params.model: /dev/zero: not a "
+                            "regular file (a character device)");
+
+  // The model parses, but `initial` does not fit it: configure() would refuse it.
+  d = validation_errors(robot_graph("{ plugin: kinematic, params: { initial: [1, 2] } }"));
+  ASSERT_EQ(d.size(), 1u) << dump(d);
+  EXPECT_EQ(d[0].path, "roles.robot.components.plant.params.initial");
+  EXPECT_TRUE(contains(d[0].message, "'initial' has 2 angles; the model has 28 joints"))
+      << d[0].message;
+  EXPECT_TRUE(validation_errors(robot_graph("{ plugin: kinematic }")).empty());
+}
+
+TEST_F(ValidateComponents, AUsersFileIsReadAsRunWouldAndAFifoIsNotWaitedOn) {
+  const std::string users_graph = "rhr: 1\n"
+                                  "links:\n"
+                                  "  earth: { plugin: inproc }\n"
+                                  "roles:\n"
+                                  "  robot:\n"
+                                  "    kind: robot\n"
+                                  "    serves: { rcp: earth, users: users.yaml }\n"
+                                  "    components: { plant: { plugin: kinematic } }\n"
+                                  "  op:\n"
+                                  "    kind: operator\n"
+                                  "    connects: { rcp: earth }\n"
+                                  "    components:\n"
+                                  "      console: { plugin: scripted_operator }\n";
+  auto d = validation_errors(users_graph);
+  ASSERT_EQ(d.size(), 1u) << dump(d);
+  EXPECT_EQ(d[0].str(), (tmp_.path() / "g.yaml").string() +
+                            ":7:34: roles.robot.serves.users: " +
+                            (tmp_.path() / "users.yaml").string() + ": no such file");
+  ASSERT_EQ(::mkfifo((tmp_.path() / "users.yaml").c_str(), 0600), 0);
+  d = validation_errors(users_graph);
+  ASSERT_EQ(d.size(), 1u) << dump(d);
+  EXPECT_TRUE(contains(d[0].message, "users.yaml: not a regular file (a FIFO)")) << d[0].message;
+  fs::remove(tmp_.path() / "users.yaml");
+  tmp_.write("users.yaml", "profiles: { operator: operator }\nusers:\n  a: { hash: x }\n");
+  d = validation_errors(users_graph);
+  ASSERT_EQ(d.size(), 1u) << dump(d);
+  EXPECT_EQ(d[0].path, "roles.robot.serves.users");
+  EXPECT_TRUE(contains(d[0].message, "users.a.hash: not a crypto_pwhash_str line")) << d[0].message;
+  // The operator's process does not read the robot's users file.
+  EXPECT_TRUE(validation_errors(users_graph, "op").empty());
 }
 
 }  // namespace

@@ -56,6 +56,22 @@ TEST(Loader, LoadsAGoodComponentAndKeepsItsLibraryAlive) {
   EXPECT_EQ(h.as<rhr::sdk::Plant>(), nullptr);
 }
 
+TEST(Loader, ValidateHookIsHandedOutOnlyWhenTheDescriptorHasIt) {
+  auto loader = fixture_loader();
+  EXPECT_EQ(loader.describe("fx_good").validate, nullptr);
+  const auto validating = loader.describe("fx_validating");
+  ASSERT_NE(validating.validate, nullptr);
+  rhr::sdk::ValidationContext v;
+  validating.validate(rhr::sdk::Params{}, v);
+  ASSERT_EQ(v.problems().size(), 1u);
+  EXPECT_EQ(v.problems()[0].message, "fixture validate() was called");
+  // An SDK 1.0 descriptor is shorter: it still loads, and the field past its end is not read.
+  const auto old = loader.describe("fx_sdk10");
+  EXPECT_EQ(old.sdk_version.str(), "1.0");
+  EXPECT_EQ(old.validate, nullptr);
+  EXPECT_TRUE(loader.create("fx_sdk10"));
+}
+
 TEST(Loader, NotFoundListsSearchPathAndSuggestsNearName) {
   auto loader = fixture_loader();
   LoadError e = expect_load_error(loader, "fx_goood");

@@ -7,7 +7,8 @@ find_package(yaml-cpp REQUIRED)
 # files are the ones that include Simbody.
 set(simbody_world_sources src/world_geometry.cpp src/world_build.cpp src/world_step.cpp
   src/world_sensors.cpp)
-add_library(rhr_simbody_world STATIC src/scene.cpp ${simbody_world_sources} src/renderer.cpp)
+add_library(rhr_simbody_world STATIC src/scene.cpp src/aabb_tree.cpp ${simbody_world_sources}
+  src/renderer.cpp)
 set_target_properties(rhr_simbody_world PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rhr_simbody_world PUBLIC src)
 target_link_libraries(rhr_simbody_world PUBLIC rhr::sdk SimTKsimbody SimTKmath SimTKcommon
@@ -26,7 +27,8 @@ rhr_add_plugin(rhr_simbody VERSION 1.0.0 COMPONENTS simbody:plant
 if(RHR_BUILD_TESTS)
   rhr_add_contract_test(rhr_simbody COMPONENT simbody KIND plant)
   rhr_add_static_plugin_test(rhr_simbody_tests
-    TESTS tests/physics_test.cpp tests/scene_test.cpp tests/camera_test.cpp
+    TESTS tests/physics_test.cpp tests/scene_test.cpp tests/camera_test.cpp tests/validate_test.cpp
+    tests/broad_phase_test.cpp
     SOURCES src/simbody_plant.cpp VERSION 1.0.0 LABELS sanitize
     DEFINITIONS RHR_TEST_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   target_link_libraries(rhr_simbody_tests PRIVATE rhr_simbody_world)

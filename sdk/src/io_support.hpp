@@ -19,6 +19,8 @@
 #include <string_view>
 #include <system_error>
 
+#include "rhr/sdk/paths.hpp"
+
 namespace rhr::sdk::detail {
 
 /// The shortest text that reads back as exactly `v` (std::to_chars round-trip form);
@@ -92,42 +94,26 @@ inline std::string printable(std::string_view text, std::size_t max = 40) {
   return out;
 }
 
-/// Checks that `path` is a regular file of at most `limit` bytes (`limit_text` is the
-/// limit as users read it, e.g. "16 MiB"). Returns an empty string if so, otherwise the
-/// reason.
+/// Checks that `path` is a regular file of at most `limit` bytes, without opening it
+/// (sdk::data_file_problem; `limit_text` is what the message calls the limit, which
+/// byte_size_text() also gives). Returns an empty string if so, otherwise the reason.
 inline std::string check_input_file(const std::filesystem::path& path, std::size_t limit,
                                     const char* limit_text) {
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status)) return "no such file";
-  if (!std::filesystem::is_regular_file(status)) return "not a regular file";
-  const auto size = std::filesystem::file_size(path, ec);
-  if (ec) return "cannot read: " + ec.message();
-  if (size > limit) {
-    return "file is " + std::to_string(size) + " bytes; the limit is " + std::to_string(limit) +
-           " (" + limit_text + ")";
-  }
-  return {};
+  (void)limit_text;
+  return data_file_problem(path, limit);
 }
 
-/// Reads the whole file at `path` into `out` after check_input_file(). Returns an empty
-/// string on success, otherwise the reason.
+/// Reads the whole file at `path` into `out` (sdk::read_data_file: a FIFO or a device is
+/// refused without blocking). Returns an empty string on success, otherwise the reason.
 inline std::string read_file_limited(const std::filesystem::path& path, std::size_t limit,
                                      const char* limit_text, std::string& out) {
-  if (std::string error = check_input_file(path, limit, limit_text); !error.empty()) {
-    return error;
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return "cannot open for reading";
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  out.assign(ec ? 0 : static_cast<std::size_t>(size), '\0');
-  in.read(out.data(), static_cast<std::streamsize>(out.size()));
-  if (in.bad()) return "read error";
-  out.resize(static_cast<std::size_t>(in.gcount()));
-  // A file that grew after the size check is refused rather than read past the limit.
-  if (in && in.peek() != std::ifstream::traits_type::eof()) {
-    return "file grew while being read";
+  (void)limit_text;
+  try {
+    out = read_data_file(path, limit);
+  } catch (const DataFileError& e) {
+    // The callers put the path in front themselves.
+    const std::string what = e.what(), prefix = path.string() + ": ";
+    return what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what;
   }
   return {};
 }

@@ -1,5 +1,7 @@
 #include "rhr/sdk/kinematics.hpp"
 
+#include "rhr/sdk/paths.hpp"
+
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 #include <algorithm>
@@ -45,19 +47,13 @@ constexpr std::size_t kMaxUrdfBytes = 16u << 20;
 }  // namespace
 
 RobotModel RobotModel::from_urdf_file(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw KinematicsError(path.string() + ": robot description not found (not a regular file)");
+  std::string text;
+  try {
+    text = read_data_file(path, kMaxUrdfBytes);
+  } catch (const DataFileError& e) {
+    throw KinematicsError(std::string("robot description ") + e.what());
   }
-  auto size = std::filesystem::file_size(path, ec);
-  if (ec || size > kMaxUrdfBytes) {
-    throw KinematicsError(path.string() + ": robot description is larger than 16 MiB");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw KinematicsError(path.string() + ": cannot open robot description");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return from_urdf_string(ss.str(), path.string());
+  return from_urdf_string(text, path.string());
 }
 
 RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::string& source) {

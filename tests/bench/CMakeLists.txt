@@ -64,6 +64,14 @@ if(TARGET rhr_simbody_world)
   target_compile_definitions(rhr_bench_plant PRIVATE
     RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   rhr_project_target(rhr_bench_plant)
+  # Step time against the number of scene objects (the contact broad phase and the solve).
+  add_executable(rhr_bench_scene_scale scene_scale_bench.cpp)
+  target_link_libraries(rhr_bench_scene_scale PRIVATE rhr_simbody_world)
+  target_include_directories(rhr_bench_scene_scale PRIVATE
+    ${PROJECT_SOURCE_DIR}/plugins/simbody/tests)
+  target_compile_definitions(rhr_bench_scene_scale PRIVATE
+    RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+  rhr_project_target(rhr_bench_scene_scale)
 endif()
 
 # TLS round trips, throughput and connect time of the tcp transport beside plain tcp.

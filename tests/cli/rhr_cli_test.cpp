@@ -1,6 +1,7 @@
 // The `rhr` command as a user runs it: real processes, real files, exit codes and output.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -72,7 +73,7 @@ bool has(const std::string& s, const std::string& part) {
 TEST_F(Cli, VersionAndHelp) {
   auto v = rhr("--version");
   EXPECT_EQ(v.exit_code, 0);
-  EXPECT_TRUE(has(v.out, "rhr 0.1.0 (SDK 1.0.0)")) << v.out;
+  EXPECT_TRUE(has(v.out, "rhr 0.1.0 (SDK 1.1.0)")) << v.out;
   for (const char* cmd : {"run", "validate", "plugins", "describe"}) {
     auto h = rhr(std::string(cmd) + " --help");
     EXPECT_EQ(h.exit_code, 0) << cmd;
@@ -273,11 +274,85 @@ TEST_F(Cli, AFailingComponentIsNamedAndNothingElseRuns) {
         "      plant: { plugin: kinematic, params: { model: no/such/robot.urdf } }\n");
   auto r = rhr("run fail.yaml --until 1");
   EXPECT_EQ(r.exit_code, 1);
+  // The plugin's validate() finds it before anything is created, at the graph's place.
   EXPECT_TRUE(has(r.err,
-                  "moon_robot.plant (plugin 'kinematic'): configure failed: cannot find "
+                  "fail.yaml:6:52: roles.moon_robot.components.plant.params.model: cannot find "
                   "'no/such/robot.urdf'; tried:"))
       << r.err;
+  EXPECT_TRUE(has(r.err, "nothing was started")) << r.err;
   EXPECT_FALSE(has(r.out, "ran ")) << r.out;
+}
+
+// What `rhr run` would fail on, `rhr validate` reports first, each at the graph's
+// file:line:col: a scene, a model, an address and a users file, as the plugins and the
+// robot role read them.
+TEST_F(Cli, ValidateChecksTheFilesAndAddressesTheRunWouldUse) {
+  write("bad-scene.yaml",
+        "rhr_scene: 1\nobjects:\n  - { id: a, mass: 1e300, shape: sphere, size: [0.1] }\n");
+  const std::string robot = "rhr: 1\n"                                       // 1
+                            "links:\n"                                       // 2
+                            "  l: { plugin: tcp, address: \"tcp:127.0.0.1:99999\" }\n"  // 3
+                            "roles:\n"                                       // 4
+                            "  robot:\n"                                     // 5
+                            "    kind: robot\n"                              // 6
+                            "    serves: { rcp: l, users: users.fifo }\n"    // 7
+                            "    components:\n"                              // 8
+                            "      plant:\n"                                 // 9
+                            "        plugin: simbody\n"                      // 10
+                            "        params: { scene: bad-scene.yaml, model: /dev/zero }\n";  // 11
+  write("g.yaml", robot);
+  ASSERT_EQ(::mkfifo((dir_ / "users.fifo").c_str(), 0600), 0);
+  auto r = rhr("validate g.yaml", 20);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  // A model that is a device: said so, not "not found"; the model comes first, so the scene
+  // is checked once the model is fixed.
+  EXPECT_TRUE(has(r.err,
+                  "g.yaml:11:49: roles.robot.components.plant.params.model: /dev/zero: not a "
+                  "regular file (a character device)"))
+      << r.err;
+  EXPECT_FALSE(has(r.err, "not found")) << r.err;
+  EXPECT_TRUE(has(r.err, "g.yaml:3:30: links.l.address: tcp address 'tcp:127.0.0.1:99999': port "
+                         "out of range"))
+      << r.err;
+  EXPECT_TRUE(has(r.err, "g.yaml:7:34: roles.robot.serves.users: " + std::string("./users.fifo") +
+                             ": not a regular file (a FIFO)"))
+      << r.err;
+  EXPECT_TRUE(has(r.err, "3 problems")) << r.err;
+  // `rhr run` refuses the same graph at once, the FIFO included: nothing waits on it.
+  auto run = rhr("run g.yaml --until 1", 20);
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_TRUE(has(run.err, "not a regular file (a FIFO)")) << run.err;
+
+  // The model fixed: the scene's absurd mass, at the scene parameter, with the scene's place.
+  std::string fixed = robot;
+  fixed.replace(fixed.find(", model: /dev/zero"), std::string(", model: /dev/zero").size(), "");
+  fixed.replace(fixed.find("tcp:127.0.0.1:99999"), std::string("tcp:127.0.0.1:99999").size(),
+                "no-port");
+  fixed.replace(fixed.find(", users: users.fifo"), std::string(", users: users.fifo").size(),
+                ", users: users.yaml");
+  write("users.yaml", "profiles: { operator: operator }\nusers: {}\n");
+  write("g.yaml", fixed);
+  r = rhr("validate g.yaml", 20);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(has(r.err, "g.yaml:11:26: roles.robot.components.plant.params.scene: " +
+                             std::string("./bad-scene.yaml") +
+                             ":3:20: objects[0].mass: 1e300 is out of range"))
+      << r.err;
+  EXPECT_TRUE(has(r.err, "g.yaml:3:30: links.l.address: tcp address 'no-port' is not "
+                         "tcp:HOST:PORT"))
+      << r.err;
+  EXPECT_TRUE(has(r.err, "g.yaml:7:34: roles.robot.serves.users: " + std::string("./users.yaml") +
+                             ": no users"))
+      << r.err;
+  // A link without an address takes its name, which is no tcp address either.
+  write("noaddr.yaml",
+        "rhr: 1\nlinks:\n  l: { plugin: tcp }\nroles:\n  robot:\n    kind: robot\n"
+        "    serves: { rcp: l }\n    components: { plant: { plugin: kinematic } }\n");
+  r = rhr("validate noaddr.yaml", 20);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(has(r.err, "noaddr.yaml:3:3: links.l.address: tcp address 'l' is not tcp:HOST:PORT "
+                         "(a link's address defaults to its name)"))
+      << r.err;
 }
 
 TEST_F(Cli, SigintStopsAWallClockRunCleanly) {

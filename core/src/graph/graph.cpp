@@ -16,6 +16,7 @@
 
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/core/text.hpp"
+#include "rhr/sdk/paths.hpp"
 
 namespace rhr::core {
 
@@ -380,13 +381,17 @@ class Parser {
       l.name = name(e.key_node, path, e.key, "link");
       l.address = l.name;
       l.where = at(e.key_node);
+      l.address_where = l.where;
       if (!expect_map(e.value, path, "a link")) continue;
       l.transport = component(l.name, e.key_node, e.value, path, false, {"address", "delay"});
       l.transport.slot_kind = sdk::Kind::Transport;
       for (const auto& f : entries_quiet(e.value)) {
         const std::string sub = path + "." + f.key;
         if (f.key == "address") {
-          if (auto s = scalar(f.value, sub, "'address'")) l.address = *s;
+          if (auto s = scalar(f.value, sub, "'address'")) {
+            l.address = *s;
+            l.address_where = at(f.value);
+          }
         } else if (f.key == "delay") {
           if (!expect_map(f.value, sub, "'delay'")) continue;
           for (const auto& d : entries(f.value, sub, &delay_keys)) {
@@ -453,7 +458,10 @@ class Parser {
           for (const auto& l :
                entries(f.value, sub, f.key == "serves" ? &serve_keys : &link_keys)) {
             if (l.key == "users") {
-              if (auto s = scalar(l.value, sub + ".users", "the users file")) r.users_file = *s;
+              if (auto s = scalar(l.value, sub + ".users", "the users file")) {
+                r.users_file = *s;
+                r.users_where = at(l.value);
+              }
               continue;
             }
             if (auto s = scalar(l.value, sub + ".rcp", "the link name")) {
@@ -645,11 +653,15 @@ Graph parse_graph(const fs::path& file) {
                        "graph is " + std::to_string(size) + " bytes; the limit is " +
                            std::to_string(kMaxGraphBytes) + " (4 MiB)"}});
   }
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw GraphError({{whole, "", "cannot open for reading"}});
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_graph_text(ss.str(), file);
+  // Checked again on the open file: what was swapped in since (a FIFO) is refused, not read.
+  std::string text;
+  try {
+    text = sdk::read_data_file(file, kMaxGraphBytes);
+  } catch (const sdk::DataFileError& e) {
+    const std::string what = e.what(), prefix = file.string() + ": ";
+    throw GraphError({{whole, "", what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what}});
+  }
+  return parse_graph_text(text, file);
 }
 
 }  // namespace rhr::core

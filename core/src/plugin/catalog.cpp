@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "rhr/core/text.hpp"
+#include "rhr/sdk/paths.hpp"
 
 namespace rhr::core {
 
@@ -37,17 +38,19 @@ std::vector<CatalogEntry> read_manifest(const fs::path& file) {
   auto invalid = [&](const std::string& at, const std::string& why) {
     return LoadError(LoadErrorCode::ManifestInvalid, "", at + ": " + why);
   };
-  std::error_code ec;
-  auto size = fs::file_size(file, ec);
-  if (ec) throw invalid(file.string(), "cannot read manifest: " + ec.message());
-  if (size > kMaxManifestBytes) throw invalid(file.string(), "manifest is larger than 1 MiB");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw invalid(file.string(), "cannot open manifest");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  // A FIFO or a device named like a manifest is refused, not waited on.
+  std::string text;
+  try {
+    text = sdk::read_data_file(file, kMaxManifestBytes);
+  } catch (const sdk::DataFileError& e) {
+    const std::string what = e.what(), prefix = file.string() + ": ";
+    throw invalid(file.string(),
+                  "cannot read manifest: " +
+                      (what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what));
+  }
   YAML::Node root;
   try {
-    root = YAML::Load(ss.str());
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw invalid(file.string() + ":" + std::to_string(e.mark.line + 1) + ":" +
                       std::to_string(e.mark.column + 1),

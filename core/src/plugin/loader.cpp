@@ -185,11 +185,13 @@ void check_descriptor(const ComponentDescriptor* d, const std::string& name,
     throw LoadError(code, name, why, {}, where);
   };
   if (!d) fail(LoadErrorCode::DescriptorInvalid, "the descriptor function returned null");
-  if (d->layout != sdk::detail::kDescriptorLayout || d->size < sizeof(ComponentDescriptor)) {
+  // Fields are only added at the end, so any size from SDK 1.0's on is readable.
+  if (d->layout != sdk::detail::kDescriptorLayout || d->size < sdk::detail::kDescriptorSize10) {
     fail(LoadErrorCode::DescriptorInvalid,
          "descriptor layout " + std::to_string(d->layout) + " (size " + std::to_string(d->size) +
              "); this runtime reads layout " + std::to_string(sdk::detail::kDescriptorLayout) +
-             " (size " + std::to_string(sizeof(ComponentDescriptor)) + ")");
+             " (size " + std::to_string(sdk::detail::kDescriptorSize10) + " to " +
+             std::to_string(sizeof(ComponentDescriptor)) + ")");
   }
   if (!d->abi_tag || !d->kind || !d->interface_name || !d->name || !d->plugin_version ||
       !d->parameters || !d->destroy) {
@@ -226,6 +228,10 @@ void check_descriptor(const ComponentDescriptor* d, const std::string& name,
   info.sdk_version = built_sdk;
   info.plugin_version = d->plugin_version;
   info.abi_tag = d->abi_tag;
+  // SDK 1.1 added validate; an older plugin's descriptor ends before it.
+  const bool has_validate =
+      d->size >= offsetof(ComponentDescriptor, validate) + sizeof(d->validate);
+  info.validate = has_validate ? d->validate : nullptr;
 }
 
 }  // namespace

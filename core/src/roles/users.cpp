@@ -5,6 +5,8 @@
 
 #include <stdexcept>
 
+#include "rhr/sdk/paths.hpp"
+
 namespace rhr::core {
 
 namespace {
@@ -37,9 +39,11 @@ bool verify_password(const std::string& hash, std::string_view password) {
 
 UserDirectory UserDirectory::load(const std::filesystem::path& file) {
   const std::string where = file.string();
+  // A FIFO or a device named as the users file is refused here, not waited on.
+  const std::string text = sdk::read_data_file(file, kMaxUsersFileBytes);
   YAML::Node root;
   try {
-    root = YAML::LoadFile(where);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(where + ": " + e.what());
   }

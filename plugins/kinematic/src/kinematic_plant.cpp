@@ -2,8 +2,8 @@
 // and never leave their position limits. Fast and exact, for tests that need no physics.
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
+#include <filesystem>
+#include <string>
 
 #include "rhr/sdk/kinematics.hpp"
 #include "rhr/sdk/paths.hpp"
@@ -29,28 +29,33 @@ class KinematicPlant : public sdk::Plant {
     };
   }
 
+  /// What configure() refuses: the model file (found, a regular file, a URDF whose joints
+  /// all have velocity and effort limits) and an `initial` of the wrong length.
+  static void validate(const sdk::Params& params, sdk::ValidationContext& v) {
+    std::filesystem::path path;
+    std::string description;
+    sdk::RobotModel model;
+    try {
+      model = load_model(params, v.component, path, description);
+    } catch (const std::exception& e) {
+      v.error("model", e.what());
+      return;
+    }
+    const std::string problem = initial_problem(params, model.dof());
+    if (!problem.empty()) v.error("initial", problem);
+  }
+
   void configure(const sdk::ComponentContext& ctx, const sdk::Params& params) override {
     Plant::configure(ctx, params);
-    const auto path = sdk::find_data_file(params.get_string("model"), ctx);
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    description_ = ss.str();
-    model_ = sdk::RobotModel::from_urdf_string(description_, path.string());
+    std::filesystem::path path;
+    model_ = load_model(params, ctx, path, description_);
     const std::size_t n = model_.dof();
-    for (const auto& lim : model_.joint_limits()) {
-      if (!(lim.velocity > 0) || !(lim.effort > 0)) {
-        throw std::invalid_argument(path.string() +
-                                    ": every joint needs positive velocity and effort limits");
-      }
+    if (const std::string problem = initial_problem(params, n); !problem.empty()) {
+      throw std::invalid_argument(problem);
     }
     const auto& initial = params.get_vector("initial");
     q_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
     if (!initial.empty()) {
-      if (initial.size() != n) {
-        throw std::invalid_argument("'initial' has " + std::to_string(initial.size()) +
-                                    " angles; the model has " + std::to_string(n) + " joints");
-      }
       q_ = Eigen::Map<const Eigen::VectorXd>(initial.data(), static_cast<Eigen::Index>(n));
     }
     q_ = model_.clamp(q_);
@@ -63,6 +68,34 @@ class KinematicPlant : public sdk::Plant {
   }
 
   std::uint32_t capabilities() const override { return 0; }
+
+  static constexpr std::uintmax_t kMaxModelBytes = 16u << 20;
+
+  // The model the parameters name, with its path and text.
+  static sdk::RobotModel load_model(const sdk::Params& params, const sdk::ComponentContext& ctx,
+                                    std::filesystem::path& path, std::string& description) {
+    path = sdk::find_data_file(params.get_string("model"), ctx);
+    try {
+      description = sdk::read_data_file(path, kMaxModelBytes);
+    } catch (const sdk::DataFileError& e) {
+      throw std::invalid_argument(std::string(e.what()) + " (the robot model)");
+    }
+    auto model = sdk::RobotModel::from_urdf_string(description, path.string());
+    for (const auto& lim : model.joint_limits()) {
+      if (!(lim.velocity > 0) || !(lim.effort > 0)) {
+        throw std::invalid_argument(path.string() +
+                                    ": every joint needs positive velocity and effort limits");
+      }
+    }
+    return model;
+  }
+
+  static std::string initial_problem(const sdk::Params& params, std::size_t dof) {
+    const auto& initial = params.get_vector("initial");
+    if (initial.empty() || initial.size() == dof) return {};
+    return "'initial' has " + std::to_string(initial.size()) + " angles; the model has " +
+           std::to_string(dof) + " joints";
+  }
   std::string robot_description() const override { return description_; }
   const std::vector<std::string>& joint_names() const override { return model_.joint_names(); }
   std::vector<sdk::JointLimits> joint_limits() const override { return model_.joint_limits(); }

@@ -4,16 +4,21 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 
+#include "rhr/sdk/paths.hpp"
 #include "rhr/sdk/types.hpp"
 
 namespace rhr::plugins::simbody {
 namespace {
 
 using rhr::sdk::kPi;
+
+const std::string kPositionRule = "positions are within ±10 km (10000 m)";
+const std::string kAngleRule = "angles are within ±360 degrees";
+const std::string kSizeRule = "sizes are 1 mm to 10 km";
+const std::string kMassRule = "a mass is 0.1 g to 10 t (0.0001 to 10000 kg)";
 
 // Reads one scene file, keeping the source name for every error.
 class Reader {
@@ -55,6 +60,27 @@ class Reader {
     return v;
   }
 
+  // A number within [lo, hi]; `rule` says the bound as users read it.
+  double bounded(const YAML::Node& n, const std::string& path, double lo, double hi,
+                 const std::string& rule) const {
+    const double v = number(n, path);
+    if (v < lo || v > hi) fail(n, path, n.Scalar() + " is out of range: " + rule);
+    return v;
+  }
+
+  // Positions and angles: each element within ±limit.
+  std::vector<double> bounded_numbers(const YAML::Node& n, const std::string& path,
+                                      std::size_t len, double limit,
+                                      const std::string& rule) const {
+    auto v = numbers(n, path, len, len);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (std::abs(v[i]) > limit) {
+        fail(n[i], path + "[" + std::to_string(i) + "]", n[i].Scalar() + " is out of range: " + rule);
+      }
+    }
+    return v;
+  }
+
   std::vector<double> numbers(const YAML::Node& n, const std::string& path, std::size_t min_len,
                               std::size_t max_len) const {
     if (!n.IsSequence()) fail(n, path, "expected a list of numbers");
@@ -92,11 +118,12 @@ class Reader {
   Eigen::Isometry3d pose(const YAML::Node& owner, const std::string& path) const {
     Eigen::Isometry3d x = Eigen::Isometry3d::Identity();
     if (owner["at"]) {
-      const auto p = numbers(owner["at"], path + ".at", 3, 3);
+      const auto p = bounded_numbers(owner["at"], path + ".at", 3, kMaxCoordinate, kPositionRule);
       x.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
     }
     if (owner["rpy_deg"]) {
-      const auto r = numbers(owner["rpy_deg"], path + ".rpy_deg", 3, 3);
+      const auto r =
+          bounded_numbers(owner["rpy_deg"], path + ".rpy_deg", 3, kMaxAngleDeg, kAngleRule);
       const double k = kPi / 180;
       x.linear() = (Eigen::AngleAxisd(r[2] * k, Eigen::Vector3d::UnitZ()) *
                     Eigen::AngleAxisd(r[1] * k, Eigen::Vector3d::UnitY()) *
@@ -133,7 +160,8 @@ class Reader {
     }
     for (std::size_t i = 0; i < v.size(); ++i) {
       if (!(v[i] > 0)) fail(size[i], path + ".size", "sizes must be positive");
-      if (v[i] > 1e4) fail(size[i], path + ".size", "size over 10 km");
+      if (v[i] > kMaxSize) fail(size[i], path + ".size", "size over 10 km");
+      if (v[i] < kMinSize) fail(size[i], path + ".size", "size under 1 mm");
     }
     return s;
   }
@@ -167,6 +195,10 @@ class Reader {
         fail(n, path, "a composite needs a non-empty list 'parts'");
       }
       if (n["size"]) fail(n["size"], path + ".size", "a composite's size comes from its parts");
+      if (n["parts"].size() > kMaxObjectParts) {
+        fail(n["parts"][kMaxObjectParts], path + ".parts[" + std::to_string(kMaxObjectParts) + "]",
+             "more than " + std::to_string(kMaxObjectParts) + " parts in one object (the limit)");
+      }
       for (std::size_t i = 0; i < n["parts"].size(); ++i) {
         o.parts.push_back(part(n["parts"][i], path + ".parts[" + std::to_string(i) + "]", c));
       }
@@ -178,6 +210,9 @@ class Reader {
       if (!n["mass"]) fail(n, path, "a dynamic object needs 'mass' (kg)");
       o.mass = number(n["mass"], path + ".mass");
       if (!(o.mass > 0)) fail(n["mass"], path + ".mass", "mass must be positive");
+      if (o.mass < kMinMass || o.mass > kMaxMass) {
+        fail(n["mass"], path + ".mass", n["mass"].Scalar() + " is out of range: " + kMassRule);
+      }
     }
     if (n["attributes"]) {
       const auto& a = n["attributes"];
@@ -222,6 +257,10 @@ class Reader {
         }
         if (const auto& cs = g["craters"]) {
           if (!cs.IsSequence()) fail(cs, "ground.craters", "expected a list");
+          if (cs.size() > kMaxCraters) {
+            fail(cs[kMaxCraters], "ground.craters[" + std::to_string(kMaxCraters) + "]",
+                 "more than " + std::to_string(kMaxCraters) + " craters (the limit)");
+          }
           for (std::size_t i = 0; i < cs.size(); ++i) {
             const std::string p = "ground.craters[" + std::to_string(i) + "]";
             only_keys(cs[i], p, {"at", "radius", "depth"});
@@ -229,12 +268,16 @@ class Reader {
             if (!cs[i]["at"] || !cs[i]["radius"] || !cs[i]["depth"]) {
               fail(cs[i], p, "a crater needs 'at' [x, y], 'radius' and 'depth'");
             }
-            const auto at = numbers(cs[i]["at"], p + ".at", 2, 2);
+            const auto at =
+                bounded_numbers(cs[i]["at"], p + ".at", 2, kMaxCoordinate, kPositionRule);
             c.centre = Eigen::Vector2d(at[0], at[1]);
             c.radius = number(cs[i]["radius"], p + ".radius");
             c.depth = number(cs[i]["depth"], p + ".depth");
             if (!(c.radius > 0)) fail(cs[i]["radius"], p + ".radius", "must be positive");
             if (!(c.depth > 0)) fail(cs[i]["depth"], p + ".depth", "must be positive");
+            bounded(cs[i]["radius"], p + ".radius", kMinSize, kMaxSize, kSizeRule);
+            bounded(cs[i]["depth"], p + ".depth", kMinSize, kMaxCraterDepth,
+                    "a crater's depth is 1 mm to 1 km");
             s.ground.craters.push_back(c);
           }
         }
@@ -243,16 +286,26 @@ class Reader {
     if (const auto& r = root["robot"]) {
       only_keys(r, "robot", {"at", "yaw_deg"});
       if (r["at"]) {
-        const auto at = numbers(r["at"], "robot.at", 2, 2);
+        const auto at = bounded_numbers(r["at"], "robot.at", 2, kMaxCoordinate, kPositionRule);
         s.robot_xy = Eigen::Vector2d(at[0], at[1]);
       }
-      if (r["yaw_deg"]) s.robot_yaw = number(r["yaw_deg"], "robot.yaw_deg") * kPi / 180;
+      if (r["yaw_deg"]) {
+        s.robot_yaw =
+            bounded(r["yaw_deg"], "robot.yaw_deg", -kMaxAngleDeg, kMaxAngleDeg, kAngleRule) * kPi /
+            180;
+      }
     }
     std::set<std::string> ids;
     auto list = [&](const char* key, bool dynamic, std::vector<SceneObject>& out) {
       const auto& l = root[key];
       if (!l) return;
       if (!l.IsSequence()) fail(l, key, "expected a list");
+      const std::size_t limit = dynamic ? kMaxSceneObjects : kMaxSceneStatics;
+      if (l.size() > limit) {
+        fail(l[limit], std::string(key) + "[" + std::to_string(limit) + "]",
+             "more than " + std::to_string(limit) + (dynamic ? " objects" : " static bodies") +
+                 " (the limit of a scene; " + std::to_string(l.size()) + " given)");
+      }
       for (std::size_t i = 0; i < l.size(); ++i) {
         const std::string p = std::string(key) + "[" + std::to_string(i) + "]";
         auto o = object(l[i], p, dynamic);
@@ -309,16 +362,12 @@ Scene parse_scene(const std::string& yaml, const std::string& source) {
 }
 
 Scene load_scene(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw SceneError(path.string() + ": is a directory, not a scene file");
+  std::string text;
+  try {
+    text = sdk::read_data_file(path, kMaxSceneBytes);
+  } catch (const sdk::DataFileError& e) {
+    throw SceneError(std::string(e.what()) + " (a scene file)");
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError(path.string() + ": cannot open the scene file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
-  if (text.size() > (8u << 20)) throw SceneError(path.string() + ": over 8 MiB; not a scene");
   if (text.find('\0') != std::string::npos) {
     throw SceneError(path.string() + ": binary data; not a scene file");
   }

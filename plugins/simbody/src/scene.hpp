@@ -13,6 +13,22 @@
 
 namespace rhr::plugins::simbody {
 
+/// What a scene may hold (models/scenes/README.md states them). Beyond them a scene is
+/// refused at the offending entry: the contact search and the solve are sized for these
+/// (plugins/simbody/README.md has the step times they give).
+inline constexpr std::size_t kMaxSceneObjects = 1000;  ///< dynamic objects
+inline constexpr std::size_t kMaxSceneStatics = 1000;  ///< static bodies
+inline constexpr std::size_t kMaxObjectParts = 64;     ///< solids of one composite
+inline constexpr std::size_t kMaxCraters = 256;
+inline constexpr double kMaxCoordinate = 1e4;  ///< m: every position (at) component, ±
+inline constexpr double kMinSize = 1e-3;       ///< m: every size (length, radius)
+inline constexpr double kMaxSize = 1e4;        ///< m
+inline constexpr double kMinMass = 1e-4;       ///< kg: 0.1 g
+inline constexpr double kMaxMass = 1e4;        ///< kg: 10 t
+inline constexpr double kMaxCraterDepth = 1e3;  ///< m
+inline constexpr double kMaxAngleDeg = 360;     ///< every angle (rpy_deg, yaw_deg), ±
+inline constexpr std::size_t kMaxSceneBytes = 8u << 20;
+
 /// A scene file that cannot be used; the message starts with `file:line:col:`.
 class SceneError : public std::runtime_error {
  public:

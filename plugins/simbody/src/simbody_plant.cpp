@@ -85,66 +85,77 @@ class SimbodyPlant : public sdk::Plant {
     };
   }
 
+  /// What configure() refuses, found without building more than the world itself: the
+  /// model file (found, a regular file, a URDF the world can simulate), the scene file (its
+  /// every value within the bounds of models/scenes/README.md), the frames and joints the
+  /// parameters name, `gravity` and `initial`.
+  static void validate(const sdk::Params& params, sdk::ValidationContext& v) {
+    Setup s;
+    try {
+      read_model(params, v.component, s);
+    } catch (const std::exception& e) {
+      v.error("model", e.what());
+      return;
+    }
+    bool ok = true;
+    const auto stage = [&](const char* parameter, const auto& fn) {
+      try {
+        fn();
+      } catch (const std::exception& e) {
+        v.error(parameter, e.what());
+        ok = false;
+      }
+    };
+    stage("scene", [&] { read_scene(params, v.component, s); });
+    stage("gravity", [&] { read_gravity(params, s); });
+    stage("initial", [&] { read_posture(params, s); });
+    const auto frames = [&](const char* parameter, const char* what) {
+      for (const auto& f : params.get_strings(parameter)) {
+        if (!s.model.has_link(f)) {
+          v.error(parameter, s.model_path.string() + ": no link or frame '" + f + "' for the " +
+                                 what);
+          ok = false;
+        }
+      }
+    };
+    frames("contact_frames", "contact switch");
+    frames("grasp_frames", "grasp point");
+    frames("grip_frames", "grip sensor");
+    frames("cameras", "camera");
+    for (const auto& j : params.get_strings("gripper_joints")) {
+      if (!s.model.joint_index(j)) {
+        v.error("gripper_joints", s.model_path.string() + ": no joint '" + j + "' for a gripper");
+        ok = false;
+      }
+    }
+    const auto hands = params.get_strings("grasp_frames").size();
+    if (params.get_strings("gripper_joints").size() != hands ||
+        params.get_strings("grip_frames").size() != hands) {
+      v.error("grasp_frames", "grasp_frames, gripper_joints and grip_frames must have equal lengths");
+      ok = false;
+    }
+    if (!ok) return;
+    // The rest the world checks as it is built (what the URDF's links and joints allow).
+    stage("model", [&] {
+      const World probe(s.description, s.model_path.string(), std::move(s.scene),
+                        options_of(params), s.q0);
+    });
+  }
+
   void configure(const sdk::ComponentContext& ctx, const sdk::Params& params) override {
     Plant::configure(ctx, params);
-    const auto model_path = sdk::find_data_file(params.get_string("model"), ctx);
-    std::ifstream in(model_path, std::ios::binary);
-    if (!in) throw std::invalid_argument(model_path.string() + ": cannot open the robot model");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    description_ = ss.str();
-
-    Scene scene;
-    const auto& scene_name = params.get_string("scene");
-    if (!scene_name.empty()) scene = load_scene(sdk::find_data_file(scene_name, ctx));
-    const auto& g = params.get_vector("gravity");
-    if (!g.empty()) {
-      if (g.size() != 3) throw std::invalid_argument("'gravity' needs 3 numbers [x, y, z]");
-      scene.gravity = Eigen::Vector3d(g[0], g[1], g[2]);
-    }
-
-    WorldOptions o;
-    o.contact_stiffness = params.get_double("contact_stiffness");
-    o.contact_damping = params.get_double("contact_damping");
-    o.contact_dissipation = params.get_double("contact_dissipation");
-    o.object_stiffness_per_kg = params.get_double("object_stiffness_per_kg");
-    o.robot_friction = params.get_double("friction");
-    o.servo_saturation_rad = params.get_double("servo_saturation_rad");
-    o.servo_damping_s = params.get_double("servo_damping_s");
-    o.speed_scale = params.get_double("speed_scale");
-    o.passive_viscous = params.get_double("passive_viscous");
-    o.passive_coulomb = params.get_double("passive_coulomb");
-    o.contact_frames = params.get_strings("contact_frames");
-    o.grasp_frames = params.get_strings("grasp_frames");
-    o.gripper_joints = params.get_strings("gripper_joints");
-    o.grip_frames = params.get_strings("grip_frames");
-    o.camera_frames = params.get_strings("cameras");
+    Setup s;
+    read_model(params, ctx, s);
+    read_scene(params, ctx, s);
+    read_gravity(params, s);
+    read_posture(params, s);
+    description_ = s.description;
+    const WorldOptions o = options_of(params);
     max_step_ = params.get_double("max_step_s");
-
-    const auto model = sdk::RobotModel::from_urdf_string(description_, model_path.string());
-    Eigen::VectorXd q0 = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.dof()));
-    const auto& initial = params.get_vector("initial");
-    if (!initial.empty()) {
-      if (initial.size() != model.dof()) {
-        throw std::invalid_argument("'initial' has " + std::to_string(initial.size()) +
-                                    " angles; the model has " + std::to_string(model.dof()) +
-                                    " joints");
-      }
-      for (std::size_t i = 0; i < initial.size(); ++i) {
-        if (!std::isfinite(initial[i])) throw std::invalid_argument("'initial' is not finite");
-        q0[static_cast<Eigen::Index>(i)] = initial[i];
-      }
-    } else {
-      const double c = params.get_double("crouch");
-      for (std::size_t j = 0; j < model.dof(); ++j) {
-        const auto& n = model.joint_names()[j];
-        const auto ends = [&](const std::string& s) {
-          return n.size() >= s.size() && n.compare(n.size() - s.size(), s.size(), s) == 0;
-        };
-        if (ends("hip_pitch") || ends("ankle_pitch")) q0[static_cast<Eigen::Index>(j)] = -c;
-        if (ends("knee")) q0[static_cast<Eigen::Index>(j)] = 2 * c;
-      }
-    }
+    const auto& model = s.model;
+    const auto& model_path = s.model_path;
+    Scene scene = std::move(s.scene);
+    const Eigen::VectorXd q0 = s.q0;
     world_ = std::make_unique<World>(description_, model_path.string(), std::move(scene), o, q0);
     renderer_ = std::make_unique<Renderer>(world_->scene());
 
@@ -245,6 +256,92 @@ class SimbodyPlant : public sdk::Plant {
     if (!world_) throw std::logic_error("simbody plant: used before configure()");
     return *world_;
   }
+
+  // What configure() and validate() read from the parameters and the files they name.
+  struct Setup {
+    std::filesystem::path model_path;
+    std::string description;
+    sdk::RobotModel model;
+    Scene scene;
+    Eigen::VectorXd q0;
+  };
+
+  static void read_model(const sdk::Params& params, const sdk::ComponentContext& ctx, Setup& s) {
+    s.model_path = sdk::find_data_file(params.get_string("model"), ctx);
+    try {
+      s.description = sdk::read_data_file(s.model_path, kMaxModelBytes);
+    } catch (const sdk::DataFileError& e) {
+      throw std::invalid_argument(std::string(e.what()) + " (the robot model)");
+    }
+    s.model = sdk::RobotModel::from_urdf_string(s.description, s.model_path.string());
+  }
+
+  static void read_scene(const sdk::Params& params, const sdk::ComponentContext& ctx, Setup& s) {
+    const auto& scene_name = params.get_string("scene");
+    if (!scene_name.empty()) s.scene = load_scene(sdk::find_data_file(scene_name, ctx));
+  }
+
+  static void read_gravity(const sdk::Params& params, Setup& s) {
+    const auto& g = params.get_vector("gravity");
+    if (g.empty()) return;
+    if (g.size() != 3) throw std::invalid_argument("'gravity' needs 3 numbers [x, y, z]");
+    const Eigen::Vector3d v(g[0], g[1], g[2]);
+    if (!v.allFinite() || v.norm() > 1000) {
+      throw std::invalid_argument("'gravity' must be finite and at most 1000 m/s^2");
+    }
+    s.scene.gravity = v;
+  }
+
+  // The initial joint angles: `initial`, or the standing posture of `crouch`.
+  static void read_posture(const sdk::Params& params, Setup& s) {
+    const auto& model = s.model;
+    s.q0 = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.dof()));
+    const auto& initial = params.get_vector("initial");
+    if (!initial.empty()) {
+      if (initial.size() != model.dof()) {
+        throw std::invalid_argument("'initial' has " + std::to_string(initial.size()) +
+                                    " angles; the model has " + std::to_string(model.dof()) +
+                                    " joints");
+      }
+      for (std::size_t i = 0; i < initial.size(); ++i) {
+        if (!std::isfinite(initial[i])) throw std::invalid_argument("'initial' is not finite");
+        s.q0[static_cast<Eigen::Index>(i)] = initial[i];
+      }
+      return;
+    }
+    const double c = params.get_double("crouch");
+    for (std::size_t j = 0; j < model.dof(); ++j) {
+      const auto& n = model.joint_names()[j];
+      const auto ends = [&](const std::string& suffix) {
+        return n.size() >= suffix.size() &&
+               n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0;
+      };
+      if (ends("hip_pitch") || ends("ankle_pitch")) s.q0[static_cast<Eigen::Index>(j)] = -c;
+      if (ends("knee")) s.q0[static_cast<Eigen::Index>(j)] = 2 * c;
+    }
+  }
+
+  static WorldOptions options_of(const sdk::Params& params) {
+    WorldOptions o;
+    o.contact_stiffness = params.get_double("contact_stiffness");
+    o.contact_damping = params.get_double("contact_damping");
+    o.contact_dissipation = params.get_double("contact_dissipation");
+    o.object_stiffness_per_kg = params.get_double("object_stiffness_per_kg");
+    o.robot_friction = params.get_double("friction");
+    o.servo_saturation_rad = params.get_double("servo_saturation_rad");
+    o.servo_damping_s = params.get_double("servo_damping_s");
+    o.speed_scale = params.get_double("speed_scale");
+    o.passive_viscous = params.get_double("passive_viscous");
+    o.passive_coulomb = params.get_double("passive_coulomb");
+    o.contact_frames = params.get_strings("contact_frames");
+    o.grasp_frames = params.get_strings("grasp_frames");
+    o.gripper_joints = params.get_strings("gripper_joints");
+    o.grip_frames = params.get_strings("grip_frames");
+    o.camera_frames = params.get_strings("cameras");
+    return o;
+  }
+
+  static constexpr std::uintmax_t kMaxModelBytes = 16u << 20;
 
   std::string description_;
   std::unique_ptr<World> world_;

@@ -5,7 +5,9 @@
 // kinematics. The stepping is ours: the joint servos, the joint stops and the penalty
 // contacts are linearised into one implicit velocity update per step,
 //   (M + h C + h^2 K) du = h (f - h K u),
-// so stiff servos and stiff contacts stay stable at millisecond steps (see README).
+// so stiff servos and stiff contacts stay stable at millisecond steps (see README). Contact
+// candidates come from a broad phase (aabb_tree.hpp), and the update is solved per island
+// of coupled bodies, so a step's cost grows about linearly with the scene's objects.
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
@@ -44,6 +46,12 @@ struct WorldOptions {
   /// Hands: grasp frame, gripper joint, grip sensor frame, aligned.
   std::vector<std::string> grasp_frames, gripper_joints, grip_frames;
   std::vector<std::string> camera_frames;
+  /// Reference modes, for tests and benchmarks: test every contact point against every
+  /// solid instead of the broad phase's candidates (the same contacts, found slowly), and
+  /// solve the whole implicit system as one dense block instead of island by island (the
+  /// same step to rounding).
+  bool exhaustive_contacts = false;
+  bool single_island = false;
 };
 
 class World {

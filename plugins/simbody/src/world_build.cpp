@@ -233,6 +233,17 @@ World::World(const std::string& urdf_text, const std::string& source, Scene scen
   w.state = w.system.getDefaultState();
   w.nu = w.state.getNU();
   for (auto& b : w.bodies) b.u0 = b.mb.getFirstUIndex(w.state);
+  // Each mobility's body and island group: the robot's tree is one group, each object one.
+  w.body_of_u.assign(static_cast<std::size_t>(w.nu), 0);
+  w.group_of_u.assign(static_cast<std::size_t>(w.nu), 0);
+  for (std::size_t b = 0; b < w.bodies.size(); ++b) {
+    const auto& body = w.bodies[b];
+    const int n = body.free ? 6 : 1;
+    for (int i = body.u0; i < body.u0 + n; ++i) {
+      w.body_of_u[static_cast<std::size_t>(i)] = static_cast<int>(b);
+      w.group_of_u[static_cast<std::size_t>(i)] = body.robot ? 0 : 1 + body.object;
+    }
+  }
 
   for (std::size_t j = 0; j < joint_names_.size(); ++j) {
     Impl::Joint joint;
@@ -293,38 +304,47 @@ World::World(const std::string& urdf_text, const std::string& source, Scene scen
     w.points.push_back(p);
   }
   std::vector<std::pair<Vector3d, double>> corners;
+  std::vector<std::vector<std::size_t>> points_of_body(w.bodies.size());
+  for (std::size_t i = 0; i < w.points.size(); ++i) {
+    points_of_body[static_cast<std::size_t>(w.points[i].body)].push_back(i);
+  }
   for (const auto& s : w.solids) {
     if (s.body < 0) continue;
     corners.clear();
     contact_points(s.shape, corners);
+    auto& mine = points_of_body[static_cast<std::size_t>(s.body)];
     for (const auto& [pos, radius] : corners) {
-      const bool duplicate = std::any_of(w.points.begin(), w.points.end(), [&](const auto& q) {
-        return q.body == s.body && (q.p - pos).norm() < 1e-6;
+      const bool duplicate = std::any_of(mine.begin(), mine.end(), [&](std::size_t q) {
+        return (w.points[q].p - pos).norm() < 1e-6;
       });
       if (duplicate) continue;
       Impl::Point p;
       p.body = s.body;
       p.p = pos;
       p.radius = radius;
+      mine.push_back(w.points.size());
       w.points.push_back(p);
     }
   }
-  for (auto& p : w.points) {
-    const auto& owner = w.bodies[static_cast<std::size_t>(p.body)];
-    if (scene_.ground.present) p.solids.push_back(-2);
+  // The broad phase: static solids in a tree built once; the solids an object's point may
+  // touch (any body's but the hands', which must close around objects) in a tree rebuilt
+  // each step. Robot points only meet the world.
+  {
+    std::vector<Vector3d> centres;
+    std::vector<double> reach;
     for (std::size_t s = 0; s < w.solids.size(); ++s) {
       const auto& solid = w.solids[s];
-      if (solid.body == p.body) continue;
       if (solid.body < 0) {
-        p.solids.push_back(static_cast<int>(s));
-        continue;
+        w.static_solids.push_back(static_cast<int>(s));
+        centres.push_back(solid.shape.pose.translation());
+        reach.push_back(solid.reach);
+      } else if (!w.bodies[static_cast<std::size_t>(solid.body)].hand) {
+        w.moving_solids.push_back(static_cast<int>(s));
       }
-      const auto& other = w.bodies[static_cast<std::size_t>(solid.body)];
-      if (owner.robot && other.robot) continue;  // no self-collision
-      if (owner.robot) continue;                 // robot points only meet the world
-      if (other.hand) continue;
-      p.solids.push_back(static_cast<int>(s));
     }
+    w.static_tree.build(centres, reach, kBroadPhaseMargin);
+    w.moving_centres.resize(w.moving_solids.size());
+    w.moving_reach.resize(w.moving_solids.size());
   }
 
   // Initial posture and placement.
@@ -359,8 +379,11 @@ World::World(const std::string& urdf_text, const std::string& source, Scene scen
   w.zero_udot.resize(w.nu);
   w.zero_udot = 0;
   w.body_forces.resize(w.matter.getNumBodies());
-  w.a.resize(w.nu, w.nu);
   w.rhs.resize(w.nu);
+  w.island_of_u.resize(static_cast<std::size_t>(w.nu));
+  w.local_of_u.resize(static_cast<std::size_t>(w.nu));
+  w.frozen_u.resize(static_cast<std::size_t>(w.nu));
+  w.group_root.resize(1 + scene_.objects.size());
   w.u.resize(w.nu);
   w.du.resize(w.nu);
   w.jac.resize(3, w.nu);

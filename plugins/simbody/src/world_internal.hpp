@@ -7,15 +7,26 @@
 #include <Simbody.h>
 #include <urdf_model/model.h>
 
+#include <Eigen/Sparse>
+
 #include <map>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "aabb_tree.hpp"
 #include "world.hpp"
 
 namespace rhr::plugins::simbody {
+
+// The narrow phase's slack around a solid's reach (m), and the broad phase's extra width of
+// every box: rounding can then never drop a candidate the narrow phase would accept.
+constexpr double kReachSlack = 1e-3;
+constexpr double kBroadPhaseMargin = 1e-6;
+// Islands with more mobilities than this are solved as sparse matrices: a heap of objects
+// touching each other stays one island, coupled only where they touch.
+constexpr int kDenseIslandMobilities = 120;
 
 inline Eigen::Vector3d to_eigen(const SimTK::Vec3& v) { return {v[0], v[1], v[2]}; }
 inline SimTK::Vec3 to_simtk(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
@@ -98,11 +109,27 @@ struct World::Impl {
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     double radius = 0;
     int sensor = -1;
-    std::vector<int> solids;  // candidates; -2 is the ground
     bool active = false;
     int touching = -3;
     Eigen::Vector3d anchor = Eigen::Vector3d::Zero();  // in the touched solid's frame
     double fn = 0;
+  };
+  // An active contact's stiffness and damping, for the implicit update: added once the
+  // islands are known.
+  struct ImplicitContact {
+    int a_body = 0, b_body = -1;
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d k3 = Eigen::Matrix3d::Zero(), c3 = Eigen::Matrix3d::Zero();
+  };
+  // One block of the implicit system that no contact or joint couples to any other: the
+  // robot with what touches it, or a free object with what touches it. Solved alone.
+  struct Island {
+    std::vector<int> u;          // its mobilities, ascending
+    bool sparse = false;         // solved as a sparse matrix (large islands)
+    Eigen::MatrixXd a;           // dense islands
+    std::vector<Eigen::Triplet<double>> entries;  // sparse islands
+    Eigen::VectorXd rhs, du;
+    Eigen::LDLT<Eigen::MatrixXd> ldlt;
   };
   struct Wrench {
     int body = 0;
@@ -132,15 +159,45 @@ struct World::Impl {
   Eigen::Vector3d gravity{0, 0, -9.81};
   int nu = 0;
 
+  // The broad phase (aabb_tree.hpp): the static solids' tree, built once; the moving solids
+  // a point of an object may touch (every body's but the hands'), rebuilt each step.
+  AabbTree static_tree, moving_tree;
+  std::vector<int> static_solids, moving_solids;  // tree entry -> solid
+  std::vector<Eigen::Vector3d> moving_centres;
+  std::vector<double> moving_reach;
+  std::vector<int> found, candidates;
+
+  // The implicit system, one island at a time (see Island).
+  std::vector<int> body_of_u;    // mobility -> body
+  std::vector<int> group_of_u;   // mobility -> island group: 0 the robot, 1 + i object i
+  std::vector<int> group_root;   // union-find over groups, per step
+  std::vector<int> island_of_u, local_of_u, island_of_root;
+  std::vector<char> frozen_u;    // a held object's mobilities: du = 0
+  std::vector<double> joint_diag;  // the servos' and stops' h·c + h²·k, per joint
+  std::vector<ImplicitContact> implicit;
+  std::vector<Island> islands;
+  std::size_t island_count = 0;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> sparse_ldlt;
+  Eigen::SparseMatrix<double> sparse_a;
+
   // Scratch, kept to avoid allocation per step.
   SimTK::Vector mobility_forces, residual, zero_udot, qdot, u_new;
   SimTK::Vector_<SimTK::SpatialVec> body_forces;
-  SimTK::Matrix m_simtk;  // Simbody's own mass matrix, for the benchmark peer only
-  Eigen::MatrixXd a;
   Eigen::VectorXd rhs, u, du;
   Eigen::Matrix<double, 3, Eigen::Dynamic> jac;
   std::vector<int> cols;
   std::vector<Eigen::Vector3d> col_vec, ang_vec;
+
+  // The broad phase, the islands and their solve (world_step.cpp).
+  void refresh_moving_tree();
+  /// Fills `candidates` with the solids point `p` (at `pw`) may touch, ascending, the ground
+  /// (-2) first when there is one: every solid the old exhaustive list held that the broad
+  /// phase cannot rule out.
+  void contact_candidates(const Point& p, const Eigen::Vector3d& pw, bool ground, bool exhaustive);
+  /// Groups the mobilities into islands from this step's contacts (`single`: one island).
+  void form_islands(bool single);
+  /// Solves every island into `du`; a held object's mobilities get du = 0.
+  void solve_islands();
 
   void cache_kinematics() {
     system.realize(state, SimTK::Stage::Velocity);
@@ -166,8 +223,25 @@ struct World::Impl {
     sv[1] += to_simtk(f);
   }
 
+  // Adds v to entry (r, c) of the implicit system, in the island that holds both; entries
+  // of a held object's mobilities are left out (its rows become du = 0).
+  void add_a(int r, int c, double v) {
+    if (frozen_u[static_cast<std::size_t>(r)] || frozen_u[static_cast<std::size_t>(c)]) return;
+    Island& island = islands[static_cast<std::size_t>(island_of_u[static_cast<std::size_t>(r)])];
+    const int lr = local_of_u[static_cast<std::size_t>(r)];
+    const int lc = local_of_u[static_cast<std::size_t>(c)];
+    if (island.sparse) {
+      island.entries.emplace_back(lr, lc, v);
+    } else {
+      island.a(lr, lc) += v;
+    }
+  }
+  void add_rhs(int r, double v) {
+    if (!frozen_u[static_cast<std::size_t>(r)]) rhs[r] += v;
+  }
+
   // The joint-space mass matrix, sum over bodies of J^T diag(m, I) J at each centre of
-  // mass, added to `a`. Exact, and cheaper than Simbody's column-by-column calcM.
+  // mass, added to the islands. Exact, and cheaper than Simbody's column-by-column calcM.
   void add_mass_matrix() {
     for (std::size_t b = 0; b < bodies.size(); ++b) {
       const Body& body = bodies[b];
@@ -199,8 +273,8 @@ struct World::Impl {
         const Eigen::Vector3d iw = ic * ang_vec[i];
         for (std::size_t j = 0; j <= i; ++j) {
           const double v = body.mass * col_vec[i].dot(col_vec[j]) + ang_vec[j].dot(iw);
-          a(cols[i], cols[j]) += v;
-          if (j != i) a(cols[j], cols[i]) += v;
+          add_a(cols[i], cols[j], v);
+          if (j != i) add_a(cols[j], cols[i], v);
         }
       }
     }
@@ -246,9 +320,9 @@ struct World::Impl {
     const Eigen::Vector3d kju = (h * h) * (k3 * ju);
     for (Eigen::Index i = 0; i < m; ++i) {
       const int ri = cols[static_cast<std::size_t>(i)];
-      rhs[ri] -= jac.col(i).dot(kju);
+      add_rhs(ri, -jac.col(i).dot(kju));
       for (Eigen::Index j = 0; j < m; ++j) {
-        a(ri, cols[static_cast<std::size_t>(j)]) += jac.col(i).dot(sj.col(j));
+        add_a(ri, cols[static_cast<std::size_t>(j)], jac.col(i).dot(sj.col(j)));
       }
     }
   }

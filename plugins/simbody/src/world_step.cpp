@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -12,6 +13,148 @@ namespace rhr::plugins::simbody {
 
 using Eigen::Isometry3d;
 using Eigen::Vector3d;
+
+void World::Impl::refresh_moving_tree() {
+  for (std::size_t k = 0; k < moving_solids.size(); ++k) {
+    const Solid& s = solids[static_cast<std::size_t>(moving_solids[k])];
+    moving_centres[k] = bodies[static_cast<std::size_t>(s.body)].x * s.shape.pose.translation();
+    moving_reach[k] = s.reach;
+  }
+  moving_tree.build(moving_centres, moving_reach, kBroadPhaseMargin);
+}
+
+void World::Impl::contact_candidates(const Point& p, const Vector3d& pw, bool ground,
+                                     bool exhaustive) {
+  candidates.clear();
+  if (ground) candidates.push_back(-2);
+  const Body& owner = bodies[static_cast<std::size_t>(p.body)];
+  if (exhaustive) {
+    for (std::size_t s = 0; s < solids.size(); ++s) {
+      const Solid& solid = solids[s];
+      if (solid.body == p.body) continue;
+      if (solid.body >= 0) {
+        if (owner.robot) continue;  // robot points only meet the world
+        if (bodies[static_cast<std::size_t>(solid.body)].hand) continue;
+      }
+      candidates.push_back(static_cast<int>(s));
+    }
+    return;
+  }
+  const double r = p.radius + kReachSlack + kBroadPhaseMargin;
+  // Every body's solid precedes every static one in `solids`, so the two sorted runs
+  // together are ascending.
+  const auto append = [&](const std::vector<int>& entry_to_solid, bool skip_own) {
+    const std::size_t first = candidates.size();
+    for (const int e : found) {
+      const int s = entry_to_solid[static_cast<std::size_t>(e)];
+      if (skip_own && solids[static_cast<std::size_t>(s)].body == p.body) continue;
+      candidates.push_back(s);
+    }
+    std::sort(candidates.begin() + static_cast<std::ptrdiff_t>(first), candidates.end());
+  };
+  if (!owner.robot && !moving_solids.empty()) {
+    found.clear();
+    moving_tree.query(pw, r, found);
+    append(moving_solids, true);
+  }
+  found.clear();
+  static_tree.query(pw, r, found);
+  append(static_solids, false);
+}
+
+void World::Impl::form_islands(bool single) {
+  const auto group_of_body = [&](int b) {
+    const Body& body = bodies[static_cast<std::size_t>(b)];
+    return body.robot ? 0 : 1 + body.object;
+  };
+  for (std::size_t g = 0; g < group_root.size(); ++g) group_root[g] = static_cast<int>(g);
+  const auto find = [&](int g) {
+    while (group_root[static_cast<std::size_t>(g)] != g) {
+      const int up = group_root[static_cast<std::size_t>(group_root[static_cast<std::size_t>(g)])];
+      group_root[static_cast<std::size_t>(g)] = up;
+      g = up;
+    }
+    return g;
+  };
+  const auto unite = [&](int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) group_root[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+  };
+  if (single) {
+    for (std::size_t g = 1; g < group_root.size(); ++g) unite(0, static_cast<int>(g));
+  } else {
+    for (const auto& c : implicit) {
+      if (c.b_body < 0) continue;
+      // A held object's rows are du = 0: a contact with it couples nothing.
+      if (frozen_u[static_cast<std::size_t>(bodies[static_cast<std::size_t>(c.b_body)].u0)]) {
+        continue;
+      }
+      unite(group_of_body(c.a_body), group_of_body(c.b_body));
+    }
+  }
+  // Islands numbered by their first mobility; each lists its mobilities in ascending order,
+  // so one island holding everything is the whole system as it is numbered.
+  island_of_root.assign(group_root.size(), -1);
+  island_count = 0;
+  for (int u = 0; u < nu; ++u) {
+    const int root = find(group_of_u[static_cast<std::size_t>(u)]);
+    int& index = island_of_root[static_cast<std::size_t>(root)];
+    if (index < 0) {
+      index = static_cast<int>(island_count++);
+      if (islands.size() < island_count) islands.emplace_back();
+      islands[static_cast<std::size_t>(index)].u.clear();
+    }
+    auto& members = islands[static_cast<std::size_t>(index)].u;
+    island_of_u[static_cast<std::size_t>(u)] = index;
+    local_of_u[static_cast<std::size_t>(u)] = static_cast<int>(members.size());
+    members.push_back(u);
+  }
+  for (std::size_t i = 0; i < island_count; ++i) {
+    Island& island = islands[i];
+    const auto n = static_cast<Eigen::Index>(island.u.size());
+    island.sparse = !single && n > kDenseIslandMobilities;
+    if (island.sparse) {
+      island.entries.clear();
+    } else {
+      island.a.setZero(n, n);
+    }
+  }
+}
+
+void World::Impl::solve_islands() {
+  for (std::size_t i = 0; i < island_count; ++i) {
+    Island& island = islands[i];
+    const auto n = static_cast<Eigen::Index>(island.u.size());
+    island.rhs.resize(n);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const int u_index = island.u[static_cast<std::size_t>(k)];
+      island.rhs[k] = rhs[u_index];
+      if (frozen_u[static_cast<std::size_t>(u_index)]) {
+        island.rhs[k] = 0;
+        if (island.sparse) {
+          island.entries.emplace_back(k, k, 1.0);
+        } else {
+          island.a(k, k) = 1;
+        }
+      }
+    }
+    if (island.sparse) {
+      sparse_a.resize(n, n);
+      sparse_a.setFromTriplets(island.entries.begin(), island.entries.end());
+      sparse_ldlt.compute(sparse_a);
+      if (sparse_ldlt.info() == Eigen::Success) {
+        island.du = sparse_ldlt.solve(island.rhs);
+      } else {
+        island.du.setConstant(n, std::numeric_limits<double>::quiet_NaN());
+      }
+    } else {
+      island.ldlt.compute(island.a);
+      island.du = island.ldlt.solve(island.rhs);
+    }
+    for (Eigen::Index k = 0; k < n; ++k) du[island.u[static_cast<std::size_t>(k)]] = island.du[k];
+  }
+}
 
 sdk::CommandReport World::command(const sdk::JointCommand& c) {
   if (c.modes.size() != c.joints.size() ||
@@ -94,15 +237,20 @@ void World::step(double h) {
   for (int i = 0; i < w.nu; ++i) w.u[i] = u_now[i];
   w.mobility_forces = 0;
   for (auto& f : w.body_forces) f = SimTK::SpatialVec(SimTK::Vec3(0), SimTK::Vec3(0));
-  w.a.setZero();
   w.rhs.setZero();
+  w.implicit.clear();
+  w.joint_diag.assign(w.joints.size(), 0.0);
 
   // Gravity; a held object's weight hangs on the hand.
   std::vector<int> held_by(w.bodies.size(), -1);
+  std::fill(w.frozen_u.begin(), w.frozen_u.end(), 0);
   for (const auto& hand : hands_) {
     if (hand.held >= 0) {
-      held_by[static_cast<std::size_t>(w.object_body[static_cast<std::size_t>(hand.held)])] =
-          w.frames.at(hand.grasp_frame).body;
+      const auto object = static_cast<std::size_t>(w.object_body[static_cast<std::size_t>(hand.held)]);
+      held_by[object] = w.frames.at(hand.grasp_frame).body;
+      // Held objects ride with the hand: their rows become du = 0, set after the step.
+      const int u0 = w.bodies[object].u0;
+      for (int i = u0; i < u0 + 6; ++i) w.frozen_u[static_cast<std::size_t>(i)] = 1;
     }
   }
   for (std::size_t b = 0; b < w.bodies.size(); ++b) {
@@ -161,7 +309,7 @@ void World::step(double h) {
       c += cs;
     }
     w.mobility_forces[joint.u] += tau;
-    w.a(joint.u, joint.u) += h * c + h * h * k;
+    w.joint_diag[j] = h * c + h * h * k;
     w.rhs[joint.u] -= h * h * k * u;
   }
 
@@ -174,8 +322,10 @@ void World::step(double h) {
   }
 
   // Contacts: penalty normal force, friction by an anchored spring that slips beyond the
-  // Coulomb cone.
+  // Coulomb cone. The broad phase lists each point's candidates; the test below is the
+  // exact one, so the contacts are those a test of every solid would find.
   max_penetration_ = 0;
+  if (!scene_.objects.empty() && !options_.exhaustive_contacts) w.refresh_moving_tree();
   for (auto& p : w.points) {
     p.fn = 0;
     const auto& owner = w.bodies[static_cast<std::size_t>(p.body)];
@@ -187,7 +337,8 @@ void World::step(double h) {
     double best = 0;
     int touching = -3;
     Vector3d normal = Vector3d::UnitZ();
-    for (const int s : p.solids) {
+    w.contact_candidates(p, pw, scene_.ground.present, options_.exhaustive_contacts);
+    for (const int s : w.candidates) {
       Vector3d n;
       double d = 0;
       if (s == -2) {
@@ -197,7 +348,7 @@ void World::step(double h) {
         const Isometry3d x =
             solid.body < 0 ? solid.shape.pose
                            : w.bodies[static_cast<std::size_t>(solid.body)].x * solid.shape.pose;
-        if ((pw - x.translation()).norm() > solid.reach + p.radius + 1e-3) continue;
+        if ((pw - x.translation()).norm() > solid.reach + p.radius + kReachSlack) continue;
         d = signed_distance(solid.shape, x, pw, n);
       }
       const double pen = p.radius - d;
@@ -249,28 +400,22 @@ void World::step(double h) {
     const Vector3d f = fn * normal + ft;
     w.add_force(p.body, pc, f);
     if (other >= 0) w.add_force(other, pc, -f);
-    w.add_implicit_point(p.body, other, pc, k3, c3, h);
+    w.implicit.push_back({p.body, other, pc, k3, c3});
   }
 
   // f = applied - bias, by inverse dynamics at zero acceleration.
   w.matter.calcResidualForceIgnoringConstraints(w.state, w.mobility_forces, w.body_forces,
                                                 w.zero_udot, w.residual);
+  // The implicit system, island by island, its terms added in a fixed order: servos and
+  // stops, contacts, the mass matrix, the bias.
+  w.form_islands(options_.single_island);
+  for (std::size_t j = 0; j < w.joints.size(); ++j) {
+    w.add_a(w.joints[j].u, w.joints[j].u, w.joint_diag[j]);
+  }
+  for (const auto& c : w.implicit) w.add_implicit_point(c.a_body, c.b_body, c.p, c.k3, c.c3, h);
   w.add_mass_matrix();
   for (int r = 0; r < w.nu; ++r) w.rhs[r] -= h * w.residual[r];
-  // Held objects ride with the hand: their rows are replaced by du = 0 and set below.
-  for (const auto& hand : hands_) {
-    if (hand.held < 0) continue;
-    const auto& mb =
-        w.bodies[static_cast<std::size_t>(w.object_body[static_cast<std::size_t>(hand.held)])].mb;
-    const int u0 = mb.getFirstUIndex(w.state);
-    for (int i = u0; i < u0 + 6; ++i) {
-      w.a.row(i).setZero();
-      w.a.col(i).setZero();
-      w.a(i, i) = 1;
-      w.rhs[i] = 0;
-    }
-  }
-  w.du = w.a.ldlt().solve(w.rhs);
+  w.solve_islands();
   if (!w.du.allFinite()) {
     throw std::runtime_error("simbody plant: the step at t=" + std::to_string(time_) +
                              " s diverged (non-finite velocities); nothing was applied");
@@ -359,17 +504,19 @@ double World::dynamics_floor_seconds(int calls) {
   Impl& w = *impl_;
   w.mobility_forces = 0;
   for (auto& f : w.body_forces) f = SimTK::SpatialVec(SimTK::Vec3(0), SimTK::Vec3(0));
+  SimTK::Matrix m_simtk;
+  Eigen::MatrixXd a(w.nu, w.nu);
   double sink = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < calls; ++i) {
     w.matter.calcResidualForceIgnoringConstraints(w.state, w.mobility_forces, w.body_forces,
                                                   w.zero_udot, w.residual);
-    w.matter.calcM(w.state, w.m_simtk);
+    w.matter.calcM(w.state, m_simtk);
     for (int r = 0; r < w.nu; ++r) {
-      for (int c = 0; c < w.nu; ++c) w.a(r, c) = w.m_simtk(r, c);
+      for (int c = 0; c < w.nu; ++c) a(r, c) = m_simtk(r, c);
       w.rhs[r] = w.residual[r];
     }
-    w.du = w.a.ldlt().solve(w.rhs);
+    w.du = a.ldlt().solve(w.rhs);
     sink += w.du[0];
   }
   const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -2,6 +2,12 @@
 // names the file, the line and the problem.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <set>
+
 #include "scene.hpp"
 
 namespace {
@@ -102,6 +108,92 @@ TEST(Scene, FilesThatAreNotScenesAreRefused) {
   } catch (const SceneError& e) {
     EXPECT_NE(std::string(e.what()).find("hoap3.urdf"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+
+namespace {
+
+using rhr::plugins::simbody::kMaxSceneObjects;
+
+TEST(Scene, AbsurdValuesAreRefusedWhereTheyAre) {
+  const std::string head = "rhr_scene: 1\nobjects:\n";
+  const std::string box = "  - { id: a, mass: 1, shape: box, size: [0.1, 0.1, 0.1]";
+  expect_error(head + box + ", at: [1e300, 0, 0] }\n", "objects[0].at[0]: 1e300 is out of range",
+               3);
+  expect_error(head + box + ", at: [0, 0, -20000] }\n", "positions are within ±10 km", 3);
+  expect_error(head + "  - { id: a, mass: 1e300, shape: sphere, size: [0.1] }\n",
+               "objects[0].mass: 1e300 is out of range: a mass is 0.1 g to 10 t", 3);
+  expect_error(head + "  - { id: a, mass: 1e-9, shape: sphere, size: [0.1] }\n",
+               "out of range: a mass", 3);
+  expect_error(head + "  - { id: a, mass: 1, shape: sphere, size: [1e-300] }\n",
+               "size under 1 mm", 3);
+  expect_error(head + "  - { id: a, mass: 1, shape: cylinder, size: [0.1, 1e300] }\n",
+               "size over 10 km", 3);
+  expect_error(head + box + ", rpy_deg: [0, 1e300, 0] }\n", "objects[0].rpy_deg[1]", 3);
+  expect_error("rhr_scene: 1\nground: { craters: [ { at: [0, 0], radius: 1e300, depth: 1 } ] }\n",
+               "ground.craters[0].radius: 1e300 is out of range: sizes are 1 mm to 10 km", 2);
+  expect_error("rhr_scene: 1\nground: { craters: [ { at: [1e300, 0], radius: 1, depth: 1 } ] }\n",
+               "ground.craters[0].at[0]", 2);
+  expect_error("rhr_scene: 1\nground: { craters: [ { at: [0, 0], radius: 1, depth: 1e9 } ] }\n",
+               "depth is 1 mm to 1 km", 2);
+  expect_error("rhr_scene: 1\nrobot: { at: [0, 1e300] }\n", "robot.at[1]", 2);
+  expect_error("rhr_scene: 1\nrobot: { yaw_deg: 1e300 }\n", "robot.yaw_deg", 2);
+  expect_error("rhr_scene: 1\nstatic:\n  - { id: s, shape: box, size: [1, 1, 1], at: [0, 1e300, 0] }\n",
+               "static[0].at[1]", 3);
+  // The bounds themselves are accepted.
+  EXPECT_NO_THROW(parse_scene(head + box + ", at: [10000, -10000, 0], rpy_deg: [360, 0, -360] }\n" +
+                                  "  - { id: b, mass: 10000, shape: sphere, size: [0.001] }\n" +
+                                  "  - { id: c, mass: 0.0001, shape: sphere, size: [10000] }\n",
+                              "edge.yaml"));
+}
+
+std::string objects_scene(std::size_t n, const char* key = "objects") {
+  std::string yaml = std::string("rhr_scene: 1\n") + key + ":\n";
+  for (std::size_t i = 0; i < n; ++i) {
+    yaml += "  - { id: o" + std::to_string(i) + (std::string(key) == "objects" ? ", mass: 1" : "") +
+            ", shape: sphere, size: [0.01], at: [" + std::to_string(i) + ", 0, 0.01] }\n";
+  }
+  return yaml;
+}
+
+TEST(Scene, MoreObjectsThanTheLimitAreRefusedAtTheFirstOneTooMany) {
+  EXPECT_EQ(parse_scene(objects_scene(kMaxSceneObjects), "full.yaml").objects.size(),
+            kMaxSceneObjects);
+  // Line 1 is the version, line 2 `objects:`, so entry i is on line i + 3.
+  expect_error(objects_scene(kMaxSceneObjects + 1), "objects[1000]: more than 1000 objects",
+               static_cast<int>(kMaxSceneObjects) + 3);
+  expect_error(objects_scene(rhr::plugins::simbody::kMaxSceneStatics + 1, "static"),
+               "static[1000]: more than 1000 static bodies", 1003);
+  std::string parts = "rhr_scene: 1\nobjects:\n  - id: c\n    mass: 1\n    shape: composite\n"
+                      "    parts:\n";
+  for (int i = 0; i < 65; ++i) parts += "      - { shape: sphere, size: [0.01] }\n";
+  expect_error(parts, "objects[0].parts[64]: more than 64 parts", 71);
+}
+
+TEST(Scene, AFifoOrADeviceIsRefusedWithoutWaiting) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("rhr-scene-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto fifo = dir / "scene.yaml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  try {
+    load_scene(fifo);  // no writer: a plain open() would wait forever
+    ADD_FAILURE() << "a FIFO was read as a scene";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find(fifo.string() + ": not a regular file (a FIFO)"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    load_scene("/dev/zero");
+    ADD_FAILURE() << "/dev/zero was read as a scene";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/zero: not a regular file (a character device)"),
+              std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

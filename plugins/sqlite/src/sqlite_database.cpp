@@ -1,7 +1,10 @@
 #include "sqlite_database.hpp"
 
+#include <cstdint>
+#include <system_error>
 #include <utility>
 
+#include "rhr/sdk/paths.hpp"
 #include "rhr/sdk/store.hpp"
 
 namespace rhr::plugins::sqlite_store {
@@ -16,6 +19,12 @@ void Database::open(const std::filesystem::path& path, bool create, int busy_tim
   if (create) flags |= SQLITE_OPEN_CREATE;
   if (!create && !std::filesystem::exists(path)) {
     throw StoreError(where_ + ": no such store file (create is false)");
+  }
+  // A FIFO or a device named as the store is refused, not opened (reading a FIFO waits).
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) {
+    const std::string why = sdk::data_file_problem(path, static_cast<std::uintmax_t>(-1));
+    if (why.rfind("not a regular file", 0) == 0) throw StoreError(where_ + ": " + why);
   }
   const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
   if (rc != SQLITE_OK) {

@@ -1,6 +1,7 @@
 // The sqlite store beyond its contract: real files, real child processes. Its source is
 // linked in statically (RHR_STATIC_COMPONENTS).
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <spdlog/spdlog.h>
 #include <sqlite3.h>
 
@@ -178,6 +179,15 @@ TEST_F(SqliteStore, AFileThatIsNotADatabaseIsRefusedAndLeftAlone) {
   std::getline(in, first);
   EXPECT_EQ(first, "these are my notes, not a database");
   EXPECT_FALSE(std::filesystem::exists(file.string() + "-wal"));
+}
+
+TEST_F(SqliteStore, AFifoOrADeviceIsRefusedWithoutBeingOpened) {
+  const auto fifo = dir_.path() / "store.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::string m = message_of([&] { open_store(dir_.path(), at(fifo)); });
+  EXPECT_TRUE(has(m, "not a regular file (a FIFO)")) << m;
+  m = message_of([&] { open_store(dir_.path(), at("/dev/zero")); });
+  EXPECT_TRUE(has(m, "not a regular file (a character device)")) << m;
 }
 
 TEST_F(SqliteStore, AnotherProgramsDatabaseIsRefused) {

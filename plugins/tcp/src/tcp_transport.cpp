@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstring>
 #include <utility>
 
 #include "address.hpp"
@@ -82,19 +83,11 @@ std::vector<sdk::ParamSpec> TcpTransport::parameters() {
   };
 }
 
-void TcpTransport::configure(const sdk::ComponentContext& ctx, const sdk::Params& params) {
-  Transport::configure(ctx, params);
-  opts_.log = ctx.logger;
-  opts_.framing = params.get_string("framing") == "line" ? Framing::Line : Framing::Length;
-  opts_.max_message = static_cast<std::size_t>(params.get_int("max_message_bytes"));
-  opts_.send_queue = static_cast<std::size_t>(params.get_int("send_queue_bytes"));
-  opts_.nodelay = params.get_bool("nodelay");
-  opts_.reconnect = std::chrono::milliseconds(params.get_int("reconnect_ms"));
-  opts_.linger = std::chrono::milliseconds(params.get_int("linger_ms"));
-  opts_.backlog = static_cast<int>(params.get_int("backlog"));
-  opts_.keepalive_s = static_cast<int>(params.get_int("keepalive_s"));
-  auto tls = std::make_shared<TlsOptions>();
-  TlsOptions& t = *tls;
+namespace {
+
+// The tls_* parameters, with files resolved against the graph's directory.
+TlsOptions tls_options(const sdk::ComponentContext& ctx, const sdk::Params& params) {
+  TlsOptions t;
   auto file = [&](const char* name) { return ctx.resolve(params.get_string(name)).string(); };
   t.enabled = params.get_bool("tls");
   t.cert = file("tls_cert");
@@ -106,13 +99,61 @@ void TcpTransport::configure(const sdk::ComponentContext& ctx, const sdk::Params
   t.verify_client = params.get_bool("tls_verify_client");
   t.server_name = params.get_string("tls_server_name");
   t.handshake = std::chrono::milliseconds(params.get_int("tls_handshake_ms"));
-  if (!t.key.empty() && t.cert.empty()) {
-    throw sdk::TransportError("tcp: tls_key is set without tls_cert (its certificate)");
+  return t;
+}
+
+// A key named without its certificate: the parameter at fault, or null.
+const char* unpaired_key(const TlsOptions& t) {
+  if (!t.key.empty() && t.cert.empty()) return "tls_key";
+  if (!t.client_key.empty() && t.client_cert.empty()) return "tls_client_key";
+  return nullptr;
+}
+
+std::string unpaired_message(const char* key) {
+  return std::string("tcp: ") + key + " is set without " +
+         (std::strcmp(key, "tls_key") == 0 ? "tls_cert" : "tls_client_cert") +
+         " (its certificate)";
+}
+
+}  // namespace
+
+void TcpTransport::validate(const sdk::Params& params, sdk::ValidationContext& v) {
+  const TlsOptions t = tls_options(v.component, params);
+  if (const char* key = unpaired_key(t)) {
+    v.error(key, unpaired_message(key));
+    return;
   }
-  if (!t.client_key.empty() && t.client_cert.empty()) {
-    throw sdk::TransportError(
-        "tcp: tls_client_key is set without tls_client_cert (its certificate)");
+  // Building the TLS context reads and checks every file the link would use; it opens no
+  // socket. Once per side, as listen() and connect() would.
+  bool checked[2] = {false, false};
+  for (std::size_t i = 0; i < v.endpoints.size(); ++i) {
+    const auto& e = v.endpoints[i];
+    try {
+      const Address a = parse_address(e.address);
+      const bool server = e.use == sdk::ValidationContext::Use::Listen;
+      if ((t.enabled || a.tls) && !checked[server]) {
+        checked[server] = true;
+        make_tls_context(t, server, e.address);
+      }
+    } catch (const sdk::TransportError& err) {
+      v.endpoint_error(i, err.what());
+    }
   }
+}
+
+void TcpTransport::configure(const sdk::ComponentContext& ctx, const sdk::Params& params) {
+  Transport::configure(ctx, params);
+  opts_.log = ctx.logger;
+  opts_.framing = params.get_string("framing") == "line" ? Framing::Line : Framing::Length;
+  opts_.max_message = static_cast<std::size_t>(params.get_int("max_message_bytes"));
+  opts_.send_queue = static_cast<std::size_t>(params.get_int("send_queue_bytes"));
+  opts_.nodelay = params.get_bool("nodelay");
+  opts_.reconnect = std::chrono::milliseconds(params.get_int("reconnect_ms"));
+  opts_.linger = std::chrono::milliseconds(params.get_int("linger_ms"));
+  opts_.backlog = static_cast<int>(params.get_int("backlog"));
+  opts_.keepalive_s = static_cast<int>(params.get_int("keepalive_s"));
+  auto tls = std::make_shared<TlsOptions>(tls_options(ctx, params));
+  if (const char* key = unpaired_key(*tls)) throw sdk::TransportError(unpaired_message(key));
   opts_.tls = std::move(tls);
 }
 

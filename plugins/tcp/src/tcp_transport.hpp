@@ -40,6 +40,10 @@ class TcpTransport : public sdk::Transport {
  public:
   /// The parameters README.md lists.
   static std::vector<sdk::ParamSpec> parameters();
+  /// What configure(), listen() and connect() would refuse, found without a socket: each
+  /// address's form (tcp:HOST:PORT, port range), and with TLS the certificate, key and CA
+  /// files (present, regular, usable PEM, key matching its certificate).
+  static void validate(const sdk::Params& params, sdk::ValidationContext& v);
 
   void configure(const sdk::ComponentContext& ctx, const sdk::Params& params) override;
   std::unique_ptr<sdk::Listener> listen(const std::string& given) override;

@@ -12,6 +12,7 @@
 #include <openssl/err.h>
 #include <openssl/x509v3.h>
 
+#include "rhr/sdk/paths.hpp"
 #include "rhr/sdk/transport.hpp"
 
 namespace rhr::plugins::tcp {
@@ -42,14 +43,13 @@ int bio_read(BIO* b, char* data, int len) {
 
 long bio_ctrl(BIO*, int cmd, long, void*) { return cmd == BIO_CTRL_FLUSH ? 1 : 0; }
 
-// Throws unless `path` can be opened for reading; `what` names the parameter.
+// Throws unless `path` is a regular file that can be read; `what` names the parameter. Looks
+// at its status only, so a FIFO named as a certificate is refused instead of waited on.
 void require_readable(const std::string& path, const char* what) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) {
+  if (const std::string why = sdk::data_file_problem(path, kMaxPemBytes); !why.empty()) {
     throw sdk::TransportError(std::string("tcp: cannot read ") + what + " file '" + path +
-                              "': " + errno_text(errno));
+                              "': " + why);
   }
-  std::fclose(f);
 }
 
 // Loads a certificate chain and its private key into `ctx`; the key defaults to the

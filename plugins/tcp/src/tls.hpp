@@ -2,6 +2,7 @@
 // TLS (OpenSSL 3) for tcp links: contexts, sessions on non-blocking sockets, handshakes.
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -10,6 +11,9 @@
 #include "options.hpp"
 
 namespace rhr::plugins::tcp {
+
+/// Largest certificate, key or CA file (PEM) accepted.
+constexpr std::uintmax_t kMaxPemBytes = 16u << 20;
 
 /// Most plaintext bytes one TLS record carries.
 constexpr std::size_t kTlsRecord = 16384;

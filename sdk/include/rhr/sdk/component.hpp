@@ -62,6 +62,64 @@ struct ComponentContext {
   }
 };
 
+/// What a component's optional static `validate()` is told, and where it reports what it
+/// finds. `rhr validate` and `rhr run` call it after checking the graph's parameters
+/// against their ParamSpecs and before creating any component, and print each problem at
+/// the graph's file:line:col of the parameter (or address) it names.
+///
+/// A component opts in by declaring, beside `parameters()` (SDK 1.1; RHR_REGISTER_COMPONENT
+/// finds it, see plugin.hpp):
+///
+/// ```cpp
+/// static void validate(const rhr::sdk::Params& params, rhr::sdk::ValidationContext& v);
+/// ```
+///
+/// It checks what the declared types and ranges cannot: that the files a parameter names
+/// exist, are regular files and parse; that values agree with each other and with those
+/// files; that a transport's addresses are well formed. It gets the parameters configure()
+/// would get (defaults filled in) and must not start anything: no sockets, threads or
+/// written files, and no waiting on the network. Whatever configure() would refuse it
+/// should report, so that a graph `rhr validate` accepts does not fail at `rhr run`.
+class ValidationContext {
+ public:
+  /// The context configure() would get (role, name, base_dir, seed), so that paths resolve
+  /// the same way (find_data_file). No logger and no peers: nothing runs yet.
+  ComponentContext component;
+
+  /// How the graph uses a transport's address.
+  enum class Use : std::uint8_t {
+    Listen,   ///< a robot role serves the link
+    Connect,  ///< an operator role connects to it
+  };
+  struct Endpoint {
+    std::string address;
+    Use use = Use::Listen;
+  };
+  /// For a transport: each address its link is served or connected on by the roles being
+  /// checked. Empty for every other kind.
+  std::vector<Endpoint> endpoints;
+
+  /// One problem found.
+  struct Problem {
+    std::string parameter;  ///< the parameter at fault; empty: the component as a whole
+    int endpoint = -1;      ///< the index in `endpoints` when an address is at fault
+    std::string message;    ///< why, phrased for a user (may start with a file:line:col)
+  };
+
+  /// Reports a problem with `parameter` (empty: with the component as a whole).
+  void error(std::string parameter, std::string message) {
+    problems_.push_back({std::move(parameter), -1, std::move(message)});
+  }
+  /// Reports a problem with the address endpoints[index].
+  void endpoint_error(std::size_t index, std::string message) {
+    problems_.push_back({{}, static_cast<int>(index), std::move(message)});
+  }
+  const std::vector<Problem>& problems() const { return problems_; }
+
+ private:
+  std::vector<Problem> problems_;
+};
+
 /// One executor tick as a component sees it.
 struct TickContext {
   double time_s = 0;        ///< clock time at the start of this tick

@@ -12,7 +12,9 @@
 /// ```
 ///
 /// CLASS derives from one interface (Plant, Transport, ...), is default-constructible
-/// and has a static `parameters()` returning its ParamSpecs. NAME is the component's
+/// and has a static `parameters()` returning its ParamSpecs. It may also have a static
+/// `validate(const Params&, ValidationContext&)` (component.hpp), which `rhr validate`
+/// calls to check the files and values its parameters name; the macro finds it. NAME is the component's
 /// name in graphs: a C identifier, unique among all plugins the runtime can see.
 /// VERSION is the plugin's own version string. A library may register several
 /// components. Built normally, the macro exports a Boost.DLL factory alias
@@ -21,12 +23,39 @@
 /// defined, it registers the component with the executable instead.
 
 #include <type_traits>
+#include <utility>
 
 #include <boost/dll/alias.hpp>
 
 #include "rhr/sdk/component.hpp"
 #include "rhr/sdk/detail/descriptor.hpp"
 #include "rhr/sdk/version.hpp"
+
+namespace rhr::sdk::detail {
+
+template <class T, class = void>
+struct HasValidate : std::false_type {};
+template <class T>
+struct HasValidate<T, std::void_t<decltype(T::validate(std::declval<const Params&>(),
+                                                       std::declval<ValidationContext&>()))>>
+    : std::true_type {};
+
+template <class T>
+void call_validate(const Params& params, ValidationContext& context) {
+  T::validate(params, context);
+}
+
+/// The descriptor's validate entry: T::validate when T declares one, else null.
+template <class T>
+constexpr ValidateFn* validate_entry() {
+  if constexpr (HasValidate<T>::value) {
+    return &call_validate<T>;
+  } else {
+    return nullptr;
+  }
+}
+
+}  // namespace rhr::sdk::detail
 
 #define RHR_DETAIL_DESCRIBE_BODY(CLASS, NAME, VERSION)                                            \
   static_assert(std::is_base_of_v<::rhr::sdk::Component, CLASS>,                                  \
@@ -49,7 +78,8 @@
         #NAME,                                                                                    \
         VERSION,                                                                                  \
         &parameters,                                                                              \
-        &destroy};                                                                                \
+        &destroy,                                                                                 \
+        ::rhr::sdk::detail::validate_entry<CLASS>()};                                             \
     return &d;                                                                                    \
   }
 

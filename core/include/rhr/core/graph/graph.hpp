@@ -99,6 +99,7 @@ struct LinkSpec {
   std::string address;  ///< defaults to the link's name
   DelaySpec delay;
   SourceLocation where;
+  SourceLocation address_where;  ///< where `address:` is written; `where` when it is not
 };
 
 struct RoleSpec {
@@ -108,6 +109,7 @@ struct RoleSpec {
   std::string serves_rcp;    ///< robot: the link it serves RCP on
   std::string connects_rcp;  ///< operator: the link it connects to
   std::string users_file;    ///< robot: `serves: { users: FILE }`, relative to the graph
+  SourceLocation users_where;  ///< where the users file is named
   std::string teaches;       ///< teacher: the robot role it teaches
   SourceLocation where;
 };
@@ -160,5 +162,15 @@ void check_components(Graph& graph, const PluginLoader& loader);
 /// `rhr run` check this after check_components; the parse itself already refuses a slot
 /// filled twice and a slot the role's kind does not have. Throws GraphError.
 void check_roles(const Graph& graph);
+
+/// Checks what the parameters and files of a checked graph mean, without creating or
+/// starting anything, so that what `rhr run` would refuse `rhr validate` reports first, at
+/// the graph's file:line:col: each component whose plugin has a validate() hook
+/// (sdk::ValidationContext; a transport is told the addresses its link is served and
+/// connected on), and each robot role's users file. With `only_role`, only that role, the
+/// links it serves or connects to and the store are checked (what `rhr run --role` starts).
+/// Call after check_components and check_roles. Throws GraphError with every problem.
+void validate_components(const Graph& graph, const PluginLoader& loader,
+                         const std::string& only_role = "");
 
 }  // namespace rhr::core

@@ -26,6 +26,10 @@ struct ComponentInfo {
   std::string abi_tag;
   std::filesystem::path library;  ///< empty for statically linked components
   std::vector<sdk::ParamSpec> parameters;
+  /// The component's static validate() (SDK 1.1, see sdk::ValidationContext), or null when
+  /// it has none or was built against SDK 1.0. Its code lives in the plugin's library: call
+  /// it only while the loader that described the component lives.
+  void (*validate)(const sdk::Params&, sdk::ValidationContext&) = nullptr;
 };
 
 namespace detail {

@@ -4,6 +4,7 @@
 /// according to predefined users and protocols"). Passwords are kept only as libsodium
 /// `crypto_pwhash_str` lines (Argon2id, salted); nothing else about a password is stored.
 
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -22,6 +23,9 @@ struct UserEntry {
   std::vector<std::string> profiles;  ///< the profiles this user may connect with
 };
 
+/// Largest users file accepted (a few hundred bytes per user).
+inline constexpr std::uintmax_t kMaxUsersFileBytes = 1u << 20;
+
 /// The users file a robot role names (`serves: { rcp: LINK, users: FILE }`):
 ///
 ///     profiles: { operator: operator, observer: observer }   # profile: role
@@ -31,7 +35,9 @@ struct UserDirectory {
   std::map<std::string, ProfileRole> profiles;
   std::map<std::string, UserEntry> users;
 
-  /// Reads and checks a users file; throws std::runtime_error naming the file and the entry.
+  /// Reads and checks a users file; throws std::runtime_error naming the file and the entry
+  /// (sdk::DataFileError for a file that is missing, not a regular file, such as a FIFO, or
+  /// larger than kMaxUsersFileBytes).
   static UserDirectory load(const std::filesystem::path& file);
 };
 

@@ -4,6 +4,7 @@
 // the runtime can check layout, SDK version, ABI tag and interface version before it
 // calls anything that passes C++ types across the boundary.
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -12,12 +13,17 @@
 
 namespace rhr::sdk {
 class Component;
+class ValidationContext;
 }
 
 namespace rhr::sdk::detail {
 
-/// Bumped when ComponentDescriptor's layout changes.
+/// Bumped when ComponentDescriptor's existing fields change. Fields are only ever added
+/// at the end: a runtime reads an added field only when the plugin's `size` covers it, so
+/// a plugin built against an older SDK of the same layout still loads.
 inline constexpr std::uint32_t kDescriptorLayout = 1;
+
+using ValidateFn = void(const Params&, ValidationContext&);
 
 struct ComponentDescriptor {
   std::uint32_t layout;  // kDescriptorLayout of the plugin's SDK
@@ -33,7 +39,12 @@ struct ComponentDescriptor {
   const char* plugin_version;  // the plugin's own version, "1.2.0"
   std::vector<ParamSpec> (*parameters)();
   void (*destroy)(Component*) noexcept;
+  // ---- SDK 1.1 ----
+  ValidateFn* validate;  // the component's static validate(), or null when it has none
 };
+
+/// The size of an SDK 1.0 descriptor: the smallest a runtime of this layout accepts.
+inline constexpr std::uint32_t kDescriptorSize10 = offsetof(ComponentDescriptor, validate);
 
 using DescribeFn = const ComponentDescriptor*();
 using FactoryFn = Component*();
