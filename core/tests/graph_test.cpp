@@ -1493,23 +1493,23 @@ TEST_F(ValidateComponents, AModelThatCannotBeReadIsReportedAtItsParameter) {
 }
 
 TEST_F(ValidateComponents, AUsersFileIsReadAsRunWouldAndAFifoIsNotWaitedOn) {
-  const std::string users_graph = "rhr: 1\n"
-                                  "links:\n"
-                                  "  earth: { plugin: inproc }\n"
-                                  "roles:\n"
-                                  "  robot:\n"
-                                  "    kind: robot\n"
-                                  "    serves: { rcp: earth, users: users.yaml }\n"
-                                  "    components: { plant: { plugin: kinematic } }\n"
-                                  "  op:\n"
-                                  "    kind: operator\n"
-                                  "    connects: { rcp: earth }\n"
-                                  "    components:\n"
-                                  "      console: { plugin: scripted_operator }\n";
+  const std::string users_graph =
+      "rhr: 1\n"
+      "links:\n"
+      "  earth: { plugin: inproc }\n"
+      "roles:\n"
+      "  robot:\n"
+      "    kind: robot\n"
+      "    serves: { rcp: earth, users: users.yaml }\n"
+      "    components: { plant: { plugin: kinematic } }\n"
+      "  op:\n"
+      "    kind: operator\n"
+      "    connects: { rcp: earth }\n"
+      "    components:\n"
+      "      console: { plugin: scripted_operator }\n";
   auto d = validation_errors(users_graph);
   ASSERT_EQ(d.size(), 1u) << dump(d);
-  EXPECT_EQ(d[0].str(), (tmp_.path() / "g.yaml").string() +
-                            ":7:34: roles.robot.serves.users: " +
+  EXPECT_EQ(d[0].str(), (tmp_.path() / "g.yaml").string() + ":7:34: roles.robot.serves.users: " +
                             (tmp_.path() / "users.yaml").string() + ": no such file");
   ASSERT_EQ(::mkfifo((tmp_.path() / "users.yaml").c_str(), 0600), 0);
   d = validation_errors(users_graph);

@@ -58,7 +58,9 @@ std::string data_file_problem(const fs::path& path, std::uintmax_t max_bytes) {
 }
 
 std::string read_data_file(const fs::path& path, std::uintmax_t max_bytes) {
-  const auto fail = [&](const std::string& why) { throw DataFileError(path.string() + ": " + why); };
+  const auto fail = [&](const std::string& why) {
+    throw DataFileError(path.string() + ": " + why);
+  };
   // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer.
   const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
   if (fd < 0) fail(errno_reason(errno));

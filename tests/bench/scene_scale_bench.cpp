@@ -75,9 +75,9 @@ std::string towers_of(int n) {
   for (int i = 0; i < n; ++i) {
     const int t = i / 10, k = i % 10;
     const double x = 1.0 + 0.2 * (t / side), y = 0.2 * (t % side - side / 2);
-    os << "  - { id: o" << i << ", mass: 0.1, shape: box, size: [" << (k % 2 ? 0.04 : 0.06)
-       << ", " << (k % 2 ? 0.04 : 0.06) << ", 0.05], at: [" << x << ", " << y << ", "
-       << 0.025 + 0.0502 * k << "] }\n";
+    os << "  - { id: o" << i << ", mass: 0.1, shape: box, size: [" << (k % 2 ? 0.04 : 0.06) << ", "
+       << (k % 2 ? 0.04 : 0.06) << ", 0.05], at: [" << x << ", " << y << ", " << 0.025 + 0.0502 * k
+       << "] }\n";
   }
   return os.str();
 }
@@ -124,8 +124,7 @@ int main(int argc, char** argv) {
     if (peer == 0) peer = step_s;
     const std::string what = std::to_string(n) + (stacked ? "_objects_in_towers" : "_objects");
     rhr::bench::emit("scene_scale", "step_time_" + what, step_s * 1e3, "ms",
-                     "step time with " + std::to_string(counts.front()) + " objects",
-                     peer * 1e3);
+                     "step time with " + std::to_string(counts.front()) + " objects", peer * 1e3);
     rhr::bench::emit("scene_scale", "build_time_" + what, build_s * 1e3, "ms", "none", 0);
   }
   return 0;

@@ -289,17 +289,18 @@ TEST_F(Cli, AFailingComponentIsNamedAndNothingElseRuns) {
 TEST_F(Cli, ValidateChecksTheFilesAndAddressesTheRunWouldUse) {
   write("bad-scene.yaml",
         "rhr_scene: 1\nobjects:\n  - { id: a, mass: 1e300, shape: sphere, size: [0.1] }\n");
-  const std::string robot = "rhr: 1\n"                                       // 1
-                            "links:\n"                                       // 2
-                            "  l: { plugin: tcp, address: \"tcp:127.0.0.1:99999\" }\n"  // 3
-                            "roles:\n"                                       // 4
-                            "  robot:\n"                                     // 5
-                            "    kind: robot\n"                              // 6
-                            "    serves: { rcp: l, users: users.fifo }\n"    // 7
-                            "    components:\n"                              // 8
-                            "      plant:\n"                                 // 9
-                            "        plugin: simbody\n"                      // 10
-                            "        params: { scene: bad-scene.yaml, model: /dev/zero }\n";  // 11
+  const std::string robot =
+      "rhr: 1\n"                                                        // 1
+      "links:\n"                                                        // 2
+      "  l: { plugin: tcp, address: \"tcp:127.0.0.1:99999\" }\n"        // 3
+      "roles:\n"                                                        // 4
+      "  robot:\n"                                                      // 5
+      "    kind: robot\n"                                               // 6
+      "    serves: { rcp: l, users: users.fifo }\n"                     // 7
+      "    components:\n"                                               // 8
+      "      plant:\n"                                                  // 9
+      "        plugin: simbody\n"                                       // 10
+      "        params: { scene: bad-scene.yaml, model: /dev/zero }\n";  // 11
   write("g.yaml", robot);
   ASSERT_EQ(::mkfifo((dir_ / "users.fifo").c_str(), 0600), 0);
   auto r = rhr("validate g.yaml", 20);
@@ -311,10 +312,11 @@ TEST_F(Cli, ValidateChecksTheFilesAndAddressesTheRunWouldUse) {
                   "regular file (a character device)"))
       << r.err;
   EXPECT_FALSE(has(r.err, "not found")) << r.err;
-  EXPECT_TRUE(has(r.err, "g.yaml:3:30: links.l.address: tcp address 'tcp:127.0.0.1:99999': port "
-                         "out of range"))
+  EXPECT_TRUE(has(r.err,
+                  "g.yaml:3:30: links.l.address: tcp address 'tcp:127.0.0.1:99999': port "
+                  "out of range"))
       << r.err;
-  EXPECT_TRUE(has(r.err, "g.yaml:7:34: roles.robot.serves.users: " + std::string("./users.fifo") +
+  EXPECT_TRUE(has(r.err, "g.yaml:7:30: roles.robot.serves.users: " + std::string("./users.fifo") +
                              ": not a regular file (a FIFO)"))
       << r.err;
   EXPECT_TRUE(has(r.err, "3 problems")) << r.err;
@@ -338,10 +340,11 @@ TEST_F(Cli, ValidateChecksTheFilesAndAddressesTheRunWouldUse) {
                              std::string("./bad-scene.yaml") +
                              ":3:20: objects[0].mass: 1e300 is out of range"))
       << r.err;
-  EXPECT_TRUE(has(r.err, "g.yaml:3:30: links.l.address: tcp address 'no-port' is not "
-                         "tcp:HOST:PORT"))
+  EXPECT_TRUE(has(r.err,
+                  "g.yaml:3:30: links.l.address: tcp address 'no-port' is not "
+                  "tcp:HOST:PORT"))
       << r.err;
-  EXPECT_TRUE(has(r.err, "g.yaml:7:34: roles.robot.serves.users: " + std::string("./users.yaml") +
+  EXPECT_TRUE(has(r.err, "g.yaml:7:30: roles.robot.serves.users: " + std::string("./users.yaml") +
                              ": no users"))
       << r.err;
   // A link without an address takes its name, which is no tcp address either.
@@ -350,8 +353,9 @@ TEST_F(Cli, ValidateChecksTheFilesAndAddressesTheRunWouldUse) {
         "    serves: { rcp: l }\n    components: { plant: { plugin: kinematic } }\n");
   r = rhr("validate noaddr.yaml", 20);
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_TRUE(has(r.err, "noaddr.yaml:3:3: links.l.address: tcp address 'l' is not tcp:HOST:PORT "
-                         "(a link's address defaults to its name)"))
+  EXPECT_TRUE(has(r.err,
+                  "noaddr.yaml:3:3: links.l.address: tcp address 'l' is not tcp:HOST:PORT "
+                  "(a link's address defaults to its name)"))
       << r.err;
 }
 

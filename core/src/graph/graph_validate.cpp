@@ -45,8 +45,8 @@ class Validation {
     try {
       info.validate(c.params, v);
     } catch (const std::exception& e) {
-      diags.push_back({c.where, c.path,
-                       "plugin '" + c.plugin + "': its validate() failed: " + e.what()});
+      diags.push_back(
+          {c.where, c.path, "plugin '" + c.plugin + "': its validate() failed: " + e.what()});
     } catch (...) {
       diags.push_back({c.where, c.path,
                        "plugin '" + c.plugin + "': its validate() threw a non-standard exception"});

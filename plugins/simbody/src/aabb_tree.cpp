@@ -59,7 +59,8 @@ int AabbTree::build_node(int begin, int end) {
 
 void AabbTree::query(const Eigen::Vector3d& p, double r, std::vector<int>& out) const {
   if (nodes_.empty()) return;
-  const Eigen::AlignedBox3d ball(p - Eigen::Vector3d::Constant(r), p + Eigen::Vector3d::Constant(r));
+  const Eigen::AlignedBox3d ball(p - Eigen::Vector3d::Constant(r),
+                                 p + Eigen::Vector3d::Constant(r));
   stack_.clear();
   stack_.push_back(0);
   while (!stack_.empty()) {

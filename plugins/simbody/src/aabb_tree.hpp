@@ -27,15 +27,15 @@ class AabbTree {
  private:
   struct Node {
     Eigen::AlignedBox3d box;
-    int begin = 0, end = 0;       // the node's spheres: order_[begin, end)
-    int left = -1, right = -1;    // children; -1 for a leaf
+    int begin = 0, end = 0;     // the node's spheres: order_[begin, end)
+    int left = -1, right = -1;  // children; -1 for a leaf
   };
   int build_node(int begin, int end);
 
   std::vector<Eigen::AlignedBox3d> boxes_;  // per sphere
   std::vector<Eigen::Vector3d> centres_;
-  std::vector<int> order_;                  // sphere indices, grouped by leaf
-  std::vector<Node> nodes_;                 // nodes_[0] is the root
+  std::vector<int> order_;   // sphere indices, grouped by leaf
+  std::vector<Node> nodes_;  // nodes_[0] is the root
   mutable std::vector<int> stack_;
 };
 

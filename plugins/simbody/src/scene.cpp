@@ -69,13 +69,13 @@ class Reader {
   }
 
   // Positions and angles: each element within ±limit.
-  std::vector<double> bounded_numbers(const YAML::Node& n, const std::string& path,
-                                      std::size_t len, double limit,
-                                      const std::string& rule) const {
+  std::vector<double> bounded_numbers(const YAML::Node& n, const std::string& path, std::size_t len,
+                                      double limit, const std::string& rule) const {
     auto v = numbers(n, path, len, len);
     for (std::size_t i = 0; i < v.size(); ++i) {
       if (std::abs(v[i]) > limit) {
-        fail(n[i], path + "[" + std::to_string(i) + "]", n[i].Scalar() + " is out of range: " + rule);
+        fail(n[i], path + "[" + std::to_string(i) + "]",
+             n[i].Scalar() + " is out of range: " + rule);
       }
     }
     return v;

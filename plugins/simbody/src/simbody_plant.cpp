@@ -112,8 +112,8 @@ class SimbodyPlant : public sdk::Plant {
     const auto frames = [&](const char* parameter, const char* what) {
       for (const auto& f : params.get_strings(parameter)) {
         if (!s.model.has_link(f)) {
-          v.error(parameter, s.model_path.string() + ": no link or frame '" + f + "' for the " +
-                                 what);
+          v.error(parameter,
+                  s.model_path.string() + ": no link or frame '" + f + "' for the " + what);
           ok = false;
         }
       }
@@ -131,7 +131,8 @@ class SimbodyPlant : public sdk::Plant {
     const auto hands = params.get_strings("grasp_frames").size();
     if (params.get_strings("gripper_joints").size() != hands ||
         params.get_strings("grip_frames").size() != hands) {
-      v.error("grasp_frames", "grasp_frames, gripper_joints and grip_frames must have equal lengths");
+      v.error("grasp_frames",
+              "grasp_frames, gripper_joints and grip_frames must have equal lengths");
       ok = false;
     }
     if (!ok) return;

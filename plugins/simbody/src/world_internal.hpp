@@ -124,9 +124,9 @@ struct World::Impl {
   // One block of the implicit system that no contact or joint couples to any other: the
   // robot with what touches it, or a free object with what touches it. Solved alone.
   struct Island {
-    std::vector<int> u;          // its mobilities, ascending
-    bool sparse = false;         // solved as a sparse matrix (large islands)
-    Eigen::MatrixXd a;           // dense islands
+    std::vector<int> u;                           // its mobilities, ascending
+    bool sparse = false;                          // solved as a sparse matrix (large islands)
+    Eigen::MatrixXd a;                            // dense islands
     std::vector<Eigen::Triplet<double>> entries;  // sparse islands
     Eigen::VectorXd rhs, du;
     Eigen::LDLT<Eigen::MatrixXd> ldlt;
@@ -168,11 +168,11 @@ struct World::Impl {
   std::vector<int> found, candidates;
 
   // The implicit system, one island at a time (see Island).
-  std::vector<int> body_of_u;    // mobility -> body
-  std::vector<int> group_of_u;   // mobility -> island group: 0 the robot, 1 + i object i
-  std::vector<int> group_root;   // union-find over groups, per step
+  std::vector<int> body_of_u;   // mobility -> body
+  std::vector<int> group_of_u;  // mobility -> island group: 0 the robot, 1 + i object i
+  std::vector<int> group_root;  // union-find over groups, per step
   std::vector<int> island_of_u, local_of_u, island_of_root;
-  std::vector<char> frozen_u;    // a held object's mobilities: du = 0
+  std::vector<char> frozen_u;      // a held object's mobilities: du = 0
   std::vector<double> joint_diag;  // the servos' and stops' h·c + h²·k, per joint
   std::vector<ImplicitContact> implicit;
   std::vector<Island> islands;

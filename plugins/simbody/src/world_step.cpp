@@ -246,7 +246,8 @@ void World::step(double h) {
   std::fill(w.frozen_u.begin(), w.frozen_u.end(), 0);
   for (const auto& hand : hands_) {
     if (hand.held >= 0) {
-      const auto object = static_cast<std::size_t>(w.object_body[static_cast<std::size_t>(hand.held)]);
+      const auto object =
+          static_cast<std::size_t>(w.object_body[static_cast<std::size_t>(hand.held)]);
       held_by[object] = w.frames.at(hand.grasp_frame).body;
       // Held objects ride with the hand: their rows become du = 0, set after the step.
       const int u0 = w.bodies[object].u0;

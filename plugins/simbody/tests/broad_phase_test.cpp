@@ -69,8 +69,7 @@ objects:
   - { id: rod, mass: 0.1, shape: cylinder, size: [0.012, 0.2], at: [1.2, 0, 0.045], rpy_deg: [90, 0, 0] }
 )";
 
-std::vector<double> trajectory(const std::string& scene, bool exhaustive, bool single,
-                               int steps) {
+std::vector<double> trajectory(const std::string& scene, bool exhaustive, bool single, int steps) {
   const auto urdf = hoap3_urdf();
   auto options = hoap3_options();
   options.exhaustive_contacts = exhaustive;
@@ -96,7 +95,8 @@ TEST(SimbodyBroadPhase, FindsTheSameContactsAsTestingEveryPairBitForBit) {
   const auto every_pair = trajectory(kNearPairs, true, true, 300);
   const auto broad = trajectory(kNearPairs, false, true, 300);
   ASSERT_EQ(every_pair.size(), broad.size());
-  for (std::size_t i = 0; i < broad.size(); ++i) ASSERT_EQ(every_pair[i], broad[i]) << "sample " << i;
+  for (std::size_t i = 0; i < broad.size(); ++i)
+    ASSERT_EQ(every_pair[i], broad[i]) << "sample " << i;
 }
 
 TEST(SimbodyBroadPhase, IslandBySolveMatchesTheWholeSystemSolve) {
@@ -104,7 +104,8 @@ TEST(SimbodyBroadPhase, IslandBySolveMatchesTheWholeSystemSolve) {
   const auto islands = trajectory(kNearPairs, false, false, 300);
   ASSERT_EQ(whole.size(), islands.size());
   double worst = 0;
-  for (std::size_t i = 0; i < whole.size(); ++i) worst = std::max(worst, std::abs(whole[i] - islands[i]));
+  for (std::size_t i = 0; i < whole.size(); ++i)
+    worst = std::max(worst, std::abs(whole[i] - islands[i]));
   EXPECT_LT(worst, 1e-9) << "the islands' step differs from the whole system's beyond rounding";
 }
 
@@ -128,7 +129,8 @@ TEST(SimbodyBroadPhase, ATowerOfTouchingObjectsStandsAndMatchesTheDenseSolve) {
   const auto dense = trajectory(scene, false, true, 400);
   ASSERT_EQ(sparse.size(), dense.size());
   double worst = 0;
-  for (std::size_t i = 0; i < dense.size(); ++i) worst = std::max(worst, std::abs(dense[i] - sparse[i]));
+  for (std::size_t i = 0; i < dense.size(); ++i)
+    worst = std::max(worst, std::abs(dense[i] - sparse[i]));
   EXPECT_LT(worst, 1e-8) << "the sparse solve of the tower differs from the dense one";
 
   const auto urdf = hoap3_urdf();

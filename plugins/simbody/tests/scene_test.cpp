@@ -126,8 +126,8 @@ TEST(Scene, AbsurdValuesAreRefusedWhereTheyAre) {
                "objects[0].mass: 1e300 is out of range: a mass is 0.1 g to 10 t", 3);
   expect_error(head + "  - { id: a, mass: 1e-9, shape: sphere, size: [0.1] }\n",
                "out of range: a mass", 3);
-  expect_error(head + "  - { id: a, mass: 1, shape: sphere, size: [1e-300] }\n",
-               "size under 1 mm", 3);
+  expect_error(head + "  - { id: a, mass: 1, shape: sphere, size: [1e-300] }\n", "size under 1 mm",
+               3);
   expect_error(head + "  - { id: a, mass: 1, shape: cylinder, size: [0.1, 1e300] }\n",
                "size over 10 km", 3);
   expect_error(head + box + ", rpy_deg: [0, 1e300, 0] }\n", "objects[0].rpy_deg[1]", 3);
@@ -139,8 +139,9 @@ TEST(Scene, AbsurdValuesAreRefusedWhereTheyAre) {
                "depth is 1 mm to 1 km", 2);
   expect_error("rhr_scene: 1\nrobot: { at: [0, 1e300] }\n", "robot.at[1]", 2);
   expect_error("rhr_scene: 1\nrobot: { yaw_deg: 1e300 }\n", "robot.yaw_deg", 2);
-  expect_error("rhr_scene: 1\nstatic:\n  - { id: s, shape: box, size: [1, 1, 1], at: [0, 1e300, 0] }\n",
-               "static[0].at[1]", 3);
+  expect_error(
+      "rhr_scene: 1\nstatic:\n  - { id: s, shape: box, size: [1, 1, 1], at: [0, 1e300, 0] }\n",
+      "static[0].at[1]", 3);
   // The bounds themselves are accepted.
   EXPECT_NO_THROW(parse_scene(head + box + ", at: [10000, -10000, 0], rpy_deg: [360, 0, -360] }\n" +
                                   "  - { id: b, mass: 10000, shape: sphere, size: [0.001] }\n" +
@@ -165,8 +166,9 @@ TEST(Scene, MoreObjectsThanTheLimitAreRefusedAtTheFirstOneTooMany) {
                static_cast<int>(kMaxSceneObjects) + 3);
   expect_error(objects_scene(rhr::plugins::simbody::kMaxSceneStatics + 1, "static"),
                "static[1000]: more than 1000 static bodies", 1003);
-  std::string parts = "rhr_scene: 1\nobjects:\n  - id: c\n    mass: 1\n    shape: composite\n"
-                      "    parts:\n";
+  std::string parts =
+      "rhr_scene: 1\nobjects:\n  - id: c\n    mass: 1\n    shape: composite\n"
+      "    parts:\n";
   for (int i = 0; i < 65; ++i) parts += "      - { shape: sphere, size: [0.01] }\n";
   expect_error(parts, "objects[0].parts[64]: more than 64 parts", 71);
 }

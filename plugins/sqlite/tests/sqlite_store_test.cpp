@@ -1,9 +1,9 @@
 // The sqlite store beyond its contract: real files, real child processes. Its source is
 // linked in statically (RHR_STATIC_COMPONENTS).
 #include <gtest/gtest.h>
-#include <sys/stat.h>
 #include <spdlog/spdlog.h>
 #include <sqlite3.h>
+#include <sys/stat.h>
 
 #include <chrono>
 #include <fstream>

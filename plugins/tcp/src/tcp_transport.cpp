@@ -111,8 +111,7 @@ const char* unpaired_key(const TlsOptions& t) {
 
 std::string unpaired_message(const char* key) {
   return std::string("tcp: ") + key + " is set without " +
-         (std::strcmp(key, "tls_key") == 0 ? "tls_cert" : "tls_client_cert") +
-         " (its certificate)";
+         (std::strcmp(key, "tls_key") == 0 ? "tls_cert" : "tls_client_cert") + " (its certificate)";
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 
 #include <cerrno>
 #include <cstdint>
@@ -46,6 +47,11 @@ long bio_ctrl(BIO*, int cmd, long, void*) { return cmd == BIO_CTRL_FLUSH ? 1 : 0
 // Throws unless `path` is a regular file that can be read; `what` names the parameter. Looks
 // at its status only, so a FIFO named as a certificate is refused instead of waited on.
 void require_readable(const std::string& path, const char* what) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    throw sdk::TransportError(std::string("tcp: cannot read ") + what + " file '" + path +
+                              "': " + errno_text(errno));
+  }
   if (const std::string why = sdk::data_file_problem(path, kMaxPemBytes); !why.empty()) {
     throw sdk::TransportError(std::string("tcp: cannot read ") + what + " file '" + path +
                               "': " + why);

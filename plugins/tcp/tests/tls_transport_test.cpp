@@ -9,6 +9,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -546,6 +547,55 @@ TEST(TlsTransport, KeepaliveIsSetOnTlsLinks) {
   pollfd pf{server->wait_handle(), POLLIN, 0};
   EXPECT_EQ(::poll(&pf, 1, 2000), 1);
   EXPECT_EQ(receive_one(*server), "ping");
+}
+
+// validate(): what listen() and connect() would refuse, found with no socket, and said of
+// the address (endpoint) or the parameter at fault.
+TEST(TlsTransport, ValidateFindsBadAddressesAndTlsFilesWithoutASocket) {
+  rhr::core::PluginLoader loader{rhr::core::PluginCatalog::discover({})};
+  const auto info = loader.describe("tcp", rhr::sdk::Kind::Transport);
+  ASSERT_NE(info.validate, nullptr);
+  using Use = rhr::sdk::ValidationContext::Use;
+  const auto problems = [&](Params p, std::vector<rhr::sdk::ValidationContext::Endpoint> ends) {
+    p.apply_defaults(info.parameters);
+    rhr::sdk::ValidationContext v;
+    v.endpoints = std::move(ends);
+    info.validate(p, v);
+    return v.problems();
+  };
+  auto ps = problems(Params{}, {{"tcp:127.0.0.1:7400", Use::Listen},
+                                {"x:1:2:3", Use::Connect},
+                                {"robot", Use::Connect},
+                                {"tcp:h:65536", Use::Connect}});
+  ASSERT_EQ(ps.size(), 2u);
+  EXPECT_EQ(ps[0].endpoint, 2);
+  EXPECT_TRUE(contains(ps[0].message, "tcp address 'robot' is not tcp:HOST:PORT")) << ps[0].message;
+  EXPECT_EQ(ps[1].endpoint, 3);
+  EXPECT_TRUE(contains(ps[1].message, "port out of range")) << ps[1].message;
+  // TLS: a listener without a certificate, a certificate that is a FIFO, a key not its
+  // certificate's; each found as listen() would find it.
+  ps = problems(Params{}, {{"tls:127.0.0.1:7400", Use::Listen}});
+  ASSERT_EQ(ps.size(), 1u);
+  EXPECT_TRUE(contains(ps[0].message, "set tls_cert")) << ps[0].message;
+  const std::string fifo = pki().dir + "/cert.fifo";
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  ps = problems(with(listener_params(), "tls_cert", fifo), {{"tls:127.0.0.1:0", Use::Listen}});
+  ASSERT_EQ(ps.size(), 1u);
+  EXPECT_TRUE(contains(ps[0].message, "not a regular file (a FIFO)")) << ps[0].message;
+  ::unlink(fifo.c_str());
+  ps = problems(with(listener_params(), "tls_key", pki().client_key),
+                {{"tls:127.0.0.1:0", Use::Listen}});
+  ASSERT_EQ(ps.size(), 1u);
+  EXPECT_TRUE(contains(ps[0].message, "does not match")) << ps[0].message;
+  // A good listener and a client that only connects in the clear need nothing more.
+  EXPECT_TRUE(problems(listener_params(),
+                       {{"tls:127.0.0.1:0", Use::Listen}, {"tcp:127.0.0.1:1", Use::Connect}})
+                  .empty());
+  // A key without its certificate, at the key's parameter.
+  ps = problems(with(Params{}, "tls_key", pki().server_key), {});
+  ASSERT_EQ(ps.size(), 1u);
+  EXPECT_EQ(ps[0].parameter, "tls_key");
 }
 
 TEST(TlsTransport, BadParametersGiveClearErrors) {

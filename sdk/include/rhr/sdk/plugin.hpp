@@ -14,8 +14,8 @@
 /// CLASS derives from one interface (Plant, Transport, ...), is default-constructible
 /// and has a static `parameters()` returning its ParamSpecs. It may also have a static
 /// `validate(const Params&, ValidationContext&)` (component.hpp), which `rhr validate`
-/// calls to check the files and values its parameters name; the macro finds it. NAME is the component's
-/// name in graphs: a C identifier, unique among all plugins the runtime can see.
+/// calls to check the files and values its parameters name; the macro finds it. NAME is the
+/// component's name in graphs: a C identifier, unique among all plugins the runtime can see.
 /// VERSION is the plugin's own version string. A library may register several
 /// components. Built normally, the macro exports a Boost.DLL factory alias
 /// `rhr_factory_NAME` and a descriptor alias `rhr_descriptor_NAME` carrying the SDK

@@ -106,11 +106,11 @@ struct RoleSpec {
   std::string name;
   RoleKind kind = RoleKind::Robot;
   std::vector<ComponentSpec> components;
-  std::string serves_rcp;    ///< robot: the link it serves RCP on
-  std::string connects_rcp;  ///< operator: the link it connects to
-  std::string users_file;    ///< robot: `serves: { users: FILE }`, relative to the graph
+  std::string serves_rcp;      ///< robot: the link it serves RCP on
+  std::string connects_rcp;    ///< operator: the link it connects to
+  std::string users_file;      ///< robot: `serves: { users: FILE }`, relative to the graph
   SourceLocation users_where;  ///< where the users file is named
-  std::string teaches;       ///< teacher: the robot role it teaches
+  std::string teaches;         ///< teacher: the robot role it teaches
   SourceLocation where;
 };
 

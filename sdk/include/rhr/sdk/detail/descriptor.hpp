@@ -14,7 +14,7 @@
 namespace rhr::sdk {
 class Component;
 class ValidationContext;
-}
+}  // namespace rhr::sdk
 
 namespace rhr::sdk::detail {
 
