@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "rhr/sdk/paths.hpp"
+
 namespace rhr::core {
 
 namespace {
@@ -98,9 +100,11 @@ std::string decoy_hash(const UserDirectory& users) {
 
 UserDirectory UserDirectory::load(const std::filesystem::path& file) {
   const std::string where = file.string();
+  // A FIFO or a device named as the users file is refused here, not waited on.
+  const std::string text = sdk::read_data_file(file, kMaxUsersFileBytes);
   YAML::Node root;
   try {
-    root = YAML::LoadFile(where);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(where + ": " + e.what());
   }

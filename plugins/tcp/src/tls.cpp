@@ -4,6 +4,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 
 #include <cerrno>
 #include <cstdint>
@@ -12,6 +13,7 @@
 #include <openssl/err.h>
 #include <openssl/x509v3.h>
 
+#include "rhr/sdk/paths.hpp"
 #include "rhr/sdk/transport.hpp"
 
 namespace rhr::plugins::tcp {
@@ -42,14 +44,18 @@ int bio_read(BIO* b, char* data, int len) {
 
 long bio_ctrl(BIO*, int cmd, long, void*) { return cmd == BIO_CTRL_FLUSH ? 1 : 0; }
 
-// Throws unless `path` can be opened for reading; `what` names the parameter.
+// Throws unless `path` is a regular file that can be read; `what` names the parameter. Looks
+// at its status only, so a FIFO named as a certificate is refused instead of waited on.
 void require_readable(const std::string& path, const char* what) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
     throw sdk::TransportError(std::string("tcp: cannot read ") + what + " file '" + path +
                               "': " + errno_text(errno));
   }
-  std::fclose(f);
+  if (const std::string why = sdk::data_file_problem(path, kMaxPemBytes); !why.empty()) {
+    throw sdk::TransportError(std::string("tcp: cannot read ") + what + " file '" + path +
+                              "': " + why);
+  }
 }
 
 // Loads a certificate chain and its private key into `ctx`; the key defaults to the

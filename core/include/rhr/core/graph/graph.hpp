@@ -104,6 +104,7 @@ struct LinkSpec {
   /// default, for long-delay links whose robot must act on its own (docs/rcp.md).
   double liveness_s = 0;
   SourceLocation where;
+  SourceLocation address_where;  ///< where `address:` is written; `where` when it is not
 };
 
 struct RoleSpec {
@@ -113,6 +114,7 @@ struct RoleSpec {
   std::string serves_rcp;    ///< robot: the link it serves RCP on
   std::string connects_rcp;  ///< operator: the link it connects to
   std::string users_file;    ///< robot: `serves: { users: FILE }`, relative to the graph
+  SourceLocation users_where;  ///< where the users file is named
   /// robot: `serves: { limits: {...}, runtime: {...} }`, the RCP server's limits and the
   /// values and bounds of its runtime parameters (docs/rcp.md, "Limits")
   RcpServing rcp;
@@ -168,5 +170,15 @@ void check_components(Graph& graph, const PluginLoader& loader);
 /// `rhr run` check this after check_components; the parse itself already refuses a slot
 /// filled twice and a slot the role's kind does not have. Throws GraphError.
 void check_roles(const Graph& graph);
+
+/// Checks what the parameters and files of a checked graph mean, without creating or
+/// starting anything, so that what `rhr run` would refuse `rhr validate` reports first, at
+/// the graph's file:line:col: each component whose plugin has a validate() hook
+/// (sdk::ValidationContext; a transport is told the addresses its link is served and
+/// connected on), and each robot role's users file. With `only_role`, only that role, the
+/// links it serves or connects to and the store are checked (what `rhr run --role` starts).
+/// Call after check_components and check_roles. Throws GraphError with every problem.
+void validate_components(const Graph& graph, const PluginLoader& loader,
+                         const std::string& only_role = "");
 
 }  // namespace rhr::core
