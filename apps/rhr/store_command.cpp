@@ -16,6 +16,7 @@
 
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/sdk/input_limits.hpp"
+#include "rhr/sdk/paths.hpp"
 #include "rhr/sdk/skill_io.hpp"
 #include "rhr/sdk/store.hpp"
 
@@ -457,10 +458,11 @@ class FileReader {
 };
 
 Imported read_export(const std::string& file) {
-  std::string text;
-  auto problem = sdk::read_input_file(file, kMaxExportBytes, text);
-  if (!problem) problem = sdk::check_yaml_nesting(text);
-  if (problem) throw std::runtime_error(problem->str(file));
+  // A FIFO or a device given as the file is refused, not waited on.
+  const std::string text = sdk::read_data_file(file, kMaxExportBytes);
+  if (const auto problem = sdk::check_yaml_nesting(text)) {
+    throw std::runtime_error(problem->str(file));
+  }
   YAML::Node root;
   try {
     root = YAML::Load(text);

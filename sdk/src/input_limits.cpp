@@ -1,15 +1,11 @@
 #include "rhr/sdk/input_limits.hpp"
 
 #include <algorithm>
-#include <fstream>
-#include <system_error>
 #include <unordered_map>
 #include <utility>
 #include <vector>
 
 namespace rhr::sdk {
-
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -23,8 +19,6 @@ InputProblem problem_at(std::string_view text, std::size_t at, std::string messa
   const std::size_t column = line_start == std::string_view::npos ? at + 1 : at - line_start;
   return {line, column, std::move(message)};
 }
-
-InputProblem whole(std::string message) { return InputProblem{0, 0, std::move(message)}; }
 
 std::string too_deep(std::size_t max_depth) {
   return "nesting is too deep: more than " + std::to_string(max_depth) + " levels";
@@ -380,57 +374,7 @@ class YamlNesting {
 }  // namespace
 
 std::string InputProblem::str(const std::string& source) const {
-  if (line == 0) return source + ": " + message;
   return source + ":" + std::to_string(line) + ":" + std::to_string(column) + ": " + message;
-}
-
-std::string format_byte_limit(std::size_t bytes) {
-  if (bytes >= (std::size_t{1} << 20) && bytes % (std::size_t{1} << 20) == 0) {
-    return std::to_string(bytes >> 20) + " MiB";
-  }
-  if (bytes >= (std::size_t{1} << 10) && bytes % (std::size_t{1} << 10) == 0) {
-    return std::to_string(bytes >> 10) + " KiB";
-  }
-  return std::to_string(bytes) + (bytes == 1 ? " byte" : " bytes");
-}
-
-std::optional<InputProblem> check_input_size(std::size_t size, std::size_t max_bytes) {
-  if (size <= max_bytes) return std::nullopt;
-  return InputProblem{0, 0,
-                      "is " + std::to_string(size) + " bytes; the limit is " +
-                          std::to_string(max_bytes) + " (" + format_byte_limit(max_bytes) + ")"};
-}
-
-std::optional<InputProblem> check_input_file(const fs::path& path, std::size_t max_bytes) {
-  std::error_code ec;
-  const auto status = fs::status(path, ec);
-  if (ec || !fs::exists(status)) return whole("no such file");
-  if (!fs::is_regular_file(status)) return whole("not a regular file");
-  const auto size = fs::file_size(path, ec);
-  if (ec) return whole("cannot read: " + ec.message());
-  if (auto problem = check_input_size(size, max_bytes)) {
-    problem->message = "file " + problem->message;
-    return problem;
-  }
-  return std::nullopt;
-}
-
-std::optional<InputProblem> read_input_file(const fs::path& path, std::size_t max_bytes,
-                                            std::string& text) {
-  if (auto problem = check_input_file(path, max_bytes)) return problem;
-  std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  std::ifstream in(path, std::ios::binary);
-  if (ec || !in) return whole("cannot open for reading");
-  text.assign(static_cast<std::size_t>(size), '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  if (in.bad()) return whole("read error");
-  text.resize(static_cast<std::size_t>(in.gcount()));
-  // A file that grew after the size check is refused rather than read past the limit.
-  if (in && in.peek() != std::ifstream::traits_type::eof()) {
-    return whole("file grew while being read");
-  }
-  return std::nullopt;
 }
 
 std::optional<InputProblem> check_yaml_nesting(std::string_view text, std::size_t max_depth) {

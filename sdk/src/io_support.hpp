@@ -1,7 +1,6 @@
 #pragma once
 // Helpers shared by the SDK's file formats (skill documents, demonstration CSV): exact
-// number text and crash-safe writes (bounded reads are rhr/sdk/input_limits.hpp).
-// Internal to librhr_sdk.
+// number text, bounded reads and crash-safe writes. Internal to librhr_sdk.
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -19,6 +18,8 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+
+#include "rhr/sdk/paths.hpp"
 
 namespace rhr::sdk::detail {
 
@@ -91,6 +92,30 @@ inline std::string printable(std::string_view text, std::size_t max = 40) {
   }
   if (text.size() > max) out += "...";
   return out;
+}
+
+/// Checks that `path` is a regular file of at most `limit` bytes, without opening it
+/// (sdk::data_file_problem; `limit_text` is what the message calls the limit, which
+/// byte_size_text() also gives). Returns an empty string if so, otherwise the reason.
+inline std::string check_input_file(const std::filesystem::path& path, std::size_t limit,
+                                    const char* limit_text) {
+  (void)limit_text;
+  return data_file_problem(path, limit);
+}
+
+/// Reads the whole file at `path` into `out` (sdk::read_data_file: a FIFO or a device is
+/// refused without blocking). Returns an empty string on success, otherwise the reason.
+inline std::string read_file_limited(const std::filesystem::path& path, std::size_t limit,
+                                     const char* limit_text, std::string& out) {
+  (void)limit_text;
+  try {
+    out = read_data_file(path, limit);
+  } catch (const DataFileError& e) {
+    // The callers put the path in front themselves.
+    const std::string what = e.what(), prefix = path.string() + ": ";
+    return what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what;
+  }
+  return {};
 }
 
 /// Replaces the file at `path` with `content` so that a crash at any moment leaves the

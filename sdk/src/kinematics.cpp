@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "rhr/sdk/input_limits.hpp"
+#include "rhr/sdk/paths.hpp"
 
 namespace rhr::sdk {
 
@@ -92,16 +93,20 @@ std::string find_joint_loop(const std::string& xml) {
 }  // namespace
 
 RobotModel RobotModel::from_urdf_file(const std::filesystem::path& path) {
-  std::string xml;
-  if (const auto problem = read_input_file(path, kMaxUrdfBytes, xml)) {
-    throw KinematicsError(problem->str(path.string()));
+  std::string text;
+  try {
+    text = read_data_file(path, kMaxUrdfBytes);
+  } catch (const DataFileError& e) {
+    throw KinematicsError(std::string("robot description ") + e.what());
   }
-  return from_urdf_string(xml, path.string());
+  return from_urdf_string(text, path.string());
 }
 
 RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::string& source) {
-  if (const auto problem = check_input_size(xml.size(), kMaxUrdfBytes)) {
-    throw KinematicsError(source + ": robot description " + problem->message);
+  if (xml.size() > kMaxUrdfBytes) {
+    throw KinematicsError(source + ": robot description is " + std::to_string(xml.size()) +
+                          " bytes; the limit is " + std::to_string(kMaxUrdfBytes) + " (" +
+                          byte_size_text(kMaxUrdfBytes) + ")");
   }
   // tinyxml recurses once per element, with no limit of its own.
   if (const auto problem = check_xml_nesting(xml)) throw KinematicsError(problem->str(source));

@@ -570,8 +570,10 @@ std::string to_document(const SkillModel& model) {
 }
 
 SkillModel from_document(const std::string& text, const std::string& source) {
-  if (const auto problem = check_input_size(text.size(), kMaxSkillDocumentBytes)) {
-    fail(source, "", "document " + problem->message);
+  if (text.size() > kMaxSkillDocumentBytes) {
+    fail(source, "",
+         "document is " + std::to_string(text.size()) + " bytes; the limit is " +
+             std::to_string(kMaxSkillDocumentBytes) + " (16 MiB)");
   }
   if (const std::size_t at = find_control_byte(text); at != std::string::npos) {
     char hex[8];
@@ -628,9 +630,8 @@ void save_skill(const SkillModel& model, const fs::path& path) {
 
 SkillModel load_skill(const fs::path& path) {
   std::string text;
-  if (const auto problem = read_input_file(path, kMaxSkillDocumentBytes, text)) {
-    throw SkillDocumentError(problem->str(path.string()));
-  }
+  const std::string error = detail::read_file_limited(path, kMaxSkillDocumentBytes, "16 MiB", text);
+  if (!error.empty()) fail(path.string(), "", error);
   return from_document(text, path.string());
 }
 

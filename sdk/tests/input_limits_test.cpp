@@ -1,21 +1,14 @@
-// The limits every reader shares (rhr/sdk/input_limits.hpp): bounded file reads, and the
-// nesting scans of YAML and XML text, checked against yaml-cpp's own view of the same
-// documents.
+// The nesting limit every reader shares (rhr/sdk/input_limits.hpp): the scans of YAML and
+// XML text, the YAML one checked against yaml-cpp's own view of the same documents.
 #include "rhr/sdk/input_limits.hpp"
 
 #include <gtest/gtest.h>
-#include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
-#include <filesystem>
-#include <fstream>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "rhr_test/temp_dir.hpp"
-
-namespace fs = std::filesystem;
 using rhr::sdk::check_xml_nesting;
 using rhr::sdk::check_yaml_nesting;
 using rhr::sdk::InputProblem;
@@ -187,52 +180,4 @@ TEST(XmlNesting, CountsElementsAsTinyxmlReadsThem) {
   EXPECT_EQ(p->column, 1u + 63 * 3);  // the 64th <a>, under <robot>
   EXPECT_EQ(p->message, "nesting is too deep: more than 64 levels of elements");
   EXPECT_FALSE(check_xml_nesting(repeat("<a>", 64) + repeat("</a>", 64)));
-}
-
-TEST(InputFile, SizeIsCheckedBeforeReading) {
-  rhr_test::TempDir dir;
-  const fs::path file = dir.path() / "f.txt";
-  std::ofstream(file) << "hello";
-  std::string text;
-  EXPECT_FALSE(rhr::sdk::read_input_file(file, 5, text));
-  EXPECT_EQ(text, "hello");
-  const auto big = rhr::sdk::read_input_file(file, 4, text);
-  ASSERT_TRUE(big);
-  EXPECT_EQ(big->str(file.string()), file.string() + ": file is 5 bytes; the limit is 4 (4 bytes)");
-
-  // A sparse file of 3 GiB is refused at once, unread.
-  const fs::path huge = dir.path() / "huge";
-  std::ofstream(huge).close();
-  fs::resize_file(huge, std::uintmax_t{3} << 30);
-  const auto over = rhr::sdk::read_input_file(huge, std::size_t{4} << 20, text);
-  ASSERT_TRUE(over);
-  EXPECT_EQ(over->message, "file is 3221225472 bytes; the limit is 4194304 (4 MiB)");
-}
-
-TEST(InputFile, OnlyRegularFilesAreRead) {
-  rhr_test::TempDir dir;
-  const fs::path fifo = dir.path() / "fifo";
-  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  std::string text;
-  const std::vector<std::pair<fs::path, std::string>> cases = {
-      {fifo, "not a regular file"},  // would block forever if opened
-      {dir.path(), "not a regular file"},
-      {dir.path() / "missing", "no such file"},
-      {"/dev/zero", "not a regular file"},  // would never end
-  };
-  for (const auto& [path, message] : cases) {
-    const auto p = rhr::sdk::read_input_file(path, 1 << 20, text);
-    ASSERT_TRUE(p) << path;
-    EXPECT_EQ(p->message, message);
-    EXPECT_EQ(p->line, 0u);
-  }
-}
-
-TEST(InputFile, LimitsReadAsPeopleWriteThem) {
-  EXPECT_EQ(rhr::sdk::format_byte_limit(std::size_t{16} << 20), "16 MiB");
-  EXPECT_EQ(rhr::sdk::format_byte_limit(512 << 10), "512 KiB");
-  EXPECT_EQ(rhr::sdk::format_byte_limit(100), "100 bytes");
-  EXPECT_EQ(rhr::sdk::format_byte_limit(1), "1 byte");
-  EXPECT_FALSE(rhr::sdk::check_input_size(10, 10));
-  EXPECT_EQ(rhr::sdk::check_input_size(11, 10)->message, "is 11 bytes; the limit is 10 (10 bytes)");
 }

@@ -154,7 +154,8 @@ TEST(RobotModel, OversizedDescriptionsAreRefusedUnread) {
     FAIL() << "read";
   } catch (const KinematicsError& e) {
     EXPECT_EQ(std::string(e.what()),
-              file.string() + ": file is 4294967296 bytes; the limit is 16777216 (16 MiB)");
+              "robot description " + file.string() +
+                  ": file is 4294967296 bytes; the limit is 16777216 (16 MiB)");
   }
 }
 

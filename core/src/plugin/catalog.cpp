@@ -4,10 +4,13 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <fstream>
 #include <set>
+#include <sstream>
 
 #include "rhr/core/text.hpp"
 #include "rhr/sdk/input_limits.hpp"
+#include "rhr/sdk/paths.hpp"
 
 namespace rhr::core {
 
@@ -15,7 +18,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr std::size_t kMaxManifestBytes = std::size_t{1} << 20;
+constexpr std::uintmax_t kMaxManifestBytes = 1u << 20;
 const char* const kManifestSuffix = ".rhr.yaml";
 
 bool is_manifest(const fs::path& p) {
@@ -36,10 +39,19 @@ std::vector<CatalogEntry> read_manifest(const fs::path& file) {
   auto invalid = [&](const std::string& at, const std::string& why) {
     return LoadError(LoadErrorCode::ManifestInvalid, "", at + ": " + why);
   };
+  // A FIFO or a device named like a manifest is refused, not waited on.
   std::string text;
-  auto problem = sdk::read_input_file(file, kMaxManifestBytes, text);
-  if (!problem) problem = sdk::check_yaml_nesting(text);
-  if (problem) throw LoadError(LoadErrorCode::ManifestInvalid, "", problem->str(file.string()));
+  try {
+    text = sdk::read_data_file(file, kMaxManifestBytes);
+  } catch (const sdk::DataFileError& e) {
+    const std::string what = e.what(), prefix = file.string() + ": ";
+    throw invalid(file.string(),
+                  "cannot read manifest: " +
+                      (what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what));
+  }
+  if (const auto problem = sdk::check_yaml_nesting(text)) {
+    throw LoadError(LoadErrorCode::ManifestInvalid, "", problem->str(file.string()));
+  }
   YAML::Node root;
   try {
     root = YAML::Load(text);

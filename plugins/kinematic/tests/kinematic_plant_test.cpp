@@ -116,7 +116,8 @@ TEST(KinematicPlant, AnOversizedModelIsRefusedUnread) {
     ADD_FAILURE() << "configured";
   } catch (const std::invalid_argument& e) {
     EXPECT_EQ(std::string(e.what()),
-              big.string() + ": file is 4294967296 bytes; the limit is 16777216 (16 MiB)");
+              big.string() +
+                  ": file is 4294967296 bytes; the limit is 16777216 (16 MiB) (the robot model)");
   }
   std::filesystem::remove(big);
 }
