@@ -7,10 +7,13 @@ add_library(rhr_sdk SHARED
   src/kinematics.cpp
   src/parameter.cpp
   src/paths.cpp
+  src/perception.cpp
   src/plant.cpp
   src/rcp_format.cpp
   src/rcp_lexer.cpp
   src/rcp_parse.cpp
+  src/scene_objects.cpp
+  src/stereo_capture.cpp
   src/store_support.cpp
   src/task_space.cpp
   src/skill_io.cpp

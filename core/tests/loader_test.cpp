@@ -80,6 +80,15 @@ TEST(Loader, InterfaceMajorVersionMismatch) {
   EXPECT_TRUE(contains(e.what(), "rhr.console 1.0")) << e.what();
 }
 
+TEST(Loader, APerceptionPluginOfInterfaceOneIsRefused) {
+  // Perception 2.0 replaced 1.0's frame and detections: a 1.x plugin's vtable is not ours.
+  LoadError e = expect_load_error(fixture_loader(), "fx_perception_1");
+  EXPECT_EQ(e.code(), LoadErrorCode::InterfaceMismatch);
+  EXPECT_TRUE(contains(e.what(), "implements rhr.perception 1.0")) << e.what();
+  EXPECT_TRUE(contains(e.what(), "this runtime provides rhr.perception 2.0")) << e.what();
+  EXPECT_TRUE(contains(e.what(), "libfx_perception_1.so")) << e.what();
+}
+
 TEST(Loader, SdkVersionMismatch) {
   LoadError e = expect_load_error(fixture_loader(), "fx_sdk_major");
   EXPECT_EQ(e.code(), LoadErrorCode::SdkVersionMismatch);

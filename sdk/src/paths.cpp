@@ -21,9 +21,11 @@ std::vector<fs::path> data_search_path(const ComponentContext& context) {
   }
   std::error_code ec;
   fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec)
-    dirs.push_back(
-        (exe.parent_path().parent_path() / "share" / "rhr" / "models").lexically_normal());
+  if (!ec) {
+    const fs::path share = (exe.parent_path().parent_path() / "share" / "rhr").lexically_normal();
+    dirs.push_back(share / "models");
+    dirs.push_back(share);  // config/colours.yaml and other shipped data
+  }
   return dirs;
 }
 

@@ -12,8 +12,9 @@
 namespace rhr::sdk {
 
 /// Directories searched for data, in order: the graph's directory, each entry of
-/// RHR_MODEL_PATH (colon-separated), and `<prefix>/share/rhr/models` of the running
-/// executable's install prefix (also present in a build tree).
+/// RHR_MODEL_PATH (colon-separated), then `<prefix>/share/rhr/models` and
+/// `<prefix>/share/rhr` (for `config/...`) of the running executable's install prefix
+/// (also present in a build tree).
 std::vector<std::filesystem::path> data_search_path(const ComponentContext& context);
 
 /// Resolves `name`: an absolute path is taken as it is; a relative one is looked up in

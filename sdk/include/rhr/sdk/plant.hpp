@@ -93,16 +93,6 @@ struct SensorReadings {
   std::vector<GripReading> grips;
 };
 
-/// A pinhole camera: image size, intrinsics and the robot frame it is mounted on. The
-/// optical axis is the frame's +x, image right is -y, image down is -z.
-struct CameraInfo {
-  std::string name;
-  std::string frame;
-  int width = 320;
-  int height = 240;
-  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< px
-};
-
 /// An external wrench applied to a link for some time (a guiding hand, a push).
 struct ExternalWrench {
   std::string link;

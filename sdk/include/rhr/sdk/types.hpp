@@ -36,4 +36,15 @@ enum class MotionStatus {
 
 const char* to_string(MotionStatus status);
 
+/// A pinhole camera: image size, intrinsics and the robot frame it is mounted on. The
+/// optical axis is the frame's +x, image right is -y, image down is -z. A plant lists its
+/// cameras (Plant::cameras); perception reads them from a StereoFrame.
+struct CameraInfo {
+  std::string name;
+  std::string frame;
+  int width = 320;
+  int height = 240;
+  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< px
+};
+
 }  // namespace rhr::sdk
