@@ -92,6 +92,7 @@ if(RHR_BUILD_TESTS)
   add_dependencies(rhr_sanitize_set rhr rhr_inproc rhr_kinematic rhr_scripted_operator rhr_tcp
                    rhr_sdk_tests rhr_sdk_rcp_tests rhr_core_tests rhr_loader_tests
                    rhr_cli_tests rhr_teleop_cli_tests rhr_sqlite_tests rhr_simbody_tests
+                   rhr_colour_blobs_tests
                    ${RHR_FIXTURE_TARGETS})
 endif()
 

@@ -7,4 +7,6 @@ add_subdirectory(postgres)
 add_subdirectory(seds_gmm)
 add_subdirectory(tcp)
 add_subdirectory(simbody)
+# After simbody: its scene tests render with the simbody plant.
+add_subdirectory(colour_blobs)
 add_subdirectory(sqlite)

@@ -45,7 +45,7 @@ objects:
       - { shape: cylinder, size: [0.010, 0.22], at: [0, 0, 0.13] }
       - { shape: sphere, size: [0.030], at: [0, 0, 0.25], colour: [230, 230, 240] }
     at: [1.6, -0.25, 0.16]
-    attributes: { tag: "AR:7", colour: blue, shape: antenna }
+    attributes: { tag: "AR:7", colour: blue, part_colours: "white silver", shape: antenna }
   - id: spoon
     name: spoon
     mass: 0.03
