@@ -2,7 +2,7 @@
 
 # Peers (peers/): programs a benchmark runs beside its own figure, built into peers/ of the
 # build tree where scripts/bench.sh passes them on. peers/sklearn_gmm.py runs from the source.
-# opencv_segmentation is the peer of a perception benchmark to come; no benchmark runs it yet.
+# opencv_segmentation is the peer of the perception benchmark (perception_bench.cpp).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc ml)
 add_executable(rhr_peer_opencv_em peers/opencv_em.cpp)
 target_link_libraries(rhr_peer_opencv_em PRIVATE opencv_core opencv_ml)
@@ -84,3 +84,18 @@ target_compile_definitions(rhr_bench_startup PRIVATE
 add_dependencies(rhr_bench_startup rhr rhr_inproc rhr_kinematic rhr_scripted_operator
                  rhr_seds_gmm)
 rhr_project_target(rhr_bench_startup)
+
+# colour_blobs' segmentation beside OpenCV's on the Moon frame the simbody plant renders,
+# label agreement per table resolution, and the whole stereo pipeline per pair.
+if(TARGET rhr_simbody AND TARGET rhr_colour_blobs)
+  add_executable(rhr_bench_perception perception_bench.cpp)
+  target_link_libraries(rhr_bench_perception PRIVATE rhr_core rhr_colour_blobs_vision
+                        opencv_imgproc)
+  target_compile_definitions(rhr_bench_perception PRIVATE
+    RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}"
+    RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RHR_BENCH_SEGMENTATION_PEER="$<TARGET_FILE:rhr_peer_opencv_segmentation>")
+  add_dependencies(rhr_bench_perception rhr_simbody rhr_colour_blobs
+                   rhr_peer_opencv_segmentation)
+  rhr_project_target(rhr_bench_perception)
+endif()
