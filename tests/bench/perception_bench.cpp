@@ -144,6 +144,10 @@ int main(int argc, char** argv) {
 
   const auto classes = cb::parse_colour_text(colour_text(), "bench classes");
   const cv::Mat theirs = opencv_labels(image);
+  // Every colour equally likely: where the table's quantisation shows.
+  cv::Mat noise(480, 640, CV_8UC3);
+  cv::RNG(11).fill(noise, cv::RNG::UNIFORM, 0, 256);
+  const cv::Mat theirs_noise = opencv_labels(noise);
   cb::Segmentation seg;
   for (int bits = 8; bits >= 5; --bits) {
     std::unique_ptr<cb::ColourTable> table;
@@ -171,6 +175,10 @@ int main(int argc, char** argv) {
                      "opencv cvtColor + inRange", 0);
     rhr::bench::emit("perception_labels_moon_" + b, "agreement_on_coloured",
                      coloured > 0 ? 100.0 * (1 - differ / coloured) : 100.0, "%",
+                     "opencv cvtColor + inRange", 0);
+    const double noise_differ = cv::countNonZero(cb::classify_image(noise, *table) != theirs_noise);
+    rhr::bench::emit("perception_labels_uniform_random_bgr_" + b, "agreement",
+                     100.0 * (1 - noise_differ / static_cast<double>(noise.total())), "%",
                      "opencv cvtColor + inRange", 0);
   }
 
