@@ -10,6 +10,8 @@ add_library(rhr_core SHARED
   src/runtime/runtime.cpp
   src/roles/role_host.cpp
   src/roles/robot_host.cpp
+  src/roles/robot_perception.cpp
+  src/roles/world_model.cpp
   src/roles/operator_host.cpp
   src/roles/teacher_host.cpp
   src/roles/command_server.cpp

@@ -69,3 +69,17 @@ if(TARGET rhr_simbody)
   rhr_project_target(rhr_kinaesthetic_tests)
   gtest_discover_tests(rhr_kinaesthetic_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
+
+# The robot role's perception: simbody, colour_blobs and sqlite in one graph, queried over RCP.
+if(TARGET rhr_simbody AND TARGET rhr_colour_blobs)
+  add_executable(rhr_robot_perception_tests perception/robot_perception_test.cpp)
+  target_link_libraries(rhr_robot_perception_tests PRIVATE rhr_core GTest::gtest_main)
+  target_include_directories(rhr_robot_perception_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(rhr_robot_perception_tests PRIVATE
+    RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+  add_dependencies(rhr_robot_perception_tests rhr_simbody rhr_colour_blobs rhr_sqlite rhr_inproc
+                   rhr_scripted_operator)
+  rhr_project_target(rhr_robot_perception_tests)
+  gtest_discover_tests(rhr_robot_perception_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()

@@ -1318,4 +1318,59 @@ TEST_F(CommandServerGraphTest, DirectWithoutComponents) {
             (Lines{"KO COMMAND 2 550 no component 'locomotion' in this robot (none)"}));
 }
 
+// What the robot's perception has seen answers QUERY SENSOR [objects] (odometry frame) and
+// locates GOTO and GRAB OBJECT; an object it has not seen is refused by name.
+TEST_F(CommandServerGraphTest, ObjectsPerceptionSawAreListedAndReached) {
+  ScriptedManipulation arm;
+  ScriptedLocomotion legs;  // odometry at the origin
+  rhr::core::WorldModel world;
+  rhr::sdk::Detection cup;
+  cup.object_id = "cup";
+  cup.colour = "red";
+  cup.position_base = Eigen::Vector3d(1.2, -0.5, 0.1);
+  cup.covariance = Eigen::Matrix3d::Identity() * 1e-4;
+  cup.confidence = 0.87;
+  rhr::sdk::Detection unnamed = cup;
+  unnamed.object_id.clear();
+  // Seen from a base at (0.5, 0.25) facing +y: the cup is at (1.0, 1.45) in odometry.
+  world.update({cup, unnamed}, rhr::sdk::Pose2D{0.5, 0.25, 3.14159265358979323846 / 2, 1});
+  ASSERT_EQ(world.objects().size(), 1u) << "only catalogued objects are kept";
+  CommandServerComponents parts;
+  parts.manipulation = &arm;
+  parts.locomotion = &legs;
+  parts.world = &world;
+  make(std::move(parts));
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("QUERY SENSOR [objects]"),
+            (Lines{"SENSOR objects cup 1.000 1.450 0.100 0.00 0.87", "OK COMMAND 2 COMPLETED"}));
+  EXPECT_EQ(send("QUERY SENSOR [sonar]"),
+            (Lines{"KO COMMAND 3 501 unknown sensor label 'sonar' (encoders, contacts, grips, "
+                   "imu, objects)"}));
+  ASSERT_EQ(send("CONTROL BEGIN"), (Lines{"OK COMMAND 4 COMPLETED"}));
+  EXPECT_EQ(send("GOTO OBJECT(kettle)"),
+            (Lines{"KO COMMAND 5 550 GOTO OBJECT(kettle): the robot has not seen it (QUERY "
+                   "SENSOR [objects] lists what it has seen)"}));
+  EXPECT_EQ(send("GOTO OBJECT(cup)"), (Lines{"OK COMMAND 6 QUEUED"}));
+  EXPECT_EQ(send("GRAB OBJECT(cup)"), (Lines{"OK COMMAND 7 QUEUED"}));
+  for (int i = 0; i < 12; ++i) server_->tick(0.01 * (i + 1));
+  ASSERT_EQ(legs.requests.size(), 1u);
+  EXPECT_EQ(legs.requests[0].type, rhr::sdk::LocomotionRequest::GoTo);
+  // 0.2 m short of the cup, on the line from the robot (at the odometry's origin).
+  const Eigen::Vector2d to(1.0, 1.45);
+  const Eigen::Vector2d goal = to - 0.2 * to.normalized();
+  EXPECT_NEAR(legs.requests[0].x, goal.x(), 1e-9);
+  EXPECT_NEAR(legs.requests[0].y, goal.y(), 1e-9);
+  ASSERT_EQ(arm.requests.size(), 1u);
+  EXPECT_EQ(arm.requests[0].type, rhr::sdk::ManipulationRequest::Grasp);
+  EXPECT_LT((arm.requests[0].target.translation() - Eigen::Vector3d(1.0, 1.45, 0.1)).norm(), 1e-9);
+}
+
+TEST_F(CommandServerGraphTest, ObjectsNeedPerception) {
+  make({});
+  ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
+  EXPECT_EQ(send("QUERY SENSOR [objects]"),
+            (Lines{"KO COMMAND 2 502 QUERY SENSOR objects needs a perception component, which "
+                   "this robot does not have"}));
+}
+
 }  // namespace

@@ -30,7 +30,7 @@ std::string cs::number(double v) {
 
 CommandServer::CommandServer(sdk::Plant& plant, sdk::Locomotion* locomotion,
                              CommandServerOptions options)
-    : CommandServer(plant, CommandServerComponents{locomotion, nullptr, nullptr, {}},
+    : CommandServer(plant, CommandServerComponents{locomotion, nullptr, nullptr, {}, nullptr},
                     std::move(options)) {}
 
 CommandServer::CommandServer(sdk::Plant& plant, CommandServerComponents components,
@@ -40,6 +40,7 @@ CommandServer::CommandServer(sdk::Plant& plant, CommandServerComponents componen
       manipulation_(components.manipulation),
       store_(components.store),
       named_(std::move(components.named)),
+      world_(components.world),
       options_(std::move(options)) {
   if (options_.users) verifier_ = std::make_unique<Verifier>();
 }

@@ -17,6 +17,7 @@ namespace {
 
 using rhr::sdk::kPi;
 constexpr double kHeadTolerance = 0.5 * kPi / 180.0;  // a head move is done within 0.5°
+constexpr double kGotoStandoffM = 0.2;                // GOTO OBJECT stops this short of the object
 
 }  // namespace
 
@@ -179,12 +180,43 @@ void CommandServer::goal(Session& s, std::uint64_t id, const rcp::Command& comma
     enqueue(s, id, std::move(r));
     return;
   }
-  // An object is found by perception; the command server is given none, so it cannot
-  // know where the object is.
-  ko(s, id, rcp::code::kUnavailable,
-     name +
-         " OBJECT needs a perception component to locate the object, which this robot's "
-         "command server does not have");
+  // An object is found by perception; without it the server cannot know where it is.
+  if (!world_) {
+    ko(s, id, rcp::code::kUnavailable,
+       name +
+           " OBJECT needs a perception component to locate the object, which this robot's "
+           "command server does not have");
+    return;
+  }
+  const auto* go = std::get_if<rcp::GotoObject>(&command);
+  const std::string object = go ? go->object : std::get<rcp::GrabObject>(command).object;
+  const SeenObject* seen = world_->find(object);
+  if (!seen) {
+    ko(s, id, rcp::code::kNoSuchItem,
+       name + " OBJECT(" + object +
+           "): the robot has not seen it (QUERY SENSOR [objects] lists what it has seen)");
+    return;
+  }
+  sdk::Pose2D odometry;
+  if (locomotion_) odometry = locomotion_->odometry();
+  if (go) {
+    // To kGotoStandoffM short of the object, on the line from where the robot stands.
+    const Eigen::Vector2d from(odometry.x, odometry.y), to = seen->position.head<2>();
+    const double distance = (to - from).norm();
+    const Eigen::Vector2d goal =
+        distance > kGotoStandoffM ? to - kGotoStandoffM * (to - from) / distance : from;
+    sdk::LocomotionRequest req;
+    req.type = sdk::LocomotionRequest::GoTo;
+    req.x = goal.x();
+    req.y = goal.y();
+    walk(s, id, req);
+    return;
+  }
+  Running r;
+  r.arm = sdk::ManipulationRequest{};
+  r.arm->type = sdk::ManipulationRequest::Grasp;
+  r.arm->target.translation() = WorldModel::to_base(seen->position, odometry);
+  enqueue(s, id, std::move(r));
 }
 
 void CommandServer::walk(Session& s, std::uint64_t id, const sdk::LocomotionRequest& request) {

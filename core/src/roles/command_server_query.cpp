@@ -112,7 +112,10 @@ void CommandServer::query_sensor(Session& s, std::uint64_t id, std::vector<std::
     for (char& c : l) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   }
   const auto readings = plant_.sensors();
-  if (labels.empty()) labels = {"encoders", "contacts", "grips", "imu"};
+  if (labels.empty()) {
+    labels = {"encoders", "contacts", "grips", "imu"};
+    if (world_) labels.push_back("objects");
+  }
   auto fixed = [](double v) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.6f", v);
@@ -148,9 +151,31 @@ void CommandServer::query_sensor(Session& s, std::uint64_t id, std::vector<std::
                            fixed(m.linear_acceleration.y()) + ',' +
                            fixed(m.linear_acceleration.z()));
       }
+    } else if (label == "objects") {
+      // One line per object seen: id, x, y, z (odometry frame, m), age (s), confidence.
+      if (!world_) {
+        ko(s, id, rcp::code::kUnavailable,
+           "QUERY SENSOR objects needs a perception component, which this robot does not have");
+        return;
+      }
+      const double now = plant_.time_s();
+      const auto decimals = [](double v, int n) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%.*f", n, v);
+        return std::string(buf);
+      };
+      for (const auto& [name, o] : world_->objects()) {
+        lines.push_back(rcp::SensorData{
+            label,
+            {word(name), decimals(o.position.x(), 3), decimals(o.position.y(), 3),
+             decimals(o.position.z(), 3), decimals(std::max(0.0, now - o.seen_s), 2),
+             decimals(o.confidence, 2)}});
+      }
+      continue;
     } else {
       ko(s, id, rcp::code::kBadArgument,
-         "unknown sensor label '" + label + "' (encoders, contacts, grips, imu)");
+         "unknown sensor label '" + label + "' (encoders, contacts, grips, imu" +
+             (world_ ? ", objects)" : ")"));
       return;
     }
     lines.push_back(std::move(d));

@@ -21,7 +21,23 @@ RobotHost::RobotHost(const RoleSpec& spec, HostServices services)
 
 RobotHost::~RobotHost() = default;
 
+void RobotHost::start_perception() {
+  if (!slots().perception || !slots().plant) return;
+  perception_ = std::make_unique<RobotPerception>(*slots().plant, *slots().perception,
+                                                  slots().locomotion, services().store, log());
+  if (!perception_->ready()) return;
+  double rate = slots().perception->default_rate_hz();
+  for (const auto& c : spec().components) {
+    if (c.slot_kind == sdk::Kind::Perception && c.rate_hz > 0) rate = c.rate_hz;
+  }
+  services().executor->add(
+      "roles." + name() + ".perception",
+      [this](const sdk::TickContext& tc) { perception_->tick(tc.time_s); },
+      std::min(rate, 1.0 / services().graph->step_s));
+}
+
 void RobotHost::start(const std::map<std::string, std::unique_ptr<Link>>& links) {
+  start_perception();
   if (spec().serves_rcp.empty()) return;
   const Graph& graph = *services().graph;
   Link& link = *links.at(spec().serves_rcp);
@@ -49,6 +65,7 @@ void RobotHost::start(const std::map<std::string, std::unique_ptr<Link>>& links)
   parts.manipulation = slots().manipulation;
   parts.store = services().store;
   parts.named = components();
+  parts.world = world_model();
   server_ = std::make_unique<CommandServer>(*slots().plant, std::move(parts), std::move(so));
   link_version_ = link.version;
   const LinkSpec* ls = link.spec;

@@ -9,6 +9,7 @@
 
 #include "rhr/core/roles/command_server.hpp"
 #include "rhr/core/runtime/delayed_link.hpp"
+#include "robot_perception.hpp"
 #include "role_host.hpp"
 
 namespace rhr::core {
@@ -40,6 +41,8 @@ class RobotHost final : public RoleHost {
   bool take_lines(std::size_t index, double t_s, int max);
   /// True once, after a tick that left lines in a session's channel.
   bool take_input_waiting();
+  /// What the role's perception has seen, or null without a perception component.
+  const WorldModel* world_model() const { return perception_ ? &perception_->world() : nullptr; }
 
  private:
   struct Session {
@@ -49,9 +52,12 @@ class RobotHost final : public RoleHost {
     std::shared_ptr<std::vector<std::string>> outbox;
   };
   void serve(const LinkSpec& link, double t_s);
+  // Runs the perception component, if the role has one, on the plant's head cameras.
+  void start_perception();
   // Sends every session's replies held since the last flush, each session's in one batch.
   void flush();
 
+  std::unique_ptr<RobotPerception> perception_;
   std::unique_ptr<sdk::Listener> listener_;
   std::unique_ptr<CommandServer> server_;
   sdk::Version link_version_;

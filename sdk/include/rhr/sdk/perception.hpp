@@ -115,6 +115,10 @@ class Perception : public Component {
   virtual std::vector<std::string> set_catalogue(const std::vector<CatalogueObject>& objects) = 0;
 
   virtual std::vector<Detection> detect(const StereoFrame& frame) = 0;
+
+  /// A robot role runs detect() on frames of its plant at this rate of graph time (10 Hz)
+  /// unless the graph sets the component's `rate:`; tick() itself has nothing to do.
+  double default_rate_hz() const override { return 10; }
 };
 
 }  // namespace rhr::sdk

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "rhr/core/roles/users.hpp"
+#include "rhr/core/roles/world_model.hpp"
 #include "rhr/sdk/locomotion.hpp"
 #include "rhr/sdk/manipulation.hpp"
 #include "rhr/sdk/plant.hpp"
@@ -53,6 +54,9 @@ struct CommandServerComponents {
   sdk::Store* store = nullptr;                ///< the graph's store: the skills USE offers
   /// The robot role's components by their name in the graph, for DIRECT <component> <text>.
   std::map<std::string, sdk::Component*> named;
+  /// What the robot's perception has seen (QUERY SENSOR [objects], GOTO and GRAB OBJECT);
+  /// null when the robot has no perception.
+  const WorldModel* world = nullptr;
 };
 
 class CommandServer {
@@ -194,6 +198,7 @@ class CommandServer {
   sdk::Manipulation* manipulation_;
   sdk::Store* store_;
   std::map<std::string, sdk::Component*> named_;
+  const WorldModel* world_;
   CommandServerOptions options_;
   std::map<SessionId, Session> sessions_;
   std::map<std::string, std::shared_ptr<Account>> accounts_;
