@@ -83,3 +83,15 @@ if(TARGET rhr_simbody AND TARGET rhr_colour_blobs)
   rhr_project_target(rhr_robot_perception_tests)
   gtest_discover_tests(rhr_robot_perception_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
+
+# `rhr perceive` on the shipped scenes, and its bad usage.
+if(TARGET rhr_simbody AND TARGET rhr_colour_blobs)
+  add_executable(rhr_perceive_cli_tests cli/perceive_cli_test.cpp)
+  target_link_libraries(rhr_perceive_cli_tests PRIVATE GTest::gtest_main)
+  target_compile_definitions(rhr_perceive_cli_tests PRIVATE
+    RHR_BINARY="$<TARGET_FILE:rhr>"
+    RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(rhr_perceive_cli_tests rhr rhr_simbody rhr_colour_blobs)
+  rhr_project_target(rhr_perceive_cli_tests)
+  gtest_discover_tests(rhr_perceive_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "perceive_command.hpp"
 #include "rcp_command.hpp"
 #include "rhr/core/graph/graph.hpp"
 #include "rhr/core/plugin/loader.hpp"
@@ -46,6 +47,7 @@ commands:
   skill ...        learn, reproduce and plot skills (`rhr skill --help`)
   store ...        list, show, export, import and remove store contents (`rhr store --help`)
   rcp HOST:PORT    an RCP console on a robot's tcp link (`rhr rcp --help`)
+  perceive ...     run perception on a scene's head-camera frames (`rhr perceive --help`)
   user hash        the users-file hash of a password read from stdin
 
 options:
@@ -313,7 +315,8 @@ int main(int argc, char** argv) {
   // `rhr [--log-level L] skill|store ...` have their own options.
   for (int i = 1; i < argc; ++i) {
     const std::string word = argv[i];
-    if (word == "skill" || word == "store" || word == "rcp" || word == "user") {
+    if (word == "skill" || word == "store" || word == "rcp" || word == "user" ||
+        word == "perceive") {
       if (i > 1 && std::string(argv[1]) == "--log-level" && i == 3) {
         spdlog::set_level(spdlog::level::from_str(argv[2]));
       } else if (i != 1) {
@@ -321,6 +324,7 @@ int main(int argc, char** argv) {
       }
       const std::vector<std::string> rest(argv + i + 1, argv + argc);
       if (word == "rcp") return rhr::apps::run_rcp_command(rest);
+      if (word == "perceive") return rhr::apps::run_perceive_command(rest);
       if (word == "user") return rhr::apps::run_user_command(rest);
       return word == "skill" ? rhr::apps::run_skill_command(rest)
                              : rhr::apps::run_store_command(rest);
