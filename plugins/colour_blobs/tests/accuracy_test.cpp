@@ -129,7 +129,7 @@ struct Measured {
 };
 
 std::string band_of(double d) {
-  if (d < 1.0) return "0.3-1 m";
+  if (d < 1.0) return "< 1 m";
   if (d < 2.0) return "1-2 m";
   return "2-3.2 m";
 }
