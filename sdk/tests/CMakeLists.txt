@@ -1,6 +1,6 @@
 include(GoogleTest)
 add_executable(rhr_sdk_tests parameter_test.cpp kinematics_test.cpp skill_io_test.cpp task_space_test.cpp
-                             demonstration_io_test.cpp)
+                             demonstration_io_test.cpp scene_objects_test.cpp)
 target_link_libraries(rhr_sdk_tests PRIVATE rhr_sdk GTest::gtest_main)
 target_compile_definitions(rhr_sdk_tests PRIVATE RHR_TEST_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 target_include_directories(rhr_sdk_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
