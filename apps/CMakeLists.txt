@@ -1,5 +1,5 @@
 add_executable(rhr rhr/main.cpp rhr/skill_command.cpp rhr/store_command.cpp rhr/figure.cpp
-                   rhr/rcp_command.cpp rhr/perceive_command.cpp rhr/png_image.cpp)
+                   rhr/rcp_command.cpp)
 # libedit (Debian's libedit-dev) edits and remembers the lines typed into `rhr rcp`.
 find_path(EDIT_INCLUDE_DIR editline/readline.h REQUIRED)
 find_library(EDIT_LIBRARY edit REQUIRED)
@@ -27,6 +27,18 @@ file(RELATIVE_PATH figure_module_from_bin "${CMAKE_INSTALL_FULL_BINDIR}"
 target_compile_definitions(rhr PRIVATE
   RHR_FIGURE_PNG_MODULE="${figure_module_from_bin}/$<TARGET_FILE_NAME:rhr_figure_png>")
 add_dependencies(rhr rhr_figure_png)
+
+# `rhr perceive` renders and handles images (OpenCV): a module beside the figure module,
+# loaded only by that command. A robot with perception loads core's robot vision module.
+add_library(rhr_perceive MODULE rhr/perceive_command.cpp rhr/png_image.cpp)
+set_target_properties(rhr_perceive PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${RHR_FIGURE_MODULE_DIR}")
+target_link_libraries(rhr_perceive PRIVATE rhr_core)
+rhr_project_target(rhr_perceive)
+install(TARGETS rhr_perceive LIBRARY DESTINATION ${RHR_FIGURE_MODULE_DIR})
+target_compile_definitions(rhr PRIVATE
+  RHR_PERCEIVE_MODULE="${figure_module_from_bin}/$<TARGET_FILE_NAME:rhr_perceive>")
+add_dependencies(rhr rhr_perceive rhr_robot_vision)
 
 if(RHR_BUILD_TESTS)
   add_executable(rhr_contract_runner contract/main.cpp)

@@ -10,7 +10,7 @@ add_library(rhr_core SHARED
   src/runtime/runtime.cpp
   src/roles/role_host.cpp
   src/roles/robot_host.cpp
-  src/roles/robot_perception.cpp
+  src/roles/robot_vision.cpp
   src/roles/world_model.cpp
   src/roles/operator_host.cpp
   src/roles/teacher_host.cpp
@@ -35,6 +35,16 @@ target_include_directories(rhr_core PRIVATE ${SODIUM_INCLUDE_DIR})
 target_link_libraries(rhr_core PUBLIC rhr_sdk Threads::Threads PRIVATE yaml-cpp ${CMAKE_DL_LIBS}
                                                                        ${SODIUM_LIBRARY})
 rhr_project_target(rhr_core)
+# The robot role's perception loop handles images (OpenCV): a module beside librhr_core,
+# loaded only by a robot whose role has perception (robot_vision.hpp).
+add_library(rhr_robot_vision MODULE src/roles/robot_perception.cpp)
+set_target_properties(rhr_robot_vision PROPERTIES PREFIX "lib"
+  LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/rhr")
+target_link_libraries(rhr_robot_vision PRIVATE rhr_core spdlog::spdlog)
+rhr_project_target(rhr_robot_vision)
+install(TARGETS rhr_robot_vision LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/rhr)
+target_compile_definitions(rhr_core PRIVATE
+  RHR_ROBOT_VISION_MODULE="rhr/$<TARGET_FILE_NAME:rhr_robot_vision>")
 install(TARGETS rhr_core EXPORT rhrTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/rhr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -13,7 +13,6 @@ add_library(rhr_sdk SHARED
   src/rcp_lexer.cpp
   src/rcp_parse.cpp
   src/scene_objects.cpp
-  src/stereo_capture.cpp
   src/store_support.cpp
   src/task_space.cpp
   src/skill_io.cpp

@@ -79,7 +79,7 @@ if(TARGET rhr_simbody AND TARGET rhr_colour_blobs)
     RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
   add_dependencies(rhr_robot_perception_tests rhr_simbody rhr_colour_blobs rhr_sqlite rhr_inproc
-                   rhr_scripted_operator)
+                   rhr_scripted_operator rhr_robot_vision)
   rhr_project_target(rhr_robot_perception_tests)
   gtest_discover_tests(rhr_robot_perception_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()

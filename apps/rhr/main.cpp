@@ -1,4 +1,5 @@
 // The `rhr` command: run, validate and inspect role graphs and plugins.
+#include <dlfcn.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -7,6 +8,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -309,6 +311,34 @@ int cmd_describe(const Args& a) {
   return kOk;
 }
 
+// `rhr perceive` is a module beside the executable's libraries (it handles images, which
+// no other command needs at start-up).
+int run_perceive(const std::vector<std::string>& args) {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) {
+    std::fprintf(stderr, "rhr perceive: cannot find the rhr executable's directory: %s\n",
+                 ec.message().c_str());
+    return kFailed;
+  }
+  const std::filesystem::path module = (exe.parent_path() / RHR_PERCEIVE_MODULE).lexically_normal();
+  void* lib = ::dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!lib) {
+    std::fprintf(stderr, "rhr perceive: cannot load %s: %s\n", module.c_str(), ::dlerror());
+    return kFailed;
+  }
+  const auto fn =
+      reinterpret_cast<rhr::apps::PerceiveMainFn>(::dlsym(lib, rhr::apps::kPerceiveMainSymbol));
+  if (!fn) {
+    std::fprintf(stderr, "rhr perceive: %s has no %s\n", module.c_str(),
+                 rhr::apps::kPerceiveMainSymbol);
+    return kFailed;
+  }
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  return fn(static_cast<int>(argv.size()), argv.data());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -324,7 +354,7 @@ int main(int argc, char** argv) {
       }
       const std::vector<std::string> rest(argv + i + 1, argv + argc);
       if (word == "rcp") return rhr::apps::run_rcp_command(rest);
-      if (word == "perceive") return rhr::apps::run_perceive_command(rest);
+      if (word == "perceive") return run_perceive(rest);
       if (word == "user") return rhr::apps::run_user_command(rest);
       return word == "skill" ? rhr::apps::run_skill_command(rest)
                              : rhr::apps::run_store_command(rest);

@@ -284,7 +284,9 @@ int perceive(const Options& o, std::optional<core::PluginLoader>& loader_slot) {
 
 }  // namespace
 
-int run_perceive_command(const std::vector<std::string>& args) {
+int perceive_main(const std::vector<std::string>& args);
+
+int perceive_main(const std::vector<std::string>& args) {
   if (std::find(args.begin(), args.end(), "--help") != args.end() ||
       std::find(args.begin(), args.end(), "-h") != args.end()) {
     std::printf("%s", kHelp);
@@ -303,3 +305,8 @@ int run_perceive_command(const std::vector<std::string>& args) {
 }
 
 }  // namespace rhr::apps
+
+extern "C" __attribute__((visibility("default"))) int rhr_perceive_main(int argc,
+                                                                        const char* const* argv) {
+  return rhr::apps::perceive_main(std::vector<std::string>(argv, argv + argc));
+}

@@ -23,8 +23,12 @@ RobotHost::~RobotHost() = default;
 
 void RobotHost::start_perception() {
   if (!slots().perception || !slots().plant) return;
-  perception_ = std::make_unique<RobotPerception>(*slots().plant, *slots().perception,
-                                                  slots().locomotion, services().store, log());
+  try {
+    perception_ = make_robot_vision(*slots().plant, *slots().perception, slots().locomotion,
+                                    services().store, log());
+  } catch (const std::exception& e) {
+    throw RuntimeError("roles." + name() + ".perception: " + e.what());
+  }
   if (!perception_->ready()) return;
   double rate = slots().perception->default_rate_hz();
   for (const auto& c : spec().components) {

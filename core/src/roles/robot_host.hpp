@@ -9,7 +9,7 @@
 
 #include "rhr/core/roles/command_server.hpp"
 #include "rhr/core/runtime/delayed_link.hpp"
-#include "robot_perception.hpp"
+#include "robot_vision.hpp"
 #include "role_host.hpp"
 
 namespace rhr::core {
@@ -57,7 +57,7 @@ class RobotHost final : public RoleHost {
   // Sends every session's replies held since the last flush, each session's in one batch.
   void flush();
 
-  std::unique_ptr<RobotPerception> perception_;
+  std::unique_ptr<RobotVision> perception_;
   std::unique_ptr<sdk::Listener> listener_;
   std::unique_ptr<CommandServer> server_;
   sdk::Version link_version_;

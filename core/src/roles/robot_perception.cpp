@@ -63,3 +63,9 @@ void RobotPerception::tick(double t_s) {
 }
 
 }  // namespace rhr::core
+
+extern "C" __attribute__((visibility("default"))) rhr::core::RobotVision* rhr_make_robot_vision(
+    rhr::sdk::Plant& plant, rhr::sdk::Perception& perception, rhr::sdk::Locomotion* locomotion,
+    rhr::sdk::Store* store, spdlog::logger& log) {
+  return new rhr::core::RobotPerception(plant, perception, locomotion, store, log);
+}

@@ -1,8 +1,6 @@
 #pragma once
-// Private to core: the robot role's perception loop. At its own rate of graph time it
-// renders the plant's head cameras into a StereoFrame (the robot's own kinematics, never
-// ground truth), runs the role's perception on it with the store's objects as catalogue,
-// and keeps the world model.
+// Private to core: the robot role's perception loop (robot_vision.hpp), compiled into the
+// robot vision module, never into librhr_core.
 
 #include <memory>
 #include <optional>
@@ -15,6 +13,7 @@
 #include "rhr/sdk/plant.hpp"
 #include "rhr/sdk/stereo_capture.hpp"
 #include "rhr/sdk/store.hpp"
+#include "robot_vision.hpp"
 
 namespace spdlog {
 class logger;
@@ -22,7 +21,7 @@ class logger;
 
 namespace rhr::core {
 
-class RobotPerception {
+class RobotPerception final : public RobotVision {
  public:
   /// How often the catalogue is read again from the store, s of graph time.
   static constexpr double kCatalogueRefreshS = 5.0;
@@ -31,13 +30,9 @@ class RobotPerception {
   RobotPerception(sdk::Plant& plant, sdk::Perception& perception, sdk::Locomotion* locomotion,
                   sdk::Store* store, spdlog::logger& log);
 
-  /// False when the plant has no stereo pair the model knows (then tick does nothing).
-  bool ready() const { return pair_.has_value(); }
-  /// One perception cycle at graph time `t_s`. A frame perception refuses is logged and
-  /// skipped: it never stops the robot.
-  void tick(double t_s);
-
-  const WorldModel& world() const { return world_; }
+  bool ready() const override { return pair_.has_value(); }
+  void tick(double t_s) override;
+  const WorldModel& world() const override { return world_; }
 
  private:
   void refresh_catalogue(double t_s);
