@@ -56,6 +56,22 @@ TEST(Loader, LoadsAGoodComponentAndKeepsItsLibraryAlive) {
   EXPECT_EQ(h.as<rhr::sdk::Plant>(), nullptr);
 }
 
+TEST(Loader, ValidateHookIsHandedOutOnlyWhenTheDescriptorHasIt) {
+  auto loader = fixture_loader();
+  EXPECT_EQ(loader.describe("fx_good").validate, nullptr);
+  const auto validating = loader.describe("fx_validating");
+  ASSERT_NE(validating.validate, nullptr);
+  rhr::sdk::ValidationContext v;
+  validating.validate(rhr::sdk::Params{}, v);
+  ASSERT_EQ(v.problems().size(), 1u);
+  EXPECT_EQ(v.problems()[0].message, "fixture validate() was called");
+  // An SDK 1.0 descriptor is shorter: it still loads, and the field past its end is not read.
+  const auto old = loader.describe("fx_sdk10");
+  EXPECT_EQ(old.sdk_version.str(), "1.0");
+  EXPECT_EQ(old.validate, nullptr);
+  EXPECT_TRUE(loader.create("fx_sdk10"));
+}
+
 TEST(Loader, NotFoundListsSearchPathAndSuggestsNearName) {
   auto loader = fixture_loader();
   LoadError e = expect_load_error(loader, "fx_goood");
@@ -114,6 +130,13 @@ TEST(Loader, UnresolvedSymbolCarriesTheDynamicLoadersMessage) {
   EXPECT_TRUE(contains(e.loader_message(), "rhr_fixture_symbol_nobody_defines"))
       << e.loader_message();
   EXPECT_TRUE(contains(e.what(), "loader said:")) << e.what();
+  // The one-line reason (what `rhr validate` prints) names the symbol too, and nothing of
+  // an unrelated errno or a stray parenthesis follows dlerror's text.
+  EXPECT_EQ(e.reason(),
+            "the dynamic loader could not open the library (undefined symbol: "
+            "rhr_fixture_symbol_nobody_defines)");
+  EXPECT_FALSE(contains(e.loader_message(), "Bad file descriptor")) << e.loader_message();
+  EXPECT_EQ(e.loader_message().back(), 's') << e.loader_message();
 }
 
 TEST(Loader, NotASharedLibrary) {

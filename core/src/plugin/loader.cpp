@@ -156,14 +156,26 @@ PluginLoader::~PluginLoader() = default;
 
 namespace {
 
+// Boost.DLL words a failure "... (dlerror system message: <dlerror>): <errno text>"; the
+// errno text is unrelated (dlopen does not set errno), so only dlerror's message is kept.
 std::string dl_message(const std::exception& e) {
   std::string what = e.what();
   const std::string marker = "dlerror system message: ";
   auto at = what.find(marker);
   if (at == std::string::npos) return what;
   std::string msg = what.substr(at + marker.size());
-  if (!msg.empty() && msg.back() == ')') msg.pop_back();
+  if (const auto end = msg.rfind("): "); end != std::string::npos) {
+    msg.erase(end);
+  } else if (!msg.empty() && msg.back() == ')') {
+    msg.pop_back();
+  }
   return msg;
+}
+
+// dlerror's message without the library path it starts with (the error names it already).
+std::string dl_cause(const std::string& message, const std::string& library) {
+  if (message.rfind(library + ": ", 0) == 0) return message.substr(library.size() + 2);
+  return message;
 }
 
 LoadErrorCode classify_dl_failure(const std::string& message) {
@@ -185,11 +197,13 @@ void check_descriptor(const ComponentDescriptor* d, const std::string& name,
     throw LoadError(code, name, why, {}, where);
   };
   if (!d) fail(LoadErrorCode::DescriptorInvalid, "the descriptor function returned null");
-  if (d->layout != sdk::detail::kDescriptorLayout || d->size < sizeof(ComponentDescriptor)) {
+  // Fields are only added at the end, so any size from SDK 1.0's on is readable.
+  if (d->layout != sdk::detail::kDescriptorLayout || d->size < sdk::detail::kDescriptorSize10) {
     fail(LoadErrorCode::DescriptorInvalid,
          "descriptor layout " + std::to_string(d->layout) + " (size " + std::to_string(d->size) +
              "); this runtime reads layout " + std::to_string(sdk::detail::kDescriptorLayout) +
-             " (size " + std::to_string(sizeof(ComponentDescriptor)) + ")");
+             " (size " + std::to_string(sdk::detail::kDescriptorSize10) + " to " +
+             std::to_string(sizeof(ComponentDescriptor)) + ")");
   }
   if (!d->abi_tag || !d->kind || !d->interface_name || !d->name || !d->plugin_version ||
       !d->parameters || !d->destroy) {
@@ -226,6 +240,10 @@ void check_descriptor(const ComponentDescriptor* d, const std::string& name,
   info.sdk_version = built_sdk;
   info.plugin_version = d->plugin_version;
   info.abi_tag = d->abi_tag;
+  // SDK 1.1 added validate; an older plugin's descriptor ends before it.
+  const bool has_validate =
+      d->size >= offsetof(ComponentDescriptor, validate) + sizeof(d->validate);
+  info.validate = has_validate ? d->validate : nullptr;
 }
 
 }  // namespace
@@ -287,9 +305,10 @@ PluginLoader::Resolved PluginLoader::resolve(const std::string& name,
                             boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
         } catch (const std::exception& e) {
           std::string msg = dl_message(e);
-          throw LoadError(classify_dl_failure(msg), name,
-                          "the dynamic loader could not open the library", catalog_.searched(),
-                          where, msg);
+          throw LoadError(
+              classify_dl_failure(msg), name,
+              "the dynamic loader could not open the library (" + dl_cause(msg, where) + ")",
+              catalog_.searched(), where, msg);
         }
         libraries_[where] = lib;
         r.library = lib;

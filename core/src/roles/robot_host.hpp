@@ -5,8 +5,10 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <vector>
 
+#include "body_tracker.hpp"
 #include "rhr/core/roles/command_server.hpp"
 #include "rhr/core/runtime/delayed_link.hpp"
 #include "robot_vision.hpp"
@@ -23,6 +25,7 @@ class RobotHost final : public RoleHost {
   void close() noexcept override;
   void pump() override;
   void set_delay(const std::string& link, const DelaySpec& delay) override;
+  void report(RunReport& out) const override;
 
   /// The command server, once start() served the role's link; or null.
   CommandServer* command_server() const { return server_.get(); }
@@ -58,6 +61,7 @@ class RobotHost final : public RoleHost {
   void flush();
 
   std::unique_ptr<RobotVision> perception_;
+  std::optional<BodyTracker> body_;  // with a plant, when the run is recorded
   std::unique_ptr<sdk::Listener> listener_;
   std::unique_ptr<CommandServer> server_;
   sdk::Version link_version_;

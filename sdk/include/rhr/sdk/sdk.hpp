@@ -18,6 +18,7 @@
 #include "rhr/sdk/scene_objects.hpp"
 #include "rhr/sdk/skill.hpp"
 #include "rhr/sdk/skill_io.hpp"
+#include "rhr/sdk/stability.hpp"
 #include "rhr/sdk/stereo_capture.hpp"
 #include "rhr/sdk/store.hpp"
 #include "rhr/sdk/store_support.hpp"
