@@ -1,4 +1,5 @@
 // The `rhr` command: run, validate and inspect role graphs and plugins.
+#include <dlfcn.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -8,12 +9,14 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "perceive_command.hpp"
 #include "rcp_command.hpp"
 #include "rhr/core/graph/graph.hpp"
 #include "rhr/core/plugin/loader.hpp"
@@ -47,6 +50,7 @@ commands:
   skill ...        learn, reproduce and plot skills (`rhr skill --help`)
   store ...        list, show, export, import and remove store contents (`rhr store --help`)
   rcp HOST:PORT    an RCP console on a robot's tcp link (`rhr rcp --help`)
+  perceive ...     run perception on a scene's head-camera frames (`rhr perceive --help`)
   user hash        the users-file hash of a password read from stdin
 
 options:
@@ -360,13 +364,42 @@ int cmd_describe(const Args& a) {
   return kOk;
 }
 
+// `rhr perceive` is a module beside the executable's libraries (it handles images, which
+// no other command needs at start-up).
+int run_perceive(const std::vector<std::string>& args) {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) {
+    std::fprintf(stderr, "rhr perceive: cannot find the rhr executable's directory: %s\n",
+                 ec.message().c_str());
+    return kFailed;
+  }
+  const std::filesystem::path module = (exe.parent_path() / RHR_PERCEIVE_MODULE).lexically_normal();
+  void* lib = ::dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!lib) {
+    std::fprintf(stderr, "rhr perceive: cannot load %s: %s\n", module.c_str(), ::dlerror());
+    return kFailed;
+  }
+  const auto fn =
+      reinterpret_cast<rhr::apps::PerceiveMainFn>(::dlsym(lib, rhr::apps::kPerceiveMainSymbol));
+  if (!fn) {
+    std::fprintf(stderr, "rhr perceive: %s has no %s\n", module.c_str(),
+                 rhr::apps::kPerceiveMainSymbol);
+    return kFailed;
+  }
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  return fn(static_cast<int>(argv.size()), argv.data());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   // `rhr [--log-level L] skill|store ...` have their own options.
   for (int i = 1; i < argc; ++i) {
     const std::string word = argv[i];
-    if (word == "skill" || word == "store" || word == "rcp" || word == "user") {
+    if (word == "skill" || word == "store" || word == "rcp" || word == "user" ||
+        word == "perceive") {
       if (i > 1 && std::string(argv[1]) == "--log-level" && i == 3) {
         spdlog::set_level(spdlog::level::from_str(argv[2]));
       } else if (i != 1) {
@@ -374,6 +407,7 @@ int main(int argc, char** argv) {
       }
       const std::vector<std::string> rest(argv + i + 1, argv + argc);
       if (word == "rcp") return rhr::apps::run_rcp_command(rest);
+      if (word == "perceive") return run_perceive(rest);
       if (word == "user") return rhr::apps::run_user_command(rest);
       return word == "skill" ? rhr::apps::run_skill_command(rest)
                              : rhr::apps::run_store_command(rest);
