@@ -4,9 +4,9 @@
 
 #include <array>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
+#include "rhr/sdk/paths.hpp"
 #include "rhr/sdk/types.hpp"
 
 namespace rhr::sdk {
@@ -158,13 +158,15 @@ class Reader {
 }  // namespace
 
 std::vector<SceneObject> read_scene_objects(const std::filesystem::path& scene) {
-  std::ifstream in(scene, std::ios::binary);
-  if (!in) throw SceneReadError(scene.string() + ": cannot open the scene file");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  std::string text;
+  try {
+    text = read_data_file(scene, kMaxSceneFileBytes);
+  } catch (const DataFileError& e) {
+    throw SceneReadError(std::string(e.what()) + " (the scene file)");
+  }
   YAML::Node root;
   try {
-    root = YAML::Load(ss.str());
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     std::ostringstream os;
     os << scene.string();

@@ -148,7 +148,10 @@ TEST_F(Perceive, BadUsageAndInputAreReported) {
   EXPECT_TRUE(has(r.err, "unknown option --frobnicate")) << r.err;
   r = rhr("perceive --scene no_such_scene.yaml");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(has(r.err, "no_such_scene.yaml: cannot open the scene file")) << r.err;
+  EXPECT_TRUE(has(r.err, "no_such_scene.yaml: no such file (the scene file)")) << r.err;
+  r = rhr("perceive --scene /dev/zero");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(has(r.err, "/dev/zero: not a regular file")) << r.err;
   r = rhr("perceive --scene " + kScenes + "moon.yaml --plugin no_such_vision");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_TRUE(has(r.err, "cannot load plugin 'no_such_vision'")) << r.err;

@@ -5,10 +5,11 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 #include <tuple>
+
+#include "rhr/sdk/paths.hpp"
 
 namespace rhr::plugins::colour_blobs {
 namespace {
@@ -182,11 +183,13 @@ std::vector<ColourClass> parse_colour_text(const std::string& text, const std::s
 }
 
 std::vector<ColourClass> read_colour_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ColourError(path.string() + ": cannot open the colour file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_colour_text(ss.str(), path.string());
+  std::string text;
+  try {
+    text = sdk::read_data_file(path, kMaxColourFileBytes);
+  } catch (const sdk::DataFileError& e) {
+    throw ColourError(std::string(e.what()) + " (the colour file)");
+  }
+  return parse_colour_text(text, path.string());
 }
 
 std::vector<ColourClass> select_classes(const std::vector<ColourClass>& all,

@@ -35,11 +35,14 @@ struct ColourClass {
 
 /// At most this many classes are told apart (one bit each in the table's class masks).
 inline constexpr std::size_t kMaxClasses = 32;
+/// Largest colour file read.
+inline constexpr std::uintmax_t kMaxColourFileBytes = 1u << 20;
 
 /// Reads a colour file: `rhr_colours: 1` and `classes:`, a list of
 /// `{ name, hue: [lo, hi] | any, saturation: [lo, hi], value: [lo, hi], display: [r, g, b] }`.
 /// Unknown keys, repeated or malformed names, inverted or empty ranges, more than
-/// kMaxClasses classes: ColourError naming file:line:col and the field.
+/// kMaxClasses classes: ColourError naming file:line:col and the field. A file that is not
+/// a regular file of at most kMaxColourFileBytes: ColourError naming it and why.
 std::vector<ColourClass> read_colour_file(const std::filesystem::path& path);
 /// The same, from text; `source` names it in errors.
 std::vector<ColourClass> parse_colour_text(const std::string& text, const std::string& source);

@@ -123,16 +123,14 @@ struct View {
 };
 
 struct Measured {
-  std::map<std::string, Tally> bands;  // by distance band
+  std::map<int, Tally> bands;  // by distance band (band_of)
   Tally all;
   std::vector<std::string> misses;
 };
 
-std::string band_of(double d) {
-  if (d < 1.0) return "< 1 m";
-  if (d < 2.0) return "1-2 m";
-  return "2-3.2 m";
-}
+// Distance bands, nearest first.
+const char* const kBands[] = {"< 1 m", "1-2 m", "2-3.2 m"};
+int band_of(double d) { return d < 1.0 ? 0 : d < 2.0 ? 1 : 2; }
 
 // True when `p` lies within `margin` of some solid of the scene (its world-aligned box).
 bool near_some_solid(const Rig& rig, const Eigen::Vector3d& p, double margin) {
@@ -232,7 +230,7 @@ void print(const std::string& title, const Measured& m) {
                 t.found ? 1000 * t.error_sum / t.found : 0.0, 1000 * t.error_max, t.relative_max,
                 t.false_positives);
   };
-  for (const auto& [band, t] : m.bands) row(band, t);
+  for (const auto& [band, t] : m.bands) row(kBands[band], t);
   row("all (" + std::to_string(m.all.views) + " views)", m.all);
   for (const auto& s : m.misses) std::printf("  %s\n", s.c_str());
   std::fflush(stdout);

@@ -156,6 +156,10 @@ TEST(BadColourFiles, AreRefusedAtConfigureNamingTheField) {
   rhr::sdk::Params missing;
   missing.set("colours", std::string("no/such/colours.yaml"));
   EXPECT_TRUE(contains(refusal([&] { PerceptionUnderTest v(missing); }), "colours:"));
+  rhr::sdk::Params directory;
+  directory.set("colours", dir.path().string());
+  const std::string e = refusal([&] { PerceptionUnderTest v(directory); });
+  EXPECT_TRUE(contains(e, "not a regular file")) << e;
   // Red through 0, written either way, finds the same ball.
   for (const char* red : {"[340, 20]", "[-20, 20]"}) {
     const auto file = dir.write(

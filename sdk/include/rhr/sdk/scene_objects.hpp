@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -33,9 +34,13 @@ struct SceneObject {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
 };
 
+/// Largest scene file read.
+inline constexpr std::uintmax_t kMaxSceneFileBytes = 8u << 20;  // as the simbody plant reads
+
 /// Reads the `static:` and `objects:` entries of a scene file (ids, names, attributes,
 /// shapes and sizes, `parts` of composites, `at` and `rpy_deg`); other keys are left to
-/// the plant. SceneReadError names the file, line and column.
+/// the plant. SceneReadError names the file, line and column; a file that is not a regular
+/// file of at most kMaxSceneFileBytes, the file and why (sdk::read_data_file).
 std::vector<SceneObject> read_scene_objects(const std::filesystem::path& scene);
 
 }  // namespace rhr::sdk
