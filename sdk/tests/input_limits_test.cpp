@@ -36,18 +36,18 @@ std::size_t xml_depth(const std::string& text) {
 // aliases followed; without recursion, so that the test itself cannot overflow.
 std::size_t yaml_cpp_depth(const std::string& text) {
   std::size_t deepest = 0;
-  std::vector<std::pair<YAML::Node, std::size_t>> todo{{YAML::Load(text), 0}};
-  while (!todo.empty()) {
-    auto [node, above] = todo.back();
-    todo.pop_back();
+  std::vector<std::pair<YAML::Node, std::size_t>> pending{{YAML::Load(text), 0}};
+  while (!pending.empty()) {
+    auto [node, above] = pending.back();
+    pending.pop_back();
     if (!node.IsSequence() && !node.IsMap()) continue;
     deepest = std::max(deepest, above + 1);
     for (const auto& child : node) {
       if (node.IsMap()) {
-        todo.emplace_back(child.first, above + 1);
-        todo.emplace_back(child.second, above + 1);
+        pending.emplace_back(child.first, above + 1);
+        pending.emplace_back(child.second, above + 1);
       } else {
-        todo.emplace_back(child, above + 1);
+        pending.emplace_back(child, above + 1);
       }
     }
   }
