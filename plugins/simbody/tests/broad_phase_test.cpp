@@ -144,7 +144,7 @@ TEST(SimbodyBroadPhase, ATowerOfTouchingObjectsStandsAndMatchesTheDenseSolve) {
   // The bottom contacts carry the whole tower, 23.5 N on four corners of 4,000 N/m each
   // (object_stiffness_per_kg · 0.1 kg): 1.5 mm at rest, more while the boxes land.
   EXPECT_LT(worst_pen, 0.005) << "boxes sank into each other or the floor";
-  const auto top = w.ground_truth().objects.at("t23").translation();
+  const Eigen::Vector3d top = w.ground_truth().objects.at("t23").translation();
   EXPECT_NEAR(top.x(), 1.0, 0.005) << "the tower leans";
   EXPECT_NEAR(top.y(), 0.0, 0.005) << "the tower leans";
   // 23 boxes below it, each contact compressed by the weight above it (about 18 mm in all).
