@@ -961,7 +961,7 @@ TEST(GraphBadInput, TooBigFile) {
   const fs::path file = tmp.write("big.yaml", text);
   const auto diags = errors_of_file(file);
   ASSERT_EQ(diags.size(), 1u) << dump(diags);
-  EXPECT_EQ(diags[0].str(), file.string() + ": file is " + std::to_string(text.size()) +
+  EXPECT_EQ(diags[0].str(), file.string() + ": graph is " + std::to_string(text.size()) +
                                 " bytes; the limit is 4194304 (4 MiB)");
 }
 

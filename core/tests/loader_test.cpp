@@ -248,7 +248,8 @@ TEST(Catalog, DeepAndOversizedManifestsAreInvalidWithThePlace) {
             (dir / "deep.rhr.yaml").string() + ":2:76: nesting is too deep: more than 64 levels");
   EXPECT_EQ(
       cat.problems()[1].reason(),
-      (dir / "huge.rhr.yaml").string() + ": file is 1048577 bytes; the limit is 1048576 (1 MiB)");
+      (dir / "huge.rhr.yaml").string() +
+          ": cannot read manifest: file is 1048577 bytes; the limit is 1048576 (1 MiB)");
   EXPECT_EQ(cat.searched()[0].status, "0 manifests, 2 invalid");
   fs::remove_all(dir);
 }
