@@ -28,6 +28,18 @@ target_compile_definitions(rhr PRIVATE
   RHR_FIGURE_PNG_MODULE="${figure_module_from_bin}/$<TARGET_FILE_NAME:rhr_figure_png>")
 add_dependencies(rhr rhr_figure_png)
 
+# `rhr perceive` renders and handles images (OpenCV): a module beside the figure module,
+# loaded only by that command. A robot with perception loads core's robot vision module.
+add_library(rhr_perceive MODULE rhr/perceive_command.cpp rhr/png_image.cpp)
+set_target_properties(rhr_perceive PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${RHR_FIGURE_MODULE_DIR}")
+target_link_libraries(rhr_perceive PRIVATE rhr_core)
+rhr_project_target(rhr_perceive)
+install(TARGETS rhr_perceive LIBRARY DESTINATION ${RHR_FIGURE_MODULE_DIR})
+target_compile_definitions(rhr PRIVATE
+  RHR_PERCEIVE_MODULE="${figure_module_from_bin}/$<TARGET_FILE_NAME:rhr_perceive>")
+add_dependencies(rhr rhr_perceive rhr_robot_vision)
+
 if(RHR_BUILD_TESTS)
   add_executable(rhr_contract_runner contract/main.cpp)
   set_target_properties(rhr_contract_runner PROPERTIES OUTPUT_NAME rhr-contract
