@@ -1,8 +1,10 @@
 #pragma once
 // What the reader fuzz targets share: a scratch file for the readers that take a path,
 // and the check that an error names the input it refuses.
+#include <signal.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -18,22 +20,27 @@ inline std::string_view as_text(const std::uint8_t* data, std::size_t size) {
   return {reinterpret_cast<const char*>(data), size};
 }
 
-// A directory of this process's own, made once and removed at exit: in memory (/dev/shm)
-// when the machine has it, since a file written per input costs ~5 ms on some disks and
-// ~40 us in tmpfs; otherwise under the temporary directory.
+// A directory of this process's own, made once: in memory (/dev/shm) when the machine has
+// it, since a file written per input costs ~5 ms on some disks and ~40 us in tmpfs;
+// otherwise under the temporary directory. libFuzzer ends with _Exit, so no exit handler
+// runs: each run removes the directories that runs which have ended left behind.
 inline const std::filesystem::path& scratch_dir() {
   static const std::filesystem::path dir = [] {
+    namespace fs = std::filesystem;
     std::error_code ec;
-    const bool shm =
-        std::filesystem::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0;
-    const auto d =
-        (shm ? std::filesystem::path("/dev/shm") : std::filesystem::temp_directory_path()) /
-        ("rhr-fuzz-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(d);
-    std::atexit([] {
-      std::error_code ec;
-      std::filesystem::remove_all(scratch_dir(), ec);
-    });
+    const bool shm = fs::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0;
+    const fs::path base = shm ? fs::path("/dev/shm") : fs::temp_directory_path();
+    const std::string prefix = "rhr-fuzz-";
+    for (const auto& entry : fs::directory_iterator(base, ec)) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind(prefix, 0) != 0) continue;
+      const long pid = std::strtol(name.c_str() + prefix.size(), nullptr, 10);
+      if (pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
+        fs::remove_all(entry.path(), ec);
+      }
+    }
+    const fs::path d = base / (prefix + std::to_string(::getpid()));
+    fs::create_directories(d);
     return d;
   }();
   return dir;
