@@ -1,5 +1,5 @@
-add_executable(rhr rhr/main.cpp rhr/skill_command.cpp rhr/store_command.cpp rhr/figure.cpp
-                   rhr/rcp_command.cpp)
+add_executable(rhr rhr/main.cpp rhr/skill_command.cpp rhr/store_command.cpp rhr/store_export.cpp
+                   rhr/figure.cpp rhr/rcp_command.cpp)
 # libedit (Debian's libedit-dev) edits and remembers the lines typed into `rhr rcp`.
 find_path(EDIT_INCLUDE_DIR editline/readline.h REQUIRED)
 find_library(EDIT_LIBRARY edit REQUIRED)

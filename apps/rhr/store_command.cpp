@@ -11,12 +11,14 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <sstream>
+#include <set>
 #include <stdexcept>
 
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/sdk/skill_io.hpp"
 #include "rhr/sdk/store.hpp"
+#include "rhr/sdk/store_support.hpp"
+#include "store_export.hpp"
 
 namespace rhr::apps {
 
@@ -25,7 +27,7 @@ namespace {
 const char* const kHelp = R"(usage:
   rhr store ls     --url URL
   rhr store show   --url URL OBJECT [TASK [--version N]]
-  rhr store export --url URL --out FILE
+  rhr store export --url URL --out FILE [--skip-damaged]
   rhr store import --url URL --in FILE [--no-validate]
   rhr store rm     --url URL object ID | behaviour NAME
 
@@ -37,15 +39,20 @@ ls      objects with the latest version of each skill, then behaviours
 show    an object with every version of its skills, their provenance and receipts; with
         TASK, that skill's document (the latest, or version N) on stdout
 export  writes everything (objects, every skill version with provenance, behaviours,
-        acknowledgements) to a self-describing YAML file
-import  reads such a file into the store, keeping versions and times; checks the whole
-        file, every skill document (unless --no-validate) and that no skill would go back
-        in version, before writing anything
+        acknowledgements) to a self-describing YAML file (at most 256 MiB). A damaged
+        store (skill versions whose object is gone, receipts of versions it does not
+        have, faults the storage reports) is not exported: the command names what an
+        export would leave out and exits 1, writing nothing; with --skip-damaged it
+        writes the rest, lists what it left out on stderr and exits 0
+import  reads such a file into the store, keeping versions and times, all or nothing.
+        First it checks the whole file with the store's own limits: every skill document
+        (unless --no-validate, which the store then skips too), names (no NUL byte,
+        UTF-8, at most 256 bytes), no object, task, version, receipt or behaviour given
+        twice, no skill going back in version, an expansion through YAML aliases of at
+        most twice the file's size plus 1 MiB; then the store writes it in one
+        transaction. A refusal names the file, line and column, the record and why
 rm      removes an object (with its skills and receipts) or a behaviour
 )";
-
-constexpr const char* kExportFormat = "rhr-store-export";
-constexpr int kExportVersion = 1;
 
 class UsageError : public std::runtime_error {
  public:
@@ -56,6 +63,7 @@ struct Options {
   std::map<std::string, std::string> values;
   std::vector<std::string> positional;
   bool no_validate = false;
+  bool skip_damaged = false;
   std::string get(const std::string& k, const std::string& def = "") const {
     auto it = values.find(k);
     return it == values.end() ? def : it->second;
@@ -77,6 +85,10 @@ Options parse(const std::vector<std::string>& args) {
       o.no_validate = true;
       continue;
     }
+    if (a == "--skip-damaged") {
+      o.skip_damaged = true;
+      continue;
+    }
     if (std::find(with_value.begin(), with_value.end(), a) == with_value.end()) {
       throw UsageError("unknown option '" + a + "'");
     }
@@ -93,11 +105,18 @@ struct StoreHandle {
   core::ComponentHandle handle;
   sdk::Store* store = nullptr;
   std::string url;
+  sdk::Params params;  // as the store was configured
 
-  // The 1.1 calls exist only in plugins built against Store 1.1 or later.
+  // Whether the plugin was built against Store major.minor or later: later calls are not
+  // in the vtable of an older one.
+  bool at_least(std::uint32_t major, std::uint32_t minor) const {
+    const sdk::Version v = handle.info().interface_version;
+    return v.major > major || (v.major == major && v.minor >= minor);
+  }
+
   void require_1_1(const char* what) const {
     const sdk::Version v = handle.info().interface_version;
-    if (v.major == 1 && v.minor < 1) {
+    if (!at_least(1, 1)) {
       throw std::runtime_error(std::string(what) + " needs a store plugin of rhr.store 1.1; '" +
                                handle.info().name + "' implements " + v.str());
     }
@@ -106,7 +125,7 @@ struct StoreHandle {
 
 // Fills `h`, which the caller keeps until any exception from the plugin is handled: the
 // exception may live in the plugin's library, which must stay loaded meanwhile.
-void open_store(const Options& o, StoreHandle& h) {
+void open_store(const std::string& verb, const Options& o, StoreHandle& h) {
   const std::string url = o.get("--url");
   std::string plugin;
   sdk::Params p;
@@ -136,7 +155,15 @@ void open_store(const Options& o, StoreHandle& h) {
     const std::string problem = spec.check(p.value(spec.name));
     if (!problem.empty()) throw UsageError(spec.name + ": " + problem);
   }
+  // --no-validate is the store's validate_documents for this import: the command and the
+  // store then check documents alike.
+  const auto& specs = h.handle.info().parameters;
+  const bool validates = std::any_of(specs.begin(), specs.end(), [](const sdk::ParamSpec& s) {
+    return s.name == "validate_documents";
+  });
+  if (verb == "import" && o.no_validate && validates) p.set("validate_documents", false);
   p.apply_defaults(h.handle.info().parameters);
+  h.params = p;
   sdk::ComponentContext ctx;
   ctx.role = "store";
   ctx.name = plugin;
@@ -156,12 +183,6 @@ std::string iso_time(double seconds) {
   gmtime_r(&t, &tm);
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
 }
 
@@ -245,290 +266,189 @@ int cmd_show(const StoreHandle& h, const Options& o) {
 
 // --- export / import -----------------------------------------------------------------
 
-bool valid_utf8(const std::string& s) {
-  std::size_t i = 0;
-  while (i < s.size()) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    const std::size_t n = c < 0x80         ? 1
-                          : (c >> 5) == 6  ? 2
-                          : (c >> 4) == 14 ? 3
-                          : (c >> 3) == 30 ? 4
-                                           : 0;
-    if (n == 0 || i + n > s.size()) return false;
-    for (std::size_t k = 1; k < n; ++k) {
-      if ((static_cast<unsigned char>(s[i + k]) >> 6) != 2) return false;
-    }
-    i += n;
-  }
-  return true;
+// At most this many damaged records are named in a message; the counts are always whole.
+constexpr std::size_t kNamedDamage = 10;
+
+std::string describe(const sdk::StoreDamage& damage) {
+  std::string out;
+  const auto list = [&](std::size_t n, const char* what, const auto& name_of, const auto& items) {
+    if (n == 0) return;
+    out += "\n  " + std::to_string(n) + " " + what + ":";
+    for (std::size_t i = 0; i < n && i < kNamedDamage; ++i) out += "\n    " + name_of(items[i]);
+    if (n > kNamedDamage) out += "\n    ... and " + std::to_string(n - kNamedDamage) + " more";
+  };
+  list(damage.orphaned_skills.size(), "skill versions of objects the store no longer has",
+       [](const sdk::SkillRecord& s) {
+         return sdk::quoted(s.object_id) + "/" + sdk::quoted(s.task) + " version " +
+                std::to_string(s.version) + " (taught by " + sdk::quoted(s.provenance.taught_by) +
+                ", " + iso_time(s.created_s) + ")";
+       },
+       damage.orphaned_skills);
+  list(damage.orphaned_acknowledgements.size(), "acknowledgements of versions the store does not have",
+       [](const sdk::Acknowledgement& a) {
+         return sdk::quoted(a.object_id) + "/" + sdk::quoted(a.task) + " version " +
+                std::to_string(a.version) + " received by " + sdk::quoted(a.robot) + " at " +
+                iso_time(a.time_s);
+       },
+       damage.orphaned_acknowledgements);
+  list(damage.faults.size(), "faults of the storage", [](const std::string& f) { return f; },
+       damage.faults);
+  return out;
 }
 
-// Whether `text`, written in `style`, reads back byte for byte.
-bool survives(const std::string& text, YAML::EMITTER_MANIP style) {
-  YAML::Emitter e;
-  e << YAML::BeginMap << YAML::Key << "t" << YAML::Value << style << text << YAML::EndMap;
-  if (!e.good()) return false;
-  try {
-    return YAML::Load(e.c_str())["t"].as<std::string>() == text;
-  } catch (const YAML::Exception&) {
-    return false;
-  }
+std::size_t damage_count(const sdk::StoreDamage& d) {
+  return d.orphaned_skills.size() + d.orphaned_acknowledgements.size() + d.faults.size();
 }
 
-// A text field as a readable block when that reads back exactly, else quoted, else (bytes
-// that are not UTF-8) base64 under KEY_base64.
-void emit_text(YAML::Emitter& e, const std::string& key, const std::string& text) {
-  if (valid_utf8(text)) {
-    for (const auto style : {YAML::Literal, YAML::DoubleQuoted}) {
-      if (survives(text, style)) {
-        e << YAML::Key << key << YAML::Value << style << text;
-        return;
+// Everything the store's objects reach, in the order an export lists it.
+sdk::StoreContents collect(const StoreHandle& h) {
+  sdk::StoreContents c;
+  c.objects = h.store->find_objects({});
+  for (const auto& object : c.objects) {
+    for (const auto& latest : h.store->list_skills(object.id)) {
+      std::set<std::int64_t> exported;
+      for (const auto v : h.store->skill_versions(object.id, latest.task)) {
+        auto s = h.store->download_skill(object.id, latest.task, v);
+        if (!s) continue;  // removed meanwhile
+        exported.insert(v);
+        c.versions.push_back(std::move(*s));
+      }
+      // A receipt of a version not exported is damage, which find_damage() names.
+      for (auto& a : h.store->acknowledgements(object.id, latest.task)) {
+        if (exported.count(a.version) != 0) c.acknowledgements.push_back(std::move(a));
       }
     }
   }
-  e << YAML::Key << key + "_base64" << YAML::Value
-    << YAML::Binary(reinterpret_cast<const unsigned char*>(text.data()), text.size());
-}
-
-void emit_map(YAML::Emitter& e, const std::string& key,
-              const std::map<std::string, std::string>& values) {
-  e << YAML::Key << key << YAML::Value << YAML::BeginMap;
-  for (const auto& [k, v] : values) e << YAML::Key << k << YAML::Value << YAML::DoubleQuoted << v;
-  e << YAML::EndMap;
+  c.behaviours = h.store->list_behaviours();
+  return c;
 }
 
 int cmd_export(const StoreHandle& h, const Options& o) {
   if (!o.has("--out")) throw UsageError("export needs --out FILE");
   h.require_1_1("export");
-  YAML::Emitter e;
-  e << YAML::Comment("rhr shared knowledge store export: rhr store import --in FILE");
-  e << YAML::BeginMap;
-  e << YAML::Key << "format" << YAML::Value << kExportFormat;
-  e << YAML::Key << "format_version" << YAML::Value << kExportVersion;
-  e << YAML::Key << "source" << YAML::Value << YAML::DoubleQuoted << h.url;
-  e << YAML::Key << "exported" << YAML::Value << iso_time(static_cast<double>(std::time(nullptr)));
-  std::size_t n_objects = 0, n_versions = 0, n_acks = 0;
-  e << YAML::Key << "objects" << YAML::Value << YAML::BeginSeq;
-  for (const auto& object : h.store->find_objects({})) {
-    ++n_objects;
-    e << YAML::BeginMap;
-    e << YAML::Key << "id" << YAML::Value << YAML::DoubleQuoted << object.id;
-    e << YAML::Key << "name" << YAML::Value << YAML::DoubleQuoted << object.name;
-    emit_map(e, "attributes", object.attributes);
-    e << YAML::Key << "skills" << YAML::Value << YAML::BeginSeq;
-    for (const auto& latest : h.store->list_skills(object.id)) {
-      e << YAML::BeginMap;
-      e << YAML::Key << "task" << YAML::Value << YAML::DoubleQuoted << latest.task;
-      e << YAML::Key << "versions" << YAML::Value << YAML::BeginSeq;
-      const auto acks = h.store->acknowledgements(object.id, latest.task);
-      for (const auto v : h.store->skill_versions(object.id, latest.task)) {
-        const auto s = h.store->download_skill(object.id, latest.task, v);
-        if (!s) continue;  // removed meanwhile
-        ++n_versions;
-        e << YAML::BeginMap;
-        e << YAML::Key << "version" << YAML::Value << s->version;
-        e << YAML::Key << "created_s" << YAML::Value << number(s->created_s);
-        e << YAML::Key << "taught_by" << YAML::Value << YAML::DoubleQuoted
-          << s->provenance.taught_by;
-        e << YAML::Key << "robot" << YAML::Value << YAML::DoubleQuoted << s->provenance.robot;
-        e << YAML::Key << "demonstrations" << YAML::Value << s->provenance.demonstrations;
-        emit_map(e, "figures", s->provenance.figures);
-        e << YAML::Key << "acknowledgements" << YAML::Value << YAML::BeginSeq;
-        for (const auto& a : acks) {
-          if (a.version != v) continue;
-          ++n_acks;
-          e << YAML::Flow << YAML::BeginMap << YAML::Key << "robot" << YAML::Value
-            << YAML::DoubleQuoted << a.robot << YAML::Key << "time_s" << YAML::Value
-            << number(a.time_s) << YAML::EndMap;
-        }
-        e << YAML::EndSeq;
-        emit_text(e, "document", s->document);
-        e << YAML::EndMap;
-      }
-      e << YAML::EndSeq << YAML::EndMap;
-    }
-    e << YAML::EndSeq << YAML::EndMap;
-  }
-  e << YAML::EndSeq;
-  const auto behaviours = h.store->list_behaviours();
-  e << YAML::Key << "behaviours" << YAML::Value << YAML::BeginSeq;
-  for (const auto& b : behaviours) {
-    e << YAML::BeginMap;
-    e << YAML::Key << "name" << YAML::Value << YAML::DoubleQuoted << b.name;
-    e << YAML::Key << "goal" << YAML::Value << YAML::DoubleQuoted << b.goal;
-    e << YAML::Key << "steps" << YAML::Value << YAML::BeginSeq;
-    for (const auto& s : b.steps) {
-      e << YAML::Flow << YAML::BeginMap << YAML::Key << "object" << YAML::Value
-        << YAML::DoubleQuoted << s.object_id << YAML::Key << "task" << YAML::Value
-        << YAML::DoubleQuoted << s.task << YAML::EndMap;
-    }
-    e << YAML::EndSeq << YAML::EndMap;
-  }
-  e << YAML::EndSeq << YAML::EndMap;
-  if (!e.good()) throw std::runtime_error("cannot write the export: " + e.GetLastError());
-  // Through a temporary file, so a failed export never leaves half a file under the name.
   const std::filesystem::path out = o.get("--out");
+  // Damage first: what the walk from the objects would leave out.
+  sdk::StoreDamage damage;
+  if (h.at_least(1, 2)) {
+    damage = h.store->find_damage();
+  } else {
+    std::fprintf(stderr,
+                 "rhr store export: warning: %s implements rhr.store %s, which cannot be asked "
+                 "for damage; records its objects do not reach are left out unseen\n",
+                 h.handle.info().name.c_str(), h.handle.info().interface_version.str().c_str());
+  }
+  if (!damage.empty() && !o.skip_damaged) {
+    throw std::runtime_error(h.url + " is damaged: an export would leave out " +
+                             std::to_string(damage_count(damage)) + " records" + describe(damage) +
+                             "\nnothing written to " + out.string() +
+                             "; --skip-damaged exports the rest and lists what it leaves out");
+  }
+  const sdk::StoreContents contents = collect(h);
+  const std::string text =
+      render_export(contents, h.url, static_cast<double>(std::time(nullptr)));
+  if (text.size() > kMaxExportBytes) {
+    throw std::runtime_error(out.string() + ": the export would be " +
+                             std::to_string(text.size()) + " bytes, above the " +
+                             std::to_string(kMaxExportBytes) +
+                             " that import reads; nothing written");
+  }
+  // Through a temporary file, so a failed export never leaves half a file under the name.
   const std::filesystem::path tmp = out.string() + ".tmp";
   {
     std::ofstream f(tmp, std::ios::binary);
-    f << e.c_str() << "\n";
+    f << text;
     f.close();
-    if (!f) throw std::runtime_error(out.string() + ": cannot write");
+    if (!f) {
+      std::error_code ignored;
+      std::filesystem::remove(tmp, ignored);
+      throw std::runtime_error(out.string() + ": cannot write");
+    }
   }
   std::filesystem::rename(tmp, out);
   std::printf("%s: %zu objects, %zu skill versions, %zu acknowledgements, %zu behaviours from %s\n",
-              out.c_str(), n_objects, n_versions, n_acks, behaviours.size(), h.url.c_str());
+              out.c_str(), contents.objects.size(), contents.versions.size(),
+              contents.acknowledgements.size(), contents.behaviours.size(), h.url.c_str());
+  if (!damage.empty()) {
+    std::fprintf(stderr,
+                 "rhr store export: warning: %s is damaged: left out %zu skill versions, %zu "
+                 "acknowledgements (and %zu storage faults seen)%s\n",
+                 h.url.c_str(), damage.orphaned_skills.size(),
+                 damage.orphaned_acknowledgements.size(), damage.faults.size(),
+                 describe(damage).c_str());
+  }
   return 0;
 }
 
-// What an export file holds, read and checked before anything is written.
-struct Imported {
-  std::vector<sdk::ObjectRecord> objects;
-  std::vector<sdk::SkillRecord> versions;  // per skill in ascending version
-  std::vector<sdk::Acknowledgement> acks;
-  std::vector<sdk::Behaviour> behaviours;
-};
+std::string at(const std::string& file, const FilePlace& p) {
+  return file + ":" + std::to_string(p.line) + ":" + std::to_string(p.column);
+}
 
-class FileReader {
- public:
-  explicit FileReader(std::string file) : file_(std::move(file)) {}
+// The document policy the store was configured with: the command checks what it will.
+sdk::DocumentPolicy policy_of(const StoreHandle& h, const Options& o) {
+  if (h.params.has("max_document_bytes") && h.params.has("validate_documents")) {
+    return sdk::DocumentPolicy::from(h.params);
+  }
+  return sdk::DocumentPolicy{sdk::kMaxSkillDocumentBytes, !o.no_validate};
+}
 
-  [[noreturn]] void fail(const YAML::Node& n, const std::string& what) const {
-    const auto m = n.Mark();
-    throw std::runtime_error(file_ + ":" + std::to_string(m.line + 1) + ":" +
-                             std::to_string(m.column + 1) + ": " + what);
-  }
-  const YAML::Node field(const YAML::Node& n, const char* key) const {
-    if (!n.IsMap()) fail(n, "expected a mapping");
-    const YAML::Node v = n[key];
-    if (!v) fail(n, std::string("missing '") + key + "'");
-    return v;
-  }
-  template <class T>
-  T as(const YAML::Node& n, const char* key) const {
-    const YAML::Node v = field(n, key);
-    try {
-      return v.as<T>();
-    } catch (const YAML::Exception&) {
-      fail(v, std::string("'") + key + "' has the wrong type");
-    }
-  }
-  std::map<std::string, std::string> strings(const YAML::Node& n, const char* key) const {
-    const YAML::Node v = field(n, key);
-    if (!v.IsMap()) fail(v, std::string("'") + key + "' must be a mapping");
-    std::map<std::string, std::string> out;
-    for (const auto& kv : v) out[kv.first.as<std::string>()] = kv.second.as<std::string>();
-    return out;
-  }
-  const YAML::Node seq(const YAML::Node& n, const char* key) const {
-    const YAML::Node v = field(n, key);
-    if (!v.IsSequence()) fail(v, std::string("'") + key + "' must be a list");
-    return v;
-  }
-  std::string text(const YAML::Node& n, const char* key) const {
-    if (n.IsMap() && n[std::string(key) + "_base64"]) {
-      const auto b = as<YAML::Binary>(n, (std::string(key) + "_base64").c_str());
-      return std::string(reinterpret_cast<const char*>(b.data()), b.size());
-    }
-    return as<std::string>(n, key);
-  }
-
- private:
-  std::string file_;
-};
-
-Imported read_export(const std::string& file) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::BadFile&) {
-    throw std::runtime_error(file + ": cannot read");
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(file + ": " + e.what());
-  }
-  const FileReader r(file);
-  if (!root.IsMap() || !root["format"] || root["format"].as<std::string>("") != kExportFormat) {
-    throw std::runtime_error(file + ": not an rhr store export (format: " + kExportFormat +
-                             " missing)");
-  }
-  const int version = r.as<int>(root, "format_version");
-  if (version < 1 || version > kExportVersion) {
-    throw std::runtime_error(file + ": export format version " + std::to_string(version) +
-                             "; this rhr reads up to " + std::to_string(kExportVersion));
-  }
-  Imported in;
-  for (const auto& o : r.seq(root, "objects")) {
-    sdk::ObjectRecord object{r.as<std::string>(o, "id"), r.as<std::string>(o, "name"),
-                             r.strings(o, "attributes")};
-    for (const auto& s : r.seq(o, "skills")) {
-      const std::string task = r.as<std::string>(s, "task");
-      std::int64_t previous = 0;
-      for (const auto& v : r.seq(s, "versions")) {
-        sdk::SkillRecord rec;
-        rec.object_id = object.id;
-        rec.task = task;
-        rec.version = r.as<std::int64_t>(v, "version");
-        if (rec.version <= previous) r.fail(v, "versions must increase");
-        previous = rec.version;
-        rec.created_s = r.as<double>(v, "created_s");
-        rec.provenance.taught_by = r.as<std::string>(v, "taught_by");
-        rec.provenance.robot = r.as<std::string>(v, "robot");
-        rec.provenance.demonstrations = r.as<int>(v, "demonstrations");
-        rec.provenance.figures = r.strings(v, "figures");
-        rec.document = r.text(v, "document");
-        for (const auto& a : r.seq(v, "acknowledgements")) {
-          in.acks.push_back({r.as<std::string>(a, "robot"), object.id, task, rec.version,
-                             r.as<double>(a, "time_s")});
-        }
-        in.versions.push_back(std::move(rec));
-      }
-    }
-    in.objects.push_back(std::move(object));
-  }
-  for (const auto& b : r.seq(root, "behaviours")) {
-    sdk::Behaviour behaviour{r.as<std::string>(b, "name"), r.as<std::string>(b, "goal"), {}};
-    for (const auto& s : r.seq(b, "steps")) {
-      behaviour.steps.push_back({r.as<std::string>(s, "object"), r.as<std::string>(s, "task")});
-    }
-    in.behaviours.push_back(std::move(behaviour));
-  }
-  return in;
+// Writes with the 1.1 calls, for a store that has no import_contents(): checked first as
+// for any store, but not atomic against a failure while writing.
+void import_by_record(const StoreHandle& h, const sdk::StoreContents& c) {
+  std::fprintf(stderr,
+               "rhr store import: warning: %s implements rhr.store %s, which has no "
+               "transactional import; writing record by record\n",
+               h.handle.info().name.c_str(), h.handle.info().interface_version.str().c_str());
+  for (const auto& object : c.objects) h.store->put_object(object);
+  for (const auto& v : c.versions) h.store->restore_skill(v);
+  for (const auto& a : c.acknowledgements) h.store->acknowledge(a);
+  for (const auto& b : c.behaviours) h.store->put_behaviour(b);
 }
 
 int cmd_import(const StoreHandle& h, const Options& o) {
   if (!o.has("--in")) throw UsageError("import needs --in FILE");
   h.require_1_1("import");
-  const Imported in = read_export(o.get("--in"));
-  if (!o.no_validate) {
-    for (const auto& v : in.versions) {
-      try {
-        (void)sdk::from_document(
-            v.document, v.object_id + "/" + v.task + " version " + std::to_string(v.version));
-      } catch (const sdk::SkillDocumentError& e) {
-        throw std::runtime_error(std::string("nothing imported: ") + e.what());
-      }
-    }
+  const std::string file = o.get("--in");
+  const ExportFile in = read_export(file);
+  const sdk::StoreContents& c = in.contents;
+  // Every check the store makes on the records themselves, with the same limits, each
+  // refusal at its place in the file.
+  try {
+    sdk::check_contents(file, policy_of(h, o), c);
+  } catch (const sdk::ContentsError& e) {
+    std::string why = at(file, in.at(e.item())) + ": " + e.reason();
+    if (e.first()) why += " (first at " + at(file, in.at(*e.first())) + ")";
+    throw std::runtime_error(why + "; nothing imported");
   }
-  // No skill may go back in version: check them all before writing anything.
-  std::map<std::pair<std::string, std::string>, std::int64_t> first;
-  for (const auto& v : in.versions) first.emplace(std::make_pair(v.object_id, v.task), v.version);
-  for (const auto& [skill, version] : first) {
+  // No skill may go back in version: said here with its place, and checked again by the
+  // store in its transaction.
+  std::map<std::pair<std::string, std::string>, std::size_t> first;
+  for (std::size_t i = 0; i < c.versions.size(); ++i) {
+    first.emplace(std::make_pair(c.versions[i].object_id, c.versions[i].task), i);
+  }
+  for (const auto& [skill, i] : first) {
     const auto have = h.store->skill_versions(skill.first, skill.second);
-    if (!have.empty() && have.back() >= version) {
-      throw std::runtime_error("nothing imported: " + skill.first + "/" + skill.second +
-                               " is at version " + std::to_string(have.back()) + " in " + h.url +
-                               "; the file starts at version " + std::to_string(version));
+    if (!have.empty() && have.back() >= c.versions[i].version) {
+      throw std::runtime_error(
+          at(file, in.version_at[i]) + ": " + sdk::quoted(skill.first) + "/" +
+          sdk::quoted(skill.second) + " is at version " + std::to_string(have.back()) + " in " +
+          h.url + "; the file starts at version " + std::to_string(c.versions[i].version) +
+          "; nothing imported");
     }
   }
-  for (const auto& object : in.objects) h.store->put_object(object);
-  for (const auto& v : in.versions) h.store->restore_skill(v);
-  for (const auto& a : in.acks) h.store->acknowledge(a);
-  for (const auto& b : in.behaviours) h.store->put_behaviour(b);
+  if (h.at_least(1, 2)) {
+    try {
+      h.store->import_contents(c);
+    } catch (const sdk::StoreError& e) {
+      throw std::runtime_error(std::string(e.what()) + "; nothing imported from " + file);
+    }
+  } else {
+    import_by_record(h, c);
+  }
   std::printf(
       "%s: imported %zu objects, %zu skill versions, %zu acknowledgements, %zu behaviours "
       "from %s\n",
-      h.url.c_str(), in.objects.size(), in.versions.size(), in.acks.size(), in.behaviours.size(),
-      o.get("--in").c_str());
+      h.url.c_str(), c.objects.size(), c.versions.size(), c.acknowledgements.size(),
+      c.behaviours.size(), file.c_str());
   return 0;
 }
 
@@ -575,7 +495,7 @@ int run_store_command(const std::vector<std::string>& args) {
     if ((verb == "ls" || verb == "export" || verb == "import") && !o.positional.empty()) {
       throw UsageError(verb + " takes no argument '" + o.positional[0] + "'");
     }
-    open_store(o, h);
+    open_store(verb, o, h);
     int code = 0;
     if (verb == "ls") code = cmd_ls(h);
     if (verb == "show") code = cmd_show(h, o);

@@ -72,7 +72,7 @@ bool has(const std::string& s, const std::string& part) {
 TEST_F(Cli, VersionAndHelp) {
   auto v = rhr("--version");
   EXPECT_EQ(v.exit_code, 0);
-  EXPECT_TRUE(has(v.out, "rhr 0.1.0 (SDK 1.0.0)")) << v.out;
+  EXPECT_TRUE(has(v.out, "rhr 0.1.0 (SDK 1.1.0)")) << v.out;
   for (const char* cmd : {"run", "validate", "plugins", "describe"}) {
     auto h = rhr(std::string(cmd) + " --help");
     EXPECT_EQ(h.exit_code, 0) << cmd;

@@ -88,18 +88,22 @@ void PostgresStore::put_object(const ObjectRecord& object) {
   sdk::check_object(where_, object);
   std::lock_guard<std::mutex> lock(mutex_);
   write([&] {
-    db_.run(
-        "INSERT INTO objects (id, name) VALUES ($1, $2) "
-        "ON CONFLICT (id) DO UPDATE SET name = excluded.name",
-        Args().text(object.id).text(object.name), "storing an object");
-    db_.run("DELETE FROM object_attributes WHERE object_id = $1", Args().text(object.id),
-            "replacing attributes");
-    for (const auto& [key, value] : object.attributes) {
-      db_.run("INSERT INTO object_attributes (object_id, key, value) VALUES ($1, $2, $3)",
-              Args().text(object.id).text(key).text(value), "storing an attribute");
-    }
+    write_object(object);
     return 0;
   });
+}
+
+void PostgresStore::write_object(const ObjectRecord& object) {
+  db_.run(
+      "INSERT INTO objects (id, name) VALUES ($1, $2) "
+      "ON CONFLICT (id) DO UPDATE SET name = excluded.name",
+      Args().text(object.id).text(object.name), "storing an object");
+  db_.run("DELETE FROM object_attributes WHERE object_id = $1", Args().text(object.id),
+          "replacing attributes");
+  for (const auto& [key, value] : object.attributes) {
+    db_.run("INSERT INTO object_attributes (object_id, key, value) VALUES ($1, $2, $3)",
+            Args().text(object.id).text(key).text(value), "storing an attribute");
+  }
 }
 
 std::optional<ObjectRecord> PostgresStore::get_object(const std::string& id) const {
@@ -145,6 +149,7 @@ std::int64_t PostgresStore::upload_skill(const std::string& object_id, const std
                                          const std::string& document,
                                          const Provenance& provenance) {
   sdk::check_skill(where_, documents_, object_id, task, document);
+  sdk::check_provenance(where_, object_id, task, provenance);
   // The version and the time are assigned in the transaction.
   SkillRecord record{object_id, task, 0, document, provenance, 0};
   std::lock_guard<std::mutex> lock(mutex_);
@@ -161,6 +166,7 @@ std::int64_t PostgresStore::upload_skill(const std::string& object_id, const std
             .integer(0, 0);
     record.created_s = sdk::store_time_s();
     insert_version(record);
+    log_event(record);
     return record.version;
   });
   wrote_ = true;
@@ -172,20 +178,76 @@ void PostgresStore::restore_skill(const SkillRecord& record) {
   sdk::check_restore(where_, documents_, record);
   std::lock_guard<std::mutex> lock(mutex_);
   write([&] {
-    require_object(record.object_id, record.task);
-    const Result head =
-        db_.run("SELECT latest FROM skill_heads WHERE object_id = $1 AND task = $2 FOR UPDATE",
-                Args().text(record.object_id).text(record.task), "reading a version");
-    sdk::check_restore_above(where_, record, head.rows() ? head.integer(0, 0) : 0);
-    db_.run(
-        "INSERT INTO skill_heads (object_id, task, latest) VALUES ($1, $2, $3) "
-        "ON CONFLICT (object_id, task) DO UPDATE SET latest = excluded.latest",
-        Args().text(record.object_id).text(record.task).text(record.version),
-        "restoring a version");
-    insert_version(record);
+    write_restored(record);
+    log_event(record);
     return 0;
   });
   wrote_ = true;
+}
+
+void PostgresStore::write_restored(const SkillRecord& record) {
+  require_object(record.object_id, record.task);
+  const Result head =
+      db_.run("SELECT latest FROM skill_heads WHERE object_id = $1 AND task = $2 FOR UPDATE",
+              Args().text(record.object_id).text(record.task), "reading a version");
+  sdk::check_restore_above(where_, record, head.rows() ? head.integer(0, 0) : 0);
+  db_.run(
+      "INSERT INTO skill_heads (object_id, task, latest) VALUES ($1, $2, $3) "
+      "ON CONFLICT (object_id, task) DO UPDATE SET latest = excluded.latest",
+      Args().text(record.object_id).text(record.task).text(record.version),
+      "restoring a version");
+  insert_version(record);
+}
+
+void PostgresStore::import_contents(const sdk::StoreContents& contents) {
+  sdk::check_contents(where_, documents_, contents);
+  std::lock_guard<std::mutex> lock(mutex_);
+  // One transaction: any refusal or failure below rolls back everything before it.
+  write([&] {
+    for (const auto& object : contents.objects) write_object(object);
+    for (const auto& record : contents.versions) write_restored(record);
+    for (const auto& ack : contents.acknowledgements) write_acknowledgement(ack);
+    for (const auto& behaviour : contents.behaviours) write_behaviour(behaviour);
+    // Last, so the event counter is locked only until the commit.
+    for (const auto& record : contents.versions) log_event(record);
+    return 0;
+  });
+  wrote_ = true;
+  log().debug("{}: imported {} objects, {} versions, {} acknowledgements, {} behaviours", where_,
+              contents.objects.size(), contents.versions.size(), contents.acknowledgements.size(),
+              contents.behaviours.size());
+}
+
+sdk::StoreDamage PostgresStore::find_damage() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  sdk::StoreDamage damage;
+  const Result skills = db_.run(
+      "SELECT object_id, task, version, taught_by, robot, demonstrations, created_s FROM skills s "
+      "WHERE NOT EXISTS (SELECT 1 FROM objects o WHERE o.id = s.object_id) "
+      "ORDER BY object_id, task, version",
+      Args(), "looking for orphaned skills");
+  for (int i = 0; i < skills.rows(); ++i) {
+    SkillRecord r;
+    r.object_id = skills.text(i, 0);
+    r.task = skills.text(i, 1);
+    r.version = skills.integer(i, 2);
+    r.provenance.taught_by = skills.text(i, 3);
+    r.provenance.robot = skills.text(i, 4);
+    r.provenance.demonstrations = static_cast<int>(skills.integer(i, 5));
+    r.created_s = skills.real(i, 6);
+    damage.orphaned_skills.push_back(std::move(r));
+  }
+  const Result acks = db_.run(
+      "SELECT robot, object_id, task, version, time_s FROM acknowledgements a WHERE NOT EXISTS "
+      "(SELECT 1 FROM skills s WHERE s.object_id = a.object_id AND s.task = a.task AND "
+      "s.version = a.version) ORDER BY object_id, task, version, robot",
+      Args(), "looking for orphaned acknowledgements");
+  for (int i = 0; i < acks.rows(); ++i) {
+    damage.orphaned_acknowledgements.push_back(Acknowledgement{
+        acks.text(i, 0), acks.text(i, 1), acks.text(i, 2), acks.integer(i, 3), acks.real(i, 4)});
+  }
+  return damage;
 }
 
 std::optional<SkillRecord> PostgresStore::download_skill(
@@ -257,7 +319,9 @@ void PostgresStore::insert_version(const SkillRecord& r) {
         Args().text(r.object_id).text(r.task).text(r.version).text(key).text(value),
         "storing a training figure");
   }
-  // Last, so the counter's lock is held only until the commit that follows.
+}
+
+void PostgresStore::log_event(const SkillRecord& r) {
   db_.run(
       "WITH c AS (UPDATE event_counter SET value = value + 1 RETURNING value), "
       "e AS (INSERT INTO events (sequence, object_id, task, version) "
@@ -270,22 +334,26 @@ void PostgresStore::put_behaviour(const Behaviour& behaviour) {
   sdk::check_behaviour(where_, behaviour);
   std::lock_guard<std::mutex> lock(mutex_);
   write([&] {
-    db_.run(
-        "INSERT INTO behaviours (name, goal) VALUES ($1, $2) "
-        "ON CONFLICT (name) DO UPDATE SET goal = excluded.goal",
-        Args().text(behaviour.name).text(behaviour.goal), "storing a behaviour");
-    db_.run("DELETE FROM behaviour_steps WHERE behaviour = $1", Args().text(behaviour.name),
-            "replacing steps");
-    std::int64_t position = 0;
-    for (const auto& step : behaviour.steps) {
-      db_.run(
-          "INSERT INTO behaviour_steps (behaviour, position, object_id, task) "
-          "VALUES ($1, $2, $3, $4)",
-          Args().text(behaviour.name).text(position++).text(step.object_id).text(step.task),
-          "storing a step");
-    }
+    write_behaviour(behaviour);
     return 0;
   });
+}
+
+void PostgresStore::write_behaviour(const Behaviour& behaviour) {
+  db_.run(
+      "INSERT INTO behaviours (name, goal) VALUES ($1, $2) "
+      "ON CONFLICT (name) DO UPDATE SET goal = excluded.goal",
+      Args().text(behaviour.name).text(behaviour.goal), "storing a behaviour");
+  db_.run("DELETE FROM behaviour_steps WHERE behaviour = $1", Args().text(behaviour.name),
+          "replacing steps");
+  std::int64_t position = 0;
+  for (const auto& step : behaviour.steps) {
+    db_.run(
+        "INSERT INTO behaviour_steps (behaviour, position, object_id, task) "
+        "VALUES ($1, $2, $3, $4)",
+        Args().text(behaviour.name).text(position++).text(step.object_id).text(step.task),
+        "storing a step");
+  }
 }
 
 std::optional<Behaviour> PostgresStore::get_behaviour(const std::string& name) const {
@@ -315,8 +383,13 @@ std::vector<Behaviour> PostgresStore::list_behaviours() const {
 }
 
 void PostgresStore::acknowledge(const Acknowledgement& ack) {
+  sdk::check_acknowledgement(where_, ack);
   std::lock_guard<std::mutex> lock(mutex_);
   db_.ensure();
+  write_acknowledgement(ack);
+}
+
+void PostgresStore::write_acknowledgement(const Acknowledgement& ack) {
   // One statement: stored only if that version exists; a repeated receipt updates the
   // time.
   const auto stored =

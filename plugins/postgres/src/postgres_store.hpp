@@ -64,6 +64,9 @@ class PostgresStore : public sdk::Store {
   std::vector<sdk::Acknowledgement> acknowledgements(const std::string& object_id,
                                                      const std::string& task) const override;
 
+  void import_contents(const sdk::StoreContents& contents) override;
+  sdk::StoreDamage find_damage() const override;
+
  private:
   // Runs `body` in a transaction, again when the server reports a deadlock or a
   // serialisation failure (nothing of the failed attempt is kept).
@@ -96,8 +99,17 @@ class PostgresStore : public sdk::Store {
 
   // In a write: refuses a skill of an unknown object, and keeps the object until commit.
   void require_object(const std::string& object_id, const std::string& task);
-  // In a write: the version's row, its figures and its event (with its NOTIFY).
+  // The writes of one call each, inside the caller's write().
+  void write_object(const sdk::ObjectRecord& object);
+  // Refuses a version not above the skill's head, then moves the head and inserts it.
+  void write_restored(const sdk::SkillRecord& record);
+  void write_acknowledgement(const sdk::Acknowledgement& ack);
+  void write_behaviour(const sdk::Behaviour& behaviour);
+  // In a write: the version's row and its figures.
   void insert_version(const sdk::SkillRecord& r);
+  // In a write, as its last statements: the version's event (with its NOTIFY). The event
+  // counter stays locked until the commit, so sequences become visible in order.
+  void log_event(const sdk::SkillRecord& r);
 
   void start_listening();
   // Reads what NOTIFYs arrived; true if any did, or if the listening connection had to be

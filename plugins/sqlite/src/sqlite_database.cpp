@@ -1,5 +1,11 @@
 #include "sqlite_database.hpp"
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
 #include <utility>
 
 #include "rhr/sdk/store.hpp"
@@ -8,16 +14,52 @@ namespace rhr::plugins::sqlite_store {
 
 using sdk::StoreError;
 
+namespace {
+
+// Every SQLite database file begins with these 16 bytes, in a 100-byte header.
+constexpr char kSqliteMagic[] = "SQLite format 3";
+constexpr std::size_t kSqliteHeaderBytes = 100;
+
+// Why `path`, which exists, is not an SQLite database file; "" when it may be one. Reads
+// at most the header, never changes the file.
+std::string not_a_database(const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec) return "cannot look at it: " + ec.message();
+  if (!std::filesystem::is_regular_file(status)) {
+    return "not an SQLite database (not a regular file)";
+  }
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) return "cannot look at it: " + ec.message();
+  char header[sizeof kSqliteMagic] = {};
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::string("cannot read it: ") + std::strerror(errno);
+  in.read(header, sizeof header);
+  if (size < kSqliteHeaderBytes || in.gcount() != static_cast<std::streamsize>(sizeof header) ||
+      std::memcmp(header, kSqliteMagic, sizeof header) != 0) {
+    return "not an SQLite database (" + std::to_string(size) +
+           " bytes, without the 100-byte header that begins 'SQLite format 3'); left untouched";
+  }
+  return "";
+}
+
+}  // namespace
+
 void Database::open(const std::filesystem::path& path, bool create, int busy_timeout_ms,
                     std::string where) {
   where_ = std::move(where);
   busy_timeout_ms_ = busy_timeout_ms;
-  int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX;
-  if (create) flags |= SQLITE_OPEN_CREATE;
-  if (!create && !std::filesystem::exists(path)) {
-    throw StoreError(where_ + ": no such store file (create is false)");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {
+    if (!create) throw StoreError(where_ + ": no such store file (create is false)");
+    create_file(path);
   }
-  const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
+  // SQLite would take an empty or short file for an empty database and write to it: only
+  // a path that did not exist is created, above.
+  const std::string problem = not_a_database(path);
+  if (!problem.empty()) throw StoreError(where_ + ": " + problem);
+  const int rc =
+      sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc != SQLITE_OK) {
     const std::string why = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
     close();
@@ -25,6 +67,43 @@ void Database::open(const std::filesystem::path& path, bool create, int busy_tim
   }
   sqlite3_extended_result_codes(db_, 1);
   sqlite3_busy_timeout(db_, busy_timeout_ms);
+}
+
+void Database::create_file(const std::filesystem::path& path) {
+  // Made whole under a name of its own, then linked into place, which fails if the path
+  // exists: a process that looks at the path sees nothing or a database with its header,
+  // never an empty file, and of two processes creating one store, one wins and the
+  // other opens its file.
+  // Unique among the processes and the open databases of this host.
+  const std::filesystem::path fresh = path.string() + ".new-" + std::to_string(::getpid()) + "-" +
+                                      std::to_string(reinterpret_cast<std::uintptr_t>(this));
+  sqlite3* db = nullptr;
+  int rc = sqlite3_open_v2(fresh.c_str(), &db,
+                           SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
+  if (rc == SQLITE_OK) {
+    // Switching to WAL writes the header page; closing checkpoints and removes the -wal.
+    rc = sqlite3_exec(db, "PRAGMA journal_mode=WAL", nullptr, nullptr, nullptr);
+  }
+  const std::string why = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+  if (db) sqlite3_close_v2(db);
+  std::error_code ignored;
+  if (rc != SQLITE_OK) {
+    std::filesystem::remove(fresh, ignored);
+    throw StoreError(where_ + ": cannot create the store file (as " + fresh.string() + "): " + why);
+  }
+  if (::link(fresh.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    if (err != EEXIST) {
+      // A file system without hard links: renaming replaces, so look first.
+      const bool linkless = err == EPERM || err == EOPNOTSUPP || err == ENOSYS;
+      if (!linkless || std::filesystem::exists(path, ignored) ||
+          ::rename(fresh.c_str(), path.c_str()) != 0) {
+        std::filesystem::remove(fresh, ignored);
+        throw StoreError(where_ + ": cannot create the store file: " + std::strerror(err));
+      }
+    }
+  }
+  std::filesystem::remove(fresh, ignored);
 }
 
 void Database::close() noexcept {

@@ -20,7 +20,9 @@ class Database {
   Database& operator=(const Database&) = delete;
   ~Database() { close(); }
 
-  // Opens `path` (creating it when `create`); `where` names the store in messages.
+  // Opens `path`; `where` names the store in messages. A path that does not exist is
+  // created when `create`; an existing file that is not an SQLite database (an empty or
+  // a 1-byte file too) is refused and left untouched.
   void open(const std::filesystem::path& path, bool create, int busy_timeout_ms, std::string where);
   void close() noexcept;
 
@@ -39,6 +41,9 @@ class Database {
   sqlite3* handle() const { return db_; }
 
  private:
+  // Creates an SQLite database file (WAL mode, no tables) at `path`, which did not exist.
+  void create_file(const std::filesystem::path& path);
+
   sqlite3* db_ = nullptr;
   std::string where_;
   int busy_timeout_ms_ = 0;

@@ -108,24 +108,7 @@ class SqliteStore : public sdk::Store {
     std::lock_guard<std::mutex> lock(mutex_);
     ready();
     Transaction txn(db_, true);
-    Query(db_,
-          "INSERT INTO objects (id, name) VALUES (?1, ?2) "
-          "ON CONFLICT (id) DO UPDATE SET name = excluded.name",
-          "storing an object")
-        .bind(1, object.id)
-        .bind(2, object.name)
-        .run();
-    Query(db_, "DELETE FROM object_attributes WHERE object_id = ?1", "replacing attributes")
-        .bind(1, object.id)
-        .run();
-    for (const auto& [key, value] : object.attributes) {
-      Query(db_, "INSERT INTO object_attributes (object_id, key, value) VALUES (?1, ?2, ?3)",
-            "storing an attribute")
-          .bind(1, object.id)
-          .bind(2, key)
-          .bind(3, value)
-          .run();
-    }
+    write_object(object);
     txn.commit();
   }
 
@@ -185,6 +168,7 @@ class SqliteStore : public sdk::Store {
   std::int64_t upload_skill(const std::string& object_id, const std::string& task,
                             const std::string& document, const Provenance& provenance) override {
     sdk::check_skill(where_, documents_, object_id, task, document);
+    sdk::check_provenance(where_, object_id, task, provenance);
     // The version is assigned in the transaction.
     SkillRecord record{object_id, task, 0, document, provenance, sdk::store_time_s()};
     std::lock_guard<std::mutex> lock(mutex_);
@@ -214,26 +198,70 @@ class SqliteStore : public sdk::Store {
     std::lock_guard<std::mutex> lock(mutex_);
     ready();
     Transaction txn(db_, true);
-    require_object(record.object_id, record.task);
-    std::int64_t latest = 0;
-    {
-      Query q(db_, "SELECT latest FROM skill_heads WHERE object_id = ?1 AND task = ?2",
-              "reading a version");
-      q.bind(1, record.object_id).bind(2, record.task);
-      if (q.step()) latest = q.integer(0);
-    }
-    sdk::check_restore_above(where_, record, latest);
-    Query(db_,
-          "INSERT INTO skill_heads (object_id, task, latest) VALUES (?1, ?2, ?3) "
-          "ON CONFLICT (object_id, task) DO UPDATE SET latest = excluded.latest",
-          "restoring a version")
-        .bind(1, record.object_id)
-        .bind(2, record.task)
-        .bind(3, record.version)
-        .run();
-    insert_version(record);
+    write_restored(record);
     txn.commit();
     wrote_ = true;
+  }
+
+  void import_contents(const sdk::StoreContents& contents) override {
+    sdk::check_contents(where_, documents_, contents);
+    std::lock_guard<std::mutex> lock(mutex_);
+    ready();
+    // One transaction: any refusal or failure below rolls back everything before it.
+    Transaction txn(db_, true);
+    for (const auto& object : contents.objects) write_object(object);
+    for (const auto& record : contents.versions) write_restored(record);
+    for (const auto& ack : contents.acknowledgements) write_acknowledgement(ack);
+    for (const auto& behaviour : contents.behaviours) write_behaviour(behaviour);
+    txn.commit();
+    wrote_ = true;
+    log().debug("{}: imported {} objects, {} versions, {} acknowledgements, {} behaviours", where_,
+                contents.objects.size(), contents.versions.size(),
+                contents.acknowledgements.size(), contents.behaviours.size());
+  }
+
+  sdk::StoreDamage find_damage() const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ready();
+    Transaction txn(db_, false);
+    sdk::StoreDamage damage;
+    {
+      Query q(db_,
+              "SELECT object_id, task, version, taught_by, robot, demonstrations, created_s "
+              "FROM skills s WHERE NOT EXISTS (SELECT 1 FROM objects o WHERE o.id = s.object_id) "
+              "ORDER BY object_id, task, version",
+              "looking for orphaned skills");
+      while (q.step()) {
+        SkillRecord r;
+        r.object_id = q.text(0);
+        r.task = q.text(1);
+        r.version = q.integer(2);
+        r.provenance.taught_by = q.text(3);
+        r.provenance.robot = q.text(4);
+        r.provenance.demonstrations = static_cast<int>(q.integer(5));
+        r.created_s = q.real(6);
+        damage.orphaned_skills.push_back(std::move(r));
+      }
+    }
+    {
+      Query q(db_,
+              "SELECT robot, object_id, task, version, time_s FROM acknowledgements a "
+              "WHERE NOT EXISTS (SELECT 1 FROM skills s WHERE s.object_id = a.object_id AND "
+              "s.task = a.task AND s.version = a.version) ORDER BY object_id, task, version, robot",
+              "looking for orphaned acknowledgements");
+      while (q.step()) {
+        damage.orphaned_acknowledgements.push_back(
+            Acknowledgement{q.text(0), q.text(1), q.text(2), q.integer(3), q.real(4)});
+      }
+    }
+    {
+      // Pages, b-trees and every index against its table; "ok" when sound.
+      Query q(db_, "PRAGMA integrity_check", "checking the file's integrity");
+      while (q.step()) {
+        if (q.text(0) != "ok") damage.faults.push_back("integrity_check: " + q.text(0));
+      }
+    }
+    return damage;
   }
 
   std::optional<SkillRecord> download_skill(const std::string& object_id, const std::string& task,
@@ -292,28 +320,7 @@ class SqliteStore : public sdk::Store {
     std::lock_guard<std::mutex> lock(mutex_);
     ready();
     Transaction txn(db_, true);
-    Query(db_,
-          "INSERT INTO behaviours (name, goal) VALUES (?1, ?2) "
-          "ON CONFLICT (name) DO UPDATE SET goal = excluded.goal",
-          "storing a behaviour")
-        .bind(1, behaviour.name)
-        .bind(2, behaviour.goal)
-        .run();
-    Query(db_, "DELETE FROM behaviour_steps WHERE behaviour = ?1", "replacing steps")
-        .bind(1, behaviour.name)
-        .run();
-    std::int64_t position = 0;
-    for (const auto& step : behaviour.steps) {
-      Query(db_,
-            "INSERT INTO behaviour_steps (behaviour, position, object_id, task) "
-            "VALUES (?1, ?2, ?3, ?4)",
-            "storing a step")
-          .bind(1, behaviour.name)
-          .bind(2, position++)
-          .bind(3, step.object_id)
-          .bind(4, step.task)
-          .run();
-    }
+    write_behaviour(behaviour);
     txn.commit();
   }
 
@@ -384,26 +391,11 @@ class SqliteStore : public sdk::Store {
   }
 
   void acknowledge(const Acknowledgement& ack) override {
+    sdk::check_acknowledgement(where_, ack);
     std::lock_guard<std::mutex> lock(mutex_);
     ready();
     Transaction txn(db_, true);
-    {
-      Query q(db_, "SELECT 1 FROM skills WHERE object_id = ?1 AND task = ?2 AND version = ?3",
-              "checking an acknowledgement");
-      q.bind(1, ack.object_id).bind(2, ack.task).bind(3, ack.version);
-      if (!q.step()) throw sdk::unknown_version_error(where_, ack);
-    }
-    Query(db_,
-          "INSERT INTO acknowledgements (robot, object_id, task, version, time_s) "
-          "VALUES (?1, ?2, ?3, ?4, ?5) ON CONFLICT (object_id, task, version, robot) "
-          "DO UPDATE SET time_s = excluded.time_s",
-          "storing an acknowledgement")
-        .bind(1, ack.robot)
-        .bind(2, ack.object_id)
-        .bind(3, ack.task)
-        .bind(4, ack.version)
-        .bind(5, ack.time_s)
-        .run();
+    write_acknowledgement(ack);
     txn.commit();
   }
 
@@ -481,6 +473,95 @@ class SqliteStore : public sdk::Store {
     txn.commit();
     if (version != kSchemaVersion) {
       log().info("{}: schema {} -> {}", where_, version, kSchemaVersion);
+    }
+  }
+
+  // The writes of one call each, inside the caller's write transaction.
+
+  void write_object(const ObjectRecord& object) {
+    Query(db_,
+          "INSERT INTO objects (id, name) VALUES (?1, ?2) "
+          "ON CONFLICT (id) DO UPDATE SET name = excluded.name",
+          "storing an object")
+        .bind(1, object.id)
+        .bind(2, object.name)
+        .run();
+    Query(db_, "DELETE FROM object_attributes WHERE object_id = ?1", "replacing attributes")
+        .bind(1, object.id)
+        .run();
+    for (const auto& [key, value] : object.attributes) {
+      Query(db_, "INSERT INTO object_attributes (object_id, key, value) VALUES (?1, ?2, ?3)",
+            "storing an attribute")
+          .bind(1, object.id)
+          .bind(2, key)
+          .bind(3, value)
+          .run();
+    }
+  }
+
+  void write_restored(const SkillRecord& record) {
+    require_object(record.object_id, record.task);
+    std::int64_t latest = 0;
+    {
+      Query q(db_, "SELECT latest FROM skill_heads WHERE object_id = ?1 AND task = ?2",
+              "reading a version");
+      q.bind(1, record.object_id).bind(2, record.task);
+      if (q.step()) latest = q.integer(0);
+    }
+    sdk::check_restore_above(where_, record, latest);
+    Query(db_,
+          "INSERT INTO skill_heads (object_id, task, latest) VALUES (?1, ?2, ?3) "
+          "ON CONFLICT (object_id, task) DO UPDATE SET latest = excluded.latest",
+          "restoring a version")
+        .bind(1, record.object_id)
+        .bind(2, record.task)
+        .bind(3, record.version)
+        .run();
+    insert_version(record);
+  }
+
+  void write_acknowledgement(const Acknowledgement& ack) {
+    {
+      Query q(db_, "SELECT 1 FROM skills WHERE object_id = ?1 AND task = ?2 AND version = ?3",
+              "checking an acknowledgement");
+      q.bind(1, ack.object_id).bind(2, ack.task).bind(3, ack.version);
+      if (!q.step()) throw sdk::unknown_version_error(where_, ack);
+    }
+    Query(db_,
+          "INSERT INTO acknowledgements (robot, object_id, task, version, time_s) "
+          "VALUES (?1, ?2, ?3, ?4, ?5) ON CONFLICT (object_id, task, version, robot) "
+          "DO UPDATE SET time_s = excluded.time_s",
+          "storing an acknowledgement")
+        .bind(1, ack.robot)
+        .bind(2, ack.object_id)
+        .bind(3, ack.task)
+        .bind(4, ack.version)
+        .bind(5, ack.time_s)
+        .run();
+  }
+
+  void write_behaviour(const Behaviour& behaviour) {
+    Query(db_,
+          "INSERT INTO behaviours (name, goal) VALUES (?1, ?2) "
+          "ON CONFLICT (name) DO UPDATE SET goal = excluded.goal",
+          "storing a behaviour")
+        .bind(1, behaviour.name)
+        .bind(2, behaviour.goal)
+        .run();
+    Query(db_, "DELETE FROM behaviour_steps WHERE behaviour = ?1", "replacing steps")
+        .bind(1, behaviour.name)
+        .run();
+    std::int64_t position = 0;
+    for (const auto& step : behaviour.steps) {
+      Query(db_,
+            "INSERT INTO behaviour_steps (behaviour, position, object_id, task) "
+            "VALUES (?1, ?2, ?3, ?4)",
+            "storing a step")
+          .bind(1, behaviour.name)
+          .bind(2, position++)
+          .bind(3, step.object_id)
+          .bind(4, step.task)
+          .run();
     }
   }
 

@@ -71,6 +71,33 @@ struct Acknowledgement {
   double time_s = 0;
 };
 
+/// Everything a store holds that an export carries, as Store::import_contents() takes it.
+struct StoreContents {
+  std::vector<ObjectRecord> objects;
+  /// Skill versions to keep as given (as Store::restore_skill()); each skill's in
+  /// ascending version.
+  std::vector<SkillRecord> versions;
+  std::vector<Acknowledgement> acknowledgements;
+  std::vector<Behaviour> behaviours;
+};
+
+/// What a store holds that its objects no longer reach, so that a walk from the objects
+/// (an export) would miss it; found by Store::find_damage(). A store only gets here
+/// through damage: rows deleted by hand, a file written by another program.
+struct StoreDamage {
+  /// Skill versions whose object is gone (document left empty).
+  std::vector<SkillRecord> orphaned_skills;
+  /// Receipts of versions the store does not have.
+  std::vector<Acknowledgement> orphaned_acknowledgements;
+  /// Faults the storage itself reports (a page or an index that does not check out), one
+  /// sentence each.
+  std::vector<std::string> faults;
+
+  bool empty() const {
+    return orphaned_skills.empty() && orphaned_acknowledgements.empty() && faults.empty();
+  }
+};
+
 /// Raised for a request the store refuses: unknown object, malformed document, storage
 /// failure. Nothing of the request is written.
 class StoreError : public std::runtime_error {
@@ -84,13 +111,14 @@ class StoreError : public std::runtime_error {
 /// every event after n in order; subscribers see every new version.
 ///
 /// Interface 1.1 added remove_object(), skill_versions() and restore_skill(), with
-/// defaults that refuse or fall back on the 1.0 calls. A caller holding a component built
-/// against 1.0 (ComponentInfo::interface_version) must not call them: its vtable has no
+/// defaults that refuse or fall back on the 1.0 calls; 1.2 added import_contents() and
+/// find_damage(). A caller holding a component built against an older minor version
+/// (ComponentInfo::interface_version) must not call what came later: its vtable has no
 /// such entries.
 class Store : public Component {
  public:
   static constexpr Kind kind = Kind::Store;
-  static constexpr Version interface_version{1, 1};
+  static constexpr Version interface_version{1, 2};
   static constexpr const char* interface_name = "rhr.store";
   ~Store() override;
 
@@ -159,6 +187,25 @@ class Store : public Component {
     throw StoreError("this store cannot restore skill versions ('" + record.object_id + "/" +
                      record.task + "')");
   }
+
+  /// (1.2) Writes `contents` in one transaction, or nothing: puts every object (as
+  /// put_object()), restores every version (as restore_skill()), records every
+  /// acknowledgement (as acknowledge()), then puts every behaviour. Refused with
+  /// StoreError, writing nothing, when check_contents() (store_support.hpp) refuses the
+  /// contents under the store's document policy, when a version's object is neither in
+  /// `contents` nor in the store, when a version is not above its skill's latest in the
+  /// store (versions are never reused, even after remove_object()), or when an
+  /// acknowledgement's version is neither in `contents` nor in the store. Subscribers hear
+  /// of each version as of a restore.
+  ///
+  /// The default makes those checks through the calls above, then writes record by
+  /// record: it is not atomic against a failure while writing (storage, a concurrent
+  /// writer). Stores with transactions override it.
+  virtual void import_contents(const StoreContents& contents);
+
+  /// (1.2) What the store holds that its objects no longer reach (StoreDamage), for an
+  /// export to report instead of silently leaving out. The default finds nothing.
+  virtual StoreDamage find_damage() const { return {}; }
 };
 
 }  // namespace rhr::sdk

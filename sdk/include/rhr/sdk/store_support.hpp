@@ -7,10 +7,17 @@
 ///
 /// Every check throws StoreError, before anything is written, with a message that begins
 /// with `where`: the store as its users know it, e.g. "sqlite:/var/rhr/store.sqlite".
+/// Names in messages are shown by quoted(), so a message never carries a NUL or a line
+/// break of its own.
+///
+/// The limits below are the ones every backend applies, so that a caller that checks
+/// first (`rhr store import`) refuses exactly what the store would: PostgreSQL keeps names
+/// and attribute values in indexes, whose entries cannot exceed about 2.7 KB.
 
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <map>
 #include <mutex>
 #include <string>
@@ -20,6 +27,15 @@
 #include "rhr/sdk/store.hpp"
 
 namespace rhr::sdk {
+
+/// The longest name a store keeps, in bytes: object ids, tasks, robots, behaviour names,
+/// attribute and figure keys, the objects and tasks of behaviour steps.
+inline constexpr std::size_t kMaxStoreNameBytes = 256;
+/// The longest attribute value, in bytes (attributes are indexed for find_objects).
+inline constexpr std::size_t kMaxStoreAttributeBytes = 1024;
+/// The longest other text, in bytes: an object's name, a behaviour's goal, who taught a
+/// skill, a figure's value.
+inline constexpr std::size_t kMaxStoreTextBytes = std::size_t{64} << 10;
 
 /// Seconds since the Unix epoch, now: the clock of SkillRecord::created_s.
 double store_time_s();
@@ -36,22 +52,78 @@ struct DocumentPolicy {
   static DocumentPolicy from(const Params& params);
 };
 
-/// Refuses an object without an id.
+/// `text` in single quotes, with control bytes written as escapes (`\0`, `\n`, `\x1f`)
+/// and cut after 80 bytes (`...`): a name as a message shows it.
+std::string quoted(const std::string& text);
+
+/// Refuses an object without an id, or whose id, name or attributes are not text a store
+/// can keep: a NUL byte (text ends there in SQLite's and PostgreSQL's C interfaces), bytes
+/// that are not UTF-8 (PostgreSQL refuses them), or more bytes than their limit
+/// (kMaxStoreNameBytes, kMaxStoreTextBytes, kMaxStoreAttributeBytes). The same holds for
+/// every name and text the checks below look at.
 void check_object(const std::string& where, const ObjectRecord& object);
 
-/// Refuses a behaviour without a name.
+/// Refuses a behaviour without a name, or whose name, goal or steps are not text a store
+/// can keep (as for check_object()).
 void check_behaviour(const std::string& where, const Behaviour& behaviour);
 
-/// Refuses a skill upload without an object id or a task, or whose document `policy`
-/// does not accept.
+/// Refuses a skill upload without an object id or a task, with either not a name a store
+/// can keep, or whose document `policy` does not accept. Documents are bytes: any byte
+/// goes.
 void check_skill(const std::string& where, const DocumentPolicy& policy,
                  const std::string& object_id, const std::string& task,
                  const std::string& document);
 
-/// check_skill() for a version to restore (Store::restore_skill), and refuses a version
-/// below 1.
+/// Refuses provenance whose texts (taught_by, robot, figures) a store cannot keep;
+/// `object_id` and `task` name the skill in the message.
+void check_provenance(const std::string& where, const std::string& object_id,
+                      const std::string& task, const Provenance& provenance);
+
+/// check_skill() and check_provenance() for a version to restore (Store::restore_skill),
+/// and refuses a version below 1 or a created_s that is not a finite number.
 void check_restore(const std::string& where, const DocumentPolicy& policy,
                    const SkillRecord& record);
+
+/// Refuses an acknowledgement without a robot, an object id or a task, with one of them
+/// not a name a store can keep, or whose time is not finite.
+void check_acknowledgement(const std::string& where, const Acknowledgement& ack);
+
+/// One record of a StoreContents: its part and its index there.
+struct ContentsItem {
+  enum class Part { Object, Version, Acknowledgement, Behaviour };
+  Part part = Part::Object;
+  std::size_t index = 0;
+};
+
+/// "objects[3]", "versions[0]", "acknowledgements[2]", "behaviours[1]".
+std::string to_string(const ContentsItem& item);
+
+/// A refusal of check_contents(), saying which record it is about and, for a record given
+/// twice, where it came first. what() is "WHERE: ITEM: REASON (first FIRST)"; reason()
+/// alone names the record by its ids, so that a caller that knows where each record came
+/// from (a file's line and column) can say so instead.
+class ContentsError : public StoreError {
+ public:
+  ContentsError(const std::string& where, ContentsItem item, const std::string& reason,
+                std::optional<ContentsItem> first = std::nullopt);
+  const ContentsItem& item() const { return item_; }
+  const std::optional<ContentsItem>& first() const { return first_; }
+  const std::string& reason() const { return reason_; }
+
+ private:
+  ContentsItem item_;
+  std::optional<ContentsItem> first_;
+  std::string reason_;
+};
+
+/// Refuses, before anything is written, contents that no store imports
+/// (Store::import_contents): a record that check_object(), check_restore() under `policy`,
+/// check_acknowledgement() or check_behaviour() refuses; an object id, a behaviour name, a
+/// skill version or one robot's receipt of one version given twice; a skill's versions
+/// out of ascending order. Throws ContentsError for the first refused record, in the
+/// order objects, versions, acknowledgements, behaviours.
+void check_contents(const std::string& where, const DocumentPolicy& policy,
+                    const StoreContents& contents);
 
 /// Refuses to restore `record` when the skill already has version `latest` (0: none) and
 /// record.version is not above it. Call it in the transaction that writes the version.

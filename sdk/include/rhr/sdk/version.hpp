@@ -8,7 +8,7 @@
 #include <string>
 
 #define RHR_SDK_VERSION_MAJOR 1
-#define RHR_SDK_VERSION_MINOR 0
+#define RHR_SDK_VERSION_MINOR 1
 #define RHR_SDK_VERSION_PATCH 0
 
 namespace rhr::sdk {
