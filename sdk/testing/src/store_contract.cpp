@@ -5,12 +5,14 @@
 #include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <set>
 #include <thread>
 
 #include "rhr/sdk/store.hpp"
+#include "rhr/sdk/store_support.hpp"
 #include "suite_support.hpp"
 
 namespace rhr::testing {
@@ -523,6 +525,232 @@ TEST_P(StoreContract, ConcurrentUploadsThroughTwoInstancesGetDistinctVersions) {
   EXPECT_EQ(*all.rbegin(), 40);
   EXPECT_TRUE(std::is_sorted(a.begin(), a.end()));
   EXPECT_TRUE(std::is_sorted(b.begin(), b.end())) << "versions are monotonic for each writer";
+}
+
+
+// --- 1.2: import_contents() and find_damage() -------------------------------------------
+
+// Whether the subject was built against rhr.store 1.2 or later (0.0: this SDK's).
+bool has_import(const Subject& subject) {
+  const sdk::Version v = subject.interface_version;
+  return !(v.major == 1 && v.minor < 2) || (v.major == 0 && v.minor == 0);
+}
+
+#define RHR_REQUIRE_STORE_1_2()                                                        \
+  if (!has_import(GetParam())) {                                                       \
+    GTEST_SKIP() << "built against rhr.store " << GetParam().interface_version.str() \
+                 << ": no import_contents or find_damage";                             \
+  }
+
+// The message of the StoreError `f` throws, or a failure.
+std::string refusal(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const StoreError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no StoreError";
+  return "";
+}
+
+bool has(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
+SkillRecord version_of(const std::string& object_id, const std::string& task, std::int64_t v,
+                       double created_s) {
+  return SkillRecord{object_id, task, v, task + " v" + std::to_string(v), provenance("importer"),
+                     created_s};
+}
+
+// Two objects, three versions (with a gap), a receipt and a behaviour.
+sdk::StoreContents sample(const std::string& spoon, const std::string& cup,
+                          const std::string& behaviour) {
+  sdk::StoreContents c;
+  c.objects = {{spoon, "spoon", {{"colour", "silver"}, {"hostile", kHostile}}}, {cup, "cup", {}}};
+  c.versions = {version_of(spoon, "feed", 2, 1600000000.5), version_of(spoon, "feed", 5, 1600000100.25),
+                version_of(cup, "stir", 1, 1600000200.0)};
+  c.acknowledgements = {{"robot_a", spoon, "feed", 5, 1600000300.75}};
+  c.behaviours = {{behaviour, "lunch", {{cup, "stir"}, {spoon, "feed"}}}};
+  return c;
+}
+
+// Nothing of `c` is in the store.
+void expect_none_of(const Store& store, const sdk::StoreContents& c, const std::string& when) {
+  for (const auto& o : c.objects) {
+    EXPECT_FALSE(store.get_object(o.id).has_value()) << when << ": object " << o.id;
+  }
+  for (const auto& v : c.versions) {
+    EXPECT_FALSE(store.download_skill(v.object_id, v.task, v.version).has_value())
+        << when << ": " << v.object_id << "/" << v.task << " version " << v.version;
+  }
+  for (const auto& b : c.behaviours) {
+    EXPECT_FALSE(store.get_behaviour(b.name).has_value()) << when << ": behaviour " << b.name;
+  }
+}
+
+TEST_P(StoreContract, ImportKeepsEveryRecordAsGiven) {
+  RHR_REQUIRE_STORE_1_2();
+  Store& store = *subject_;
+  const std::int64_t base = last_sequence(store);
+  const auto c = sample(id("spoon"), id("cup"), id("lunch"));
+  store.import_contents(c);
+  expect_same_object(*store.get_object(id("spoon")), c.objects[0]);
+  expect_same_object(*store.get_object(id("cup")), c.objects[1]);
+  EXPECT_EQ(store.skill_versions(id("spoon"), "feed"), (std::vector<std::int64_t>{2, 5}));
+  for (const auto& v : c.versions) {
+    const auto got = store.download_skill(v.object_id, v.task, v.version);
+    ASSERT_TRUE(got.has_value()) << v.object_id << "/" << v.task << " version " << v.version;
+    EXPECT_EQ(got->document, v.document);
+    EXPECT_EQ(got->created_s, v.created_s);
+    expect_same_provenance(got->provenance, v.provenance);
+  }
+  const auto acks = store.acknowledgements(id("spoon"), "feed");
+  ASSERT_EQ(acks.size(), 1u);
+  EXPECT_EQ(acks[0].robot, "robot_a");
+  EXPECT_EQ(acks[0].version, 5);
+  EXPECT_EQ(acks[0].time_s, 1600000300.75);
+  const auto lunch = store.get_behaviour(id("lunch"));
+  ASSERT_TRUE(lunch.has_value());
+  ASSERT_EQ(lunch->steps.size(), 2u);
+  EXPECT_EQ(lunch->steps[1].object_id, id("spoon"));
+  std::size_t ours = 0;
+  for (const auto& e : store.events_since(base)) {
+    if (e.object_id == id("spoon") || e.object_id == id("cup")) ++ours;
+  }
+  EXPECT_EQ(ours, 3u) << "each imported version is an event";
+  EXPECT_EQ(store.upload_skill(id("spoon"), "feed", "feed v6", provenance("t")), 6)
+      << "uploads continue after the imported versions";
+}
+
+TEST_P(StoreContract, ARefusedImportWritesNothingAndTheFixedOneThenGoesIn) {
+  RHR_REQUIRE_STORE_1_2();
+  Store& store = *subject_;
+  const ObjectRecord kept = object("kept");
+  store.put_object(kept);
+  for (int i = 0; i < 3; ++i) store.upload_skill(kept.id, "feed", "kept", provenance("t"));
+  const std::int64_t base = last_sequence(store);
+
+  // The last version would take a stored skill back: refused after everything before it.
+  const auto fresh = sample(id("spoon"), id("cup"), id("lunch"));
+  auto c = fresh;
+  c.versions.push_back(version_of(kept.id, "feed", 2, 1600000400.0));
+  std::string m = refusal([&] { store.import_contents(c); });
+  EXPECT_TRUE(has(m, kept.id)) << m;
+  expect_none_of(store, fresh, "a version not above the store's");
+  EXPECT_EQ(store.skill_versions(kept.id, "feed"), (std::vector<std::int64_t>{1, 2, 3}));
+
+  // A receipt of a version neither given nor stored.
+  c = fresh;
+  c.acknowledgements.push_back({"robot_b", id("cup"), "stir", 7, 1.0});
+  m = refusal([&] { store.import_contents(c); });
+  EXPECT_TRUE(has(m, "version 7")) << m;
+  expect_none_of(store, fresh, "an acknowledgement of no version");
+
+  // A version of an object neither given nor stored.
+  c = fresh;
+  c.versions.push_back(version_of(id("ghost"), "feed", 1, 1.0));
+  m = refusal([&] { store.import_contents(c); });
+  EXPECT_TRUE(has(m, id("ghost"))) << m;
+  expect_none_of(store, fresh, "a version of no object");
+  for (const auto& e : store.events_since(base)) {
+    EXPECT_NE(e.object_id, id("spoon")) << "a refused import left an event";
+  }
+
+  store.import_contents(fresh);
+  EXPECT_TRUE(store.get_object(id("spoon")).has_value());
+  EXPECT_EQ(store.skill_versions(id("spoon"), "feed"), (std::vector<std::int64_t>{2, 5}));
+  EXPECT_TRUE(store.get_behaviour(id("lunch")).has_value());
+}
+
+TEST_P(StoreContract, AnImportThatRepeatsARecordOrHasANulByteIsRefusedNamingIt) {
+  RHR_REQUIRE_STORE_1_2();
+  Store& store = *subject_;
+  const auto good = sample(id("spoon"), id("cup"), id("lunch"));
+  struct Case {
+    const char* what;
+    std::function<void(sdk::StoreContents&)> spoil;
+    std::vector<std::string> said;  // in the message
+  };
+  const std::string nul_id = id("sp") + std::string(1, '\0') + "oon";
+  const std::vector<Case> cases = {
+      {"an object twice",
+       [&](sdk::StoreContents& c) { c.objects.push_back(c.objects[0]); },
+       {"objects[2]", id("spoon"), "twice", "first objects[0]"}},
+      {"a behaviour twice",
+       [&](sdk::StoreContents& c) { c.behaviours.push_back(c.behaviours[0]); },
+       {"behaviours[1]", id("lunch"), "twice"}},
+      {"a version twice",
+       [&](sdk::StoreContents& c) { c.versions.push_back(c.versions[1]); },
+       {"versions[3]", "version 5", "twice"}},
+      {"versions going down",
+       [&](sdk::StoreContents& c) { std::swap(c.versions[0], c.versions[1]); },
+       {"versions[1]", "version 2", "ascend"}},
+      {"a receipt twice",
+       [&](sdk::StoreContents& c) { c.acknowledgements.push_back(c.acknowledgements[0]); },
+       {"acknowledgements[1]", "robot_a", "twice"}},
+      {"a NUL in an object id",
+       [&](sdk::StoreContents& c) { c.objects[1].id = nul_id; },
+       {"objects[1]", "NUL", "\\0oon"}},
+      {"a NUL in a task",
+       [&](sdk::StoreContents& c) { c.versions[2].task = std::string("st\0ir", 5); },
+       {"versions[2]", "NUL", "st\\0ir"}},
+      {"a NUL in a behaviour name",
+       [&](sdk::StoreContents& c) { c.behaviours[0].name += std::string(1, '\0'); },
+       {"behaviours[0]", "NUL"}},
+      {"a NUL in a robot",
+       [&](sdk::StoreContents& c) { c.acknowledgements[0].robot = std::string("rob\0ot", 6); },
+       {"acknowledgements[0]", "NUL", "rob\\0ot"}},
+      {"a name above the limit",
+       [&](sdk::StoreContents& c) { c.objects[1].attributes[std::string(300, 'k')] = "v"; },
+       {"objects[1]", "300 bytes", "256"}},
+  };
+  for (const auto& k : cases) {
+    auto c = good;
+    k.spoil(c);
+    const std::string m = refusal([&] { store.import_contents(c); });
+    for (const auto& part : k.said) EXPECT_TRUE(has(m, part)) << k.what << ": " << m;
+    EXPECT_FALSE(has(m, std::string(1, '\0'))) << k.what << ": the message shows the NUL as \\0";
+    expect_none_of(store, good, k.what);
+  }
+}
+
+TEST_P(StoreContract, EveryCallRefusesANameWithANulByte) {
+  RHR_REQUIRE_STORE_1_2();
+  Store& store = *subject_;
+  const std::string nul = std::string("a\0b", 3);
+  ObjectRecord o = object("nul");
+  o.id += nul;
+  EXPECT_TRUE(has(refusal([&] { store.put_object(o); }), "NUL"));
+  EXPECT_FALSE(store.get_object(o.id).has_value());
+  EXPECT_FALSE(store.get_object(object("nul").id + "a").has_value()) << "not cut at the NUL";
+  o = object("nul");
+  o.attributes["key" + nul] = "v";
+  EXPECT_TRUE(has(refusal([&] { store.put_object(o); }), "NUL"));
+  EXPECT_FALSE(store.get_object(o.id).has_value());
+  o = object("ok");
+  store.put_object(o);
+  EXPECT_TRUE(has(refusal([&] { store.upload_skill(o.id, "feed" + nul, "doc", provenance("t")); }),
+                  "NUL"));
+  EXPECT_TRUE(store.list_skills(o.id).empty());
+  Behaviour b{id("behaviour") + nul, "goal", {}};
+  EXPECT_TRUE(has(refusal([&] { store.put_behaviour(b); }), "NUL"));
+  EXPECT_FALSE(store.get_behaviour(b.name).has_value());
+  EXPECT_FALSE(store.get_behaviour(id("behaviour") + "a").has_value());
+}
+
+TEST_P(StoreContract, AHealthyStoreShowsNoDamage) {
+  RHR_REQUIRE_STORE_1_2();
+  Store& store = *subject_;
+  store.import_contents(sample(id("spoon"), id("cup"), id("lunch")));
+  store.acknowledge({"robot_b", id("cup"), "stir", 1, 2.0});
+  const sdk::StoreDamage damage = store.find_damage();
+  // A shared store may hold others' damage; none of it is this test's.
+  for (const auto& s : damage.orphaned_skills) EXPECT_NE(s.object_id.rfind(prefix_, 0), 0u);
+  for (const auto& a : damage.orphaned_acknowledgements) {
+    EXPECT_NE(a.object_id.rfind(prefix_, 0), 0u);
+  }
+  EXPECT_TRUE(damage.faults.empty()) << damage.faults.front();
 }
 
 }  // namespace
