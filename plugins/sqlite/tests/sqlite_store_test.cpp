@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <spdlog/spdlog.h>
 #include <sqlite3.h>
+#include <sys/stat.h>
 
 #include <chrono>
 #include <fstream>
@@ -180,6 +181,46 @@ TEST_F(SqliteStore, AFileThatIsNotADatabaseIsRefusedAndLeftAlone) {
   EXPECT_FALSE(std::filesystem::exists(file.string() + "-wal"));
 }
 
+TEST_F(SqliteStore, AnEmptyOrOneByteFileIsRefusedAndLeftUntouched) {
+  // SQLite itself takes either for an empty database and writes a store into it.
+  for (const std::string& content : {std::string(), std::string("x"), std::string(99, 'S')}) {
+    const auto file = dir_.write("short.sqlite", content);
+    const std::string m = message_of([&] { open_store(dir_.path(), at(file)); });
+    EXPECT_TRUE(has(m, "sqlite:" + file.string())) << m;
+    EXPECT_TRUE(has(m, "not an SQLite database (" + std::to_string(content.size()) + " bytes"))
+        << m;
+    EXPECT_EQ(std::filesystem::file_size(file), content.size()) << "left untouched";
+    std::ifstream in(file, std::ios::binary);
+    EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), content);
+    EXPECT_FALSE(std::filesystem::exists(file.string() + "-wal"));
+    EXPECT_FALSE(std::filesystem::exists(file.string() + "-shm"));
+  }
+}
+
+TEST_F(SqliteStore, OnlyAPathThatDoesNotExistIsCreatedAndItAppearsWhole) {
+  auto s = store();
+  s->put_object({"spoon", "spoon", {}});
+  std::ifstream in(file_, std::ios::binary);
+  char header[16] = {};
+  in.read(header, sizeof header);
+  EXPECT_EQ(std::string(header, 15), "SQLite format 3");
+  for (const auto& entry : std::filesystem::directory_iterator(dir_.path())) {
+    EXPECT_EQ(entry.path().filename().string().find(".new-"), std::string::npos)
+        << "the file made under its own name was left: " << entry.path();
+  }
+  EXPECT_EQ(store()->get_object("spoon")->name, "spoon") << "opened, not created again";
+}
+
+TEST_F(SqliteStore, ADirectoryOrAFifoIsRefusedWithoutWaiting) {
+  const auto fifo = dir_.path() / "pipe.sqlite";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::string m = message_of([&] { open_store(dir_.path(), at(fifo)); });
+  EXPECT_TRUE(has(m, "not a regular file")) << m;
+  std::filesystem::create_directories(dir_.path() / "dir.sqlite");
+  m = message_of([&] { open_store(dir_.path(), at(dir_.path() / "dir.sqlite")); });
+  EXPECT_TRUE(has(m, "not a regular file")) << m;
+}
+
 TEST_F(SqliteStore, AnotherProgramsDatabaseIsRefused) {
   const auto file = dir_.path() / "theirs.sqlite";
   raw(file, "CREATE TABLE customers (id INTEGER PRIMARY KEY, name TEXT)");
@@ -282,6 +323,116 @@ TEST_F(SqliteStore, AcknowledgingAVersionThatDoesNotExistIsRefused) {
   const auto acks = s->acknowledgements("spoon", "feed");
   ASSERT_EQ(acks.size(), 1u);
   EXPECT_EQ(acks[0].time_s, 2.0) << "a repeated receipt updates the time";
+}
+
+// Rows of every table, as another program sees the file.
+std::string table_counts(const std::filesystem::path& file) {
+  return raw(file,
+             "SELECT (SELECT count(*) FROM objects), (SELECT count(*) FROM object_attributes), "
+             "(SELECT count(*) FROM skills), (SELECT count(*) FROM skill_figures), "
+             "(SELECT count(*) FROM skill_heads), (SELECT count(*) FROM events), "
+             "(SELECT count(*) FROM acknowledgements), (SELECT count(*) FROM behaviours), "
+             "(SELECT count(*) FROM behaviour_steps)");
+}
+
+rhr::sdk::StoreContents two_objects(const std::string& doc) {
+  rhr::sdk::StoreContents c;
+  c.objects = {{"cup", "cup", {{"colour", "blue"}}}, {"spoon", "spoon", {{"colour", "red"}}}};
+  c.versions = {{"cup", "stir", 1, doc, rhr_test::provenance_of("earth", 1), 1600000000.0},
+                {"cup", "stir", 2, doc, rhr_test::provenance_of("earth", 2), 1600000001.0},
+                {"spoon", "feed", 1, doc, rhr_test::provenance_of("earth", 3), 1600000002.0}};
+  c.acknowledgements = {{"moon", "cup", "stir", 2, 1700000000.0}};
+  c.behaviours = {{"lunch", "lunch is served", {{"cup", "stir"}, {"spoon", "feed"}}}};
+  return c;
+}
+
+TEST_F(SqliteStore, AnImportIsOneTransactionThatWritesAllOrNothing) {
+  const std::string doc = rhr_test::skill_document(2, 3, 1);
+  auto s = store();
+  // The spoon's feed reached version 4, then the spoon was removed: its head stays, so
+  // version 1 cannot come back. Only the transaction sees that (the skills are gone).
+  s->put_object({"spoon", "old spoon", {}});
+  for (int i = 0; i < 4; ++i) s->upload_skill("spoon", "feed", doc, {});
+  ASSERT_TRUE(s->remove_object("spoon"));
+  const std::string before = table_counts(file_);
+  auto c = two_objects(doc);
+  const std::string m = message_of([&] { s->import_contents(c); });
+  EXPECT_TRUE(has(m, "'spoon'/'feed' version 1: the store is already at version 4")) << m;
+  EXPECT_EQ(table_counts(file_), before) << "the cup, written before the spoon, is gone too";
+  EXPECT_FALSE(s->get_object("cup"));
+
+  // The fixed file imports whole.
+  c.versions[2].version = 5;
+  s->import_contents(c);
+  EXPECT_EQ(s->skill_versions("cup", "stir"), (std::vector<std::int64_t>{1, 2}));
+  EXPECT_EQ(s->skill_versions("spoon", "feed"), (std::vector<std::int64_t>{5}));
+  EXPECT_EQ(s->acknowledgements("cup", "stir").size(), 1u);
+  EXPECT_EQ(s->get_behaviour("lunch")->steps.size(), 2u);
+  EXPECT_EQ(raw(file_, "SELECT count(*) FROM events WHERE version > 0"), "7|")
+      << "4 uploads, then 3 imported versions";
+}
+
+TEST_F(SqliteStore, AnImportRefusesWhatTheStoresLimitsRefuseBeforeWriting) {
+  rhr::sdk::Params p;
+  p.set("max_document_bytes", std::int64_t{1000});
+  auto s = store(p);
+  const std::string before = table_counts(file_);
+  auto c = two_objects(rhr_test::skill_document(1, 2, 1));
+  c.versions[2].document = rhr_test::skill_document(1, 2, 2, std::string(2000, 'n'));
+  std::string m = message_of([&] { s->import_contents(c); });
+  EXPECT_TRUE(has(m, "versions[2]")) << m;
+  EXPECT_TRUE(has(m, "above max_document_bytes (1000)")) << m;
+  c = two_objects(rhr_test::skill_document(1, 2, 1));
+  c.versions[1].document = "format: rhr-skill\nmeans: not a list\n";
+  m = message_of([&] { s->import_contents(c); });
+  EXPECT_TRUE(has(m, "versions[1]: refused a malformed skill document")) << m;
+  EXPECT_EQ(table_counts(file_), before);
+}
+
+TEST_F(SqliteStore, AnImporterKilledMidImportLeavesAllOrNothing) {
+  rhr::sdk::Params p;
+  p.set("validate_documents", false);
+  p.set("path", file_.string());
+  store(p);
+  rhr_test::kill_importer_mid_import([&] { return open_store(dir_.path(), p); }, "killed");
+}
+
+TEST_F(SqliteStore, DamageThatAnExportWouldMissIsFound) {
+  const std::string doc = rhr_test::skill_document(1, 2, 1);
+  auto s = store();
+  s->import_contents(two_objects(doc));
+  EXPECT_TRUE(s->find_damage().empty());
+  // Another program, without foreign keys (the sqlite3 shell's default), deletes rows.
+  raw(file_, "DELETE FROM objects WHERE id = 'spoon'");
+  raw(file_, "DELETE FROM skills WHERE object_id = 'cup' AND version = 2");
+  const auto damage = s->find_damage();
+  ASSERT_EQ(damage.orphaned_skills.size(), 1u);
+  EXPECT_EQ(damage.orphaned_skills[0].object_id, "spoon");
+  EXPECT_EQ(damage.orphaned_skills[0].task, "feed");
+  EXPECT_EQ(damage.orphaned_skills[0].version, 1);
+  EXPECT_EQ(damage.orphaned_skills[0].provenance.taught_by, "earth");
+  ASSERT_EQ(damage.orphaned_acknowledgements.size(), 1u);
+  EXPECT_EQ(damage.orphaned_acknowledgements[0].robot, "moon");
+  EXPECT_EQ(damage.orphaned_acknowledgements[0].version, 2);
+  EXPECT_TRUE(damage.faults.empty());
+}
+
+TEST_F(SqliteStore, AnIndexThatNoLongerMatchesItsTableIsAFault) {
+  auto s = store();
+  s->put_object({"spoon", "spoon", {{"colour", "red"}}});
+  s->put_object({"cup", "cup", {{"colour", "blue"}}});
+  EXPECT_TRUE(s->find_damage().faults.empty());
+  // The index's definition rewritten under its entries, as a program with writable_schema
+  // could: lookups through it would now miss rows without an error.
+  raw(file_,
+      "PRAGMA writable_schema = ON;"
+      "UPDATE sqlite_master SET sql = 'CREATE INDEX object_attributes_by_value ON "
+      "object_attributes (value, key)' WHERE name = 'object_attributes_by_value';"
+      "PRAGMA writable_schema = OFF;");
+  const auto faults = store()->find_damage().faults;
+  ASSERT_FALSE(faults.empty());
+  EXPECT_TRUE(has(faults[0], "integrity_check: ")) << faults[0];
+  EXPECT_TRUE(has(faults[0], "object_attributes_by_value")) << faults[0];
 }
 
 TEST_F(SqliteStore, AWriterBlockedPastTheBusyTimeoutGetsAClearErrorAndWritesNothing) {

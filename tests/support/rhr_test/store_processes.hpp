@@ -257,6 +257,80 @@ inline void kill_writers_mid_upload(
             static_cast<std::int64_t>(versions.size() + 1));
 }
 
+/// A child imports one object with `versions` versions of large documents, a receipt and
+/// a behaviour through Store::import_contents(), and is killed with SIGKILL after a random
+/// delay (the last round: after its commit), `rounds` times. Then each round's records are
+/// all there or none of them is: the object, every version (whole), its event, the
+/// receipt and the behaviour. Prints how many rounds were cut off before the commit.
+inline void kill_importer_mid_import(const StoreFactory& make, const std::string& prefix,
+                                     int rounds = 4, int versions = 32) {
+  std::mt19937 rng(11);
+  int cut = 0, whole = 0;
+  for (int round = 0; round < rounds; ++round) {
+    const std::string id = prefix + "_r" + std::to_string(round);
+    rhr::sdk::StoreContents c;
+    c.objects = {{id, "imported object", {{"round", std::to_string(round)}}}};
+    for (int v = 1; v <= versions; ++v) {
+      c.versions.push_back({id, "feed", v,
+                            id + "#" + std::to_string(v) +
+                                std::string(512 * 1024, static_cast<char>('a' + v % 26)),
+                            provenance_of(id, v), 1600000000.0 + v});
+    }
+    c.acknowledgements = {{"moon", id, "feed", versions, 1700000000.0}};
+    c.behaviours = {{id + "_behaviour", "goal", {{id, "feed"}}}};
+    Pipe report;
+    const pid_t pid = spawn([&] {
+      report.close_read();
+      auto mine = make();
+      report.send("importing");
+      mine->import_contents(c);
+      report.send("committed");
+      ::pause();
+      return 0;
+    });
+    report.close_write();
+    EXPECT_EQ(report.line(std::chrono::seconds(60)), "importing");
+    if (round + 1 < rounds) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(rng() % 60));
+    } else {
+      // The last one is killed after its commit.
+      EXPECT_EQ(report.line(std::chrono::seconds(60)), "committed");
+    }
+    ::kill(pid, SIGKILL);
+    EXPECT_EQ(wait_for(pid), 128 + SIGKILL);
+    bool reported = round + 1 == rounds;
+    for (const auto& l : report.lines()) reported = reported || l == "committed";
+
+    auto check = make();
+    const bool there = check->get_object(id).has_value();
+    const auto stored = check->skill_versions(id, "feed");
+    std::size_t events = 0;
+    for (const auto& e : check->events_since(0)) events += e.object_id == id ? 1 : 0;
+    EXPECT_TRUE(there || !reported) << "round " << round << ": committed but not there";
+    if (!there) {
+      EXPECT_TRUE(stored.empty()) << "round " << round << ": versions without their object";
+      EXPECT_EQ(events, 0u) << "round " << round;
+      EXPECT_FALSE(check->get_behaviour(id + "_behaviour").has_value()) << "round " << round;
+      EXPECT_TRUE(check->acknowledgements(id, "feed").empty()) << "round " << round;
+      ++cut;
+      continue;
+    }
+    ++whole;
+    ASSERT_EQ(stored.size(), static_cast<std::size_t>(versions)) << "round " << round;
+    EXPECT_EQ(events, stored.size()) << "round " << round << ": one event per version";
+    for (const auto& r : c.versions) {
+      const auto got = check->download_skill(id, "feed", r.version);
+      ASSERT_TRUE(got.has_value());
+      EXPECT_TRUE(got->document == r.document) << "round " << round << " version " << r.version;
+      EXPECT_EQ(got->provenance.figures, r.provenance.figures);
+    }
+    EXPECT_EQ(check->acknowledgements(id, "feed").size(), 1u) << "round " << round;
+    EXPECT_TRUE(check->get_behaviour(id + "_behaviour").has_value()) << "round " << round;
+  }
+  std::printf("%d imports killed with SIGKILL: %d left nothing, %d were whole\n", rounds, cut,
+              whole);
+}
+
 /// What a load run found.
 struct LoadFigures {
   std::size_t uploads = 0;
