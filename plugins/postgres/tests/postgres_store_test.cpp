@@ -307,6 +307,105 @@ TEST_F(PostgresStore, AWriterKilledMidUploadLeavesNoPartialSkillAndLosesNoCommit
                                     });
 }
 
+// Rows of every table of `schema`, as another program sees them.
+std::string table_counts(const std::string& schema) {
+  std::string sql = "SELECT concat_ws(',' ";
+  for (const char* t : {"objects", "object_attributes", "skills", "skill_figures", "skill_heads",
+                        "events", "acknowledgements", "behaviours", "behaviour_steps"}) {
+    sql += std::string(", (SELECT count(*) FROM ") + schema + "." + t + ")";
+  }
+  return raw(sql + ")");
+}
+
+rhr::sdk::StoreContents two_objects(const std::string& doc) {
+  rhr::sdk::StoreContents c;
+  c.objects = {{"cup", "cup", {{"colour", "blue"}}}, {"spoon", "spoon", {{"colour", "red"}}}};
+  c.versions = {{"cup", "stir", 1, doc, rhr_test::provenance_of("earth", 1), 1600000000.0},
+                {"cup", "stir", 2, doc, rhr_test::provenance_of("earth", 2), 1600000001.0},
+                {"spoon", "feed", 1, doc, rhr_test::provenance_of("earth", 3), 1600000002.0}};
+  c.acknowledgements = {{"moon", "cup", "stir", 2, 1700000000.0}};
+  c.behaviours = {{"lunch", "lunch is served", {{"cup", "stir"}, {"spoon", "feed"}}}};
+  return c;
+}
+
+TEST_F(PostgresStore, AnImportIsOneTransactionThatWritesAllOrNothing) {
+  const std::string doc = rhr_test::skill_document(2, 3, 1);
+  auto s = store();
+  // The spoon's feed reached version 4, then the spoon was removed: its head stays, so
+  // version 1 cannot come back. Only the transaction sees that (the skills are gone).
+  s->put_object({"spoon", "old spoon", {}});
+  for (int i = 0; i < 4; ++i) s->upload_skill("spoon", "feed", doc, {});
+  ASSERT_TRUE(s->remove_object("spoon"));
+  const std::string before = table_counts(schema_);
+  auto c = two_objects(doc);
+  const std::string m = message_of([&] { s->import_contents(c); });
+  EXPECT_TRUE(has(m, "'spoon'/'feed' version 1: the store is already at version 4")) << m;
+  EXPECT_EQ(table_counts(schema_), before) << "the cup, written before the spoon, is gone too";
+  EXPECT_FALSE(s->get_object("cup"));
+
+  c.versions[2].version = 5;
+  const auto heard = std::make_shared<std::vector<rhr::sdk::StoreEvent>>();
+  auto listener = store();
+  listener->subscribe([heard](const rhr::sdk::StoreEvent& e) { heard->push_back(e); });
+  s->import_contents(c);
+  EXPECT_EQ(s->skill_versions("cup", "stir"), (std::vector<std::int64_t>{1, 2}));
+  EXPECT_EQ(s->skill_versions("spoon", "feed"), (std::vector<std::int64_t>{5}));
+  EXPECT_EQ(s->acknowledgements("cup", "stir").size(), 1u);
+  EXPECT_EQ(s->get_behaviour("lunch")->steps.size(), 2u);
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (heard->size() < 3 && std::chrono::steady_clock::now() < deadline) {
+    listener->poll_notifications();
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_EQ(heard->size(), 3u) << "another process hears each imported version";
+  EXPECT_LT((*heard)[0].sequence, (*heard)[1].sequence);
+  EXPECT_LT((*heard)[1].sequence, (*heard)[2].sequence);
+}
+
+TEST_F(PostgresStore, TextTheServerCannotKeepIsRefusedBeforeItIsSent) {
+  auto s = store();
+  const std::string before = table_counts(schema_);
+  auto c = two_objects(rhr_test::skill_document(1, 2, 1));
+  // 1,025 bytes: indexed with its key, a few more KB would be past the server's 2,704.
+  c.objects[1].attributes["note"] = std::string(1025, 'n');
+  std::string m = message_of([&] { s->import_contents(c); });
+  EXPECT_TRUE(has(m, "objects[1]")) << m;
+  EXPECT_TRUE(has(m, "1025 bytes, above the 1024")) << m;
+  c = two_objects(rhr_test::skill_document(1, 2, 1));
+  c.behaviours[0].goal = "caf\xc3";  // cut inside a character
+  m = message_of([&] { s->import_contents(c); });
+  EXPECT_TRUE(has(m, "behaviours[0]")) << m;
+  EXPECT_TRUE(has(m, "not UTF-8 text (at byte 3)")) << m;
+  EXPECT_EQ(table_counts(schema_), before);
+}
+
+TEST_F(PostgresStore, AnImporterKilledMidImportLeavesAllOrNothing) {
+  rhr::sdk::Params p;
+  p.set("validate_documents", false);
+  const auto with = params(p);
+  store(with);
+  rhr_test::kill_importer_mid_import([&] { return open_store(with); }, "killed");
+}
+
+TEST_F(PostgresStore, DamageThatAnExportWouldMissIsFound) {
+  auto s = store();
+  s->import_contents(two_objects(rhr_test::skill_document(1, 2, 1)));
+  EXPECT_TRUE(s->find_damage().empty());
+  // Another program deletes rows with the foreign keys' triggers off (a superuser can).
+  raw("SET session_replication_role = replica; DELETE FROM " + schema_ +
+      ".objects WHERE id = 'spoon'");
+  raw("DELETE FROM " + schema_ + ".skills WHERE object_id = 'cup' AND version = 2");
+  const auto damage = s->find_damage();
+  ASSERT_EQ(damage.orphaned_skills.size(), 1u);
+  EXPECT_EQ(damage.orphaned_skills[0].object_id, "spoon");
+  EXPECT_EQ(damage.orphaned_skills[0].version, 1);
+  EXPECT_EQ(damage.orphaned_skills[0].provenance.taught_by, "earth");
+  ASSERT_EQ(damage.orphaned_acknowledgements.size(), 1u);
+  EXPECT_EQ(damage.orphaned_acknowledgements[0].robot, "moon");
+  EXPECT_EQ(damage.orphaned_acknowledgements[0].task, "stir");
+  EXPECT_EQ(damage.orphaned_acknowledgements[0].version, 2);
+}
+
 TEST_F(PostgresStore, SixteenWritersAndSixtyFourSubscribersLoseNothing) {
   const auto with = params();
   store(with);
