@@ -29,8 +29,10 @@ gtest_discover_tests(rhr_teleop_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOU
 
 # `rhr store`: import, export, ls, show and rm on real stores (and on the PostgreSQL server
 # of RHR_TEST_POSTGRES_URL when there is one).
+# SQLite directly, to damage a store as another program would.
+find_package(SQLite3 REQUIRED)
 add_executable(rhr_store_cli_tests cli/store_cli_test.cpp)
-target_link_libraries(rhr_store_cli_tests PRIVATE rhr_sdk GTest::gtest_main)
+target_link_libraries(rhr_store_cli_tests PRIVATE rhr_sdk GTest::gtest_main SQLite::SQLite3)
 target_include_directories(rhr_store_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(rhr_store_cli_tests PRIVATE RHR_BINARY="$<TARGET_FILE:rhr>")
 add_dependencies(rhr_store_cli_tests rhr rhr_sqlite)

@@ -105,7 +105,8 @@ struct StoreHandle {
   core::ComponentHandle handle;
   sdk::Store* store = nullptr;
   std::string url;
-  sdk::Params params;  // as the store was configured
+  sdk::Params params;  // as the store is configured
+  std::string name;    // the plugin's component
 
   // Whether the plugin was built against Store major.minor or later: later calls are not
   // in the vtable of an older one.
@@ -123,9 +124,11 @@ struct StoreHandle {
   }
 };
 
-// Fills `h`, which the caller keeps until any exception from the plugin is handled: the
-// exception may live in the plugin's library, which must stay loaded meanwhile.
-void open_store(const std::string& verb, const Options& o, StoreHandle& h) {
+// Loads the store plugin into `h` and sets its parameters, without configuring it (which
+// opens or creates the store). `h` is kept by the caller until any exception from the
+// plugin is handled: the exception may live in the plugin's library, which must stay
+// loaded meanwhile.
+void load_store(const std::string& verb, const Options& o, StoreHandle& h) {
   const std::string url = o.get("--url");
   std::string plugin;
   sdk::Params p;
@@ -164,9 +167,14 @@ void open_store(const std::string& verb, const Options& o, StoreHandle& h) {
   if (verb == "import" && o.no_validate && validates) p.set("validate_documents", false);
   p.apply_defaults(h.handle.info().parameters);
   h.params = p;
+  h.name = plugin;
+}
+
+// Configures the loaded store: opens it, creating it if it is new.
+void open_store(StoreHandle& h) {
   sdk::ComponentContext ctx;
   ctx.role = "store";
-  ctx.name = plugin;
+  ctx.name = h.name;
   // On stderr, since `show` writes documents to stdout; warnings only unless the user
   // asked for a level (`rhr --log-level debug store ...`).
   ctx.logger = std::make_shared<spdlog::logger>(
@@ -174,7 +182,7 @@ void open_store(const std::string& verb, const Options& o, StoreHandle& h) {
   ctx.logger->set_level(spdlog::get_level() == spdlog::level::info ? spdlog::level::warn
                                                                    : spdlog::get_level());
   ctx.base_dir = std::filesystem::current_path();
-  h.store->configure(ctx, p);
+  h.store->configure(ctx, h.params);
 }
 
 std::string iso_time(double seconds) {
@@ -404,11 +412,18 @@ void import_by_record(const StoreHandle& h, const sdk::StoreContents& c) {
   for (const auto& b : c.behaviours) h.store->put_behaviour(b);
 }
 
-int cmd_import(const StoreHandle& h, const Options& o) {
+int cmd_import(StoreHandle& h, const Options& o) {
   if (!o.has("--in")) throw UsageError("import needs --in FILE");
   h.require_1_1("import");
   const std::string file = o.get("--in");
-  const ExportFile in = read_export(file);
+  // The file is read and checked before the store is opened, so a refused import of a
+  // new store does not even create it.
+  ExportFile in;
+  try {
+    in = read_export(file);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string(e.what()) + "; nothing imported");
+  }
   const sdk::StoreContents& c = in.contents;
   // Every check the store makes on the records themselves, with the same limits, each
   // refusal at its place in the file.
@@ -419,6 +434,7 @@ int cmd_import(const StoreHandle& h, const Options& o) {
     if (e.first()) why += " (first at " + at(file, in.at(*e.first())) + ")";
     throw std::runtime_error(why + "; nothing imported");
   }
+  open_store(h);
   // No skill may go back in version: said here with its place, and checked again by the
   // store in its transaction.
   std::map<std::pair<std::string, std::string>, std::size_t> first;
@@ -495,7 +511,8 @@ int run_store_command(const std::vector<std::string>& args) {
     if ((verb == "ls" || verb == "export" || verb == "import") && !o.positional.empty()) {
       throw UsageError(verb + " takes no argument '" + o.positional[0] + "'");
     }
-    open_store(verb, o, h);
+    load_store(verb, o, h);
+    if (verb != "import") open_store(h);
     int code = 0;
     if (verb == "ls") code = cmd_ls(h);
     if (verb == "show") code = cmd_show(h, o);

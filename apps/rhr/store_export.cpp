@@ -242,7 +242,8 @@ class Reader {
       if (!fresh) {
         const FilePlace p = place(first->second);
         fail(s, "task " + sdk::quoted(task) + " of object " + sdk::quoted(object.id) +
-                    " given twice (first at line " + std::to_string(p.line) + ")");
+                    " given twice (first at " + name_ + ":" + std::to_string(p.line) + ":" +
+                    std::to_string(p.column) + ")");
       }
       std::int64_t previous = 0;
       for (const auto& v : seq(s, "versions")) {

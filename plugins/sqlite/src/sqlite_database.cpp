@@ -37,8 +37,8 @@ std::string not_a_database(const std::filesystem::path& path) {
   in.read(header, sizeof header);
   if (size < kSqliteHeaderBytes || in.gcount() != static_cast<std::streamsize>(sizeof header) ||
       std::memcmp(header, kSqliteMagic, sizeof header) != 0) {
-    return "not an SQLite database (" + std::to_string(size) +
-           " bytes, without the 100-byte header that begins 'SQLite format 3'); left untouched";
+    return "not an SQLite database (" + std::to_string(size) + (size == 1 ? " byte" : " bytes") +
+           ", without the 100-byte header that begins 'SQLite format 3'); left untouched";
   }
   return "";
 }

@@ -187,8 +187,9 @@ TEST_F(SqliteStore, AnEmptyOrOneByteFileIsRefusedAndLeftUntouched) {
     const auto file = dir_.write("short.sqlite", content);
     const std::string m = message_of([&] { open_store(dir_.path(), at(file)); });
     EXPECT_TRUE(has(m, "sqlite:" + file.string())) << m;
-    EXPECT_TRUE(has(m, "not an SQLite database (" + std::to_string(content.size()) + " bytes"))
-        << m;
+    const std::string size =
+        std::to_string(content.size()) + (content.size() == 1 ? " byte," : " bytes,");
+    EXPECT_TRUE(has(m, "not an SQLite database (" + size)) << m;
     EXPECT_EQ(std::filesystem::file_size(file), content.size()) << "left untouched";
     std::ifstream in(file, std::ios::binary);
     EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), content);
