@@ -285,22 +285,26 @@ std::string describe(const sdk::StoreDamage& damage) {
     for (std::size_t i = 0; i < n && i < kNamedDamage; ++i) out += "\n    " + name_of(items[i]);
     if (n > kNamedDamage) out += "\n    ... and " + std::to_string(n - kNamedDamage) + " more";
   };
-  list(damage.orphaned_skills.size(), "skill versions of objects the store no longer has",
-       [](const sdk::SkillRecord& s) {
-         return sdk::quoted(s.object_id) + "/" + sdk::quoted(s.task) + " version " +
-                std::to_string(s.version) + " (taught by " + sdk::quoted(s.provenance.taught_by) +
-                ", " + iso_time(s.created_s) + ")";
-       },
-       damage.orphaned_skills);
-  list(damage.orphaned_acknowledgements.size(), "acknowledgements of versions the store does not have",
-       [](const sdk::Acknowledgement& a) {
-         return sdk::quoted(a.object_id) + "/" + sdk::quoted(a.task) + " version " +
-                std::to_string(a.version) + " received by " + sdk::quoted(a.robot) + " at " +
-                iso_time(a.time_s);
-       },
-       damage.orphaned_acknowledgements);
-  list(damage.faults.size(), "faults of the storage", [](const std::string& f) { return f; },
-       damage.faults);
+  list(
+      damage.orphaned_skills.size(), "skill versions of objects the store no longer has",
+      [](const sdk::SkillRecord& s) {
+        return sdk::quoted(s.object_id) + "/" + sdk::quoted(s.task) + " version " +
+               std::to_string(s.version) + " (taught by " + sdk::quoted(s.provenance.taught_by) +
+               ", " + iso_time(s.created_s) + ")";
+      },
+      damage.orphaned_skills);
+  list(
+      damage.orphaned_acknowledgements.size(),
+      "acknowledgements of versions the store does not have",
+      [](const sdk::Acknowledgement& a) {
+        return sdk::quoted(a.object_id) + "/" + sdk::quoted(a.task) + " version " +
+               std::to_string(a.version) + " received by " + sdk::quoted(a.robot) + " at " +
+               iso_time(a.time_s);
+      },
+      damage.orphaned_acknowledgements);
+  list(
+      damage.faults.size(), "faults of the storage", [](const std::string& f) { return f; },
+      damage.faults);
   return out;
 }
 
@@ -352,12 +356,10 @@ int cmd_export(const StoreHandle& h, const Options& o) {
                              "; --skip-damaged exports the rest and lists what it leaves out");
   }
   const sdk::StoreContents contents = collect(h);
-  const std::string text =
-      render_export(contents, h.url, static_cast<double>(std::time(nullptr)));
+  const std::string text = render_export(contents, h.url, static_cast<double>(std::time(nullptr)));
   if (text.size() > kMaxExportBytes) {
-    throw std::runtime_error(out.string() + ": the export would be " +
-                             std::to_string(text.size()) + " bytes, above the " +
-                             std::to_string(kMaxExportBytes) +
+    throw std::runtime_error(out.string() + ": the export would be " + std::to_string(text.size()) +
+                             " bytes, above the " + std::to_string(kMaxExportBytes) +
                              " that import reads; nothing written");
   }
   // Through a temporary file, so a failed export never leaves half a file under the name.
@@ -444,16 +446,20 @@ int cmd_import(StoreHandle& h, const Options& o) {
   for (const auto& [skill, i] : first) {
     const auto have = h.store->skill_versions(skill.first, skill.second);
     if (!have.empty() && have.back() >= c.versions[i].version) {
-      throw std::runtime_error(
-          at(file, in.version_at[i]) + ": " + sdk::quoted(skill.first) + "/" +
-          sdk::quoted(skill.second) + " is at version " + std::to_string(have.back()) + " in " +
-          h.url + "; the file starts at version " + std::to_string(c.versions[i].version) +
-          "; nothing imported");
+      throw std::runtime_error(at(file, in.version_at[i]) + ": " + sdk::quoted(skill.first) + "/" +
+                               sdk::quoted(skill.second) + " is at version " +
+                               std::to_string(have.back()) + " in " + h.url +
+                               "; the file starts at version " +
+                               std::to_string(c.versions[i].version) + "; nothing imported");
     }
   }
   if (h.at_least(1, 2)) {
     try {
       h.store->import_contents(c);
+    } catch (const sdk::ContentsError& e) {
+      // A plugin whose limits are not the declared parameters: still at its place.
+      throw std::runtime_error(at(file, in.at(e.item())) + ": " + h.url + ": " + e.reason() +
+                               "; nothing imported");
     } catch (const sdk::StoreError& e) {
       throw std::runtime_error(std::string(e.what()) + "; nothing imported from " + file);
     }

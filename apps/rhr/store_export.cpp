@@ -147,7 +147,8 @@ class Reader {
       if (known) continue;
       std::string list;
       for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-      fail(kv.first, std::string("unknown key '") + key + "' in " + what + " (it has " + list + ")");
+      fail(kv.first,
+           std::string("unknown key '") + key + "' in " + what + " (it has " + list + ")");
     }
   }
 
@@ -175,8 +176,8 @@ class Reader {
     std::map<std::string, std::string> out;
     for (const auto& kv : v) {
       if (!kv.second.IsScalar()) {
-        fail(kv.second, std::string("'") + key + "' value of '" + kv.first.Scalar() +
-                            "' must be text");
+        fail(kv.second,
+             std::string("'") + key + "' value of '" + kv.first.Scalar() + "' must be text");
       }
       out[kv.first.Scalar()] = kv.second.Scalar();
     }

@@ -123,8 +123,8 @@ std::string text_reason(const std::string& what, const std::string& text, std::s
     return what + " " + quoted(text) + " is not UTF-8 text (at byte " + std::to_string(bad) + ")";
   }
   if (text.size() > max_bytes) {
-    return what + " " + quoted(text) + " is " + std::to_string(text.size()) +
-           " bytes, above the " + std::to_string(max_bytes) + " a store keeps";
+    return what + " " + quoted(text) + " is " + std::to_string(text.size()) + " bytes, above the " +
+           std::to_string(max_bytes) + " a store keeps";
   }
   return "";
 }
@@ -145,9 +145,9 @@ std::string map_reason(const std::string& owner, const char* what,
                        const std::map<std::string, std::string>& values,
                        std::size_t max_value_bytes) {
   for (const auto& [key, value] : values) {
-    auto r = first_of({text_reason(owner + ": " + what + " key", key, kMaxStoreNameBytes),
-                       text_reason(owner + ": " + what + " " + quoted(key), value,
-                                   max_value_bytes)});
+    auto r =
+        first_of({text_reason(owner + ": " + what + " key", key, kMaxStoreNameBytes),
+                  text_reason(owner + ": " + what + " " + quoted(key), value, max_value_bytes)});
     if (!r.empty()) return r;
   }
   return "";
@@ -168,9 +168,8 @@ std::string behaviour_reason(const Behaviour& behaviour) {
                             text_reason(self + ": goal", behaviour.goal, kMaxStoreTextBytes)});
   for (std::size_t i = 0; r.empty() && i < behaviour.steps.size(); ++i) {
     const std::string step = self + ": step " + std::to_string(i + 1) + ":";
-    r = first_of(
-        {text_reason(step + " object", behaviour.steps[i].object_id, kMaxStoreNameBytes),
-         text_reason(step + " task", behaviour.steps[i].task, kMaxStoreNameBytes)});
+    r = first_of({text_reason(step + " object", behaviour.steps[i].object_id, kMaxStoreNameBytes),
+                  text_reason(step + " task", behaviour.steps[i].task, kMaxStoreNameBytes)});
   }
   return r;
 }
@@ -222,8 +221,8 @@ std::string restore_reason(const DocumentPolicy& policy, const SkillRecord& r) {
 }
 
 std::string acknowledgement_reason(const Acknowledgement& a) {
-  const std::string self = "acknowledgement of " + skill_name(a.object_id, a.task) +
-                           " version " + std::to_string(a.version) + " by " + quoted(a.robot);
+  const std::string self = "acknowledgement of " + skill_name(a.object_id, a.task) + " version " +
+                           std::to_string(a.version) + " by " + quoted(a.robot);
   if (a.robot.empty() || a.object_id.empty() || a.task.empty()) {
     return self + ": needs a robot, an object id and a task";
   }
@@ -323,7 +322,8 @@ void check_contents(const std::string& where, const DocumentPolicy& policy,
   for (std::size_t i = 0; i < contents.versions.size(); ++i) {
     const SkillRecord& v = contents.versions[i];
     fail(Part::Version, i, restore_reason(policy, v));
-    const auto [at, fresh] = latest.emplace(Skill{v.object_id, v.task}, std::make_pair(v.version, i));
+    const auto [at, fresh] =
+        latest.emplace(Skill{v.object_id, v.task}, std::make_pair(v.version, i));
     if (!fresh) {
       if (v.version == at->second.first) {
         fail(Part::Version, i, version_name(v) + " is given twice", at->second.second);
@@ -342,7 +342,8 @@ void check_contents(const std::string& where, const DocumentPolicy& policy,
   for (std::size_t i = 0; i < contents.acknowledgements.size(); ++i) {
     const Acknowledgement& a = contents.acknowledgements[i];
     fail(Part::Acknowledgement, i, acknowledgement_reason(a));
-    const auto [at, fresh] = acks.emplace(std::make_tuple(a.object_id, a.task, a.version, a.robot), i);
+    const auto [at, fresh] =
+        acks.emplace(std::make_tuple(a.object_id, a.task, a.version, a.robot), i);
     if (!fresh) {
       fail(Part::Acknowledgement, i,
            "robot " + quoted(a.robot) + " acknowledges " + skill_name(a.object_id, a.task) +

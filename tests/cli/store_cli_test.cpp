@@ -90,9 +90,7 @@ std::string escaped(const std::string& text) {
 
 class StoreCli : public ::testing::Test {
  protected:
-  Result rhr(const std::string& args) {
-    return shell("'" RHR_BINARY "' store " + args);
-  }
+  Result rhr(const std::string& args) { return shell("'" RHR_BINARY "' store " + args); }
   // `command` in the test's directory, under sh, with a time limit.
   Result shell(const std::string& command) {
     const fs::path out = dir_.path() / "stdout", err = dir_.path() / "stderr";
@@ -292,23 +290,25 @@ std::string version_line(int v, const std::string& document, const std::string& 
 TEST_F(StoreCli, AFailedImportWritesNothingAndTheFixedFileThenImports) {
   const std::string doc = yaml_quoted(rhr_test::skill_document(2, 3, 1));
   // A task given twice for one object: it wrote two objects and four versions, then failed.
-  const std::string twice = "  - {id: cup, name: cup, attributes: {}, skills: []}\n"
-                            "  - id: spoon\n    name: spoon\n    attributes: {}\n    skills:\n"
-                            "      - task: feed\n        versions:\n" +
-                            version_line(1, doc) + version_line(2, doc) +
-                            "      - task: feed\n        versions:\n" + version_line(3, doc) +
-                            version_line(4, doc);
+  const std::string twice =
+      "  - {id: cup, name: cup, attributes: {}, skills: []}\n"
+      "  - id: spoon\n    name: spoon\n    attributes: {}\n    skills:\n"
+      "      - task: feed\n        versions:\n" +
+      version_line(1, doc) + version_line(2, doc) + "      - task: feed\n        versions:\n" +
+      version_line(3, doc) + version_line(4, doc);
   const std::string text = export_text(twice);
   const auto file = dir_.write("twice.yaml", text);
   auto r = rhr("import --url sqlite:a.sqlite --in " + file.string());
   EXPECT_EQ(r.exit_code, 1);
   const int second = line_of(text, text.rfind("- task: feed"));
-  EXPECT_TRUE(has(r.err, file.string() + ":" + std::to_string(second) + ":9: task 'feed' of "
-                                                                          "object 'spoon' given "
-                                                                          "twice"))
+  EXPECT_TRUE(has(r.err, file.string() + ":" + std::to_string(second) +
+                             ":9: task 'feed' of "
+                             "object 'spoon' given "
+                             "twice"))
       << r.err;
   EXPECT_TRUE(has(r.err, "nothing imported")) << r.err;
-  EXPECT_FALSE(fs::exists(dir_.path() / "a.sqlite")) << "a refused import does not create the store";
+  EXPECT_FALSE(fs::exists(dir_.path() / "a.sqlite"))
+      << "a refused import does not create the store";
 
   // Fixed: one task with four versions.
   const std::string fixed = export_text(
@@ -319,8 +319,9 @@ TEST_F(StoreCli, AFailedImportWritesNothingAndTheFixedFileThenImports) {
   r = rhr("import --url sqlite:a.sqlite --in " + dir_.write("fixed.yaml", fixed).string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(has(r.out, "imported 2 objects, 4 skill versions")) << r.out;
-  EXPECT_EQ(sql(dir_.path() / "a.sqlite", "SELECT count(*) FROM objects; SELECT count(*) FROM skills"),
-            "2|4|");
+  EXPECT_EQ(
+      sql(dir_.path() / "a.sqlite", "SELECT count(*) FROM objects; SELECT count(*) FROM skills"),
+      "2|4|");
 
   // Refused inside the store's transaction: the spoon was removed, its feed stays at
   // version 4, so version 1 cannot come back; the cup before it is not written either.
@@ -346,12 +347,13 @@ TEST_F(StoreCli, TheCommandAppliesTheStoresDocumentLimitBeforeWriting) {
   auto r = rhr("import --no-validate --url sqlite:a.sqlite --in " + file.string());
   EXPECT_EQ(r.exit_code, 1);
   const int line = line_of(text, text.find("{version: 2"));
-  EXPECT_TRUE(has(r.err, file.string() + ":" + std::to_string(line) + ":13: skill document for "
-                                                                        "spoon/feed version 2 is "
-                                                                        "5242880 bytes, above "
-                                                                        "max_document_bytes "
-                                                                        "(4194304); nothing "
-                                                                        "imported"))
+  EXPECT_TRUE(has(r.err, file.string() + ":" + std::to_string(line) +
+                             ":13: skill document for "
+                             "spoon/feed version 2 is "
+                             "5242880 bytes, above "
+                             "max_document_bytes "
+                             "(4194304); nothing "
+                             "imported"))
       << r.err;
   EXPECT_FALSE(fs::exists(dir_.path() / "a.sqlite"));
   // --no-validate is the store's too: the command and the store accept the same.
@@ -369,9 +371,10 @@ TEST_F(StoreCli, TheCommandAppliesTheStoresDocumentLimitBeforeWriting) {
 
 TEST_F(StoreCli, RepeatedRecordsAndNulBytesAreRefusedNamingTheirPlace) {
   const std::string doc = yaml_quoted(rhr_test::skill_document(2, 3, 1));
-  const std::string spoon = "  - id: spoon\n    name: spoon\n    attributes: {}\n    skills:\n"
-                            "      - task: feed\n        versions:\n" +
-                            version_line(1, doc, "[{robot: moon, time_s: 1}]");
+  const std::string spoon =
+      "  - id: spoon\n    name: spoon\n    attributes: {}\n    skills:\n"
+      "      - task: feed\n        versions:\n" +
+      version_line(1, doc, "[{robot: moon, time_s: 1}]");
   struct Case {
     const char* name;
     std::string text;
@@ -379,7 +382,8 @@ TEST_F(StoreCli, RepeatedRecordsAndNulBytesAreRefusedNamingTheirPlace) {
     std::string said;
   };
   const std::vector<Case> cases = {
-      {"object twice", export_text(spoon + "  - {id: spoon, name: again, attributes: {}, skills: []}\n"),
+      {"object twice",
+       export_text(spoon + "  - {id: spoon, name: again, attributes: {}, skills: []}\n"),
        "{id: spoon, name: again", "object 'spoon' is given twice (first at "},
       {"behaviour twice",
        export_text(spoon, "[{name: lunch, goal: a, steps: []}, {name: lunch, goal: b, steps: []}]"),
@@ -392,9 +396,8 @@ TEST_F(StoreCli, RepeatedRecordsAndNulBytesAreRefusedNamingTheirPlace) {
       {"NUL in an object id",
        export_text(spoon + "  - {id: \"c\\0up\", name: cup, attributes: {}, skills: []}\n"),
        "{id: \"c\\0up\"", "object id 'c\\0up' holds a NUL byte"},
-      {"NUL in a behaviour name",
-       export_text(spoon, "[{name: \"lun\\0ch\", goal: a, steps: []}]"), "{name: \"lun",
-       "behaviour name 'lun\\0ch' holds a NUL byte"},
+      {"NUL in a behaviour name", export_text(spoon, "[{name: \"lun\\0ch\", goal: a, steps: []}]"),
+       "{name: \"lun", "behaviour name 'lun\\0ch' holds a NUL byte"},
       {"NUL in an attribute",
        export_text("  - {id: cup, name: cup, attributes: {\"col\\0our\": red}, skills: []}\n"),
        "{id: cup", "object 'cup': attribute key 'col\\0our' holds a NUL byte"},
@@ -420,14 +423,15 @@ TEST_F(StoreCli, AnAliasBombIsRefusedQuicklyInLittleMemory) {
   // file for 2.8 GB of documents.
   std::string versions = version_line(1, "&d \"" + std::string(1400000, 'x') + "\"");
   for (int v = 2; v <= 2000; ++v) versions += version_line(v, "*d");
-  const std::string bomb =
-      export_text("  - id: spoon\n    name: spoon\n    attributes: {}\n    skills:\n"
-                  "      - task: feed\n        versions:\n" +
-                  versions);
+  const std::string bomb = export_text(
+      "  - id: spoon\n    name: spoon\n    attributes: {}\n    skills:\n"
+      "      - task: feed\n        versions:\n" +
+      versions);
   const auto file = dir_.write("bomb.yaml", bomb);
   ASSERT_LT(bomb.size(), 1700000u);
   // 600 MB of address space for the whole command: a tenth of what the expansion needs.
-  const std::string limited = "ulimit -v 600000 && '" RHR_BINARY "' store import --no-validate "
+  const std::string limited = "ulimit -v 600000 && '" RHR_BINARY
+                              "' store import --no-validate "
                               "--url sqlite:a.sqlite --in '" +
                               file.string() + "'";
   auto r = shell(limited);
@@ -454,8 +458,9 @@ TEST_F(StoreCli, AnAliasBombIsRefusedQuicklyInLittleMemory) {
 
   // An alias inside the collection it names would never end.
   r = rhr("import --url sqlite:a.sqlite --in " +
-          dir_.write("loop.yaml", "format: rhr-store-export\nformat_version: 1\n"
-                                  "objects: &o [*o]\nbehaviours: []\n")
+          dir_.write("loop.yaml",
+                     "format: rhr-store-export\nformat_version: 1\n"
+                     "objects: &o [*o]\nbehaviours: []\n")
               .string());
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_TRUE(has(r.err, "loop.yaml:")) << r.err;
@@ -466,8 +471,8 @@ TEST_F(StoreCli, AnEmptyOrOneByteStoreFileIsRefusedAndLeftUntouched) {
   const std::string good = hand_written().string();
   for (const std::string& content : {std::string(), std::string("x")}) {
     const auto file = dir_.write("short.sqlite", content);
-    for (const std::string& command :
-         {std::string("ls --url sqlite:short.sqlite"), "import --url sqlite:short.sqlite --in " + good}) {
+    for (const std::string& command : {std::string("ls --url sqlite:short.sqlite"),
+                                       "import --url sqlite:short.sqlite --in " + good}) {
       const auto r = rhr(command);
       EXPECT_EQ(r.exit_code, 1) << command;
       EXPECT_TRUE(has(r.err, "sqlite:" + file.string() + ": not an SQLite database (" +
@@ -490,11 +495,12 @@ TEST_F(StoreCli, ExportOfADamagedStoreNamesWhatItWouldLeaveOut) {
   // Another program deletes rows, foreign keys off: the object with its skills still
   // there, and a version whose receipt stays.
   sql(file, "DELETE FROM skills WHERE task = 'feed' AND version = 3");
-  sql(file, "DELETE FROM objects WHERE id = '" + std::string("spoon''); DROP TABLE objects; --") +
-                "'");
+  sql(file,
+      "DELETE FROM objects WHERE id = '" + std::string("spoon''); DROP TABLE objects; --") + "'");
   auto r = rhr("export --url sqlite:a.sqlite --out a.yaml");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(has(r.err, "sqlite:a.sqlite is damaged: an export would leave out 3 records")) << r.err;
+  EXPECT_TRUE(has(r.err, "sqlite:a.sqlite is damaged: an export would leave out 3 records"))
+      << r.err;
   EXPECT_TRUE(has(r.err, "2 skill versions of objects the store no longer has")) << r.err;
   EXPECT_TRUE(has(r.err, "'" + std::string("spoon\\'); DROP TABLE objects; --") +
                              "'/'feed' version 1 (taught by 'alice'"))
@@ -508,8 +514,9 @@ TEST_F(StoreCli, ExportOfADamagedStoreNamesWhatItWouldLeaveOut) {
   r = rhr("export --skip-damaged --url sqlite:a.sqlite --out a.yaml");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(has(r.out, "1 objects, 0 skill versions, 0 acknowledgements, 1 behaviours")) << r.out;
-  EXPECT_TRUE(has(r.err, "warning: sqlite:a.sqlite is damaged: left out 2 skill versions, 1 "
-                         "acknowledgements"))
+  EXPECT_TRUE(has(r.err,
+                  "warning: sqlite:a.sqlite is damaged: left out 2 skill versions, 1 "
+                  "acknowledgements"))
       << r.err;
   EXPECT_TRUE(fs::exists(dir_.path() / "a.yaml"));
 }

@@ -194,8 +194,7 @@ void PostgresStore::write_restored(const SkillRecord& record) {
   db_.run(
       "INSERT INTO skill_heads (object_id, task, latest) VALUES ($1, $2, $3) "
       "ON CONFLICT (object_id, task) DO UPDATE SET latest = excluded.latest",
-      Args().text(record.object_id).text(record.task).text(record.version),
-      "restoring a version");
+      Args().text(record.object_id).text(record.task).text(record.version), "restoring a version");
   insert_version(record);
 }
 

@@ -78,8 +78,9 @@ void Database::create_file(const std::filesystem::path& path) {
   const std::filesystem::path fresh = path.string() + ".new-" + std::to_string(::getpid()) + "-" +
                                       std::to_string(reinterpret_cast<std::uintptr_t>(this));
   sqlite3* db = nullptr;
-  int rc = sqlite3_open_v2(fresh.c_str(), &db,
-                           SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
+  int rc =
+      sqlite3_open_v2(fresh.c_str(), &db,
+                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc == SQLITE_OK) {
     // Switching to WAL writes the header page; closing checkpoints and removes the -wal.
     rc = sqlite3_exec(db, "PRAGMA journal_mode=WAL", nullptr, nullptr, nullptr);

@@ -216,8 +216,8 @@ class SqliteStore : public sdk::Store {
     txn.commit();
     wrote_ = true;
     log().debug("{}: imported {} objects, {} versions, {} acknowledgements, {} behaviours", where_,
-                contents.objects.size(), contents.versions.size(),
-                contents.acknowledgements.size(), contents.behaviours.size());
+                contents.objects.size(), contents.versions.size(), contents.acknowledgements.size(),
+                contents.behaviours.size());
   }
 
   sdk::StoreDamage find_damage() const override {

@@ -527,7 +527,6 @@ TEST_P(StoreContract, ConcurrentUploadsThroughTwoInstancesGetDistinctVersions) {
   EXPECT_TRUE(std::is_sorted(b.begin(), b.end())) << "versions are monotonic for each writer";
 }
 
-
 // --- 1.2: import_contents() and find_damage() -------------------------------------------
 
 // Whether the subject was built against rhr.store 1.2 or later (0.0: this SDK's).
@@ -536,10 +535,10 @@ bool has_import(const Subject& subject) {
   return !(v.major == 1 && v.minor < 2) || (v.major == 0 && v.minor == 0);
 }
 
-#define RHR_REQUIRE_STORE_1_2()                                                        \
-  if (!has_import(GetParam())) {                                                       \
+#define RHR_REQUIRE_STORE_1_2()                                                      \
+  if (!has_import(GetParam())) {                                                     \
     GTEST_SKIP() << "built against rhr.store " << GetParam().interface_version.str() \
-                 << ": no import_contents or find_damage";                             \
+                 << ": no import_contents or find_damage";                           \
   }
 
 // The message of the StoreError `f` throws, or a failure.
@@ -568,7 +567,8 @@ sdk::StoreContents sample(const std::string& spoon, const std::string& cup,
                           const std::string& behaviour) {
   sdk::StoreContents c;
   c.objects = {{spoon, "spoon", {{"colour", "silver"}, {"hostile", kHostile}}}, {cup, "cup", {}}};
-  c.versions = {version_of(spoon, "feed", 2, 1600000000.5), version_of(spoon, "feed", 5, 1600000100.25),
+  c.versions = {version_of(spoon, "feed", 2, 1600000000.5),
+                version_of(spoon, "feed", 5, 1600000100.25),
                 version_of(cup, "stir", 1, 1600000200.0)};
   c.acknowledgements = {{"robot_a", spoon, "feed", 5, 1600000300.75}};
   c.behaviours = {{behaviour, "lunch", {{cup, "stir"}, {spoon, "feed"}}}};
@@ -730,8 +730,8 @@ TEST_P(StoreContract, EveryCallRefusesANameWithANulByte) {
   EXPECT_FALSE(store.get_object(o.id).has_value());
   o = object("ok");
   store.put_object(o);
-  EXPECT_TRUE(has(refusal([&] { store.upload_skill(o.id, "feed" + nul, "doc", provenance("t")); }),
-                  "NUL"));
+  EXPECT_TRUE(
+      has(refusal([&] { store.upload_skill(o.id, "feed" + nul, "doc", provenance("t")); }), "NUL"));
   EXPECT_TRUE(store.list_skills(o.id).empty());
   Behaviour b{id("behaviour") + nul, "goal", {}};
   EXPECT_TRUE(has(refusal([&] { store.put_behaviour(b); }), "NUL"));

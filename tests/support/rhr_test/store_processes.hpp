@@ -271,10 +271,10 @@ inline void kill_importer_mid_import(const StoreFactory& make, const std::string
     rhr::sdk::StoreContents c;
     c.objects = {{id, "imported object", {{"round", std::to_string(round)}}}};
     for (int v = 1; v <= versions; ++v) {
-      c.versions.push_back({id, "feed", v,
-                            id + "#" + std::to_string(v) +
-                                std::string(512 * 1024, static_cast<char>('a' + v % 26)),
-                            provenance_of(id, v), 1600000000.0 + v});
+      c.versions.push_back(
+          {id, "feed", v,
+           id + "#" + std::to_string(v) + std::string(512 * 1024, static_cast<char>('a' + v % 26)),
+           provenance_of(id, v), 1600000000.0 + v});
     }
     c.acknowledgements = {{"moon", id, "feed", versions, 1700000000.0}};
     c.behaviours = {{id + "_behaviour", "goal", {{id, "feed"}}}};
