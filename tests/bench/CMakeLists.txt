@@ -64,6 +64,14 @@ if(TARGET rhr_simbody_world)
   target_compile_definitions(rhr_bench_plant PRIVATE
     RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   rhr_project_target(rhr_bench_plant)
+  # Step time against the number of scene objects (the contact broad phase and the solve).
+  add_executable(rhr_bench_scene_scale scene_scale_bench.cpp)
+  target_link_libraries(rhr_bench_scene_scale PRIVATE rhr_simbody_world)
+  target_include_directories(rhr_bench_scene_scale PRIVATE
+    ${PROJECT_SOURCE_DIR}/plugins/simbody/tests)
+  target_compile_definitions(rhr_bench_scene_scale PRIVATE
+    RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+  rhr_project_target(rhr_bench_scene_scale)
 endif()
 
 # TLS round trips, throughput and connect time of the tcp transport beside plain tcp.
@@ -84,3 +92,11 @@ target_compile_definitions(rhr_bench_startup PRIVATE
 add_dependencies(rhr_bench_startup rhr rhr_inproc rhr_kinematic rhr_scripted_operator
                  rhr_seds_gmm)
 rhr_project_target(rhr_bench_startup)
+
+# Login figures of the robot's RCP server: failed logins for a known and an unknown user,
+# an operator's login during a flood of guesses from another address.
+add_executable(rhr_bench_login login_bench.cpp)
+target_link_libraries(rhr_bench_login PRIVATE rhr_core)
+target_compile_definitions(rhr_bench_login PRIVATE RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+add_dependencies(rhr_bench_login rhr_tcp rhr_kinematic)
+rhr_project_target(rhr_bench_login)

@@ -6,8 +6,10 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <system_error>
 #include <utility>
 
+#include "rhr/sdk/paths.hpp"
 #include "rhr/sdk/store.hpp"
 
 namespace rhr::plugins::sqlite_store {
@@ -23,12 +25,10 @@ constexpr std::size_t kSqliteHeaderBytes = 100;
 // Why `path`, which exists, is not an SQLite database file; "" when it may be one. Reads
 // at most the header, never changes the file.
 std::string not_a_database(const std::filesystem::path& path) {
+  // A FIFO or a device is refused without being opened (reading a FIFO waits).
+  const std::string why = sdk::data_file_problem(path, static_cast<std::uintmax_t>(-1));
+  if (!why.empty()) return why;
   std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (ec) return "cannot look at it: " + ec.message();
-  if (!std::filesystem::is_regular_file(status)) {
-    return "not an SQLite database (not a regular file)";
-  }
   const auto size = std::filesystem::file_size(path, ec);
   if (ec) return "cannot look at it: " + ec.message();
   char header[sizeof kSqliteMagic] = {};

@@ -212,14 +212,20 @@ TEST_F(SqliteStore, OnlyAPathThatDoesNotExistIsCreatedAndItAppearsWhole) {
   EXPECT_EQ(store()->get_object("spoon")->name, "spoon") << "opened, not created again";
 }
 
-TEST_F(SqliteStore, ADirectoryOrAFifoIsRefusedWithoutWaiting) {
-  const auto fifo = dir_.path() / "pipe.sqlite";
+TEST_F(SqliteStore, ADirectoryIsRefused) {
+  std::filesystem::create_directories(dir_.path() / "dir.sqlite");
+  const std::string m =
+      message_of([&] { open_store(dir_.path(), at(dir_.path() / "dir.sqlite")); });
+  EXPECT_TRUE(has(m, "not a regular file")) << m;
+}
+
+TEST_F(SqliteStore, AFifoOrADeviceIsRefusedWithoutBeingOpened) {
+  const auto fifo = dir_.path() / "store.fifo";
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   std::string m = message_of([&] { open_store(dir_.path(), at(fifo)); });
-  EXPECT_TRUE(has(m, "not a regular file")) << m;
-  std::filesystem::create_directories(dir_.path() / "dir.sqlite");
-  m = message_of([&] { open_store(dir_.path(), at(dir_.path() / "dir.sqlite")); });
-  EXPECT_TRUE(has(m, "not a regular file")) << m;
+  EXPECT_TRUE(has(m, "not a regular file (a FIFO)")) << m;
+  m = message_of([&] { open_store(dir_.path(), at("/dev/zero")); });
+  EXPECT_TRUE(has(m, "not a regular file (a character device)")) << m;
 }
 
 TEST_F(SqliteStore, AnotherProgramsDatabaseIsRefused) {

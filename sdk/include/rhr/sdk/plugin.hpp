@@ -12,8 +12,10 @@
 /// ```
 ///
 /// CLASS derives from one interface (Plant, Transport, ...), is default-constructible
-/// and has a static `parameters()` returning its ParamSpecs. NAME is the component's
-/// name in graphs: a C identifier, unique among all plugins the runtime can see.
+/// and has a static `parameters()` returning its ParamSpecs. It may also have a static
+/// `validate(const Params&, ValidationContext&)` (component.hpp), which `rhr validate`
+/// calls to check the files and values its parameters name; the macro finds it. NAME is the
+/// component's name in graphs: a C identifier, unique among all plugins the runtime can see.
 /// VERSION is the plugin's own version string. A library may register several
 /// components. Built normally, the macro exports a Boost.DLL factory alias
 /// `rhr_factory_NAME` and a descriptor alias `rhr_descriptor_NAME` carrying the SDK
@@ -21,6 +23,7 @@
 /// defined, it registers the component with the executable instead.
 
 #include <type_traits>
+#include <utility>
 
 #include <boost/dll/alias.hpp>
 
@@ -28,9 +31,38 @@
 #include "rhr/sdk/detail/descriptor.hpp"
 #include "rhr/sdk/version.hpp"
 
+namespace rhr::sdk::detail {
+
+template <class T, class = void>
+struct HasValidate : std::false_type {};
+template <class T>
+struct HasValidate<T, std::void_t<decltype(T::validate(std::declval<const Params&>(),
+                                                       std::declval<ValidationContext&>()))>>
+    : std::true_type {};
+
+template <class T>
+void call_validate(const Params& params, ValidationContext& context) {
+  T::validate(params, context);
+}
+
+/// The descriptor's validate entry: T::validate when T declares one, else null.
+template <class T>
+constexpr ValidateFn* validate_entry() {
+  if constexpr (HasValidate<T>::value) {
+    return &call_validate<T>;
+  } else {
+    return nullptr;
+  }
+}
+
+}  // namespace rhr::sdk::detail
+
 #define RHR_DETAIL_DESCRIBE_BODY(CLASS, NAME, VERSION)                                            \
   static_assert(std::is_base_of_v<::rhr::sdk::Component, CLASS>,                                  \
                 #CLASS " must derive from an rhr::sdk interface");                                \
+  static_assert(!std::is_abstract_v<CLASS>,                                                       \
+                #CLASS " is abstract: it does not override every pure virtual call of its "       \
+                       "interface (the compiler's note above names the missing ones)");           \
   static_assert(std::is_default_constructible_v<CLASS>, #CLASS " must be default-constructible"); \
   inline ::rhr::sdk::Component* create() { return new CLASS(); }                                  \
   inline void destroy(::rhr::sdk::Component* c) noexcept { delete c; }                            \
@@ -49,7 +81,8 @@
         #NAME,                                                                                    \
         VERSION,                                                                                  \
         &parameters,                                                                              \
-        &destroy};                                                                                \
+        &destroy,                                                                                 \
+        ::rhr::sdk::detail::validate_entry<CLASS>()};                                             \
     return &d;                                                                                    \
   }
 
