@@ -4,15 +4,14 @@
 
 #include <cstdio>
 #include <ctime>
-#include <filesystem>
-#include <fstream>
 #include <initializer_list>
 #include <map>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 #include <tuple>
 #include <utility>
+
+#include "rhr/sdk/paths.hpp"
 
 namespace rhr::apps {
 
@@ -397,23 +396,13 @@ ExportFile parse_export(const std::string& text, const std::string& name) {
 }
 
 ExportFile read_export(const std::string& path) {
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status)) throw std::runtime_error(path + ": cannot read");
-  if (!std::filesystem::is_regular_file(status)) {
-    throw std::runtime_error(path + ": not a regular file");
+  std::string text;
+  try {
+    text = sdk::read_data_file(path, kMaxExportBytes);
+  } catch (const sdk::DataFileError& e) {
+    throw std::runtime_error(e.what());
   }
-  const auto size = std::filesystem::file_size(path, ec);
-  if (ec) throw std::runtime_error(path + ": cannot read: " + ec.message());
-  if (size > kMaxExportBytes) {
-    throw std::runtime_error(path + ": " + std::to_string(size) + " bytes, above the " +
-                             std::to_string(kMaxExportBytes) + " an export may have");
-  }
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (!in && !in.eof()) throw std::runtime_error(path + ": cannot read");
-  return parse_export(text.str(), path);
+  return parse_export(text, path);
 }
 
 }  // namespace rhr::apps

@@ -63,8 +63,8 @@ std::string render_export(const sdk::StoreContents& contents, const std::string&
 /// sdk::check_contents().
 ExportFile parse_export(const std::string& text, const std::string& name);
 
-/// parse_export() of the file at `path`, which must be a regular file of at most
-/// kMaxExportBytes.
+/// parse_export() of the file at `path`, read by sdk::read_data_file(): a regular file (a
+/// FIFO or a device is refused without waiting) of at most kMaxExportBytes.
 ExportFile read_export(const std::string& path);
 
 }  // namespace rhr::apps
