@@ -39,7 +39,7 @@ ls      objects with the latest version of each skill, then behaviours
 show    an object with every version of its skills, their provenance and receipts; with
         TASK, that skill's document (the latest, or version N) on stdout
 export  writes everything (objects, every skill version with provenance, behaviours,
-        acknowledgements) to a self-describing YAML file (at most 256 MiB). A damaged
+        acknowledgements) to a self-describing YAML file (at most 64 MiB). A damaged
         store (skill versions whose object is gone, receipts of versions it does not
         have, faults the storage reports) is not exported: the command names what an
         export would leave out and exits 1, writing nothing; with --skip-damaged it
@@ -496,6 +496,16 @@ int cmd_rm(const StoreHandle& h, const Options& o) {
 }
 
 }  // namespace
+
+void read_store_export(const std::string& file) {
+  // As import reads it, with the store's default document policy, writing nothing.
+  const ExportFile in = read_export(file);
+  try {
+    sdk::check_contents(file, sdk::DocumentPolicy{}, in.contents);
+  } catch (const sdk::ContentsError& e) {
+    throw std::runtime_error(at(file, in.at(e.item())) + ": " + e.reason());
+  }
+}
 
 int run_store_command(const std::vector<std::string>& args) {
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {

@@ -11,6 +11,7 @@
 #include <tuple>
 #include <utility>
 
+#include "rhr/sdk/input_limits.hpp"
 #include "rhr/sdk/paths.hpp"
 
 namespace rhr::apps {
@@ -110,7 +111,7 @@ class Reader {
   // they copy anything: refuses nesting deeper than kMaxExportDepth (an alias inside what
   // it names never ends), an expansion above the budget, keys that are not text or come
   // twice. Costs no memory, and time only up to the budget.
-  void bound(const YAML::Node& n, int depth) {
+  void bound(const YAML::Node& n, std::size_t depth) {
     if (depth > kMaxExportDepth) {
       fail(n, "collections nested deeper than " + std::to_string(kMaxExportDepth) +
                   " levels (or an alias inside the collection it names)");
@@ -174,10 +175,8 @@ class Reader {
     if (!v.IsMap()) fail(v, std::string("'") + key + "' must be a mapping");
     std::map<std::string, std::string> out;
     for (const auto& kv : v) {
-      if (!kv.second.IsScalar()) {
-        fail(kv.second,
-             std::string("'") + key + "' value of '" + kv.first.Scalar() + "' must be text");
-      }
+      if (!kv.second.IsScalar())
+        fail(kv.first, std::string("'") + key + "' must map names to text");
       out[kv.first.Scalar()] = kv.second.Scalar();
     }
     return out;
@@ -194,6 +193,14 @@ class Reader {
     const std::string base64 = std::string(key) + "_base64";
     if (n.IsMap() && n[base64]) {
       if (n[key]) fail(n, std::string("both '") + key + "' and '" + base64 + "'");
+      // yaml-cpp 0.7's decoder indexes its table with the signed byte: a byte above 0x7f
+      // read far outside it (a crash). Only the base64 alphabet may reach it.
+      const YAML::Node v = field(n, base64.c_str());
+      if (v.IsScalar() &&
+          v.Scalar().find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmn"
+                                       "opqrstuvwxyz0123456789+/= \t\r\n") != std::string::npos) {
+        fail(v, "'" + base64 + "' is not base64");
+      }
       const auto b = as<YAML::Binary>(n, base64.c_str());
       return std::string(reinterpret_cast<const char*>(b.data()), b.size());
     }
@@ -377,6 +384,10 @@ ExportFile parse_export(const std::string& text, const std::string& name) {
   if (text.size() > kMaxExportBytes) {
     throw std::runtime_error(name + ": " + std::to_string(text.size()) + " bytes, above the " +
                              std::to_string(kMaxExportBytes) + " an export may have");
+  }
+  // Nesting is bounded before yaml-cpp, whose parser recurses, sees the text.
+  if (const auto problem = sdk::check_yaml_nesting(text)) {
+    throw std::runtime_error(problem->str(name));
   }
   YAML::Node root;
   try {

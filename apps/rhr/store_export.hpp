@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "rhr/sdk/input_limits.hpp"
 #include "rhr/sdk/store.hpp"
 #include "rhr/sdk/store_support.hpp"
 
@@ -18,13 +19,16 @@ namespace rhr::apps {
 inline constexpr const char* kExportFormat = "rhr-store-export";
 inline constexpr int kExportVersion = 1;
 
-/// Larger exports are neither written nor read (256 MiB).
-inline constexpr std::size_t kMaxExportBytes = std::size_t{256} << 20;
+/// Larger exports are neither written nor read (64 MiB). An export holds every skill
+/// version of a store, a few kB each, so this is tens of thousands of them; yaml-cpp takes
+/// many times the file's size in memory.
+inline constexpr std::size_t kMaxExportBytes = std::size_t{64} << 20;
 
-/// The deepest nesting of collections read. An export uses 5 (objects, an object, its
-/// skills, a version, its acknowledgements, one of them); deeper is refused, and so is an
-/// alias inside the collection it names.
-inline constexpr int kMaxExportDepth = 16;
+/// The deepest nesting of collections read, as for every reader (sdk::kMaxInputDepth,
+/// checked on the text first); the walk through the parsed document, aliases expanded,
+/// keeps to it too. An export uses 5 levels (objects, an object, its skills, a version, its
+/// acknowledgements, one of them).
+inline constexpr std::size_t kMaxExportDepth = sdk::kMaxInputDepth;
 
 /// An alias stands for a copy of what its anchor names. The document a file expands to,
 /// counted as one byte per node plus the bytes of every scalar with each alias expanded,
@@ -55,7 +59,8 @@ std::string render_export(const sdk::StoreContents& contents, const std::string&
                           double exported_s);
 
 /// Reads an export from `text`; `name` names it in messages. Refuses, with
-/// std::runtime_error "NAME:LINE:COLUMN: why", text that is not YAML or not an export of
+/// std::runtime_error "NAME:LINE:COLUMN: why", text nested deeper than
+/// sdk::check_yaml_nesting() allows, text that is not YAML or not an export of
 /// a format version this build reads, a collection nested deeper than kMaxExportDepth, an
 /// expansion above its bound, a key given twice in one mapping, a key the format does
 /// not have, a value of the wrong type, a task given twice for one object and versions

@@ -96,6 +96,15 @@ TEST(Loader, InterfaceMajorVersionMismatch) {
   EXPECT_TRUE(contains(e.what(), "rhr.console 1.0")) << e.what();
 }
 
+TEST(Loader, APerceptionPluginOfInterfaceOneIsRefused) {
+  // Perception 2.0 replaced 1.0's frame and detections: a 1.x plugin's vtable is not ours.
+  LoadError e = expect_load_error(fixture_loader(), "fx_perception_1");
+  EXPECT_EQ(e.code(), LoadErrorCode::InterfaceMismatch);
+  EXPECT_TRUE(contains(e.what(), "implements rhr.perception 1.0")) << e.what();
+  EXPECT_TRUE(contains(e.what(), "this runtime provides rhr.perception 2.0")) << e.what();
+  EXPECT_TRUE(contains(e.what(), "libfx_perception_1.so")) << e.what();
+}
+
 TEST(Loader, SdkVersionMismatch) {
   LoadError e = expect_load_error(fixture_loader(), "fx_sdk_major");
   EXPECT_EQ(e.code(), LoadErrorCode::SdkVersionMismatch);
@@ -228,6 +237,28 @@ TEST(Catalog, SearchPathReportsMissingAndNonDirectoryPlaces) {
   EXPECT_EQ(cat.searched()[2].status, "0 manifests, 1 other files");
   EXPECT_EQ(cat.searched()[3].status, "already searched");
   EXPECT_TRUE(cat.entries().empty());
+  fs::remove_all(dir);
+}
+
+// A manifest is read only up to 1 MiB and 64 levels of nesting; deeper text once went to
+// yaml-cpp, whose guard answered "bad file". Either is one invalid manifest, not a crash.
+TEST(Catalog, DeepAndOversizedManifestsAreInvalidWithThePlace) {
+  const fs::path dir = fs::temp_directory_path() / ("rhr_manifests_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "deep.rhr.yaml")
+      << "rhr_manifest: 1\ncomponents: " << std::string(200000, '[');
+  std::ofstream(dir / "huge.rhr.yaml") << std::string((1u << 20) + 1, '#');
+  SearchPath p;
+  p.add(dir, "test");
+  const auto cat = PluginCatalog::discover(p);
+  EXPECT_TRUE(cat.entries().empty());
+  ASSERT_EQ(cat.problems().size(), 2u);
+  EXPECT_EQ(cat.problems()[0].reason(),
+            (dir / "deep.rhr.yaml").string() + ":2:76: nesting is too deep: more than 64 levels");
+  EXPECT_EQ(
+      cat.problems()[1].reason(),
+      (dir / "huge.rhr.yaml").string() + ": file is 1048577 bytes; the limit is 1048576 (1 MiB)");
+  EXPECT_EQ(cat.searched()[0].status, "0 manifests, 2 invalid");
   fs::remove_all(dir);
 }
 

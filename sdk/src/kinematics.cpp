@@ -1,15 +1,17 @@
 #include "rhr/sdk/kinematics.hpp"
 
-#include "rhr/sdk/paths.hpp"
-
 #include <console_bridge/console.h>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 #include <algorithm>
-#include <fstream>
-#include <functional>
 #include <map>
 #include <mutex>
-#include <sstream>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "rhr/sdk/input_limits.hpp"
+#include "rhr/sdk/paths.hpp"
 
 namespace rhr::sdk {
 
@@ -42,7 +44,51 @@ Eigen::Isometry3d to_isometry(const urdf::Pose& p) {
   return t;
 }
 
-constexpr std::size_t kMaxUrdfBytes = 16u << 20;
+// urdfdom hangs each joint's child under its parent with shared pointers as it reads:
+// joints that form a loop keep one another alive when a later joint is refused (a leak),
+// and no walk from the root ends. So the joints are read first as urdfdom reads them (the
+// same tinyxml, the same elements), and a link with two parents or a loop is refused.
+std::string find_joint_loop(const std::string& xml) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  const TiXmlElement* robot = doc.Error() ? nullptr : doc.FirstChildElement("robot");
+  if (!robot) return {};  // urdfdom refuses it, in its own words
+  struct Parent {
+    std::string link;
+    std::string joint;
+  };
+  std::map<std::string, Parent> parent_of;  // by child link
+  for (const TiXmlElement* j = robot->FirstChildElement("joint"); j;
+       j = j->NextSiblingElement("joint")) {
+    const TiXmlElement* parent = j->FirstChildElement("parent");
+    const TiXmlElement* child = j->FirstChildElement("child");
+    const char* parent_link = parent ? parent->Attribute("link") : nullptr;
+    const char* child_link = child ? child->Attribute("link") : nullptr;
+    if (!parent_link || !child_link) continue;
+    const std::string joint = j->Attribute("name") ? j->Attribute("name") : "";
+    const auto [it, first] = parent_of.emplace(child_link, Parent{parent_link, joint});
+    if (!first) {
+      return "link '" + it->first + "' is the child of two joints, '" + it->second.joint +
+             "' and '" + joint + "'; a kinematic tree gives each link one parent";
+    }
+  }
+  // Each link has one parent at most: climb from every link, marking the climbs done.
+  std::set<std::string> done;
+  for (const auto& entry : parent_of) {
+    std::set<std::string> climb;
+    for (std::string at = entry.first; !done.count(at);) {
+      if (!climb.insert(at).second) {
+        return "joint '" + parent_of.at(at).joint + "' closes a loop through link '" + at +
+               "'; a kinematic tree has none";
+      }
+      const auto up = parent_of.find(at);
+      if (up == parent_of.end()) break;
+      at = up->second.link;
+    }
+    done.insert(climb.begin(), climb.end());
+  }
+  return {};
+}
 
 }  // namespace
 
@@ -58,7 +104,14 @@ RobotModel RobotModel::from_urdf_file(const std::filesystem::path& path) {
 
 RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::string& source) {
   if (xml.size() > kMaxUrdfBytes) {
-    throw KinematicsError(source + ": robot description is larger than 16 MiB");
+    throw KinematicsError(source + ": robot description is " + std::to_string(xml.size()) +
+                          " bytes; the limit is " + std::to_string(kMaxUrdfBytes) + " (" +
+                          byte_size_text(kMaxUrdfBytes) + ")");
+  }
+  // tinyxml recurses once per element, with no limit of its own.
+  if (const auto problem = check_xml_nesting(xml)) throw KinematicsError(problem->str(source));
+  if (const std::string loop = find_joint_loop(xml); !loop.empty()) {
+    throw KinematicsError(source + ": " + loop);
   }
   urdf::ModelInterfaceSharedPtr urdf_model;
   std::string parser_messages;
@@ -87,68 +140,76 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
   model.name_ = urdf_model->getName();
 
   // Depth-first from the root, children ordered by joint name, so numbering depends on
-  // nothing but the description.
-  std::function<void(const urdf::LinkConstSharedPtr&, int)> visit =
-      [&](const urdf::LinkConstSharedPtr& link, int parent) {
-        Link l;
-        l.name = link->name;
-        l.parent = parent;
-        if (link->inertial) {
-          l.mass = link->inertial->mass;
-          l.com = to_isometry(link->inertial->origin).translation();
-        }
-        if (auto j = link->parent_joint) {
-          l.origin = to_isometry(j->parent_to_joint_origin_transform);
-          Eigen::Vector3d axis(j->axis.x, j->axis.y, j->axis.z);
-          switch (j->type) {
-            case urdf::Joint::FIXED:
-              break;
-            case urdf::Joint::REVOLUTE:
-            case urdf::Joint::CONTINUOUS:
-            case urdf::Joint::PRISMATIC: {
-              if (axis.norm() < 1e-12) {
-                throw KinematicsError(source + ": joint '" + j->name + "' has a zero axis");
-              }
-              l.axis = axis.normalized();
-              l.prismatic = j->type == urdf::Joint::PRISMATIC;
-              l.joint = static_cast<int>(model.joint_names_.size());
-              model.joint_names_.push_back(j->name);
-              JointLimits lim;
-              if (j->type == urdf::Joint::CONTINUOUS) {
-                lim.lower = -std::numeric_limits<double>::infinity();
-                lim.upper = std::numeric_limits<double>::infinity();
-              }
-              if (j->limits) {
-                if (j->type != urdf::Joint::CONTINUOUS) {
-                  lim.lower = j->limits->lower;
-                  lim.upper = j->limits->upper;
-                }
-                lim.velocity = j->limits->velocity;
-                lim.effort = j->limits->effort;
-              }
-              if (j->type != urdf::Joint::CONTINUOUS && !(lim.lower <= lim.upper)) {
-                throw KinematicsError(source + ": joint '" + j->name +
-                                      "' has lower limit above its upper limit");
-              }
-              model.limits_.push_back(lim);
-              model.joint_link_.push_back(static_cast<int>(model.links_.size()));
-              break;
-            }
-            default:
-              throw KinematicsError(source + ": joint '" + j->name +
-                                    "' is floating or planar; rhr models a fixed base");
+  // nothing but the description. The stack is explicit: a chain of links is as long as
+  // the file makes it.
+  std::vector<std::pair<urdf::LinkConstSharedPtr, int>> pending;
+  pending.emplace_back(root, -1);
+  while (!pending.empty()) {
+    const urdf::LinkConstSharedPtr link = pending.back().first;
+    const int parent = pending.back().second;
+    pending.pop_back();
+    if (!link || model.links_.size() >= urdf_model->links_.size()) {
+      throw KinematicsError(source + ": the links do not form a tree");  // read as urdfdom did
+    }
+    Link l;
+    l.name = link->name;
+    l.parent = parent;
+    if (link->inertial) {
+      l.mass = link->inertial->mass;
+      l.com = to_isometry(link->inertial->origin).translation();
+    }
+    if (auto j = link->parent_joint) {
+      l.origin = to_isometry(j->parent_to_joint_origin_transform);
+      Eigen::Vector3d axis(j->axis.x, j->axis.y, j->axis.z);
+      switch (j->type) {
+        case urdf::Joint::FIXED:
+          break;
+        case urdf::Joint::REVOLUTE:
+        case urdf::Joint::CONTINUOUS:
+        case urdf::Joint::PRISMATIC: {
+          if (axis.norm() < 1e-12) {
+            throw KinematicsError(source + ": joint '" + j->name + "' has a zero axis");
           }
+          l.axis = axis.normalized();
+          l.prismatic = j->type == urdf::Joint::PRISMATIC;
+          l.joint = static_cast<int>(model.joint_names_.size());
+          model.joint_names_.push_back(j->name);
+          JointLimits lim;
+          if (j->type == urdf::Joint::CONTINUOUS) {
+            lim.lower = -std::numeric_limits<double>::infinity();
+            lim.upper = std::numeric_limits<double>::infinity();
+          }
+          if (j->limits) {
+            if (j->type != urdf::Joint::CONTINUOUS) {
+              lim.lower = j->limits->lower;
+              lim.upper = j->limits->upper;
+            }
+            lim.velocity = j->limits->velocity;
+            lim.effort = j->limits->effort;
+          }
+          if (j->type != urdf::Joint::CONTINUOUS && !(lim.lower <= lim.upper)) {
+            throw KinematicsError(source + ": joint '" + j->name +
+                                  "' has lower limit above its upper limit");
+          }
+          model.limits_.push_back(lim);
+          model.joint_link_.push_back(static_cast<int>(model.links_.size()));
+          break;
         }
-        int index = static_cast<int>(model.links_.size());
-        model.links_.push_back(l);
-        std::vector<urdf::JointSharedPtr> children = link->child_joints;
-        std::sort(children.begin(), children.end(),
-                  [](const auto& a, const auto& b) { return a->name < b->name; });
-        for (const auto& cj : children) {
-          visit(urdf_model->getLink(cj->child_link_name), index);
-        }
-      };
-  visit(root, -1);
+        default:
+          throw KinematicsError(source + ": joint '" + j->name +
+                                "' is floating or planar; rhr models a fixed base");
+      }
+    }
+    int index = static_cast<int>(model.links_.size());
+    model.links_.push_back(l);
+    std::vector<urdf::JointSharedPtr> children = link->child_joints;
+    // Pushed last name first, so the first name is taken next.
+    std::sort(children.begin(), children.end(),
+              [](const auto& a, const auto& b) { return a->name > b->name; });
+    for (const auto& cj : children) {
+      pending.emplace_back(urdf_model->getLink(cj->child_link_name), index);
+    }
+  }
   return model;
 }
 

@@ -16,6 +16,7 @@
 
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/core/text.hpp"
+#include "rhr/sdk/input_limits.hpp"
 #include "rhr/sdk/paths.hpp"
 
 namespace rhr::core {
@@ -775,6 +776,12 @@ Graph parse_graph_text(const std::string& text, const fs::path& file) {
   }
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
     throw GraphError({{whole, "", "the graph file is empty"}});
+  }
+  if (const auto problem = sdk::check_yaml_nesting(text)) {
+    throw GraphError(
+        {{{file.string(), static_cast<int>(problem->line), static_cast<int>(problem->column)},
+          "",
+          problem->message}});
   }
   YAML::Node root;
   try {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "rhr/core/text.hpp"
+#include "rhr/sdk/input_limits.hpp"
 #include "rhr/sdk/paths.hpp"
 
 namespace rhr::core {
@@ -47,6 +48,9 @@ std::vector<CatalogEntry> read_manifest(const fs::path& file) {
     throw invalid(file.string(),
                   "cannot read manifest: " +
                       (what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what));
+  }
+  if (const auto problem = sdk::check_yaml_nesting(text)) {
+    throw LoadError(LoadErrorCode::ManifestInvalid, "", problem->str(file.string()));
   }
   YAML::Node root;
   try {

@@ -11,6 +11,7 @@
 #include "body_tracker.hpp"
 #include "rhr/core/roles/command_server.hpp"
 #include "rhr/core/runtime/delayed_link.hpp"
+#include "robot_vision.hpp"
 #include "role_host.hpp"
 
 namespace rhr::core {
@@ -43,6 +44,8 @@ class RobotHost final : public RoleHost {
   bool take_lines(std::size_t index, double t_s, int max);
   /// True once, after a tick that left lines in a session's channel.
   bool take_input_waiting();
+  /// What the role's perception has seen, or null without a perception component.
+  const WorldModel* world_model() const { return perception_ ? &perception_->world() : nullptr; }
 
  private:
   struct Session {
@@ -52,9 +55,12 @@ class RobotHost final : public RoleHost {
     std::shared_ptr<std::vector<std::string>> outbox;
   };
   void serve(const LinkSpec& link, double t_s);
+  // Runs the perception component, if the role has one, on the plant's head cameras.
+  void start_perception();
   // Sends every session's replies held since the last flush, each session's in one batch.
   void flush();
 
+  std::unique_ptr<RobotVision> perception_;
   std::optional<BodyTracker> body_;  // with a plant, when the run is recorded
   std::unique_ptr<sdk::Listener> listener_;
   std::unique_ptr<CommandServer> server_;

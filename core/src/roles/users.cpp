@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "rhr/sdk/input_limits.hpp"
 #include "rhr/sdk/paths.hpp"
 
 namespace rhr::core {
@@ -102,6 +103,9 @@ UserDirectory UserDirectory::load(const std::filesystem::path& file) {
   const std::string where = file.string();
   // A FIFO or a device named as the users file is refused here, not waited on.
   const std::string text = sdk::read_data_file(file, kMaxUsersFileBytes);
+  if (const auto problem = sdk::check_yaml_nesting(text)) {
+    throw std::runtime_error(problem->str(where));
+  }
   YAML::Node root;
   try {
     root = YAML::Load(text);

@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "rhr/sdk/input_limits.hpp"
 #include "rhr/sdk/paths.hpp"
 #include "rhr/sdk/types.hpp"
 
@@ -344,6 +345,12 @@ double Shape::bounding_radius() const {
 }
 
 Scene parse_scene(const std::string& yaml, const std::string& source) {
+  if (yaml.size() > kMaxSceneBytes) {
+    throw SceneError(source + ": scene is " + std::to_string(yaml.size()) + " bytes; the limit is " +
+                     std::to_string(kMaxSceneBytes) + " (" + sdk::byte_size_text(kMaxSceneBytes) +
+                     ")");
+  }
+  if (const auto problem = sdk::check_yaml_nesting(yaml)) throw SceneError(problem->str(source));
   YAML::Node root;
   try {
     root = YAML::Load(yaml);
