@@ -17,6 +17,7 @@ set(fuzz_link -fsanitize=fuzzer,address,undefined)
 set(reader_sources
   sdk/src/component.cpp sdk/src/demonstration_io.cpp sdk/src/descriptor.cpp
   sdk/src/input_limits.cpp sdk/src/interfaces.cpp sdk/src/kinematics.cpp sdk/src/parameter.cpp
+  sdk/src/paths.cpp
   sdk/src/plant.cpp sdk/src/skill_io.cpp sdk/src/skill_reader.cpp sdk/src/store_support.cpp
   core/src/text.cpp core/src/plugin/catalog.cpp core/src/plugin/loader.cpp
   core/src/graph/graph.cpp core/src/graph/graph_check.cpp core/src/roles/users.cpp
