@@ -2,6 +2,7 @@
 include(GoogleTest)
 add_subdirectory(inproc)
 add_subdirectory(kinematic)
+add_subdirectory(lipm_walk)
 add_subdirectory(scripted_operator)
 add_subdirectory(postgres)
 add_subdirectory(seds_gmm)

@@ -1013,12 +1013,14 @@ class IdleLocomotion : public rhr::sdk::Locomotion {
  public:
   std::vector<std::string> controlled_joints() const override { return {}; }
   void request(const rhr::sdk::LocomotionRequest&) override {}
-  rhr::sdk::JointCommand update(const rhr::sdk::JointState&,
-                                const std::vector<std::string>&) override {
+  rhr::sdk::JointCommand update(const rhr::sdk::JointState&, const rhr::sdk::SensorReadings&,
+                                double, const std::vector<std::string>&) override {
     return {};
   }
   rhr::sdk::MotionStatus status() const override { return rhr::sdk::MotionStatus::Idle; }
   rhr::sdk::Pose2D odometry() const override { return {}; }
+  rhr::sdk::LocomotionState state() const override { return {}; }
+  rhr::sdk::LocomotionFailure failure() const override { return {}; }
 };
 
 // A valid, stable skill document (D = 1, K = 1): ẋ = −(x − x_mean) + v_mean, so with the
@@ -1225,14 +1227,14 @@ class ScriptedMotion : public Base {
     status_ =
         r.type == Request::Stop ? rhr::sdk::MotionStatus::Stopped : rhr::sdk::MotionStatus::Running;
   }
-  rhr::sdk::JointCommand update(const rhr::sdk::JointState&,
-                                const std::vector<std::string>&) override {
+  rhr::sdk::MotionStatus status() const override { return status_; }
+
+ protected:
+  void advance() {
     if (status_ == rhr::sdk::MotionStatus::Running && --left_ <= 0) {
       status_ = fail ? rhr::sdk::MotionStatus::Failed : rhr::sdk::MotionStatus::Completed;
     }
-    return {};
   }
-  rhr::sdk::MotionStatus status() const override { return status_; }
 
  private:
   int left_ = 0;
@@ -1241,9 +1243,29 @@ class ScriptedMotion : public Base {
 class ScriptedLocomotion
     : public ScriptedMotion<rhr::sdk::Locomotion, rhr::sdk::LocomotionRequest> {
  public:
+  std::vector<double> dts;  // the dt of every update
+  rhr::sdk::LocomotionFailure why;
+  rhr::sdk::JointCommand update(const rhr::sdk::JointState&, const rhr::sdk::SensorReadings&,
+                                double dt, const std::vector<std::string>&) override {
+    dts.push_back(dt);
+    advance();
+    return {};
+  }
   rhr::sdk::Pose2D odometry() const override { return {}; }
+  rhr::sdk::LocomotionState state() const override { return {}; }
+  rhr::sdk::LocomotionFailure failure() const override {
+    return status() == rhr::sdk::MotionStatus::Failed ? why : rhr::sdk::LocomotionFailure{};
+  }
 };
-using ScriptedManipulation = ScriptedMotion<rhr::sdk::Manipulation, rhr::sdk::ManipulationRequest>;
+class ScriptedManipulation
+    : public ScriptedMotion<rhr::sdk::Manipulation, rhr::sdk::ManipulationRequest> {
+ public:
+  rhr::sdk::JointCommand update(const rhr::sdk::JointState&,
+                                const std::vector<std::string>&) override {
+    advance();
+    return {};
+  }
+};
 
 TEST_F(CommandServerGraphTest, MotionsRunThroughLocomotionAndManipulation) {
   ScriptedManipulation arm;
@@ -1314,6 +1336,22 @@ TEST_F(CommandServerGraphTest, MotionsRunThroughLocomotionAndManipulation) {
   tick();
   tick();
   EXPECT_EQ(tick(), (Lines{"KO COMMAND 13 551 locomotion could not complete it"}));
+
+  // Locomotion 2.0 says why a request failed, and the 551 reply carries it.
+  legs.why = {rhr::sdk::LocomotionFailure::Fell, "torso pitch 52 deg"};
+  EXPECT_EQ(send("MOVE WALKING FORWARD 1 STEPS"), (Lines{"OK COMMAND 14 QUEUED"}));
+  tick();
+  tick();
+  EXPECT_EQ(tick(), (Lines{"KO COMMAND 14 551 locomotion: fell: torso pitch 52 deg"}));
+  legs.why = {rhr::sdk::LocomotionFailure::Unreachable, "(9, 9) is inside crater c1"};
+  EXPECT_EQ(send("GOTO 9 9"), (Lines{"OK COMMAND 15 QUEUED"}));
+  tick();
+  tick();
+  EXPECT_EQ(tick(),
+            (Lines{"KO COMMAND 15 551 locomotion: target unreachable: (9, 9) is inside crater c1"}));
+  // Each update is given the time since the server's previous tick.
+  ASSERT_FALSE(legs.dts.empty());
+  EXPECT_NEAR(legs.dts.back(), 0.01, 1e-9);
 }
 
 TEST_F(CommandServerGraphTest, DirectNamesAComponentOfTheRobot) {

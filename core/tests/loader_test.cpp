@@ -80,6 +80,15 @@ TEST(Loader, InterfaceMajorVersionMismatch) {
   EXPECT_TRUE(contains(e.what(), "rhr.console 1.0")) << e.what();
 }
 
+TEST(Loader, LocomotionOneIsRefusedByLocomotionTwo) {
+  // Locomotion 2.0 changed update() and added state() and failure(): a 1.x plugin's
+  // vtable does not match, so it is refused before anything is created.
+  LoadError e = expect_load_error(fixture_loader(), "fx_locomotion_v1");
+  EXPECT_EQ(e.code(), LoadErrorCode::InterfaceMismatch);
+  EXPECT_TRUE(contains(e.what(), "implements rhr.locomotion 1.0")) << e.what();
+  EXPECT_TRUE(contains(e.what(), "rhr.locomotion 2.0")) << e.what();
+}
+
 TEST(Loader, SdkVersionMismatch) {
   LoadError e = expect_load_error(fixture_loader(), "fx_sdk_major");
   EXPECT_EQ(e.code(), LoadErrorCode::SdkVersionMismatch);

@@ -30,4 +30,34 @@ BatchSent Channel::send_batch(const std::vector<std::string>& messages) {
 }
 
 int Channel::wait_handle() const { return -1; }
+
+const char* to_string(GaitPhase phase) {
+  switch (phase) {
+    case GaitPhase::Standing:
+      return "standing";
+    case GaitPhase::DoubleSupport:
+      return "double_support";
+    case GaitPhase::LeftSupport:
+      return "left_support";
+    case GaitPhase::RightSupport:
+      return "right_support";
+  }
+  return "?";
+}
+
+const char* to_string(LocomotionFailure::Reason reason) {
+  switch (reason) {
+    case LocomotionFailure::None:
+      return "none";
+    case LocomotionFailure::Fell:
+      return "fell";
+    case LocomotionFailure::Unreachable:
+      return "target unreachable";
+    case LocomotionFailure::Blocked:
+      return "blocked";
+    case LocomotionFailure::Fault:
+      return "fault";
+  }
+  return "?";
+}
 }  // namespace rhr::sdk

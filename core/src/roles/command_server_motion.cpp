@@ -73,7 +73,7 @@ void CommandServer::cancel_all(int code, const std::string& reason) {
   for (const auto& c : choices_) ko_owner(c.session, c.id, code, reason);
   choices_.clear();
   if (hold.size()) plant_.command(hold);
-  if (locomotion_) locomotion_->request({sdk::LocomotionRequest::Stop});
+  if (locomotion_) locomotion_->request(sdk::LocomotionRequest::stop());
   if (manipulation_) manipulation_->request({});  // a default request is Stop
 }
 
@@ -200,7 +200,7 @@ void CommandServer::enqueue(Session& s, std::uint64_t id, Running motion) {
   ok(s, id, rcp::Progress::Queued);
 }
 
-bool CommandServer::tick_legs(Running& r, Session* owner) {
+bool CommandServer::tick_legs(Running& r, Session* owner, double dt) {
   const char* who = r.legs ? "locomotion" : "manipulation";
   const auto status = [&] { return r.legs ? locomotion_->status() : manipulation_->status(); };
   try {
@@ -213,11 +213,15 @@ bool CommandServer::tick_legs(Running& r, Session* owner) {
       r.started = true;
       if (owner) ok(*owner, r.id, rcp::Progress::Started);
     }
-    plant_.command(r.legs ? locomotion_->update(plant_.joint_state(), plant_.joint_names())
-                          : manipulation_->update(plant_.joint_state(), plant_.joint_names()));
+    if (r.legs) {
+      plant_.command(locomotion_->update(plant_.joint_state(), plant_.sensors(), dt,
+                                         plant_.joint_names()));
+    } else {
+      plant_.command(manipulation_->update(plant_.joint_state(), plant_.joint_names()));
+    }
   } catch (const std::exception& e) {
     if (r.legs) {
-      locomotion_->request({sdk::LocomotionRequest::Stop});
+      locomotion_->request(sdk::LocomotionRequest::stop());
     } else {
       manipulation_->request({});
     }
@@ -229,8 +233,18 @@ bool CommandServer::tick_legs(Running& r, Session* owner) {
       if (owner) ok(*owner, r.id, rcp::Progress::Completed);
       return true;
     case sdk::MotionStatus::Failed:
-      if (owner)
-        ko(*owner, r.id, rcp::code::kMotionFailed, std::string(who) + " could not complete it");
+      if (owner) {
+        std::string why = std::string(who) + " could not complete it";
+        if (r.legs) {
+          // Locomotion 2.0 says why: fell, target unreachable, blocked.
+          const sdk::LocomotionFailure f = locomotion_->failure();
+          if (f.reason != sdk::LocomotionFailure::None) {
+            why = std::string(who) + ": " + sdk::to_string(f.reason) +
+                  (f.detail.empty() ? "" : ": " + f.detail);
+          }
+        }
+        ko(*owner, r.id, rcp::code::kMotionFailed, why);
+      }
       return true;
     case sdk::MotionStatus::Stopped:
       if (owner) ko(*owner, r.id, rcp::code::kBusy, std::string(who) + " stopped");
@@ -240,12 +254,41 @@ bool CommandServer::tick_legs(Running& r, Session* owner) {
   }
 }
 
+void CommandServer::tick_control(double t_s) {
+  const double dt = last_control_s_ < 0 ? 0 : std::max(0.0, t_s - last_control_s_);
+  last_control_s_ = t_s;
+  tick_walker(dt);
+}
+
+void CommandServer::tick_walker(double dt) {
+  if (!locomotion_) return;
+  if (!queue_.empty() && queue_.front().legs) {
+    Running& r = queue_.front();
+    if (tick_legs(r, find(r.session), dt)) queue_.pop_front();
+    return;
+  }
+  // A walker told to stop finishes its step (Locomotion 2.0: a stop ends with both feet
+  // down), so it keeps being updated after its command has ended.
+  if (locomotion_->status() == sdk::MotionStatus::Running) {
+    try {
+      plant_.command(locomotion_->update(plant_.joint_state(), plant_.sensors(), dt,
+                                         plant_.joint_names()));
+    } catch (const std::exception&) {
+      // No command owns the settling any more, so no one to reply to: stop it for good.
+      locomotion_->request(sdk::LocomotionRequest::stop());
+    }
+  }
+}
+
 void CommandServer::tick_motion(double dt) {
+  // Without control ticks the walker runs at this tick's rate.
+  if (last_control_s_ < 0) tick_walker(dt);
   if (queue_.empty()) return;
   Running& r = queue_.front();
   Session* owner = find(r.session);
-  if (r.legs || r.arm) {
-    if (tick_legs(r, owner)) queue_.pop_front();
+  if (r.legs) return;  // tick_walker's
+  if (r.arm) {
+    if (tick_legs(r, owner, dt)) queue_.pop_front();
     return;
   }
   if (!r.started) {

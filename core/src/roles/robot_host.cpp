@@ -65,6 +65,12 @@ void RobotHost::start(const std::map<std::string, std::unique_ptr<Link>>& links)
       "roles." + name() + ".command_server",
       [this, ls](const sdk::TickContext& tc) { serve(*ls, tc.time_s); },
       std::min(kHostRateHz, 1.0 / graph.step_s));
+  if (slots().locomotion) {  // legs on position servos want their commands every step
+    services().executor->add(
+        "roles." + name() + ".locomotion",
+        [this](const sdk::TickContext& tc) { server_->tick_control(tc.time_s); },
+        1.0 / graph.step_s);
+  }
 }
 
 std::string RobotHost::served_address() const { return listener_ ? listener_->address() : ""; }

@@ -1,6 +1,8 @@
-// The locomotion contract (locomotion.hpp): requests run from Running to Completed, Stop
-// pre-empts them, malformed requests are refused, and only the controlled joints are
-// ever commanded.
+// The locomotion contract (locomotion.hpp, interface 2.0): requests run from Running to
+// Completed, Stop pre-empts them and ends with both feet down, malformed requests are
+// refused, only the controlled joints are ever commanded and never with a non-finite
+// value, the walker reports its phase and footsteps, and failure() is empty unless a
+// request failed.
 
 #include <cmath>
 #include <limits>
@@ -36,8 +38,16 @@ class LocomotionContract : public detail::ContractTest<Locomotion> {
   MotionStatus run(const LocomotionRequest& request) {
     subject_->request(request);
     EXPECT_EQ(subject_->status(), MotionStatus::Running) << "right after the request";
-    return detail::drive(*subject_, *plant_, kMaxUpdates);
+    const MotionStatus end = detail::drive(*subject_, *plant_, kMaxUpdates);
+    if (end != MotionStatus::Failed) {
+      EXPECT_EQ(subject_->failure().reason, sdk::LocomotionFailure::None)
+          << "a request that did not fail has a failure: " << subject_->failure().detail;
+    }
+    return end;
   }
+
+  // One update of `dt` against the plant.
+  void step(double dt = 0.01) { plant_->apply(detail::next_command(*subject_, *plant_, dt), dt); }
 
   std::unique_ptr<detail::EchoPlant> plant_;
 };
@@ -64,6 +74,17 @@ LocomotionRequest go_to(double x, double y) {
   return r;
 }
 
+LocomotionRequest sidestep(int steps) {
+  LocomotionRequest r;
+  r.type = LocomotionRequest::Sidestep;
+  r.steps = steps;
+  return r;
+}
+
+bool feet_down(sdk::GaitPhase p) {
+  return p == sdk::GaitPhase::Standing || p == sdk::GaitPhase::DoubleSupport;
+}
+
 double wrap(double angle) { return std::remainder(angle, 2 * kPi); }
 
 void expect_sane(const sdk::Pose2D& p) {
@@ -86,9 +107,64 @@ TEST_P(LocomotionContract, StartsIdleAtTheOrigin) {
   EXPECT_NEAR(start.y, 0, 1e-9);
   EXPECT_NEAR(wrap(start.theta), 0, 1e-9);
   // Idle updates command only controlled joints and start nothing.
-  for (int i = 0; i < 50; ++i) plant_->apply(loco.update(plant_->state(), plant_->names()), 0.01);
+  for (int i = 0; i < 50; ++i) step();
   EXPECT_EQ(loco.status(), MotionStatus::Idle);
   EXPECT_EQ(loco.controlled_joints(), joints) << "controlled joints changed";
+  EXPECT_TRUE(feet_down(loco.state().phase)) << sdk::to_string(loco.state().phase);
+  EXPECT_EQ(loco.failure().reason, sdk::LocomotionFailure::None);
+}
+
+TEST_P(LocomotionContract, ReportsPhaseAndFootstepsWhileWalking) {
+  Locomotion& loco = *subject_;
+  loco.request(walk(4));
+  bool planned = false, one_foot = false;
+  for (int i = 0; i < kMaxUpdates && loco.status() == MotionStatus::Running; ++i) {
+    step();
+    const sdk::LocomotionState s = loco.state();
+    planned = planned || !s.footsteps.empty();
+    one_foot = one_foot || !feet_down(s.phase);
+    for (const auto& f : s.footsteps) {
+      ASSERT_TRUE(std::isfinite(f.x) && std::isfinite(f.y) && std::isfinite(f.theta))
+          << "footstep (" << f.x << ", " << f.y << ", " << f.theta << ")";
+    }
+    ASSERT_TRUE(s.com.allFinite() && s.zmp_planned.allFinite());
+  }
+  EXPECT_EQ(loco.status(), MotionStatus::Completed);
+  EXPECT_TRUE(planned) << "walking four steps never reported a planned footstep";
+  EXPECT_TRUE(one_foot) << "walking four steps never stood on one foot";
+  EXPECT_TRUE(feet_down(loco.state().phase)) << "a completed walk ends with both feet down";
+}
+
+TEST_P(LocomotionContract, SidesteppingMovesSideways) {
+  EXPECT_EQ(run(sidestep(2)), MotionStatus::Completed);
+  const auto left = subject_->odometry();
+  expect_sane(left);
+  EXPECT_GT(left.y, 1e-3) << "positive sidesteps go to the left";
+  EXPECT_EQ(run(sidestep(-2)), MotionStatus::Completed);
+  EXPECT_LT(subject_->odometry().y, left.y) << "negative sidesteps go to the right";
+}
+
+TEST_P(LocomotionContract, GoToReachesTheAskedHeading) {
+  LocomotionRequest r = go_to(0.3, -0.1);
+  r.heading_rad = 1.0;
+  EXPECT_EQ(run(r), MotionStatus::Completed);
+  const auto p = subject_->odometry();
+  expect_sane(p);
+  EXPECT_LT(std::hypot(p.x - 0.3, p.y + 0.1), 0.15) << "(" << p.x << ", " << p.y << ")";
+  EXPECT_NEAR(wrap(p.theta - 1.0), 0, 0.2) << "heading " << p.theta << ", asked 1.0";
+}
+
+TEST_P(LocomotionContract, AGivenGaitIsUsed) {
+  // Twice the step length covers about twice the distance in the same number of steps.
+  LocomotionRequest shortsteps = walk(4), longsteps = walk(4);
+  shortsteps.step_length_m = 0.02;
+  longsteps.step_length_m = 0.04;
+  EXPECT_EQ(run(shortsteps), MotionStatus::Completed);
+  const double a = subject_->odometry().x;
+  EXPECT_EQ(run(longsteps), MotionStatus::Completed);
+  const double b = subject_->odometry().x - a;
+  EXPECT_GT(a, 0);
+  EXPECT_GT(b, 1.4 * a) << "4 steps of 2 cm moved " << a << " m, 4 of 4 cm " << b << " m";
 }
 
 TEST_P(LocomotionContract, WalkingForwardCompletesAndMoves) {
@@ -132,14 +208,20 @@ TEST_P(LocomotionContract, RequestsCanFollowOneAnother) {
 TEST_P(LocomotionContract, StopPreemptsARequest) {
   Locomotion& loco = *subject_;
   loco.request(walk(1000));
-  for (int i = 0; i < 20; ++i) plant_->apply(loco.update(plant_->state(), plant_->names()), 0.01);
-  ASSERT_EQ(loco.status(), MotionStatus::Running) << "1000 steps take longer than 0.2 s";
+  // Stop when a foot is in the air, so that stopping has to finish the step.
+  int i = 0;
+  for (; i < 5000 && feet_down(loco.state().phase); ++i) step();
+  for (int k = 0; k < 5; ++k) step();
+  ASSERT_EQ(loco.status(), MotionStatus::Running) << "1000 steps take longer than that";
   LocomotionRequest stop;
   stop.type = LocomotionRequest::Stop;
   loco.request(stop);
   EXPECT_EQ(detail::drive(loco, *plant_, kMaxUpdates), MotionStatus::Stopped);
-  for (int i = 0; i < 100; ++i) plant_->apply(loco.update(plant_->state(), plant_->names()), 0.01);
+  EXPECT_TRUE(feet_down(loco.state().phase))
+      << "a stop ends with both feet down, not " << sdk::to_string(loco.state().phase);
+  for (int k = 0; k < 100; ++k) step();
   EXPECT_EQ(loco.status(), MotionStatus::Stopped) << "a stopped request stays stopped";
+  EXPECT_TRUE(feet_down(loco.state().phase));
   expect_sane(loco.odometry());
 }
 
@@ -152,6 +234,25 @@ TEST_P(LocomotionContract, MalformedRequestsAreRefused) {
   EXPECT_THROW(loco.request(turn(inf)), std::invalid_argument) << "turn inf";
   EXPECT_THROW(loco.request(go_to(nan, 0)), std::invalid_argument) << "go to (NaN, 0)";
   EXPECT_THROW(loco.request(go_to(0, -inf)), std::invalid_argument) << "go to (0, -inf)";
+  EXPECT_THROW(loco.request(sidestep(0)), std::invalid_argument) << "sidestep 0 steps";
+  LocomotionRequest r = go_to(1, 1);
+  r.heading_rad = nan;
+  EXPECT_THROW(loco.request(r), std::invalid_argument) << "go to with a NaN heading";
+  r = walk(2);
+  r.step_length_m = -0.05;
+  EXPECT_THROW(loco.request(r), std::invalid_argument) << "negative step length";
+  r = walk(2);
+  r.step_period_s = 0;
+  EXPECT_THROW(loco.request(r), std::invalid_argument) << "zero step period";
+  r.step_period_s = nan;
+  EXPECT_THROW(loco.request(r), std::invalid_argument) << "NaN step period";
+  EXPECT_EQ(loco.status(), MotionStatus::Idle) << "refused requests changed the status";
+  EXPECT_THROW(loco.update(plant_->state(), plant_->sensors(), nan, plant_->names()),
+               std::invalid_argument)
+      << "update with dt NaN";
+  EXPECT_THROW(loco.update(plant_->state(), plant_->sensors(), -0.01, plant_->names()),
+               std::invalid_argument)
+      << "update with a negative dt";
   // A refused request leaves the component able to take a good one.
   EXPECT_EQ(run(walk(1)), MotionStatus::Completed);
 }

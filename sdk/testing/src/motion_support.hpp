@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "rhr/sdk/locomotion.hpp"
+#include "rhr/sdk/manipulation.hpp"
 #include "rhr/sdk/plant.hpp"
 #include "rhr/sdk/types.hpp"
 
@@ -32,6 +34,13 @@ class EchoPlant {
 
   const std::vector<std::string>& names() const { return names_; }
   const sdk::JointState& state() const { return state_; }
+  // What a robot without IMU or contact switches senses: its encoders.
+  sdk::SensorReadings sensors() const {
+    sdk::SensorReadings r;
+    r.time_s = state_.time_s;
+    r.encoders = state_.position;
+    return r;
+  }
 
   // Checks `command` and applies it over the next `dt` seconds, then advances time.
   void apply(const sdk::JointCommand& command, double dt) {
@@ -96,10 +105,20 @@ class EchoPlant {
 
 // Drives `component` (Locomotion or Manipulation) against `plant` until its status
 // leaves Running or `max_updates` pass; returns the last status.
+// Locomotion 2.0 is also given the sensors and dt.
+inline sdk::JointCommand next_command(sdk::Locomotion& locomotion, const EchoPlant& plant,
+                                      double dt) {
+  return locomotion.update(plant.state(), plant.sensors(), dt, plant.names());
+}
+inline sdk::JointCommand next_command(sdk::Manipulation& manipulation, const EchoPlant& plant,
+                                      double) {
+  return manipulation.update(plant.state(), plant.names());
+}
+
 template <class Component>
 sdk::MotionStatus drive(Component& component, EchoPlant& plant, int max_updates, double dt = 0.01) {
   for (int i = 0; i < max_updates; ++i) {
-    plant.apply(component.update(plant.state(), plant.names()), dt);
+    plant.apply(next_command(component, plant, dt), dt);
     if (component.status() != sdk::MotionStatus::Running) break;
   }
   return component.status();

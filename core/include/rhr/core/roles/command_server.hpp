@@ -80,6 +80,10 @@ class CommandServer {
   void link_lost(SessionId session, double t_s);
   /// Advances running commands, logins and the watchdog; call every control tick.
   void tick(double t_s);
+  /// Advances the walker alone, at the plant's rate (a walker with position-controlled
+  /// legs needs its commands at 1 kHz, not at the 100 Hz of tick()). Once called, tick()
+  /// leaves the walker to it.
+  void tick_control(double t_s);
 
   /// True once DISCONNECT was handled, or the login timed out: the link may be closed.
   bool finished(SessionId session) const;
@@ -179,9 +183,11 @@ class CommandServer {
   void walk(Session& s, std::uint64_t id, const sdk::LocomotionRequest& request);
   // Queues a motion for the session's command `id` and replies QUEUED.
   void enqueue(Session& s, std::uint64_t id, Running motion);
-  // Advances a motion of locomotion or manipulation one tick; true when it has ended (its
-  // reply sent).
-  bool tick_legs(Running& r, Session* owner);
+  // Advances a motion of locomotion or manipulation one tick of `dt` s; true when it has
+  // ended (its reply sent).
+  bool tick_legs(Running& r, Session* owner, double dt);
+  // The walk at the front of the queue, or the walker finishing its step after a stop.
+  void tick_walker(double dt);
   void use_object(Session& s, std::uint64_t id, const std::string& object);
   void use_strategy(Session& s, std::uint64_t id, const sdk::rcp::UseStrategy& u);
   void direct(Session& s, std::uint64_t id, const std::string& text);
@@ -202,6 +208,7 @@ class CommandServer {
   bool local_control_ = false;
   double lost_deadline_s_ = -1;  // the controller's link was lost: stop at this time
   double last_tick_s_ = -1;
+  double last_control_s_ = -1;  // tick_control's previous time; -1: never called
   std::deque<Running> queue_;    // motions, executed one after another
   std::vector<Choice> choices_;  // USE OBJECT commands waiting for a strategy
   std::unique_ptr<Verifier> verifier_;
