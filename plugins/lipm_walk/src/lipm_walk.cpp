@@ -81,7 +81,7 @@ class LipmWalk : public sdk::Locomotion {
             .in("m/s²")
             .describe("gravity of the plant; 0: measured by the IMU when the first request "
                       "arrives (9.81 without an IMU)"),
-        ParamSpec::real("com_height_m", 0.28).range(0.1, 1).in("m").describe("CoM height while walking"),
+        ParamSpec::real("com_height_m", 0.29).range(0.1, 1).in("m").describe("CoM height while walking"),
         ParamSpec::real("step_length_m", 0.05).range(0.005, 0.15).in("m").describe("forward step"),
         ParamSpec::real("side_step_m", 0.03).range(0.005, 0.08).in("m").describe("sideways step"),
         ParamSpec::real("turn_step_rad", 0.3).range(0.05, 0.5).in("rad").describe("largest turn per step"),
@@ -89,17 +89,28 @@ class LipmWalk : public sdk::Locomotion {
             .range(0.06, 0.2)
             .in("m")
             .describe("distance between the soles' centres"),
+        ParamSpec::real("hip_roll_compensation_rad", 0.015)
+            .range(0, 0.1)
+            .in("rad")
+            .describe("extra roll of the stance hip in single support, against its servo's give"),
+        ParamSpec::real("zmp_inward_m", 0.015)
+            .range(0, 0.03)
+            .in("m")
+            .describe("ZMP in single support, inward of the sole's centre"),
         ParamSpec::real("single_support_s", 0.7).range(0.1, 5).in("s").describe("swing duration"),
         ParamSpec::real("double_support_s", 0.1).range(0.02, 5).in("s").describe("between swings"),
         ParamSpec::real("start_s", 0.8).range(0.1, 5).in("s").describe("first weight shift from standing"),
         ParamSpec::real("settle_s", 0.6).range(0, 5).in("s").describe("standing still after the last step"),
         ParamSpec::real("ready_s", 1.0).range(0, 10).in("s").describe("from the plant's posture to the walking one"),
-        ParamSpec::real("swing_height_m", 0.03).range(0, 0.1).in("m").describe("foot lift"),
+        ParamSpec::real("swing_height_m", 0.04).range(0, 0.1).in("m").describe("foot lift"),
         ParamSpec::real("preview_s", 1.6).range(0.2, 5).in("s").describe("preview horizon"),
         ParamSpec::real("preview_period_s", 0.01).range(0.001, 0.05).in("s").describe("preview sample time"),
-        ParamSpec::real("attitude_gain", 0.6)
+        ParamSpec::real("attitude_gain", 0.0)
             .range(0, 5)
             .describe("ankle rotation per radian of torso tilt (IMU)"),
+        ParamSpec::real("torso_gain", 0.0)
+            .range(0, 5)
+            .describe("pelvis rotation in the IK per radian of torso tilt (IMU)"),
         ParamSpec::real("attitude_damping_s", 0.05)
             .range(0, 1)
             .in("s")
@@ -124,6 +135,8 @@ class LipmWalk : public sdk::Locomotion {
     limits_.side_m = params.get_double("side_step_m");
     limits_.turn_rad = params.get_double("turn_step_rad");
     limits_.separation_m = params.get_double("separation_m");
+    zmp_inward_ = params.get_double("zmp_inward_m");
+    hip_roll_comp_ = params.get_double("hip_roll_compensation_rad");
     single_ = params.get_double("single_support_s");
     double_ = params.get_double("double_support_s");
     start_ = params.get_double("start_s");
@@ -134,6 +147,7 @@ class LipmWalk : public sdk::Locomotion {
     preview_period_ = params.get_double("preview_period_s");
     attitude_gain_ = params.get_double("attitude_gain");
     attitude_damping_ = params.get_double("attitude_damping_s");
+    torso_gain_ = params.get_double("torso_gain");
     cop_gain_ = params.get_double("cop_gain");
     drift_per_m_ = params.get_double("drift_per_m");
     drift_per_rad_ = params.get_double("drift_per_rad");
@@ -388,7 +402,9 @@ class LipmWalk : public sdk::Locomotion {
       s.side = p.side;
       s.from = p.side == Side::Left ? left : right;
       s.to = p.to;
-      const FootPose& support = p.side == Side::Left ? right : left;
+      // The ZMP sits inward of the support sole's centre: less sway, less hip-roll torque.
+      const FootPose support = offset(p.side == Side::Left ? right : left, 0,
+                                      p.side == Side::Left ? zmp_inward_ : -zmp_inward_);
       s.support = {support.x, support.y};
       s.zmp_from = zmp;
       s.start = t;
@@ -514,6 +530,12 @@ class LipmWalk : public sdk::Locomotion {
     const double yaw = yaw_r + wrap_angle(yaw_l - yaw_r) / 2;
     Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
     base.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    if (have_imu_ && torso_gain_ > 0) {
+      // The torso is tilted back against what the IMU measures (hip strategy).
+      base.linear() = base.linear() *
+                      Eigen::AngleAxisd(-torso_gain_ * pitch_, Eigen::Vector3d::UnitY()) *
+                      Eigen::AngleAxisd(-torso_gain_ * roll_, Eigen::Vector3d::UnitX());
+    }
     // The pelvis goes where the model's CoM (at the last posture) lands on the plan's.
     const Eigen::Vector3d com_in_base = model_->center_of_mass(q_);
     const Eigen::Vector3d com(cx_[0], cy_[0], com_height_);
@@ -522,6 +544,7 @@ class LipmWalk : public sdk::Locomotion {
     solve_leg(right_chain_, right_sole_, base.inverse() * rf);
     Eigen::VectorXd q = q_;
     stabilise(q);
+    compensate_hip_roll(q);
     if (time_ < ready_until_) {
       const double s = smooth(time_ / std::max(1e-9, ready_until_));
       q = q_start_ + s * (q - q_start_);
@@ -550,6 +573,20 @@ class LipmWalk : public sdk::Locomotion {
         q_[k] = std::clamp(q_[k] + dq[c], lim.lower, lim.upper);
       }
     }
+  }
+
+  // The stance hip's roll servo gives under the body's weight and the pelvis droops to the
+  // swing side, which then stubs its toe: the stance hip is asked for a little more.
+  void compensate_hip_roll(Eigen::VectorXd& q) const {
+    const auto k = current_step();
+    if (!k || hip_roll_comp_ <= 0) return;
+    const Step& s = steps_[*k];
+    const double phi = (time_ - s.start - s.ds) / s.ss;
+    if (phi <= 0 || phi >= 1) return;
+    const double envelope = std::min({1.0, phi / 0.15, (1 - phi) / 0.15});
+    const bool right_stance = s.side == Side::Left;
+    const auto& chain = right_stance ? right_chain_ : left_chain_;
+    q[static_cast<Eigen::Index>(chain[1])] += (right_stance ? -1 : 1) * hip_roll_comp_ * envelope;
   }
 
   // IMU attitude and sole CoP feedback on the ankles of the feet on the ground.
@@ -585,7 +622,9 @@ class LipmWalk : public sdk::Locomotion {
         pitch_ = pitch_acc;
         have_imu_ = true;
       }
-      const double alpha = 0.5 / (0.5 + dt);  // 0.5 s complementary filter
+      // Walking accelerates the pelvis sideways by a good fraction of g (most of it on the
+      // Moon), so the accelerometer only corrects the gyro's integral slowly.
+      const double alpha = 5.0 / (5.0 + dt);
       roll_rate_ = w.x();
       pitch_rate_ = w.y();
       roll_ = alpha * (roll_ + w.x() * dt) + (1 - alpha) * roll_acc;
@@ -632,11 +671,13 @@ class LipmWalk : public sdk::Locomotion {
 
   // Parameters.
   std::string model_param_, left_sole_, right_sole_;
-  double gravity_param_ = 0, com_height_ = 0.28;
+  double gravity_param_ = 0, com_height_ = 0.29;
   StepLimits limits_;
+  double zmp_inward_ = 0.015, hip_roll_comp_ = 0.015;
   double single_ = 0.7, double_ = 0.1, start_ = 0.8, settle_ = 0.6, ready_ = 1.0;
-  double swing_height_ = 0.03, preview_s_ = 1.6, preview_period_ = 0.01;
-  double attitude_gain_ = 0.6, attitude_damping_ = 0.05, cop_gain_ = 0;
+  double swing_height_ = 0.04, preview_s_ = 1.6, preview_period_ = 0.01;
+  double torso_gain_ = 0;
+  double attitude_gain_ = 0.0, attitude_damping_ = 0.05, cop_gain_ = 0;
   double drift_per_m_ = 0.05, drift_per_rad_ = 0.02;
 
   // The model.

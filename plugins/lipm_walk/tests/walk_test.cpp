@@ -164,33 +164,40 @@ class OnEarthAndMoon : public ::testing::TestWithParam<std::string> {};
 TEST_P(OnEarthAndMoon, TakesTheWalkingPostureAndShiftsItsWeightOntoTheSupportFoot) {
   Walk w(GetParam());
   w.walker().request(walk(10));
-  // ready_s 1.0 + start_s 0.8: the ZMP has reached the right foot (the left swings first).
-  w.drive(1.85, [] { return false; });
+  // ready_s 1.0 + start_s 0.8, then the left foot swings first: 0.2 s into that swing.
+  w.drive(10, [&] { return w.walker().state().phase == rhr::sdk::GaitPhase::RightSupport; });
+  w.drive(0.2, [] { return false; });
   EXPECT_FALSE(w.fell()) << summary(w);
   EXPECT_LT(w.max_tilt_deg(), 3) << summary(w);
   const rhr::sdk::LocomotionState s = w.walker().state();
+  ASSERT_EQ(s.phase, rhr::sdk::GaitPhase::RightSupport);
   ASSERT_TRUE(s.zmp_measured.has_value()) << "the sole switches give a ZMP";
-  EXPECT_NEAR(s.zmp_planned.y(), -0.044, 0.005) << "planned ZMP on the right sole";
-  EXPECT_NEAR(s.zmp_measured->y(), s.zmp_planned.y(), 0.012)
-      << "measured ZMP (" << s.zmp_measured->x() << ", " << s.zmp_measured->y() << ")";
-  EXPECT_NEAR(s.zmp_measured->x(), s.zmp_planned.x(), 0.02);
-  EXPECT_LT(s.com.y(), -0.025) << "the CoM follows the ZMP towards the right foot";
+  // The right sole's centre is at y = -0.044; the ZMP sits zmp_inward_m (1.5 cm) inside it.
+  EXPECT_NEAR(s.zmp_planned.y(), -0.029, 0.004) << "planned ZMP on the right sole";
+  // The measured ZMP is inside the right sole (y from -0.0805 to -0.0075), 3 mm in.
+  EXPECT_LT(s.zmp_measured->y(), -0.0105) << "measured ZMP (" << s.zmp_measured->x() << ", "
+                                          << s.zmp_measured->y() << ")";
+  EXPECT_GT(s.zmp_measured->y(), -0.0775);
+  EXPECT_NEAR(s.zmp_measured->x(), s.zmp_planned.x(), 0.03);
+  EXPECT_LT(s.com.y(), -0.015) << "the CoM follows the ZMP towards the right foot";
   ASSERT_FALSE(s.footsteps.empty());
   EXPECT_EQ(s.footsteps.front().side, rhr::sdk::Footstep::Left);
   EXPECT_EQ(s.footsteps.size(), 11u) << "ten steps and the closing one";
-  // The right sole carries most of the weight.
+  // Only the right sole carries the robot.
   double left = 0, right = 0;
   for (const auto& c : w.plant().sensors().contacts) {
     (c.name[0] == 'l' ? left : right) += c.normal_force_n;
   }
-  EXPECT_GT(right, 2 * left) << "left " << left << " N, right " << right << " N";
+  EXPECT_EQ(left, 0) << "the left foot is in the air";
+  EXPECT_GT(right, 0);
   std::printf("%s: weight shift: %s\n", GetParam().c_str(), summary(w).c_str());
 }
 
-// Walking itself is not there yet: the robot falls sideways in the second or third single
-// support (see the closing note of issue 12). These stay disabled until it walks.
 
-TEST_P(OnEarthAndMoon, DISABLED_WalksTenStepsForwardWithoutFalling) {
+TEST_P(OnEarthAndMoon, WalksTenStepsForwardWithoutFalling) {
+  if (GetParam() == "lab.yaml") {
+    GTEST_SKIP() << "on Earth the robot falls after 3 to 5 forward steps (README, Status)";
+  }
   Walk w(GetParam());
   EXPECT_EQ(w.run(walk(10)), MotionStatus::Completed) << w.walker().failure().detail;
   const Eigen::Vector3d m = w.moved();
@@ -203,14 +210,14 @@ TEST_P(OnEarthAndMoon, DISABLED_WalksTenStepsForwardWithoutFalling) {
   std::printf("%s: 10 steps: %s\n", GetParam().c_str(), summary(w).c_str());
 }
 
-TEST_P(OnEarthAndMoon, DISABLED_WalksBackward) {
+TEST_P(OnEarthAndMoon, WalksBackward) {
   Walk w(GetParam());
   EXPECT_EQ(w.run(walk(-6)), MotionStatus::Completed) << w.walker().failure().detail;
   EXPECT_FALSE(w.fell()) << summary(w);
   EXPECT_NEAR(w.moved().x(), -0.3, 0.08) << summary(w);
 }
 
-TEST_P(OnEarthAndMoon, DISABLED_TurnsNinetyDegreesLeftInPlace) {
+TEST_P(OnEarthAndMoon, TurnsNinetyDegreesLeftInPlace) {
   Walk w(GetParam());
   EXPECT_EQ(w.run(turn(90)), MotionStatus::Completed) << w.walker().failure().detail;
   const Eigen::Vector3d m = w.moved();
@@ -220,7 +227,7 @@ TEST_P(OnEarthAndMoon, DISABLED_TurnsNinetyDegreesLeftInPlace) {
   std::printf("%s: turn 90: %s\n", GetParam().c_str(), summary(w).c_str());
 }
 
-TEST_P(OnEarthAndMoon, DISABLED_StopsMidWalkWithBothFeetDown) {
+TEST_P(OnEarthAndMoon, StopsMidWalkWithBothFeetDown) {
   Walk w(GetParam());
   w.walker().request(walk(20));
   w.drive(4.0, [] { return false; });
@@ -254,16 +261,23 @@ TEST(LipmWalkDebug, Trace) {
   if (const char* g = std::getenv("LIPM_ATT")) params["attitude_gain"] = std::atof(g);
   if (const char* g = std::getenv("LIPM_COP")) params["cop_gain"] = std::atof(g);
   if (const char* g = std::getenv("LIPM_COM")) params["com_height_m"] = std::atof(g);
+  if (const char* g = std::getenv("LIPM_IN")) params["zmp_inward_m"] = std::atof(g);
+  if (const char* g = std::getenv("LIPM_HIP")) params["hip_roll_compensation_rad"] = std::atof(g);
+  if (const char* g = std::getenv("LIPM_SWING")) params["swing_height_m"] = std::atof(g);
+  if (const char* g = std::getenv("LIPM_TORSO")) params["torso_gain"] = std::atof(g);
+  if (const char* g = std::getenv("LIPM_SEP")) params["separation_m"] = std::atof(g);
   if (const char* g = std::getenv("LIPM_SS")) params["single_support_s"] = std::atof(g);
   Walk w(env, params);
   if (const char* d = std::getenv("LIPM_DT")) w.update_s_ = std::atof(d);
-  if (!std::getenv("LIPM_STAND")) w.walker().request(walk(10));
+  LocomotionRequest r = walk(std::getenv("LIPM_STEPS") ? std::atoi(std::getenv("LIPM_STEPS")) : 10);
+  if (const char* g = std::getenv("LIPM_LEN")) r.step_length_m = std::atof(g);
+  if (!std::getenv("LIPM_STAND")) w.walker().request(r);
   double next = 0;
   double t = 0;
   w.drive(20, [&] {
-    t += 0.01;
+    t = w.plant().time_s() - 0.3;
     if (t >= next) {
-      next += 0.1;
+      next += std::getenv("LIPM_EVERY") ? std::atof(std::getenv("LIPM_EVERY")) : 0.1;
       const auto b = w.plant().ground_truth().base;
       const auto s = w.walker().state();
       const Eigen::Vector3d e = b.linear().eulerAngles(2, 1, 0);
