@@ -18,7 +18,8 @@ target_link_libraries(rhr_run_report_tests PRIVATE GTest::gtest_main)
 target_compile_definitions(rhr_run_report_tests PRIVATE
   RHR_BINARY="$<TARGET_FILE:rhr>"
   RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(rhr_run_report_tests rhr rhr_inproc rhr_kinematic rhr_scripted_operator rhr_simbody)
+add_dependencies(rhr_run_report_tests rhr rhr_inproc rhr_kinematic rhr_scripted_operator rhr_simbody
+                 rhr_lipm_walk)
 rhr_project_target(rhr_run_report_tests)
 gtest_discover_tests(rhr_run_report_tests TEST_PREFIX cli. DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 

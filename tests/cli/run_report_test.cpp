@@ -134,3 +134,27 @@ TEST_F(RunReport, AReportThatCannotBeWrittenIsRefusedBeforeTheRun) {
 }
 
 }  // namespace
+
+namespace {
+
+// config/examples/walk.yaml: the HOAP-3 on the Moon walks 10 steps, turns left and back, and
+// goes to a point, every command COMPLETED, never falling (issue 12).
+TEST_F(RunReport, TheWalkExampleWalksOnTheMoonWithoutFalling) {
+  ASSERT_EQ(rhr("run " RHR_SOURCE_DIR "/config/examples/walk.yaml --report report.json"), 0);
+  const std::string j = slurp(dir_ / "report.json");
+  EXPECT_NE(j.find("\"fell\": false"), std::string::npos) << j;
+  EXPECT_LT(number(j, "max_tilt_deg"), 10) << j;
+  EXPECT_GT(number(j, "min_base_height_m"), 0.9 * number(j, "standing_height_m")) << j;
+  // 0.5 m forward, two turns in place, then 0.4 m more to x = 0.9: at least a metre of path.
+  EXPECT_GT(number(j, "distance_walked_m"), 1.0) << j;
+  EXPECT_NEAR(number(j, "x"), 0.85, 0.1) << "the base ends near the GOTO target" << j;
+  EXPECT_NEAR(number(j, "y"), 0, 0.05) << j;
+  for (const char* line : {"MOVE WALKING FORWARD 10 STEPS", "MOVE TURNING LEFT 90 DEGREES",
+                           "MOVE TURNING RIGHT 90 DEGREES", "GOTO 0.9 0.0"}) {
+    EXPECT_NE(j.find(std::string("\"line\": \"") + line + "\", \"result\": \"COMPLETED\""),
+              std::string::npos)
+        << line << " did not complete: " << j;
+  }
+}
+
+}  // namespace
