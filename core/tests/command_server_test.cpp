@@ -1347,8 +1347,9 @@ TEST_F(CommandServerGraphTest, MotionsRunThroughLocomotionAndManipulation) {
   EXPECT_EQ(send("GOTO 9 9"), (Lines{"OK COMMAND 15 QUEUED"}));
   tick();
   tick();
-  EXPECT_EQ(tick(),
-            (Lines{"KO COMMAND 15 551 locomotion: target unreachable: (9, 9) is inside crater c1"}));
+  EXPECT_EQ(
+      tick(),
+      (Lines{"KO COMMAND 15 551 locomotion: target unreachable: (9, 9) is inside crater c1"}));
   // Each update is given the time since the server's previous tick.
   ASSERT_FALSE(legs.dts.empty());
   EXPECT_NEAR(legs.dts.back(), 0.01, 1e-9);

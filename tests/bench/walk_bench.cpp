@@ -14,10 +14,10 @@
 namespace {
 
 struct Outcome {
-  double speed_mps = 0;      // ground-truth distance over the time between lift-off and last landing
-  double walker_us = 0;      // per update
-  double plant_us = 0;       // per 1 ms step
-  double fell_at_s = -1;     // -1: never fell
+  double speed_mps = 0;   // ground-truth distance over the time between lift-off and last landing
+  double walker_us = 0;   // per update
+  double plant_us = 0;    // per 1 ms step
+  double fell_at_s = -1;  // -1: never fell
   double distance_m = 0;
 };
 
@@ -57,7 +57,8 @@ Outcome walk(rhr::core::PluginLoader& loader, const std::string& scene, double s
   Eigen::Vector3d at_lift = Eigen::Vector3d::Zero();
   for (double t = 0; t < 30 && walker->status() == rhr::sdk::MotionStatus::Running; t += 1e-3) {
     const auto a = std::chrono::steady_clock::now();
-    plant->command(walker->update(plant->joint_state(), plant->sensors(), 1e-3, plant->joint_names()));
+    plant->command(
+        walker->update(plant->joint_state(), plant->sensors(), 1e-3, plant->joint_names()));
     const auto b = std::chrono::steady_clock::now();
     plant->step(1e-3);
     const auto c = std::chrono::steady_clock::now();
@@ -66,14 +67,15 @@ Outcome walk(rhr::core::PluginLoader& loader, const std::string& scene, double s
     ++ticks;
     const Eigen::Isometry3d base = plant->ground_truth().base;
     const rhr::sdk::GaitPhase phase = walker->state().phase;
-    const bool swinging = phase == rhr::sdk::GaitPhase::LeftSupport ||
-                          phase == rhr::sdk::GaitPhase::RightSupport;
+    const bool swinging =
+        phase == rhr::sdk::GaitPhase::LeftSupport || phase == rhr::sdk::GaitPhase::RightSupport;
     if (swinging && lift_s < 0) {
       lift_s = t;
       at_lift = base.translation();
     }
     if (swinging) land_s = t;
-    if (o.fell_at_s < 0 && (base.translation().z() < 0.6 * standing || base.linear()(2, 2) < std::cos(M_PI / 4))) {
+    if (o.fell_at_s < 0 &&
+        (base.translation().z() < 0.6 * standing || base.linear()(2, 2) < std::cos(M_PI / 4))) {
       o.fell_at_s = t;
       break;
     }
@@ -93,13 +95,14 @@ int main() {
   rhr::core::SearchPath path;
   path.add(RHR_BENCH_PLUGIN_DIR, "bench");
   rhr::core::PluginLoader loader(rhr::core::PluginCatalog::discover(path));
-  for (const auto& [scene, name] : {std::pair{"moon.yaml", "moon"}, std::pair{"lab.yaml", "earth"}}) {
+  for (const auto& [scene, name] :
+       {std::pair{"moon.yaml", "moon"}, std::pair{"lab.yaml", "earth"}}) {
     for (double step : {0.05, 0.08}) {
       const Outcome o = walk(loader, scene, step);
       const std::string gait = step < 0.06 ? "seed_gait" : "step_8cm";
       // The peer of a speed is the plan's own: step length over step period.
-      rhr::bench::emit("walk", std::string(name) + "_speed_" + gait, o.fell_at_s < 0 ? o.speed_mps : 0,
-                       "m/s", "planned step/period", step / 0.8);
+      rhr::bench::emit("walk", std::string(name) + "_speed_" + gait,
+                       o.fell_at_s < 0 ? o.speed_mps : 0, "m/s", "planned step/period", step / 0.8);
       rhr::bench::emit("walk", std::string(name) + "_fell_at_" + gait, o.fell_at_s, "s", "", 0);
       rhr::bench::emit("walk", std::string(name) + "_walker_per_tick_" + gait, o.walker_us, "us",
                        "simbody step", o.plant_us);

@@ -214,8 +214,8 @@ bool CommandServer::tick_legs(Running& r, Session* owner, double dt) {
       if (owner) ok(*owner, r.id, rcp::Progress::Started);
     }
     if (r.legs) {
-      plant_.command(locomotion_->update(plant_.joint_state(), plant_.sensors(), dt,
-                                         plant_.joint_names()));
+      plant_.command(
+          locomotion_->update(plant_.joint_state(), plant_.sensors(), dt, plant_.joint_names()));
     } else {
       plant_.command(manipulation_->update(plant_.joint_state(), plant_.joint_names()));
     }
@@ -271,8 +271,8 @@ void CommandServer::tick_walker(double dt) {
   // down), so it keeps being updated after its command has ended.
   if (locomotion_->status() == sdk::MotionStatus::Running) {
     try {
-      plant_.command(locomotion_->update(plant_.joint_state(), plant_.sensors(), dt,
-                                         plant_.joint_names()));
+      plant_.command(
+          locomotion_->update(plant_.joint_state(), plant_.sensors(), dt, plant_.joint_names()));
     } catch (const std::exception&) {
       // No command owns the settling any more, so no one to reply to: stop it for good.
       locomotion_->request(sdk::LocomotionRequest::stop());

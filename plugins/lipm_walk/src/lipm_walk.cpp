@@ -13,8 +13,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <limits>
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -40,9 +40,9 @@ using sdk::ParamSpec;
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kMaxSteps = 100000;            // placements one request may plan
-constexpr double kMaxTurnRad = 100 * kPi;    // 50 turns
-constexpr double kMaxDistanceM = 1000;       // a go-to farther than this is refused
+constexpr int kMaxSteps = 100000;          // placements one request may plan
+constexpr double kMaxTurnRad = 100 * kPi;  // 50 turns
+constexpr double kMaxDistanceM = 1000;     // a go-to farther than this is refused
 constexpr double kFallTiltRad = 45 * kPi / 180;
 
 double smooth(double s) {  // minimum jerk 0 → 1
@@ -51,7 +51,8 @@ double smooth(double s) {  // minimum jerk 0 → 1
 }
 
 void require_finite(double v, const char* what) {
-  if (!std::isfinite(v)) throw std::invalid_argument(std::string("lipm_walk: ") + what + " is not finite");
+  if (!std::isfinite(v))
+    throw std::invalid_argument(std::string("lipm_walk: ") + what + " is not finite");
 }
 
 void require_positive(const std::optional<double>& v, const char* what) {
@@ -81,10 +82,16 @@ class LipmWalk : public sdk::Locomotion {
             .in("m/s²")
             .describe("gravity of the plant; 0: measured by the IMU when the first request "
                       "arrives (9.81 without an IMU)"),
-        ParamSpec::real("com_height_m", 0.29).range(0.1, 1).in("m").describe("CoM height while walking"),
+        ParamSpec::real("com_height_m", 0.29)
+            .range(0.1, 1)
+            .in("m")
+            .describe("CoM height while walking"),
         ParamSpec::real("step_length_m", 0.05).range(0.005, 0.15).in("m").describe("forward step"),
         ParamSpec::real("side_step_m", 0.03).range(0.005, 0.08).in("m").describe("sideways step"),
-        ParamSpec::real("turn_step_rad", 0.3).range(0.05, 0.5).in("rad").describe("largest turn per step"),
+        ParamSpec::real("turn_step_rad", 0.3)
+            .range(0.05, 0.5)
+            .in("rad")
+            .describe("largest turn per step"),
         ParamSpec::real("separation_m", 0.088)
             .range(0.06, 0.2)
             .in("m")
@@ -99,12 +106,27 @@ class LipmWalk : public sdk::Locomotion {
             .describe("ZMP in single support, inward of the sole's centre"),
         ParamSpec::real("single_support_s", 0.7).range(0.1, 5).in("s").describe("swing duration"),
         ParamSpec::real("double_support_s", 0.1).range(0.02, 5).in("s").describe("between swings"),
-        ParamSpec::real("start_s", 0.8).range(0.1, 5).in("s").describe("first weight shift from standing"),
-        ParamSpec::real("settle_s", 0.6).range(0, 5).in("s").describe("standing still after the last step"),
-        ParamSpec::real("ready_s", 1.0).range(0, 10).in("s").describe("from the plant's posture to the walking one"),
+        ParamSpec::real("start_s", 0.8)
+            .range(0.1, 5)
+            .in("s")
+            .describe("first weight shift from standing"),
+        ParamSpec::real("settle_s", 0.6)
+            .range(0, 5)
+            .in("s")
+            .describe("standing still after the last step"),
+        ParamSpec::real("ready_s", 1.0)
+            .range(0, 10)
+            .in("s")
+            .describe("from the plant's posture to the walking one"),
         ParamSpec::real("swing_height_m", 0.04).range(0, 0.1).in("m").describe("foot lift"),
+        ParamSpec::real("lift_share", 0.15)
+            .range(0, 0.4)
+            .describe("share of the swing at each end in which the foot only rises or lands"),
         ParamSpec::real("preview_s", 1.6).range(0.2, 5).in("s").describe("preview horizon"),
-        ParamSpec::real("preview_period_s", 0.01).range(0.001, 0.05).in("s").describe("preview sample time"),
+        ParamSpec::real("preview_period_s", 0.01)
+            .range(0.001, 0.05)
+            .in("s")
+            .describe("preview sample time"),
         ParamSpec::real("attitude_gain", 0.0)
             .range(0, 5)
             .describe("ankle rotation per radian of torso tilt (IMU)"),
@@ -119,8 +141,12 @@ class LipmWalk : public sdk::Locomotion {
             .range(0, 50)
             .in("rad/m")
             .describe("ankle rotation per metre of CoP error (sole switches)"),
-        ParamSpec::real("drift_per_m", 0.05).at_least(0).describe("odometry confidence lost per metre"),
-        ParamSpec::real("drift_per_rad", 0.02).at_least(0).describe("odometry confidence lost per radian"),
+        ParamSpec::real("drift_per_m", 0.05)
+            .at_least(0)
+            .describe("odometry confidence lost per metre"),
+        ParamSpec::real("drift_per_rad", 0.02)
+            .at_least(0)
+            .describe("odometry confidence lost per radian"),
     };
   }
 
@@ -143,6 +169,7 @@ class LipmWalk : public sdk::Locomotion {
     settle_ = params.get_double("settle_s");
     ready_ = params.get_double("ready_s");
     swing_height_ = params.get_double("swing_height_m");
+    lift_share_ = params.get_double("lift_share");
     preview_s_ = params.get_double("preview_s");
     preview_period_ = params.get_double("preview_period_s");
     attitude_gain_ = params.get_double("attitude_gain");
@@ -180,7 +207,8 @@ class LipmWalk : public sdk::Locomotion {
         const double most = walk ? 0.1 : 0.06;  // of the leg's reach
         if (length > most) {
           throw std::invalid_argument("lipm_walk: a step of " + std::to_string(length) +
-                                      " m is beyond the leg's reach (" + std::to_string(most) + " m)");
+                                      " m is beyond the leg's reach (" + std::to_string(most) +
+                                      " m)");
         }
         plan = walk ? plan_walk(left, right, r.steps, length, limits)
                     : plan_sidestep(left, right, r.steps, length, limits);
@@ -231,8 +259,8 @@ class LipmWalk : public sdk::Locomotion {
     planned_ = false;  // timed at the next update, when the walker knows the time
   }
 
-  JointCommand update(const sdk::JointState& state, const sdk::SensorReadings& sensors,
-                      double dt, const std::vector<std::string>& joint_names) override {
+  JointCommand update(const sdk::JointState& state, const sdk::SensorReadings& sensors, double dt,
+                      const std::vector<std::string>& joint_names) override {
     if (!(std::isfinite(dt) && dt >= 0)) {
       throw std::invalid_argument("lipm_walk: update with dt " + std::to_string(dt));
     }
@@ -305,23 +333,24 @@ class LipmWalk : public sdk::Locomotion {
     std::string xml;
     if (auto* plant = context.peer<sdk::Plant>("plant")) xml = plant->robot_description();
     try {
-      model_ = xml.empty() ? sdk::RobotModel::from_urdf_file(sdk::find_data_file(model_param_, context))
-                           : sdk::RobotModel::from_urdf_string(xml, "the plant's robot description");
+      model_ = xml.empty()
+                   ? sdk::RobotModel::from_urdf_file(sdk::find_data_file(model_param_, context))
+                   : sdk::RobotModel::from_urdf_string(xml, "the plant's robot description");
     } catch (const std::exception& e) {
       throw std::runtime_error(std::string("lipm_walk: parameter 'model': ") + e.what());
     }
     for (const auto* sole : {&left_sole_, &right_sole_}) {
       if (!model_->has_link(*sole)) {
-        throw std::runtime_error("lipm_walk: the model '" + model_->name() + "' has no sole frame '" +
-                                 *sole + "'");
+        throw std::runtime_error("lipm_walk: the model '" + model_->name() +
+                                 "' has no sole frame '" + *sole + "'");
       }
     }
     left_chain_ = model_->chain(left_sole_);
     right_chain_ = model_->chain(right_sole_);
     if (left_chain_.size() != 6 || right_chain_.size() != 6) {
       throw std::runtime_error("lipm_walk: each leg needs 6 joints from the root to its sole; '" +
-                               left_sole_ + "' has " + std::to_string(left_chain_.size()) +
-                               ", '" + right_sole_ + "' " + std::to_string(right_chain_.size()));
+                               left_sole_ + "' has " + std::to_string(left_chain_.size()) + ", '" +
+                               right_sole_ + "' " + std::to_string(right_chain_.size()));
     }
     legs_ = left_chain_;
     legs_.insert(legs_.end(), right_chain_.begin(), right_chain_.end());
@@ -360,7 +389,9 @@ class LipmWalk : public sdk::Locomotion {
   // The first update: the walker takes the posture it finds and its gravity.
   void begin(const sdk::JointState& state, const sdk::SensorReadings& sensors) {
     for (std::size_t j = 0; j < model_->dof(); ++j) {
-      if (plant_index_[j]) q_[static_cast<Eigen::Index>(j)] = state.position[static_cast<Eigen::Index>(*plant_index_[j])];
+      if (plant_index_[j])
+        q_[static_cast<Eigen::Index>(j)] =
+            state.position[static_cast<Eigen::Index>(*plant_index_[j])];
     }
     q_start_ = q_;
     gravity_ = gravity_param_;
@@ -376,8 +407,9 @@ class LipmWalk : public sdk::Locomotion {
     sample_time_ = 0;
     ready_until_ = ready_;
     started_ = true;
-    log().info("walking on g = {:.2f} m/s², CoM at {:.3f} m, preview {} samples ({} Riccati iterations)",
-               gravity_, com_height_, preview_->horizon(), preview_->iterations());
+    log().info(
+        "walking on g = {:.2f} m/s², CoM at {:.3f} m, preview {} samples ({} Riccati iterations)",
+        gravity_, com_height_, preview_->horizon(), preview_->iterations());
   }
 
   // Keeps the steps under way at `from`, drops the rest, and times `plan` after them.
@@ -468,7 +500,8 @@ class LipmWalk : public sdk::Locomotion {
 
   // Steps whose swing has ended move their foot for good.
   void land_feet() {
-    while (landed_ < steps_.size() && steps_[landed_].start + steps_[landed_].ds + steps_[landed_].ss <= time_) {
+    while (landed_ < steps_.size() &&
+           steps_[landed_].start + steps_[landed_].ds + steps_[landed_].ss <= time_) {
       const Step& s = steps_[landed_];
       FootPose& f = s.side == Side::Left ? left_ : right_;
       const FootPose before = middle(left_, right_);
@@ -501,7 +534,9 @@ class LipmWalk : public sdk::Locomotion {
       const Step& s = steps_[*k];
       const double phi = (time_ - s.start - s.ds) / s.ss;
       if (phi > 0) {
-        const double h = phi - std::sin(2 * kPi * phi) / (2 * kPi);
+        // The foot rises before it moves and comes down onto the spot it is over: a
+        // forward or sideways move close to the ground catches the toe.
+        const double h = smooth((phi - lift_share_) / (1 - 2 * lift_share_));
         FootPose f;
         f.x = s.from.x + h * (s.to.x - s.from.x);
         f.y = s.from.y + h * (s.to.y - s.from.y);
@@ -563,7 +598,8 @@ class LipmWalk : public sdk::Locomotion {
       if (e.norm() < 1e-7) break;
       const sdk::Jacobian jf = model_->jacobian(q_, sole);
       Eigen::Matrix<double, 6, 6> j;
-      for (int c = 0; c < 6; ++c) j.col(c) = jf.col(static_cast<Eigen::Index>(chain[static_cast<std::size_t>(c)]));
+      for (int c = 0; c < 6; ++c)
+        j.col(c) = jf.col(static_cast<Eigen::Index>(chain[static_cast<std::size_t>(c)]));
       const Eigen::Matrix<double, 6, 6> jjt =
           j * j.transpose() + kLambda * kLambda * Eigen::Matrix<double, 6, 6>::Identity();
       const Eigen::Matrix<double, 6, 1> dq = j.transpose() * jjt.ldlt().solve(e);
@@ -598,7 +634,8 @@ class LipmWalk : public sdk::Locomotion {
     // CoP error in the robot's frame: x forward, y left.
     const double ex = std::cos(c.theta) * cop_error.x() + std::sin(c.theta) * cop_error.y();
     const double ey = -std::sin(c.theta) * cop_error.x() + std::cos(c.theta) * cop_error.y();
-    const double pitch = attitude_gain_ * (pitch_ + attitude_damping_ * pitch_rate_) - cop_gain_ * ex;
+    const double pitch =
+        attitude_gain_ * (pitch_ + attitude_damping_ * pitch_rate_) - cop_gain_ * ex;
     const double roll = attitude_gain_ * (roll_ + attitude_damping_ * roll_rate_) + cop_gain_ * ey;
     const GaitPhase p = phase();
     // Toes down (ankle pitch +) moves the CoP forward; the right edge down (ankle roll +)
@@ -675,6 +712,7 @@ class LipmWalk : public sdk::Locomotion {
   StepLimits limits_;
   double zmp_inward_ = 0.015, hip_roll_comp_ = 0.015;
   double single_ = 0.7, double_ = 0.1, start_ = 0.8, settle_ = 0.6, ready_ = 1.0;
+  double lift_share_ = 0.15;
   double swing_height_ = 0.04, preview_s_ = 1.6, preview_period_ = 0.01;
   double torso_gain_ = 0;
   double attitude_gain_ = 0.0, attitude_damping_ = 0.05, cop_gain_ = 0;

@@ -12,8 +12,9 @@ PreviewControl::PreviewControl(double period_s, double com_height_m, double grav
     : period_(period_s), height_over_g_(com_height_m / gravity) {
   if (!(period_s > 0 && com_height_m > 0 && gravity > 0 && preview_s >= period_s && q_zmp > 0 &&
         r_jerk > 0)) {
-    throw std::invalid_argument("preview control: period, CoM height, gravity, preview and "
-                                "weights must be positive (preview at least one period)");
+    throw std::invalid_argument(
+        "preview control: period, CoM height, gravity, preview and "
+        "weights must be positive (preview at least one period)");
   }
   const double t = period_s;
   Eigen::Matrix3d a;
@@ -26,9 +27,8 @@ PreviewControl::PreviewControl(double period_s, double com_height_m, double grav
   for (iterations_ = 1; iterations_ <= 100000; ++iterations_) {
     const double s = r_jerk + b.dot(p * b);
     const Eigen::Vector3d pb = p * b;
-    const Eigen::Matrix3d next =
-        a.transpose() * p * a + q_zmp * c.transpose() * c -
-        (a.transpose() * pb) * (pb.transpose() * a) / s;
+    const Eigen::Matrix3d next = a.transpose() * p * a + q_zmp * c.transpose() * c -
+                                 (a.transpose() * pb) * (pb.transpose() * a) / s;
     const double change = (next - p).norm();
     p = next;
     if (change <= 1e-12 * std::max(1.0, p.norm())) break;

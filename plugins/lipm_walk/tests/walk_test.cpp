@@ -5,10 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
-#include <cmath>
 #include <string>
 
 #include "rhr/core/plugin/loader.hpp"
@@ -175,8 +175,8 @@ TEST_P(OnEarthAndMoon, TakesTheWalkingPostureAndShiftsItsWeightOntoTheSupportFoo
   // The right sole's centre is at y = -0.044; the ZMP sits zmp_inward_m (1.5 cm) inside it.
   EXPECT_NEAR(s.zmp_planned.y(), -0.029, 0.004) << "planned ZMP on the right sole";
   // The measured ZMP is inside the right sole (y from -0.0805 to -0.0075), 3 mm in.
-  EXPECT_LT(s.zmp_measured->y(), -0.0105) << "measured ZMP (" << s.zmp_measured->x() << ", "
-                                          << s.zmp_measured->y() << ")";
+  EXPECT_LT(s.zmp_measured->y(), -0.0105)
+      << "measured ZMP (" << s.zmp_measured->x() << ", " << s.zmp_measured->y() << ")";
   EXPECT_GT(s.zmp_measured->y(), -0.0775);
   EXPECT_NEAR(s.zmp_measured->x(), s.zmp_planned.x(), 0.03);
   EXPECT_LT(s.com.y(), -0.015) << "the CoM follows the ZMP towards the right foot";
@@ -192,7 +192,6 @@ TEST_P(OnEarthAndMoon, TakesTheWalkingPostureAndShiftsItsWeightOntoTheSupportFoo
   EXPECT_GT(right, 0);
   std::printf("%s: weight shift: %s\n", GetParam().c_str(), summary(w).c_str());
 }
-
 
 TEST_P(OnEarthAndMoon, WalksTenStepsForwardWithoutFalling) {
   if (GetParam() == "lab.yaml") {
@@ -265,6 +264,8 @@ TEST(LipmWalkDebug, Trace) {
   if (const char* g = std::getenv("LIPM_HIP")) params["hip_roll_compensation_rad"] = std::atof(g);
   if (const char* g = std::getenv("LIPM_SWING")) params["swing_height_m"] = std::atof(g);
   if (const char* g = std::getenv("LIPM_TORSO")) params["torso_gain"] = std::atof(g);
+  if (const char* g = std::getenv("LIPM_DS")) params["double_support_s"] = std::atof(g);
+  if (const char* g = std::getenv("LIPM_LIFT")) params["lift_share"] = std::atof(g);
   if (const char* g = std::getenv("LIPM_SEP")) params["separation_m"] = std::atof(g);
   if (const char* g = std::getenv("LIPM_SS")) params["single_support_s"] = std::atof(g);
   Walk w(env, params);
@@ -281,17 +282,26 @@ TEST(LipmWalkDebug, Trace) {
       const auto b = w.plant().ground_truth().base;
       const auto s = w.walker().state();
       const Eigen::Vector3d e = b.linear().eulerAngles(2, 1, 0);
-      std::printf("t %.2f base (%.3f %.3f %.3f) rpy (%.1f %.1f) phase %s com (%.3f %.3f) zmp ref (%.3f %.3f) meas (%.3f %.3f)\n",
-                  t, b.translation().x(), b.translation().y(), b.translation().z(),
-                  std::atan2(b.linear()(2, 1), b.linear()(2, 2)) * 57.3, -std::asin(b.linear()(2, 0)) * 57.3,
-                  rhr::sdk::to_string(s.phase), s.com.x(), s.com.y(), s.zmp_planned.x(), s.zmp_planned.y(),
-                  s.zmp_measured ? s.zmp_measured->x() : 0.0, s.zmp_measured ? s.zmp_measured->y() : 0.0);
+      std::printf(
+          "t %.2f base (%.3f %.3f %.3f) rpy (%.1f %.1f) phase %s com (%.3f %.3f) zmp ref (%.3f "
+          "%.3f) meas (%.3f %.3f)\n",
+          t, b.translation().x(), b.translation().y(), b.translation().z(),
+          std::atan2(b.linear()(2, 1), b.linear()(2, 2)) * 57.3,
+          -std::asin(b.linear()(2, 0)) * 57.3, rhr::sdk::to_string(s.phase), s.com.x(), s.com.y(),
+          s.zmp_planned.x(), s.zmp_planned.y(), s.zmp_measured ? s.zmp_measured->x() : 0.0,
+          s.zmp_measured ? s.zmp_measured->y() : 0.0);
       (void)e;
+      double lf = 0, rf = 0;
+      for (const auto& c : w.plant().sensors().contacts)
+        (c.name[0] == 'l' ? lf : rf) += c.normal_force_n;
+      std::printf("   forces L %.1f R %.1f\n", lf, rf);
       const auto js = w.plant().joint_state();
       const auto cmd = w.walker().update(js, w.plant().sensors(), 0, w.plant().joint_names());
       for (std::size_t i = 0; i < cmd.joints.size() && i < 12; ++i) {
-        std::printf("   %s q %.3f cmd %.3f effort %.2f\n", w.plant().joint_names()[cmd.joints[i]].c_str(),
-                    js.position[static_cast<Eigen::Index>(cmd.joints[i])], cmd.values[static_cast<Eigen::Index>(i)],
+        std::printf("   %s q %.3f cmd %.3f effort %.2f\n",
+                    w.plant().joint_names()[cmd.joints[i]].c_str(),
+                    js.position[static_cast<Eigen::Index>(cmd.joints[i])],
+                    cmd.values[static_cast<Eigen::Index>(i)],
                     js.effort[static_cast<Eigen::Index>(cmd.joints[i])]);
       }
       if (cmd.joints.empty()) {

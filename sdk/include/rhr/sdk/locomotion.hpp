@@ -102,8 +102,8 @@ class Locomotion : public Component {
   virtual void request(const LocomotionRequest& request) = 0;
   /// Next joint command, given the joints, what the robot senses, the time since the
   /// previous update (s) and the plant's joint names (index-aligned with `state`).
-  virtual JointCommand update(const JointState& state, const SensorReadings& sensors,
-                              double dt_s, const std::vector<std::string>& joint_names) = 0;
+  virtual JointCommand update(const JointState& state, const SensorReadings& sensors, double dt_s,
+                              const std::vector<std::string>& joint_names) = 0;
   virtual MotionStatus status() const = 0;
   /// Dead-reckoned pose, starting at (0, 0, 0) facing +x, with its confidence.
   virtual Pose2D odometry() const = 0;

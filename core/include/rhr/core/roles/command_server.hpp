@@ -208,7 +208,7 @@ class CommandServer {
   bool local_control_ = false;
   double lost_deadline_s_ = -1;  // the controller's link was lost: stop at this time
   double last_tick_s_ = -1;
-  double last_control_s_ = -1;  // tick_control's previous time; -1: never called
+  double last_control_s_ = -1;   // tick_control's previous time; -1: never called
   std::deque<Running> queue_;    // motions, executed one after another
   std::vector<Choice> choices_;  // USE OBJECT commands waiting for a strategy
   std::unique_ptr<Verifier> verifier_;
