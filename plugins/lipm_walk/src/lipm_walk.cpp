@@ -119,9 +119,10 @@ class LipmWalk : public sdk::Locomotion {
             .in("s")
             .describe("from the plant's posture to the walking one"),
         ParamSpec::real("swing_height_m", 0.04).range(0, 0.1).in("m").describe("foot lift"),
-        ParamSpec::real("lift_share", 0.15)
+        ParamSpec::real("lift_share", 0.0)
             .range(0, 0.4)
-            .describe("share of the swing at each end in which the foot only rises or lands"),
+            .describe("share of the swing at each end in which the foot only rises or lands; "
+                      "0: a cycloid"),
         ParamSpec::real("preview_s", 1.6).range(0.2, 5).in("s").describe("preview horizon"),
         ParamSpec::real("preview_period_s", 0.01)
             .range(0.001, 0.05)
@@ -534,9 +535,10 @@ class LipmWalk : public sdk::Locomotion {
       const Step& s = steps_[*k];
       const double phi = (time_ - s.start - s.ds) / s.ss;
       if (phi > 0) {
-        // The foot rises before it moves and comes down onto the spot it is over: a
-        // forward or sideways move close to the ground catches the toe.
-        const double h = smooth((phi - lift_share_) / (1 - 2 * lift_share_));
+        // A cycloid (zero velocity at both ends); with lift_share the foot first rises,
+        // then moves, then comes down onto the spot it is over.
+        const double h = lift_share_ > 0 ? smooth((phi - lift_share_) / (1 - 2 * lift_share_))
+                                         : phi - std::sin(2 * kPi * phi) / (2 * kPi);
         FootPose f;
         f.x = s.from.x + h * (s.to.x - s.from.x);
         f.y = s.from.y + h * (s.to.y - s.from.y);
@@ -712,7 +714,7 @@ class LipmWalk : public sdk::Locomotion {
   StepLimits limits_;
   double zmp_inward_ = 0.015, hip_roll_comp_ = 0.015;
   double single_ = 0.7, double_ = 0.1, start_ = 0.8, settle_ = 0.6, ready_ = 1.0;
-  double lift_share_ = 0.15;
+  double lift_share_ = 0;
   double swing_height_ = 0.04, preview_s_ = 1.6, preview_period_ = 0.01;
   double torso_gain_ = 0;
   double attitude_gain_ = 0.0, attitude_damping_ = 0.05, cop_gain_ = 0;

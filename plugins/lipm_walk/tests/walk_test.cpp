@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <stdexcept>
 #include <string>
 
 #include "rhr/core/plugin/loader.hpp"
@@ -243,6 +244,62 @@ TEST_P(OnEarthAndMoon, StopsMidWalkWithBothFeetDown) {
   EXPECT_GT(left, 0.2 * (left + right)) << "left " << left << " N, right " << right << " N";
   EXPECT_GT(right, 0.2 * (left + right)) << "left " << left << " N, right " << right << " N";
   EXPECT_LT(w.moved().x(), 0.5) << "stopped long before 20 steps";
+}
+
+TEST_P(OnEarthAndMoon, GoesToAPointAndTurnsToTheAskedHeading) {
+  if (GetParam() == "lab.yaml") GTEST_SKIP() << "walks forward: falls on Earth (README, Status)";
+  Walk w(GetParam());
+  LocomotionRequest r;
+  r.type = LocomotionRequest::GoTo;
+  r.x = 0.4;
+  r.y = 0.2;
+  r.heading_rad = 0;
+  EXPECT_EQ(w.run(r), MotionStatus::Completed) << w.walker().failure().detail;
+  EXPECT_FALSE(w.fell()) << summary(w);
+  const auto odo = w.walker().odometry();
+  EXPECT_NEAR(odo.x, 0.4, 1e-6);
+  EXPECT_NEAR(odo.y, 0.2, 1e-6);
+  // Ground truth within the 5 cm and 5°.
+  const Eigen::Vector3d m = w.moved();
+  EXPECT_LT(std::hypot(m.x() - 0.4, m.y() - 0.2), 0.05) << summary(w);
+  EXPECT_NEAR(m.z() * 180 / kPi, 0, 5) << summary(w);
+  EXPECT_LT(odo.confidence, 1.0) << "confidence falls with the distance walked";
+  std::printf("%s: go to (0.4, 0.2, 0°): %s\n", GetParam().c_str(), summary(w).c_str());
+}
+
+// Pushed over, the walker says it fell (the reason the command server puts in its 551) and
+// refuses to walk; absurd requests are refused before anything moves.
+TEST_P(OnEarthAndMoon, AFallIsReportedAndAbsurdRequestsAreRefused) {
+  Walk w(GetParam());
+  EXPECT_THROW(w.walker().request(walk(1000000)), std::invalid_argument);
+  EXPECT_THROW(w.walker().request(turn(1e9)), std::invalid_argument);
+  LocomotionRequest nan_goal;
+  nan_goal.type = LocomotionRequest::GoTo;
+  nan_goal.x = std::nan("");
+  EXPECT_THROW(w.walker().request(nan_goal), std::invalid_argument);
+  LocomotionRequest far;
+  far.type = LocomotionRequest::GoTo;
+  far.x = 5000;
+  EXPECT_THROW(w.walker().request(far), std::invalid_argument);
+  EXPECT_EQ(w.walker().status(), MotionStatus::Idle);
+
+  w.walker().request(walk(10));
+  w.drive(0.5, [] { return false; });
+  // A sideways pull on the pelvis for 2 s tips the robot over.
+  rhr::sdk::ExternalWrench push;
+  push.link = "base_link";
+  push.wrench.force = Eigen::Vector3d(0, GetParam() == "lab.yaml" ? 40 : 8, 0);
+  push.duration_s = 2;
+  w.plant().apply_wrench(push);
+  EXPECT_EQ(w.drive(5, [&] { return w.walker().status() != MotionStatus::Running; }),
+            MotionStatus::Failed);
+  EXPECT_EQ(w.walker().failure().reason, rhr::sdk::LocomotionFailure::Fell);
+  EXPECT_NE(w.walker().failure().detail.find("roll"), std::string::npos)
+      << w.walker().failure().detail;
+  EXPECT_THROW(w.walker().request(walk(2)), std::invalid_argument) << "no walking while fallen";
+  const auto cmd = w.walker().update(w.plant().joint_state(), w.plant().sensors(), 1e-3,
+                                     w.plant().joint_names());
+  EXPECT_TRUE(cmd.values.allFinite());
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, OnEarthAndMoon, ::testing::Values("lab.yaml", "moon.yaml"),
