@@ -64,13 +64,6 @@ if(TARGET rhr_simbody_world)
   target_compile_definitions(rhr_bench_plant PRIVATE
     RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   rhr_project_target(rhr_bench_plant)
-  # lipm_walk on the simbody plant: walking speed and the walker's cost per tick.
-  add_executable(rhr_bench_walk walk_bench.cpp)
-  target_link_libraries(rhr_bench_walk PRIVATE rhr_core)
-  target_compile_definitions(rhr_bench_walk PRIVATE
-    RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" RHR_BENCH_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
-  add_dependencies(rhr_bench_walk rhr_simbody rhr_lipm_walk)
-  rhr_project_target(rhr_bench_walk)
 endif()
 
 # TLS round trips, throughput and connect time of the tcp transport beside plain tcp.
@@ -91,3 +84,13 @@ target_compile_definitions(rhr_bench_startup PRIVATE
 add_dependencies(rhr_bench_startup rhr rhr_inproc rhr_kinematic rhr_scripted_operator
                  rhr_seds_gmm)
 rhr_project_target(rhr_bench_startup)
+
+# lipm_walk on the simbody plant: walking speed and the walker's cost per tick.
+if(TARGET rhr_simbody AND TARGET rhr_lipm_walk)
+  add_executable(rhr_bench_walk walk_bench.cpp)
+  target_link_libraries(rhr_bench_walk PRIVATE rhr_core)
+  target_compile_definitions(rhr_bench_walk PRIVATE
+    RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" RHR_BENCH_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+  add_dependencies(rhr_bench_walk rhr_simbody rhr_lipm_walk)
+  rhr_project_target(rhr_bench_walk)
+endif()
