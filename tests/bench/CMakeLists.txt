@@ -16,6 +16,16 @@ foreach(peer opencv_em opencv_segmentation tcp_echo_limit)
   rhr_project_target(rhr_peer_${peer})
 endforeach()
 
+# lipm_walk on the simbody plant: walking speed and the walker's cost per tick.
+if(TARGET rhr_simbody AND TARGET rhr_lipm_walk)
+  add_executable(rhr_bench_walk walk_bench.cpp)
+  target_link_libraries(rhr_bench_walk PRIVATE rhr_core)
+  target_compile_definitions(rhr_bench_walk PRIVATE
+    RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" RHR_BENCH_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+  add_dependencies(rhr_bench_walk rhr_simbody rhr_lipm_walk)
+  rhr_project_target(rhr_bench_walk)
+endif()
+
 add_executable(rhr_bench_executor executor_bench.cpp)
 target_link_libraries(rhr_bench_executor PRIVATE rhr_core)
 rhr_project_target(rhr_bench_executor)
@@ -84,13 +94,3 @@ target_compile_definitions(rhr_bench_startup PRIVATE
 add_dependencies(rhr_bench_startup rhr rhr_inproc rhr_kinematic rhr_scripted_operator
                  rhr_seds_gmm)
 rhr_project_target(rhr_bench_startup)
-
-# lipm_walk on the simbody plant: walking speed and the walker's cost per tick.
-if(TARGET rhr_simbody AND TARGET rhr_lipm_walk)
-  add_executable(rhr_bench_walk walk_bench.cpp)
-  target_link_libraries(rhr_bench_walk PRIVATE rhr_core)
-  target_compile_definitions(rhr_bench_walk PRIVATE
-    RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" RHR_BENCH_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
-  add_dependencies(rhr_bench_walk rhr_simbody rhr_lipm_walk)
-  rhr_project_target(rhr_bench_walk)
-endif()
