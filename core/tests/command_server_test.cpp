@@ -1636,6 +1636,30 @@ TEST_F(CommandServerGraphTest, ASkillWhoseCertificateDoesNotHoldIsRefused) {
             "0: its field vanishes 0.5 from the target, not at it (tolerance 1e-06)");
 }
 
+TEST_F(CommandServerGraphTest, AStoredDocumentNestedTooDeeplyIsRefusedNotACrash) {
+  // The attack of issue 17 §1: 200,000 nested '[' (a few hundred KB, under every size cap)
+  // in a store that does not validate; the robot reads it when the operator picks it.
+  std::string deep = "rhr_skill: 1\ntask: ";
+  deep.append(200000, '[');
+  store_.put_object({"lever", "lever", {}});
+  store_.upload_skill("lever", "deep", deep + "\n", {});
+  IdleManipulation arm;
+  CommandServerComponents parts;
+  parts.store = &store_;
+  parts.manipulation = &arm;
+  make(std::move(parts));
+  connect_and_control();
+  ASSERT_EQ(send("USE OBJECT(lever)").size(), 2u);
+  const Lines r = send("USE STRATEGY FOR 3 deep");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r[1].rfind("KO COMMAND 3 554 ", 0), 0u) << r[1];
+  EXPECT_NE(r[1].find("nesting is too deep: more than 64 levels"), std::string::npos) << r[1];
+  // The robot still serves.
+  const Lines q = send("QUERY PARAM control");
+  ASSERT_FALSE(q.empty());
+  EXPECT_EQ(q.back(), "OK COMMAND 5 COMPLETED") << q.back();
+}
+
 TEST_F(CommandServerGraphTest, StopAndControlEndEndAWaitingUse) {
   make_with_store();
   connect_and_control();
