@@ -91,3 +91,133 @@ TEST(ScriptedOperator, RefusesMultiLineScriptEntries) {
   p.apply_defaults(h.info().parameters);
   EXPECT_THROW(h->configure({}, p), std::invalid_argument);
 }
+
+TEST(ScriptedOperator, AnswersAStrategyOfferAndWaitsForTheUseItself) {
+  auto p = script({"USE OBJECT(spoon)", "DISCONNECT"});
+  p.set("strategies", std::vector<std::string>{"place"});
+  Fixture f(p);
+  EXPECT_EQ(f.console->outgoing(0), std::vector<std::string>{"USE OBJECT(spoon)"});
+  f.console->receive("OK COMMAND 3 QUEUED", 0.1);
+  f.console->receive("SELECT STRATEGY FOR 3 [grasp, place]", 0.1);
+  EXPECT_EQ(f.console->outgoing(0.2), std::vector<std::string>{"USE STRATEGY FOR 3 place"});
+  f.console->receive("OK COMMAND 4 COMPLETED", 0.3);
+  EXPECT_TRUE(f.console->outgoing(0.4).empty())
+      << "the strategy's COMPLETED is not the end of the USE command";
+  f.console->receive("OK COMMAND 3 STARTED", 0.5);
+  EXPECT_TRUE(f.console->outgoing(0.6).empty());
+  f.console->receive("OK COMMAND 3 COMPLETED", 0.7);
+  EXPECT_EQ(f.console->outgoing(0.8), std::vector<std::string>{"DISCONNECT"});
+}
+
+TEST(ScriptedOperator, TakesTheFirstOfferedStrategyUnlessToldNone) {
+  {
+    Fixture f(script({"USE OBJECT(door)"}));
+    f.console->outgoing(0);
+    f.console->receive("OK COMMAND 7 QUEUED", 0.1);
+    f.console->receive("SELECT STRATEGY FOR 7 [pull_down, push_left]", 0.1);
+    EXPECT_EQ(f.console->outgoing(0.2), std::vector<std::string>{"USE STRATEGY FOR 7 pull_down"});
+  }
+  {
+    auto p = script({"USE OBJECT(door)"});
+    p.set("strategies", std::vector<std::string>{"twist", "push_left"});
+    Fixture f(p);
+    f.console->outgoing(0);
+    f.console->receive("SELECT STRATEGY FOR 7 [pull_down, push_left]", 0.1);
+    EXPECT_EQ(f.console->outgoing(0.2), std::vector<std::string>{"USE STRATEGY FOR 7 push_left"});
+  }
+  {
+    auto p = script({"USE OBJECT(door)"});
+    p.set("strategies", std::vector<std::string>{"none"});
+    Fixture f(p);
+    f.console->outgoing(0);
+    f.console->receive("SELECT STRATEGY FOR 7 [pull_down, push_left]", 0.1);
+    EXPECT_TRUE(f.console->outgoing(0.2).empty());
+    f.console->receive("SELECT STRATEGY FOR 7 [a, b", 0.3);  // malformed offers are not answered
+    EXPECT_TRUE(f.console->outgoing(0.4).empty());
+  }
+}
+
+TEST(ScriptedOperator, WaitsForANotificationHeardSinceTheLastLine) {
+  auto p = script({"USE OBJECT(spoon)", "@within 100 @wait NOTIFY SKILL READY", "USE OBJECT(spoon)",
+                   "@wait NOTIFY SKILL READY", "DISCONNECT"});
+  Fixture f(p);
+  EXPECT_EQ(f.console->outgoing(0), std::vector<std::string>{"USE OBJECT(spoon)"});
+  f.console->receive("OK COMMAND 3 QUEUED", 0.1);
+  f.console->receive("NOTIFY SKILL REQUIRED FOR 3 OBJECT(spoon)", 0.1);
+  f.console->receive("KO COMMAND 3 452 no skill for OBJECT(spoon) in the store", 0.1);
+  EXPECT_TRUE(f.console->outgoing(0.2).empty()) << "the teacher has not taught yet";
+  f.console->receive("NOTIFY STATE CONTROL alice", 30);
+  EXPECT_TRUE(f.console->outgoing(31).empty());
+  f.console->receive("NOTIFY SKILL READY place OBJECT(spoon)", 40);
+  EXPECT_EQ(f.console->outgoing(40.1), std::vector<std::string>{"USE OBJECT(spoon)"});
+  // A notification that arrives with the final reply, before the wait begins, still counts.
+  f.console->receive("NOTIFY SKILL READY place OBJECT(spoon)", 40.2);
+  f.console->receive("KO COMMAND 4 450 stopped", 40.2);
+  EXPECT_EQ(f.console->outgoing(40.3), std::vector<std::string>{"DISCONNECT"});
+}
+
+TEST(ScriptedOperator, AWaitTimesOutAndSleepPauses) {
+  auto p = script({"@within 5 @wait NOTIFY SKILL READY", "@sleep 2", "STOP"});
+  Fixture f(p);
+  EXPECT_TRUE(f.console->outgoing(0).empty());
+  EXPECT_TRUE(f.console->outgoing(4.9).empty());
+  EXPECT_TRUE(f.console->outgoing(5.5).empty()) << "the wait ended; the sleep began";
+  EXPECT_TRUE(f.console->outgoing(7.0).empty());
+  EXPECT_EQ(f.console->outgoing(7.6), std::vector<std::string>{"STOP"});
+}
+
+TEST(ScriptedOperator, StopOnFailureEndsTheScriptAtTheFirstRefusalOrTimeOut) {
+  {
+    auto p = script({"GOTO OBJECT(antenna)", "GRAB OBJECT(antenna)"});
+    p.set("stop_on_failure", true);
+    Fixture f(p);
+    f.console->outgoing(0);
+    f.console->receive("OK COMMAND 3 QUEUED", 0.1);
+    f.console->receive("KO COMMAND 3 551 fell", 0.2);
+    EXPECT_TRUE(f.console->outgoing(0.3).empty());
+    EXPECT_TRUE(f.console->finished());
+  }
+  {
+    auto p = script({"@within 1 GOTO OBJECT(antenna)", "GRAB OBJECT(antenna)"});
+    p.set("stop_on_failure", true);
+    Fixture f(p);
+    f.console->outgoing(0);
+    EXPECT_TRUE(f.console->outgoing(1.5).empty());
+    EXPECT_TRUE(f.console->finished());
+  }
+  {
+    auto p = script({"@within 1 GOTO OBJECT(antenna)", "GRAB OBJECT(antenna)"});
+    Fixture f(p);
+    f.console->outgoing(0);
+    EXPECT_EQ(f.console->outgoing(1.5), std::vector<std::string>{"GRAB OBJECT(antenna)"})
+        << "without stop_on_failure a time-out goes on";
+  }
+}
+
+TEST(ScriptedOperator, MalformedStepsAreRefusedNamingTheEntry) {
+  rhr::core::PluginLoader loader{rhr::core::PluginCatalog::discover({})};
+  auto h = loader.create("scripted_operator");
+  struct Case {
+    const char* entry;
+    const char* says;
+  };
+  for (const Case& c : {Case{"@wiat NOTIFY SKILL READY", "unknown step '@wiat'"},
+                        Case{"@within -1 STOP", "@within needs a time in seconds"},
+                        Case{"@within nan STOP", "@within needs a time in seconds"},
+                        Case{"@within 5", "@within needs a step after its time"},
+                        Case{"@sleep soon", "@sleep needs a time in seconds"},
+                        Case{"@within 3 @sleep 1", "@sleep takes no time-out"},
+                        Case{"@wait", "@wait needs the line to wait for"}}) {
+    SCOPED_TRACE(c.entry);
+    auto p = script({"CONNECT a", c.entry});
+    p.apply_defaults(h.info().parameters);
+    try {
+      h->configure({}, p);
+      ADD_FAILURE() << "accepted";
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(std::string("script[1] '") + c.entry + "'"), std::string::npos) << what;
+      EXPECT_NE(what.find(c.says), std::string::npos) << what;
+    }
+  }
+}
