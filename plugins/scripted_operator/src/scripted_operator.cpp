@@ -123,7 +123,7 @@ class ScriptedOperator : public sdk::Console {
   }
 
   void stop() noexcept override {
-    log().info("session over: {} of {} steps taken, {} refused, {} timed out{}", next_,
+    log().info("session over: {} of {} lines sent, {} refused, {} timed out{}", next_,
                steps_.size(), refused_, timeouts_, aborted_ ? ", script ended early" : "");
     if (transcript_path_.empty()) return;
     std::ofstream out(transcript_path_);
