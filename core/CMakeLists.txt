@@ -9,6 +9,7 @@ add_library(rhr_core SHARED
   src/runtime/executor.cpp
   src/runtime/delayed_link.cpp
   src/runtime/run_report.cpp
+  src/runtime/run_report_html.cpp
   src/runtime/runtime.cpp
   src/roles/role_host.cpp
   src/roles/robot_host.cpp
@@ -24,6 +25,7 @@ add_library(rhr_core SHARED
   src/roles/users.cpp
   src/roles/body_tracker.cpp
   src/roles/command_log.cpp
+  src/roles/message_log.cpp
 )
 add_library(rhr::core ALIAS rhr_core)
 set_target_properties(rhr_core PROPERTIES OUTPUT_NAME rhr_core EXPORT_NAME core VERSION ${PROJECT_VERSION}

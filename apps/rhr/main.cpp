@@ -60,7 +60,7 @@ options:
 )";
 
 const char* const kRunHelp = R"(usage: rhr run GRAPH [--role ROLE] [--until SECONDS] [--report FILE]
-               [--path DIRS]
+               [--report-html FILE] [--path DIRS]
 
 Validates GRAPH, then creates, configures and starts its components and runs them on the
 graph's clock. Without --until the run ends when every operator console is finished (or
@@ -70,7 +70,10 @@ on SIGINT/SIGTERM).
   --until SECONDS  stop at this clock time
   --report FILE    when the run ends, write a JSON report of it to FILE: each robot's
                    ground-truth pose, whether it fell, the distance it walked, and every
-                   command each operator sent with its outcome (README.md, "Run reports")
+                   command each operator sent with its outcome, each robot's path and
+                   every line on every link (README.md, "Run reports")
+  --report-html FILE  the same report as a page: a sequence diagram of the messages
+                   between the roles with their delays, each robot's path, the commands
   --path DIRS      extra plugin directories (colon-separated), searched first
 )";
 
@@ -102,8 +105,8 @@ struct Args {
 
 std::optional<Args> parse(int argc, char** argv, std::string& error) {
   Args a;
-  static const std::vector<std::string> with_value = {"--role", "--until", "--path", "--log-level",
-                                                      "--report"};
+  static const std::vector<std::string> with_value = {"--role",      "--until",  "--path",
+                                                      "--log-level", "--report", "--report-html"};
   for (int i = 1; i < argc; ++i) {
     std::string s = argv[i];
     if (s == "--help" || s == "-h") {
@@ -214,17 +217,39 @@ int cmd_validate(const Args& a) {
 }
 
 // Written beside the target and renamed over it, so a reader never sees half a report.
-void write_report(const rhr::core::RunReport& report, const std::string& file) {
+void write_text(const std::string& text, const std::string& file) {
   const std::string tmp = file + ".tmp";
-  const std::string json = report.to_json();
   FILE* f = std::fopen(tmp.c_str(), "w");
-  bool ok = f && std::fwrite(json.data(), 1, json.size(), f) == json.size();
+  bool ok = f && std::fwrite(text.data(), 1, text.size(), f) == text.size();
   if (f) ok = std::fclose(f) == 0 && ok;
   if (!ok || std::rename(tmp.c_str(), file.c_str()) != 0) {
     const std::string why = std::strerror(errno);
     std::remove(tmp.c_str());
     throw std::runtime_error("cannot write the run report to '" + file + "': " + why);
   }
+}
+
+struct ReportFiles {
+  std::string json, html;
+  bool any() const { return !json.empty() || !html.empty(); }
+  void write(const rhr::core::RunReport& report) const {
+    if (!json.empty()) write_text(report.to_json(), json);
+    if (!html.empty()) write_text(report.to_html(), html);
+  }
+};
+
+// Found out before the run, not after a long one.
+bool writable(const std::string& option, const std::string& file) {
+  const std::string probe = file + ".tmp";
+  FILE* f = std::fopen(probe.c_str(), "w");
+  if (!f) {
+    std::fprintf(stderr, "rhr run: cannot write the %s file '%s': %s\n", option.c_str(),
+                 file.c_str(), std::strerror(errno));
+    return false;
+  }
+  std::fclose(f);
+  std::remove(probe.c_str());
+  return true;
 }
 
 int cmd_run(const Args& a) {
@@ -244,21 +269,12 @@ int cmd_run(const Args& a) {
       return kUsage;
     }
   }
-  std::string report_file;
-  if (auto it = a.options.find("--report"); it != a.options.end()) {
-    report_file = it->second;
-    opt.record = true;
-    // Found out now, not after a long run.
-    const std::string probe = report_file + ".tmp";
-    FILE* f = std::fopen(probe.c_str(), "w");
-    if (!f) {
-      std::fprintf(stderr, "rhr run: cannot write the --report file '%s': %s\n",
-                   report_file.c_str(), std::strerror(errno));
-      return kUsage;
-    }
-    std::fclose(f);
-    std::remove(probe.c_str());
-  }
+  ReportFiles report;
+  if (auto it = a.options.find("--report"); it != a.options.end()) report.json = it->second;
+  if (auto it = a.options.find("--report-html"); it != a.options.end()) report.html = it->second;
+  if (!report.json.empty() && !writable("--report", report.json)) return kUsage;
+  if (!report.html.empty() && !writable("--report-html", report.html)) return kUsage;
+  opt.record = report.any();
   auto [g, loader] = load_checked(a, a.positional[0], opt.role);
   opt.stop = &g_stop;
   std::signal(SIGINT, on_signal);
@@ -270,15 +286,15 @@ int cmd_run(const Args& a) {
     s = runtime.run();
   } catch (const std::exception& e) {
     runtime.stop();
-    if (!report_file.empty()) {
+    if (report.any()) {
       rhr::core::RunReport r = runtime.report();
       r.error = e.what();
-      write_report(r, report_file);
+      report.write(r);
     }
     throw;
   }
   runtime.stop();
-  if (!report_file.empty()) write_report(runtime.report(), report_file);
+  if (report.any()) report.write(runtime.report());
   const double factor = s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0;
   std::printf("%s: ran %.3f s of clock time in %.3f s (%.1fx real time), %llu component ticks%s\n",
               a.positional[0].c_str(), s.sim_time_s, s.wall_time_s, factor,

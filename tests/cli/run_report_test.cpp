@@ -158,3 +158,92 @@ TEST_F(RunReport, TheWalkExampleWalksOnTheMoonWithoutFalling) {
 }
 
 }  // namespace
+
+namespace {
+
+// Every line on the link, with the Moon's delay on both directions, in the JSON report and
+// drawn as a sequence diagram in the page; passwords and markup never reach either.
+TEST_F(RunReport, EveryLineOnTheLinkWithItsDelayAndAPageThatShowsThem) {
+  write("moon.yaml",
+        "rhr: 1\nname: moon-link\nclock: { mode: simulated, step_s: 0.001 }\n"
+        "links:\n  earth_moon: { plugin: inproc, delay: { one_way_s: 1.3 } }\n"
+        "roles:\n  robot:\n    kind: robot\n    components:\n      plant: { plugin: kinematic }\n"
+        "    serves: { rcp: earth_moon, users: " RHR_SOURCE_DIR
+        "/config/examples/users.yaml }\n"
+        "  ground:\n    kind: operator\n    connects: { rcp: earth_moon }\n    components:\n"
+        "      console:\n        plugin: scripted_operator\n        params:\n          script:\n"
+        "            - CONNECT operator demo moonwalk\n            - CONTROL BEGIN\n"
+        "            - MOVE HEAD LEFT 10 DEGREES\n            - \"DIRECT <img src=x>\"\n"
+        "            - CONTROL END\n            - DISCONNECT\n");
+  ASSERT_EQ(rhr("run moon.yaml --report r.json --report-html r.html"), 0) << slurp(dir_ / "stderr");
+  const std::string j = slurp(dir_ / "r.json");
+  const std::regex message(
+      R"re(\{"link": "earth_moon", "from": "(\w+)", "to": "(\w+)", "sent_s": ([0-9.e+-]+), "arrived_s": ([0-9.e+-]+), "line": "([^"]*)"\})re");
+  int up = 0, down = 0;
+  double last_sent = -1;
+  for (auto it = std::sregex_iterator(j.begin(), j.end(), message); it != std::sregex_iterator();
+       ++it) {
+    const std::smatch& m = *it;
+    const double sent = std::stod(m[3]), arrived = std::stod(m[4]);
+    EXPECT_NEAR(arrived - sent, 1.3, 1e-6) << m[0];
+    EXPECT_GE(sent, last_sent) << "messages are in the order they were sent";
+    last_sent = sent;
+    if (m[1] == "ground") {
+      EXPECT_EQ(m[2], "robot");
+      ++up;
+    } else {
+      EXPECT_EQ(m[1], "robot");
+      EXPECT_EQ(m[2], "ground");
+      ++down;
+    }
+  }
+  EXPECT_EQ(up, 6) << j;
+  EXPECT_GE(down, 6) << "every command is answered" << j;
+  EXPECT_NE(j.find("\"line\": \"CONNECT operator demo ***\""), std::string::npos) << j;
+  EXPECT_EQ(j.find("moonwalk"), std::string::npos) << "a password reached the report";
+  // The operator waits for each reply: six round trips of 2.6 s at least.
+  EXPECT_GT(number(j, "sim_time_s"), 6 * 2.6);
+  EXPECT_NE(j.find("\"messages_dropped\": 0"), std::string::npos);
+
+  const std::string h = slurp(dir_ / "r.html");
+  EXPECT_EQ(h.rfind("<!DOCTYPE html>", 0), 0u);
+  EXPECT_NE(h.find("aria-label=\"Sequence of messages between the roles\""), std::string::npos);
+  EXPECT_NE(h.find(">ground</text>"), std::string::npos) << "a lane per role";
+  EXPECT_NE(h.find(">robot</text>"), std::string::npos);
+  EXPECT_NE(h.find("DIRECT &lt;img src=x&gt;"), std::string::npos) << "lines are shown as text";
+  EXPECT_EQ(h.find("<img"), std::string::npos) << "markup from a run reached the page";
+  EXPECT_EQ(h.find("moonwalk"), std::string::npos);
+  EXPECT_NE(h.find("aria-label=\"Path of robot\""), std::string::npos);
+  // Each arrow drops by the rows of what happens during its delay: none is level.
+  const std::regex arrow(
+      R"re(<line x1="[0-9.]+" y1="([0-9.]+)" x2="[0-9.]+" y2="([0-9.]+)" stroke="#[0-9a-f]+" stroke-width="1.4")re");
+  int arrows = 0;
+  for (auto it = std::sregex_iterator(h.begin(), h.end(), arrow); it != std::sregex_iterator();
+       ++it) {
+    EXPECT_GT(std::stod((*it)[2]), std::stod((*it)[1])) << (*it)[0];
+    ++arrows;
+  }
+  EXPECT_EQ(arrows, up + down);
+}
+
+// The path of a robot that walks: points a tenth of a second apart, ending where it stands.
+TEST_F(RunReport, TheWalkersPathIsSampledEveryTenthOfASecond) {
+  standing_graph("[0, 0, -9.81]");
+  ASSERT_EQ(rhr("run stand.yaml --until 2 --report r.json"), 0);
+  const std::string j = slurp(dir_ / "r.json");
+  const std::size_t at = j.find("\"path\": [");
+  ASSERT_NE(at, std::string::npos) << j;
+  const std::string path = j.substr(at, j.find("]]", at) + 1 - at);
+  const std::regex point(R"re(\[([0-9.e+-]+), ([0-9.e+-]+), ([0-9.e+-]+), ([0-9.e+-]+)\])re");
+  std::vector<double> t;
+  for (auto it = std::sregex_iterator(path.begin(), path.end(), point);
+       it != std::sregex_iterator(); ++it)
+    t.push_back(std::stod((*it)[1]));
+  ASSERT_GE(t.size(), 20u) << path;
+  EXPECT_LE(t.size(), 22u) << path;
+  EXPECT_EQ(t.front(), 0);
+  EXPECT_NEAR(t.back(), 2.0, 0.006);
+  for (std::size_t i = 1; i + 1 < t.size(); ++i) EXPECT_NEAR(t[i] - t[i - 1], 0.1, 0.006);
+}
+
+}  // namespace

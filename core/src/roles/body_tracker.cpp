@@ -34,6 +34,29 @@ void BodyTracker::sample(const sdk::GroundTruth& truth) {
     rec.fell = true;
     rec.fell_at_s = truth.time_s;
   }
+  add_path_point({truth.time_s, p.x(), p.y(), rec.yaw_deg});
+}
+
+// A point every path_step_s; the newest sample is kept aside and ends the path.
+void BodyTracker::add_path_point(const PathPoint& at) {
+  std::vector<PathPoint>& path = record_.path;
+  latest_ = at;
+  if (!path.empty() && at.t_s - path.back().t_s < record_.path_step_s - 1e-9) return;
+  if (path.size() >= kMaxPathPoints) {
+    // Keep every other point and double the step: a long run keeps its whole shape.
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < path.size(); i += 2) path[kept++] = path[i];
+    path.resize(kept);
+    record_.path_step_s *= 2;
+    if (at.t_s - path.back().t_s < record_.path_step_s - 1e-9) return;
+  }
+  path.push_back(at);
+}
+
+RobotRecord BodyTracker::record() const {
+  RobotRecord r = record_;
+  if (!r.path.empty() && latest_.t_s > r.path.back().t_s) r.path.push_back(latest_);
+  return r;
 }
 
 }  // namespace rhr::core

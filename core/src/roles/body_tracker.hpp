@@ -12,10 +12,13 @@ class BodyTracker {
   static constexpr double kRateHz = 200;
 
   void sample(const sdk::GroundTruth& truth);
-  const RobotRecord& record() const { return record_; }
+  /// What was seen so far; the path ends with the newest sample.
+  RobotRecord record() const;
 
  private:
+  void add_path_point(const PathPoint& at);
   RobotRecord record_;
+  PathPoint latest_;
 };
 
 }  // namespace rhr::core

@@ -16,8 +16,10 @@ bool keyword(const std::string& word, const char* upper) {
   return i == word.size();
 }
 
+}  // namespace
+
 // A password never reaches a report: CONNECT <profile> <user> <password...>.
-std::string redacted(const std::string& line) {
+std::string redact_password(const std::string& line) {
   std::istringstream in(line);
   std::string verb, profile, user;
   in >> verb >> profile >> user;
@@ -27,13 +29,11 @@ std::string redacted(const std::string& line) {
   return rest.empty() ? line : verb + " " + profile + " " + user + " ***";
 }
 
-}  // namespace
-
 void CommandLog::sent(const std::string& line, double t_s) {
   CommandRecord r;
   r.role = role_;
   r.id = records_.size() + 1;
-  r.line = redacted(line);
+  r.line = redact_password(line);
   r.sent_s = t_s;
   open_[r.id] = records_.size();
   records_.push_back(std::move(r));

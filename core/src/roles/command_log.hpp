@@ -11,6 +11,9 @@
 
 namespace rhr::core {
 
+/// `CONNECT <profile> <user> ***` for a CONNECT with a password; any other line as it is.
+std::string redact_password(const std::string& line);
+
 class CommandLog {
  public:
   explicit CommandLog(std::string role) : role_(std::move(role)) {}

@@ -112,6 +112,11 @@ class CommandServer::Verifier {
       it = jobs_.erase(it);
     }
   }
+  // Waits until no login waits or is being checked, or `limit` has passed; true when so.
+  bool wait_idle(std::chrono::milliseconds limit) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return cv_.wait_for(lock, limit, [this] { return jobs_.empty() && busy_ == 0; });
+  }
   // The checked logins; until taken here they count as being checked (not yet answered).
   std::vector<Result> take() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -152,6 +157,7 @@ class CommandServer::Verifier {
       busy_ = 0;
       const bool ok = known && job.allowed && match;
       done_.push_back({std::move(job), ok});
+      cv_.notify_all();  // wait_idle()
     }
   }
   const std::size_t capacity_;

@@ -199,6 +199,10 @@ void CommandServer::release_local_control(double t_s) {
   notify_others(0, "CONTROL", "none");
 }
 
+bool CommandServer::settle_logins(std::chrono::milliseconds limit) {
+  return !verifier_ || verifier_->wait_idle(limit);
+}
+
 void CommandServer::tick_logins(double t_s) {
   // Logins whose password check has finished; then the lines they held, in order.
   if (verifier_) {

@@ -38,6 +38,16 @@ void OperatorHost::start(const std::map<std::string, std::unique_ptr<Link>>& lin
       hs.graph->seed ^ 0x0e47, link.version);
   log().info("connected to link '{}'", link.spec->name);
   if (hs.record) log_.emplace(name());
+  if (hs.messages) {
+    std::string robot = link.spec->name;
+    for (const RoleSpec& r : hs.graph->roles) {
+      if (r.serves_rcp == link.spec->name) robot = r.name;
+    }
+    channel_->observe([log = hs.messages, link = link.spec->name, from = name(), to = robot](
+                          const std::string& line, double sent_s, double arrived_s) {
+      log->add(link, from, to, line, sent_s, arrived_s);
+    });
+  }
   if (sdk::Console* console = slots().console) {
     const double rate = std::min(console->default_rate_hz(), 1.0 / hs.graph->step_s);
     hs.executor->add(

@@ -12,6 +12,8 @@ namespace {
 
 constexpr int kAcceptsPerTick = 32;  // a burst of 1,000 is taken in ~0.3 s
 constexpr int kLinesPerTick = 64;    // per session and tick: one session cannot starve
+// On a simulated clock, how long a tick waits for password checks before going on.
+constexpr std::chrono::milliseconds kLoginSettleLimit{10000};
 
 std::string source_of(const std::string& peer) {
   // "tcp:127.0.0.2:50312" -> "127.0.0.2", "tls:[::1]:443" -> "::1"; a peer without a port
@@ -128,6 +130,18 @@ void RobotHost::serve(const LinkSpec& ls, double t_s) {
         std::move(ch), d, [clock] { return clock->now(); },
         hs.graph->seed ^ 0x5eed ^ sessions_.size(), link_version_);
     log().debug("operator connected from {}", s.channel->peer());
+    if (hs.messages) {
+      std::string peer;  // the operator role of this graph that connects here, if one
+      for (const RoleSpec& r : hs.graph->roles) {
+        if (r.connects_rcp != ls.name) continue;
+        peer = peer.empty() ? r.name : "operator";
+      }
+      s.channel->observe([log = hs.messages, link = ls.name, from = name(),
+                          to = peer.empty() ? std::string("operator") : peer](
+                             const std::string& line, double sent_s, double arrived_s) {
+        log->add(link, from, to, line, sent_s, arrived_s);
+      });
+    }
     s.outbox = std::make_shared<std::vector<std::string>>();
     // A CONNECT needs the link's delay to arrive on top of the login timeout.
     s.id = server_->open(
@@ -148,6 +162,10 @@ void RobotHost::serve(const LinkSpec& ls, double t_s) {
   }
   for (std::size_t i = 0; i < sessions_.size(); ++i) {
     if (take_lines(i, t_s, kLinesPerTick)) input_waiting_ = true;
+  }
+  if (hs.clock->mode() == Clock::Mode::Simulated && !server_->settle_logins(kLoginSettleLimit)) {
+    log().warn("a password check took over {} s of wall time; the clock goes on",
+               kLoginSettleLimit.count() / 1000.0);
   }
   server_->tick(t_s);
   flush();

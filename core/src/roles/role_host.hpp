@@ -15,6 +15,7 @@
 #include "rhr/core/graph/graph.hpp"
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/core/runtime/executor.hpp"
+#include "message_log.hpp"
 #include "rhr/core/runtime/run_report.hpp"
 #include "rhr/sdk/console.hpp"
 #include "rhr/sdk/demonstrator.hpp"
@@ -55,6 +56,8 @@ struct HostServices {
   bool single_role = false;
   /// Keep what the run report needs (robots' ground truth, operators' commands).
   bool record = false;
+  /// Where the links' lines go when recording; owned by the runtime.
+  MessageLog* messages = nullptr;
 };
 
 /// The components of a role by slot; a null pointer is an empty slot.

@@ -31,6 +31,7 @@ void DelayedChannel::hold_locked(const std::string& message) {
   // Jitter delays a message but never lets it overtake the one before.
   const double release = std::max(last_release_s_, link_free_s_ + delay_.one_way_s + jitter);
   last_release_s_ = release;
+  if (observer_) observer_(message, t, release);
   pending_.push_back({release, message});
   pending_bytes_ += message.size();
 }
@@ -38,6 +39,11 @@ void DelayedChannel::hold_locked(const std::string& message) {
 bool DelayedChannel::has_room_locked(std::size_t bytes) const {
   return pending_.empty() ||
          static_cast<double>(pending_bytes_) + static_cast<double>(bytes) <= delay_.queue_bytes;
+}
+
+void DelayedChannel::observe(Observer observer) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  observer_ = std::move(observer);
 }
 
 sdk::SendStatus DelayedChannel::send(const std::string& message) {

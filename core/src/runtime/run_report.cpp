@@ -62,7 +62,14 @@ std::string RunReport::to_json() const {
          ", \"min_base_height_m\": " + num(r.min_base_height_m) +
          ", \"max_tilt_deg\": " + num(r.max_tilt_deg) +
          ", \"distance_walked_m\": " + num(r.distance_walked_m) +
-         ", \"samples\": " + std::to_string(r.samples) + "}";
+         ", \"samples\": " + std::to_string(r.samples) +
+         ",\n   \"path_step_s\": " + num(r.path_step_s) + ", \"path\": [";
+    for (std::size_t i = 0; i < r.path.size(); ++i) {
+      const PathPoint& p = r.path[i];
+      j += std::string(i == 0 ? "" : ", ") + "[" + num(p.t_s, 9) + ", " + num(p.x) + ", " +
+           num(p.y) + ", " + num(p.yaw_deg, 4) + "]";
+    }
+    j += "]}";
     first = false;
   }
   j += std::string(robots.empty() ? "" : "\n ") + "},\n \"commands\": [";
@@ -74,7 +81,17 @@ std::string RunReport::to_json() const {
          ", \"sent_s\": " + num(c.sent_s, 9) + ", \"done_s\": " + time_or_null(c.done_s) + "}";
     first = false;
   }
-  j += std::string(commands.empty() ? "" : "\n ") + "]";
+  j += std::string(commands.empty() ? "" : "\n ") + "],\n \"messages\": [";
+  first = true;
+  for (const MessageRecord& m : messages) {
+    j += std::string(first ? "" : ",") + "\n  {\"link\": " + quoted(m.link) +
+         ", \"from\": " + quoted(m.from) + ", \"to\": " + quoted(m.to) +
+         ", \"sent_s\": " + num(m.sent_s, 9) + ", \"arrived_s\": " + num(m.arrived_s, 9) +
+         ", \"line\": " + quoted(m.line) + "}";
+    first = false;
+  }
+  j += std::string(messages.empty() ? "" : "\n ") +
+       "], \"messages_dropped\": " + std::to_string(messages_dropped);
   if (!error.empty()) j += ",\n \"error\": " + quoted(error);
   return j + "}\n";
 }

@@ -52,6 +52,7 @@ class Runtime::Impl {
   // Wall clock, between ticks: waits on the robots' sessions and serves lines as they come.
   void wait_for_input(std::chrono::steady_clock::time_point until);
 
+  MessageLog messages_;  // before the hosts: their channels' observers write to it
   std::map<std::string, std::unique_ptr<Link>> links_;
   ComponentHandle store_;
   std::vector<std::pair<std::string, ComponentHandle>> components_;  // label, handle
@@ -116,6 +117,7 @@ Runtime::Impl::Impl(const Graph& graph, const PluginLoader& loader, RunOptions o
   services.delay_of = [this](const std::string& link) { return delay_of(link); };
   services.single_role = !options_.role.empty();
   services.record = options_.record;
+  if (options_.record) services.messages = &messages_;
   for (const RoleSpec* r : roles) {
     auto host = make_role_host(*r, services);
     for (const auto& c : r->components) host->add(c, create(loader, c, r->name + "." + c.name));
@@ -354,6 +356,8 @@ RunReport Runtime::Impl::report() const {
   r.sim_time_s = clock_->now();
   r.wall_time_s = wall_time_s_;
   for (const auto& h : hosts_) h->report(r);
+  r.messages = messages_.records();
+  r.messages_dropped = messages_.dropped();
   return r;
 }
 

@@ -10,6 +10,7 @@
 /// Lines are read and written with the SDK's codec (rhr/sdk/rcp.hpp), whose
 /// sdk::rcp::code lists every reply code; the protocol rhr speaks is docs/rcp.md.
 
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -93,6 +94,11 @@ class CommandServer {
   void link_lost(SessionId session, double t_s);
   /// Advances running commands, logins and the watchdog; call every control tick.
   void tick(double t_s);
+  /// Waits, for at most `limit` of wall time, until every login being checked has been
+  /// checked; the next tick() answers them. On a simulated clock a password check then
+  /// takes no clock time, as the clock would otherwise run ahead of it by a thousandfold.
+  /// True when none is left.
+  bool settle_logins(std::chrono::milliseconds limit);
   /// Advances the walker alone, at the plant's rate (a walker with position-controlled
   /// legs needs its commands at 1 kHz, not at the 100 Hz of tick()). Once called, tick()
   /// leaves the walker to it.

@@ -52,6 +52,12 @@ class DelayedChannel : public sdk::Channel {
   /// Releases every message whose time has come; called by send/receive and each tick.
   void pump();
 
+  /// Called for each message taken, with the clock time it was sent and the time it will
+  /// leave the delay stage (the run report's message records). It runs under the
+  /// channel's lock: it must be quick and must not call the channel.
+  using Observer = std::function<void(const std::string& message, double sent_s, double release_s)>;
+  void observe(Observer observer);
+
  private:
   struct Pending {
     double release_s;
@@ -74,6 +80,7 @@ class DelayedChannel : public sdk::Channel {
   bool inner_batches_ = false;    // the inner channel has interface 1.1
   bool inner_closed_ = false;     // the inner channel refused a message as closed
   std::vector<std::string> due_;  // reused by pump_locked
+  Observer observer_;
   mutable std::mutex mutex_;
 };
 

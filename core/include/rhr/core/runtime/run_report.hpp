@@ -4,12 +4,18 @@
 /// logs: where each robot ended in ground truth, whether it fell, and every command each
 /// operator sent with its outcome. `rhr run --report FILE` writes it as JSON.
 
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
 
 namespace rhr::core {
+
+/// Where a robot's base was on the ground plane at a clock time.
+struct PathPoint {
+  double t_s = 0, x = 0, y = 0, yaw_deg = 0;
+};
 
 /// A robot's body over the run, from its plant's ground truth.
 struct RobotRecord {
@@ -27,7 +33,14 @@ struct RobotRecord {
   /// Length of the base's path on the ground plane (x, y).
   double distance_walked_m = 0;
   std::uint64_t samples = 0;
+  /// The base's path: a point every `path_step_s` of clock time from the start, and the
+  /// last one. A long run keeps at most kMaxPathPoints: the step doubles when they fill.
+  std::vector<PathPoint> path;
+  double path_step_s = 0.1;
 };
+
+/// The most points a robot's path keeps.
+inline constexpr std::size_t kMaxPathPoints = 20000;
 
 /// Below this fraction of the standing height the robot has fallen.
 inline constexpr double kFallHeightFraction = 0.6;
@@ -45,16 +58,35 @@ struct CommandRecord {
   double done_s = -1;  ///< clock time of the final answer, or -1
 };
 
+/// One line on a link, from the role that sent it to the role it went to: the sequence
+/// of a mission (seed Figure 6.13). `arrived_s` is when the link's delay stage let it go.
+struct MessageRecord {
+  std::string link;
+  std::string from, to;  ///< role names (the serving robot, the operator that connects)
+  std::string line;      ///< as sent, with a CONNECT's password replaced by `***`
+  double sent_s = 0;
+  double arrived_s = 0;
+};
+
+/// The most messages a report keeps; later ones are counted in `messages_dropped`.
+inline constexpr std::size_t kMaxMessages = 50000;
+
 struct RunReport {
   std::string graph;  ///< the graph's name
   double sim_time_s = 0;
   double wall_time_s = 0;
   std::map<std::string, RobotRecord> robots;  ///< by robot role
   std::vector<CommandRecord> commands;        ///< in the order they were sent, per role
+  std::vector<MessageRecord> messages;        ///< every line on every link, by sent_s
+  std::uint64_t messages_dropped = 0;         ///< beyond kMaxMessages
   std::string error;                          ///< why the run ended early, or ""
 
   /// The report as one JSON object (documented in README.md, "rhr run --report").
   std::string to_json() const;
+  /// The report as a page that needs nothing else: the runs' figures, a sequence diagram
+  /// of the messages between the roles with their delays, each robot's path, and the
+  /// commands with their outcomes (`rhr run --report-html FILE`).
+  std::string to_html() const;
 };
 
 }  // namespace rhr::core
