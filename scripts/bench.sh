@@ -21,6 +21,7 @@ fi
 [ -x "$build/peers/tcp_echo_limit" ] && rcp_args+=(--echo-peer "$build/peers/tcp_echo_limit")
 for b in "$build"/bin/rhr_bench_*; do
   [ -x "$b" ] || continue
+  started=$SECONDS
   case "$(basename "$b")" in
     rhr_bench_learning) "$b" "${learning_args[@]}" ;;
     rhr_bench_store)
@@ -30,4 +31,6 @@ for b in "$build"/bin/rhr_bench_*; do
     rhr_bench_rcp) "$b" "${rcp_args[@]}" ;;
     *) "$b" ;;
   esac
+  # Where a CI run's time goes, on stderr beside the figures.
+  echo "bench.sh: $(basename "$b") took $((SECONDS - started)) s" >&2
 done
