@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/testing/contract.hpp"
@@ -57,6 +58,36 @@ struct RunDir {
     if (!path.empty()) std::filesystem::remove_all(path, ec);
   }
 };
+
+// After a run without failures: lists the cases that did not run (their skip message
+// starts with rhr::testing::kNotRun and says what makes them run) and returns kSkipped
+// when there is one, so that CTest shows the test as skipped instead of passed. Cases
+// that do not apply to the subject (a plant without torque mode) skip without it.
+int report_skips(const std::string& plugin) {
+  const ::testing::UnitTest& unit = *::testing::UnitTest::GetInstance();
+  std::vector<std::string> lines;
+  for (int i = 0; i < unit.total_test_suite_count(); ++i) {
+    const ::testing::TestSuite& suite = *unit.GetTestSuite(i);
+    for (int j = 0; j < suite.total_test_count(); ++j) {
+      const ::testing::TestInfo& test = *suite.GetTestInfo(j);
+      const ::testing::TestResult& result = *test.result();
+      if (!test.should_run() || !result.Skipped()) continue;
+      std::string why;
+      for (int k = 0; k < result.total_part_count(); ++k) {
+        const auto& part = result.GetTestPartResult(k);
+        if (part.skipped()) why = part.message();
+      }
+      const std::string prefix = rhr::testing::kNotRun;
+      if (why.compare(0, prefix.size(), prefix) != 0) continue;
+      lines.push_back(std::string(test.name()) + ": " + why.substr(prefix.size()));
+    }
+  }
+  if (lines.empty()) return 0;
+  std::printf("rhr-contract: '%s' passed every case it ran; %zu case(s) not run:\n", plugin.c_str(),
+              lines.size());
+  for (const auto& line : lines) std::printf("  %s\n", line.c_str());
+  return kSkipped;
+}
 
 }  // namespace
 
@@ -159,5 +190,6 @@ int main(int argc, char** argv) {
   rhr::testing::register_subject(std::move(s));
   int gargc = static_cast<int>(rest.size());
   ::testing::InitGoogleTest(&gargc, rest.data());
-  return RUN_ALL_TESTS();
+  if (RUN_ALL_TESTS() != 0) return 1;
+  return report_skips(plugin);
 }

@@ -22,11 +22,11 @@ rhr_add_plugin(rhr_postgres VERSION 1.0.0 COMPONENTS postgres:store
   SOURCES ${postgres_sources} LINK PkgConfig::LIBPQ)
 if(RHR_BUILD_TESTS)
   # Against the server named by RHR_TEST_POSTGRES_URL (scripts/postgres-test-server.sh);
-  # skipped, saying why, when it is unset or unreachable. Documents are opaque bytes to
-  # the contract, so it runs without skill validation.
+  # skipped, saying why, when it is unset or unreachable. It validates documents, as a
+  # deployed store does.
   rhr_add_contract_test(rhr_postgres COMPONENT postgres KIND store
     ARGS --param-env url=RHR_TEST_POSTGRES_URL --param schema=rhr_contract
-         --param validate_documents=false --skip-if-unavailable)
+         --skip-if-unavailable)
   rhr_add_static_plugin_test(rhr_postgres_tests TESTS tests/postgres_store_test.cpp
     SOURCES ${postgres_sources} VERSION 1.0.0 RUN_SERIAL)
   target_include_directories(rhr_postgres_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src

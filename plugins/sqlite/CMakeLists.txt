@@ -4,10 +4,10 @@ set(sqlite_sources src/sqlite_store.cpp src/sqlite_database.cpp)
 rhr_add_plugin(rhr_sqlite VERSION 1.0.0 COMPONENTS sqlite:store
   SOURCES ${sqlite_sources} LINK SQLite::SQLite3)
 if(RHR_BUILD_TESTS)
-  # The contract treats documents as opaque bytes, so it runs without skill validation,
-  # on a fresh file in a temporary directory of the runner's.
+  # On a fresh file in a temporary directory of the runner's, validating documents (the
+  # suite uploads real skill documents, and checks bytes with validate_documents=false).
   rhr_add_contract_test(rhr_sqlite COMPONENT sqlite KIND store
-    ARGS --param "path={tmp}/contract.sqlite" --param validate_documents=false)
+    ARGS --param "path={tmp}/contract.sqlite")
   rhr_add_static_plugin_test(rhr_sqlite_tests TESTS tests/sqlite_store_test.cpp
     SOURCES ${sqlite_sources} VERSION 1.0.0 LABELS sanitize)
   target_include_directories(rhr_sqlite_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src

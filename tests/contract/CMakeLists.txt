@@ -8,6 +8,11 @@ rhr_add_plugin(test_perception VERSION 1.0.0 COMPONENTS test_perception:percepti
   LINK opencv_imgproc
   NO_INSTALL OUTPUT_DIRECTORY ${fixture_dir})
 rhr_add_contract_test(test_perception COMPONENT test_perception KIND perception)
+rhr_add_plugin(buggy_perception VERSION 1.0.0 COMPONENTS buggy_perception:perception
+  SOURCES fixtures/perception/colour_stereo_perception.cpp
+  LINK opencv_imgproc
+  NO_INSTALL OUTPUT_DIRECTORY ${fixture_dir})
+target_compile_definitions(buggy_perception PRIVATE RHR_PLANTED_BUGS)
 
 rhr_add_plugin(test_locomotion VERSION 1.0.0 COMPONENTS test_locomotion:locomotion
   SOURCES fixtures/locomotion/gait_locomotion.cpp
@@ -28,6 +33,27 @@ rhr_add_plugin(test_store VERSION 1.0.0 COMPONENTS test_store:store
   SOURCES fixtures/store/memory_store.cpp
   NO_INSTALL OUTPUT_DIRECTORY ${fixture_dir})
 rhr_add_contract_test(test_store COMPONENT test_store KIND store)
+
+# The same store with one planted bug at a time (parameter `bug`): planted_bugs.sh runs the
+# store suite on each and fails unless every bug fails at least one case; it writes the
+# table of which cases caught which bug to planted_bugs.store.md.
+rhr_add_plugin(buggy_store VERSION 1.0.0 COMPONENTS buggy_store:store
+  SOURCES fixtures/store/memory_store.cpp
+  NO_INSTALL OUTPUT_DIRECTORY ${fixture_dir})
+target_compile_definitions(buggy_store PRIVATE RHR_PLANTED_BUGS)
+if(TARGET rhr_contract_runner)
+  add_test(NAME contract.store.planted_bugs
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/planted_bugs.sh $<TARGET_FILE:rhr>
+            $<TARGET_FILE:rhr_contract_runner>
+            ${fixture_dir} buggy_store store ${CMAKE_CURRENT_BINARY_DIR}/planted_bugs.store.md)
+  set_tests_properties(contract.store.planted_bugs PROPERTIES TIMEOUT 900)
+  # The same for the perception suite (buggy_perception, built above).
+  add_test(NAME contract.perception.planted_bugs
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/planted_bugs.sh $<TARGET_FILE:rhr>
+            $<TARGET_FILE:rhr_contract_runner> ${fixture_dir} buggy_perception perception
+            ${CMAKE_CURRENT_BINARY_DIR}/planted_bugs.perception.md)
+  set_tests_properties(contract.perception.planted_bugs PROPERTIES TIMEOUT 900)
+endif()
 
 rhr_add_plugin(test_demonstrator VERSION 1.0.0 COMPONENTS test_demonstrator:demonstrator
   SOURCES fixtures/demonstrator/line_demonstrator.cpp

@@ -14,6 +14,10 @@
 
 #include "rhr/testing/contract.hpp"
 
+// Skips a case that could run on a subject built or set up otherwise; `how` says what
+// makes it run (rhr-contract then shows the test skipped; see kNotRun).
+#define RHR_NOT_RUN(how) GTEST_SKIP() << ::rhr::testing::kNotRun << how
+
 namespace rhr::testing {
 
 // Lets GoogleTest print a subject by name instead of dumping its bytes.

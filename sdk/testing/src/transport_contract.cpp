@@ -263,7 +263,9 @@ TEST_P(TransportContract, ReceiveTimesOutOnAnEmptyLink) {
 TEST_P(TransportContract, SendBatchIsLikeSendsInOrder) {
   const sdk::Version v = GetParam().interface_version;
   if (v.major == 1 && v.minor < 1) {
-    GTEST_SKIP() << "built against rhr.transport " << v.str() << ": no send_batch";
+    RHR_NOT_RUN("built against rhr.transport " << v.str()
+                                               << ": no send_batch; rebuilt against an SDK "
+                                                  "with rhr.transport 1.1 it runs");
   }
   Link link;
   ASSERT_NO_FATAL_FAILURE(open_link(&link));

@@ -105,10 +105,35 @@ class StoreError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Contract (checked by the store contract suite): objects round-trip; each upload of a
-/// (object, task) returns the next version and download without a version gives the
-/// latest; uploading for an unknown object throws StoreError; events_since(n) returns
-/// every event after n in order; subscribers see every new version.
+/// Contract (checked by the store contract suite, sdk/testing): objects round-trip; each
+/// upload of a (object, task) returns the next version and download without a version
+/// gives the latest; uploading for an unknown object throws StoreError; events_since(n)
+/// returns every event after n in order; subscribers see every new version. A store
+/// implements every call of the interface version it is built against: the defaults of
+/// the 1.1 calls below keep a 1.0 source compiling, but a store whose remove_object() or
+/// restore_skill() refuses fails the suite.
+///
+/// What every store does where a caller could otherwise only guess (each checked by the
+/// suite):
+/// - Order: find_objects() by id, list_skills() by task, list_behaviours() by name,
+///   skill_versions() oldest first, acknowledgements() by version and then robot,
+///   events_since() by sequence. Ids, tasks and names compare as bytes.
+/// - find_objects({}) gives every object, with or without attributes.
+/// - acknowledge() of a version the store does not have is refused with StoreError. One
+///   robot's receipt of one version is kept once: acknowledging it again replaces its time.
+/// - Event sequences start at 1 in an empty store, increase in commit order and are never
+///   reused; they need not be consecutive. Putting objects or behaviours is no event.
+/// - created_s is the wall clock when upload_skill() stored the version (store_time_s():
+///   std::chrono::system_clock, seconds since the Unix epoch); restore_skill() and
+///   import_contents() keep the one given.
+/// - A store is thread-safe: one instance may be called from several threads at once.
+///   Callbacks run on the thread that calls poll_notifications(), with no lock of the store
+///   held, so they may call the store.
+/// - Documents: a store that validates them declares the parameters of
+///   DocumentPolicy::parameters() (store_support.hpp), and with validate_documents true
+///   refuses, with StoreError and writing nothing (no version used up, no event), a
+///   document that from_document() (skill_io.hpp) rejects. A store that does not validate
+///   keeps any bytes, NUL bytes included, exactly as given.
 ///
 /// Interface 1.1 added remove_object(), skill_versions() and restore_skill(), with
 /// defaults that refuse or fall back on the 1.0 calls; 1.2 added import_contents() and
@@ -125,7 +150,8 @@ class Store : public Component {
   /// Inserts or replaces the object with this id.
   virtual void put_object(const ObjectRecord& object) = 0;
   virtual std::optional<ObjectRecord> get_object(const std::string& id) const = 0;
-  /// Objects whose attributes include every given key with the given value.
+  /// Objects whose attributes include every given key with the given value, by id; every
+  /// object when `attributes` is empty.
   virtual std::vector<ObjectRecord> find_objects(
       const std::map<std::string, std::string>& attributes) const = 0;
 
@@ -136,13 +162,14 @@ class Store : public Component {
   virtual std::optional<SkillRecord> download_skill(
       const std::string& object_id, const std::string& task,
       std::optional<std::int64_t> version = std::nullopt) const = 0;
-  /// Latest version of each task of an object.
+  /// Latest version of each task of an object, by task.
   virtual std::vector<SkillRecord> list_skills(const std::string& object_id) const = 0;
 
   /// Inserts or replaces the behaviour with this name.
   virtual void put_behaviour(const Behaviour& behaviour) = 0;
   virtual std::optional<Behaviour> get_behaviour(const std::string& name) const = 0;
   virtual bool remove_behaviour(const std::string& name) = 0;
+  /// Every behaviour, by name.
   virtual std::vector<Behaviour> list_behaviours() const = 0;
 
   /// Every skill event with sequence > `after`, oldest first (catch-up after offline).
@@ -155,14 +182,18 @@ class Store : public Component {
   /// Delivers pending notifications to subscribers; returns how many callback calls it made.
   virtual std::size_t poll_notifications() = 0;
 
+  /// Records a robot's receipt of a stored version, replacing that robot's earlier receipt
+  /// of the same version; refused with StoreError when the version is not stored.
   virtual void acknowledge(const Acknowledgement& ack) = 0;
+  /// The receipts of a skill's versions, by version and then robot.
   virtual std::vector<Acknowledgement> acknowledgements(const std::string& object_id,
                                                         const std::string& task) const = 0;
 
   /// (1.1) Removes the object with its attributes, every version of its skills and their
   /// acknowledgements. Version numbers are not reused: if the object comes back, its
   /// skills continue from the last version they had. False when there was no such
-  /// object. The default refuses with StoreError.
+  /// object. The default refuses with StoreError; a store built against 1.1
+  /// or later overrides it (the suite checks).
   virtual bool remove_object(const std::string& id) {
     throw StoreError("this store cannot remove objects ('" + id + "')");
   }
@@ -182,7 +213,8 @@ class Store : public Component {
   /// (1.1) Stores a version exactly as given (version, document, provenance, created_s),
   /// to move a store without loss; subscribers are notified as for an upload. Refused
   /// with StoreError, writing nothing, when the object is unknown or the version is not
-  /// above the skill's latest. The default refuses.
+  /// above the skill's latest. The default refuses; a store built against 1.1 or later
+  /// overrides it (the suite checks).
   virtual void restore_skill(const SkillRecord& record) {
     throw StoreError("this store cannot restore skill versions ('" + record.object_id + "/" +
                      record.task + "')");

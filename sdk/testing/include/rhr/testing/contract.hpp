@@ -45,6 +45,13 @@ struct Subject {
   }
 };
 
+/// The start of the message of a case that skips because of how its subject was built or
+/// set up, not because the case does not apply to it (a plant without torque mode), e.g.
+/// "not run: instances do not share data; ...". The rest says what makes the case run.
+/// rhr-contract lists such cases after the run and exits with 77, which CTest
+/// (rhr_add_contract_test) shows as skipped; other skips leave the test passed.
+inline constexpr const char* kNotRun = "not run: ";
+
 /// Registers a subject; call before ::testing::InitGoogleTest.
 void register_subject(Subject subject);
 /// The registered subjects of one kind.
