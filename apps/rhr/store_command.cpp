@@ -25,15 +25,22 @@ namespace rhr::apps {
 namespace {
 
 const char* const kHelp = R"(usage:
-  rhr store ls     --url URL
-  rhr store show   --url URL OBJECT [TASK [--version N]]
-  rhr store export --url URL --out FILE [--skip-damaged]
-  rhr store import --url URL --in FILE [--no-validate]
-  rhr store rm     --url URL object ID | behaviour NAME
+  rhr store ls     STORE
+  rhr store show   STORE OBJECT [TASK [--version N]]
+  rhr store export STORE --out FILE [--skip-damaged]
+  rhr store import STORE --in FILE [--no-validate]
+  rhr store rm     STORE object ID | behaviour NAME
 
-URL is sqlite:PATH (a file, relative to the current directory) or postgres://... /
-postgresql://... (a libpq URL); --schema NAME picks the PostgreSQL schema (default rhr).
---path DIRS adds plugin directories.
+STORE is any store plugin, --plugin NAME [--param NAME=VALUE]... (its parameters, as
+`rhr describe NAME` lists them; relative paths are taken from the current directory), or
+one of two shorthands: --url sqlite:PATH (the sqlite plugin's path) and --url
+postgres://... / postgresql://... (the postgres plugin's url; --schema NAME picks the
+PostgreSQL schema, default rhr). --path DIRS adds plugin directories, searched before
+RHR_PLUGIN_PATH and <prefix>/lib/rhr/plugins.
+
+A store that is not there is refused, not created: a mistyped path is an error. Give
+--create to make a new one (for sqlite:PATH, the file), except for import, which creates
+the store it imports into (and, when it refuses the file, creates nothing).
 
 ls      objects with the latest version of each skill, then behaviours
 show    an object with every version of its skills, their provenance and receipts; with
@@ -62,8 +69,10 @@ class UsageError : public std::runtime_error {
 struct Options {
   std::map<std::string, std::string> values;
   std::vector<std::string> positional;
+  std::vector<std::pair<std::string, std::string>> params;  // --param NAME=VALUE, in order
   bool no_validate = false;
   bool skip_damaged = false;
+  bool create = false;
   std::string get(const std::string& k, const std::string& def = "") const {
     auto it = values.find(k);
     return it == values.end() ? def : it->second;
@@ -72,8 +81,8 @@ struct Options {
 };
 
 Options parse(const std::vector<std::string>& args) {
-  static const std::vector<std::string> with_value = {"--url", "--path", "--schema",
-                                                      "--out", "--in",   "--version"};
+  static const std::vector<std::string> with_value = {"--url", "--plugin", "--path",   "--schema",
+                                                      "--out", "--in",     "--version"};
   Options o;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -89,13 +98,32 @@ Options parse(const std::vector<std::string>& args) {
       o.skip_damaged = true;
       continue;
     }
+    if (a == "--create") {
+      o.create = true;
+      continue;
+    }
+    if (a == "--param") {
+      if (i + 1 >= args.size()) throw UsageError("--param needs NAME=VALUE");
+      const std::string item = args[++i];
+      const auto eq = item.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        throw UsageError("--param '" + item + "' is not NAME=VALUE");
+      }
+      o.params.emplace_back(item.substr(0, eq), item.substr(eq + 1));
+      continue;
+    }
     if (std::find(with_value.begin(), with_value.end(), a) == with_value.end()) {
       throw UsageError("unknown option '" + a + "'");
     }
     if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
     o.values[a] = args[++i];
   }
-  if (!o.has("--url")) throw UsageError("--url is required");
+  if (o.has("--url") == o.has("--plugin")) {
+    throw UsageError("name the store with --plugin NAME or with --url URL (one of them)");
+  }
+  if (o.has("--url") && !o.params.empty()) {
+    throw UsageError("--param is for --plugin; --url " + o.get("--url") + " sets them itself");
+  }
   return o;
 }
 
@@ -128,31 +156,127 @@ struct StoreHandle {
 // opens or creates the store). `h` is kept by the caller until any exception from the
 // plugin is handled: the exception may live in the plugin's library, which must stay
 // loaded meanwhile.
+// A --param VALUE as the type the plugin declares for it.
+sdk::ParamValue typed_value(const sdk::ParamSpec& spec, const std::string& text) {
+  using sdk::ParamType;
+  const std::string what = "--param " + spec.name + ": '" + text + "' is not ";
+  auto split = [](const std::string& list) {
+    std::vector<std::string> out;
+    std::size_t start = 0;
+    for (std::size_t comma; (comma = list.find(',', start)) != std::string::npos;
+         start = comma + 1) {
+      out.push_back(list.substr(start, comma - start));
+    }
+    if (!list.empty()) out.push_back(list.substr(start));
+    return out;
+  };
+  auto number = [&](const std::string& t, const char* kind) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(t, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != t.size()) throw UsageError(what + kind);
+    return v;
+  };
+  switch (spec.type) {
+    case ParamType::Bool:
+      if (text == "true" || text == "1") return true;
+      if (text == "false" || text == "0") return false;
+      throw UsageError(what + "true or false");
+    case ParamType::Int: {
+      std::size_t used = 0;
+      std::int64_t v = 0;
+      try {
+        v = std::stoll(text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != text.size()) throw UsageError(what + "an integer");
+      return v;
+    }
+    case ParamType::Double:
+      return number(text, "a number");
+    case ParamType::Vector: {
+      std::vector<double> out;
+      for (const auto& item : split(text))
+        out.push_back(number(item, "numbers separated by commas"));
+      return out;
+    }
+    case ParamType::StringList:
+      return split(text);
+    default:
+      return text;
+  }
+}
+
+// Loads the store plugin into `h` and sets its parameters, without configuring it (which
+// opens or creates the store). `h` is kept by the caller until any exception from the
+// plugin is handled: the exception may live in the plugin's library, which must stay
+// loaded meanwhile.
 void load_store(const std::string& verb, const Options& o, StoreHandle& h) {
-  const std::string url = o.get("--url");
   std::string plugin;
   sdk::Params p;
-  if (url.rfind("sqlite:", 0) == 0) {
-    plugin = "sqlite";
-    const std::string path = url.substr(7);
-    if (path.empty()) throw UsageError("sqlite: URL without a path");
-    p.set("path", std::filesystem::absolute(path).string());
-  } else if (url.rfind("postgres://", 0) == 0 || url.rfind("postgresql://", 0) == 0) {
-    plugin = "postgres";
-    p.set("url", url);
-    if (o.has("--schema")) p.set("schema", o.get("--schema"));
+  // Whether a store that is not there may be made (the sqlite shorthand's `create`).
+  const bool create = o.create || verb == "import";
+  if (o.has("--plugin")) {
+    plugin = o.get("--plugin");
+    h.url = "--plugin " + plugin;
   } else {
-    throw UsageError("unknown store URL '" + url + "' (sqlite:PATH or postgres://...)");
+    const std::string url = o.get("--url");
+    h.url = url;
+    if (url.rfind("sqlite:", 0) == 0) {
+      plugin = "sqlite";
+      const std::string path = url.substr(7);
+      if (path.empty()) throw UsageError("sqlite: URL without a path");
+      std::error_code ec;
+      if (!create && !std::filesystem::exists(path, ec)) {
+        throw std::runtime_error(url + ": no such store file; give --create to make a new store");
+      }
+      p.set("path", std::filesystem::absolute(path).string());
+      p.set("create", create);
+    } else if (url.rfind("postgres://", 0) == 0 || url.rfind("postgresql://", 0) == 0) {
+      plugin = "postgres";
+      p.set("url", url);
+      if (o.has("--schema")) p.set("schema", o.get("--schema"));
+    } else {
+      throw UsageError("unknown store URL '" + url +
+                       "' (sqlite:PATH or postgres://...; any other store: --plugin NAME "
+                       "[--param NAME=VALUE]...)");
+    }
   }
   if (o.has("--schema") && plugin != "postgres") throw UsageError("--schema is for postgres");
   core::SearchPath path;
   path.add_list(o.get("--path"), "--path");
   auto standard = core::SearchPath::standard({});
   path.dirs.insert(path.dirs.end(), standard.dirs.begin(), standard.dirs.end());
-  h.url = url;
   h.loader = std::make_unique<core::PluginLoader>(core::PluginCatalog::discover(path));
   h.handle = h.loader->create(plugin, sdk::Kind::Store);
   h.store = h.handle.as<sdk::Store>();
+  const auto& declared = h.handle.info().parameters;
+  for (const auto& [name, text] : o.params) {
+    auto spec = std::find_if(declared.begin(), declared.end(),
+                             [&](const sdk::ParamSpec& s) { return s.name == name; });
+    if (spec == declared.end()) {
+      std::string names;
+      for (const auto& s : declared) names += (names.empty() ? "" : ", ") + s.name;
+      throw UsageError("--param " + name + ": store '" + plugin + "' has no such parameter (" +
+                       (names.empty() ? "it has none" : "it has " + names) + ")");
+    }
+    p.set(name, typed_value(*spec, text));
+  }
+  // A store's `create` parameter follows --create (and import), whatever its default.
+  const bool has_create = std::any_of(
+      declared.begin(), declared.end(),
+      [](const sdk::ParamSpec& s) { return s.name == "create" && s.type == sdk::ParamType::Bool; });
+  if (has_create && !p.has("create")) p.set("create", create);
+  if (o.create && !has_create) {
+    throw UsageError("--create: store '" + plugin +
+                     "' has no parameter 'create'; it makes a new store as its own "
+                     "parameters say");
+  }
   for (const auto& spec : h.handle.info().parameters) {
     if (!p.has(spec.name)) continue;
     const std::string problem = spec.check(p.value(spec.name));

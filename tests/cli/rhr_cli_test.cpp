@@ -280,8 +280,7 @@ TEST_F(Cli, StoreImportRefusesDeepAndOversizedExports) {
     EXPECT_EQ(r.exit_code, 1) << file << ": " << r.err;
     EXPECT_TRUE(has(r.err, message)) << r.err;
   }
-  const auto ls = rhr("store ls --url sqlite:s.sqlite");
-  EXPECT_TRUE(has(ls.out, "0 objects")) << ls.out << ls.err;
+  EXPECT_FALSE(fs::exists(dir_ / "s.sqlite")) << "a refused import creates no store";
 }
 
 TEST_F(Cli, PluginPathWithFilesAndBrokenLibraries) {

@@ -257,17 +257,19 @@ TEST_F(StoreCli, BadFilesAndUrlsGetClearErrorsAndWriteNothing) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_TRUE(has(r.err, "nothing imported")) << r.err;
   EXPECT_TRUE(has(r.err, "/stir version 1")) << r.err;
-  EXPECT_TRUE(has(rhr("ls --url sqlite:a.sqlite").out, "0 objects")) << "nothing half-written";
+  EXPECT_FALSE(fs::exists(dir_.path() / "a.sqlite")) << "a refused import creates no store";
 
   const auto notes = dir_.write("notes.txt", std::string(4096, 'n'));
   r = rhr("ls --url sqlite:" + notes.string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_TRUE(has(r.err, "not an SQLite database")) << r.err;
   EXPECT_EQ(rhr("ls --url mysql://x").exit_code, 2);
-  EXPECT_EQ(rhr("ls").exit_code, 2) << "--url is required";
+  EXPECT_EQ(rhr("ls").exit_code, 2) << "--url or --plugin is required";
+  EXPECT_EQ(rhr("ls --url sqlite:a.sqlite --plugin sqlite").exit_code, 2) << "not both";
   r = rhr("--help");
   EXPECT_EQ(r.exit_code, 0);
-  EXPECT_TRUE(has(r.out, "rhr store export --url URL --out FILE"));
+  EXPECT_TRUE(has(r.out, "rhr store export STORE --out FILE"));
+  EXPECT_TRUE(has(r.out, "--plugin NAME [--param NAME=VALUE]..."));
 }
 
 // --- section 5 of issue 17: imports that write half, report more than they store, or grow
@@ -482,11 +484,52 @@ TEST_F(StoreCli, AnEmptyOrOneByteStoreFileIsRefusedAndLeftUntouched) {
       EXPECT_FALSE(fs::exists(file.string() + "-wal")) << command;
     }
   }
+  // A missing file is refused, not created (a mistyped path), unless --create asks.
+  auto r = rhr("ls --url sqlite:new.sqlite");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(has(r.err, "sqlite:new.sqlite: no such store file; give --create")) << r.err;
+  EXPECT_FALSE(fs::exists(dir_.path() / "new.sqlite"));
+  r = rhr("ls --plugin sqlite --param path=new.sqlite");
+  EXPECT_EQ(r.exit_code, 1) << "--plugin alike";
+  EXPECT_TRUE(has(r.err, "no such store file")) << r.err;
+  EXPECT_FALSE(fs::exists(dir_.path() / "new.sqlite"));
   // Only a path that does not exist is created.
-  const auto r = rhr("ls --url sqlite:new.sqlite");
+  r = rhr("ls --url sqlite:new.sqlite --create");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(has(r.out, "0 objects")) << r.out;
   EXPECT_GT(fs::file_size(dir_.path() / "new.sqlite"), 0u);
+}
+
+// `--plugin NAME --param K=V` reaches any store plugin; the URLs are shorthands for it.
+TEST_F(StoreCli, AnyStorePluginIsReachedByNameWithItsParameters) {
+  ASSERT_EQ(rhr("import --url sqlite:a.sqlite --in " + hand_written().string()).exit_code, 0);
+  const auto by_url = rhr("ls --url sqlite:a.sqlite");
+  const auto by_plugin =
+      rhr("ls --plugin sqlite --param path=a.sqlite --param busy_timeout_ms=100");
+  ASSERT_EQ(by_plugin.exit_code, 0) << by_plugin.err;
+  EXPECT_TRUE(has(by_plugin.out, "2 objects")) << by_plugin.out;
+  EXPECT_EQ(by_url.out.substr(by_url.out.find('\n')),
+            by_plugin.out.substr(by_plugin.out.find('\n')))
+      << "the same store by URL and by plugin";
+  auto r = rhr("ls --plugin sqlite --param pth=a.sqlite");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(has(r.err, "--param pth: store 'sqlite' has no such parameter (it has path"))
+      << r.err;
+  r = rhr("ls --plugin sqlite --param path=a.sqlite --param busy_timeout_ms=soon");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(has(r.err, "--param busy_timeout_ms: 'soon' is not an integer")) << r.err;
+  r = rhr("ls --plugin sqlite --param path");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(has(r.err, "is not NAME=VALUE")) << r.err;
+  r = rhr("ls --plugin no_such_store --param x=1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(has(r.err, "no_such_store")) << r.err;
+  r = rhr("ls --url memstore:");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(has(r.err, "--plugin NAME")) << "the error says how to reach other stores: " << r.err;
+  r = rhr("ls --url sqlite:a.sqlite --param path=b.sqlite");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(has(r.err, "--param is for --plugin")) << r.err;
 }
 
 TEST_F(StoreCli, ExportOfADamagedStoreNamesWhatItWouldLeaveOut) {
