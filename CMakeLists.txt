@@ -99,6 +99,21 @@ endif()
 
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rhr/models)
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rhr/config)
+# What a plugin author reads beside the installed headers, in <prefix>/share/doc/rhr: the
+# README, docs/ (docs/plugins.md: a compiled example of each kind), each in-tree plugin's
+# README (with its doc/ folder), and the examples' sources (tests/out_of_tree).
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
+file(GLOB rhr_plugin_readmes RELATIVE ${CMAKE_SOURCE_DIR}/plugins ${CMAKE_SOURCE_DIR}/plugins/*/README.md)
+foreach(readme IN LISTS rhr_plugin_readmes)
+  get_filename_component(plugin ${readme} DIRECTORY)
+  install(FILES plugins/${readme} DESTINATION ${CMAKE_INSTALL_DOCDIR}/plugins/${plugin})
+  if(IS_DIRECTORY ${CMAKE_SOURCE_DIR}/plugins/${plugin}/doc)
+    install(DIRECTORY plugins/${plugin}/doc DESTINATION ${CMAKE_INSTALL_DOCDIR}/plugins/${plugin})
+  endif()
+endforeach()
+install(DIRECTORY tests/out_of_tree/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples
+        PATTERN run.sh EXCLUDE)
 
 # The build tree mirrors the installed share/ so data lookups work in both.
 file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_DATADIR}/rhr")

@@ -66,3 +66,22 @@ foreach(kind IN LISTS RHR_KINDS)
     set_tests_properties(contract.${kind}.test_${kind} PROPERTIES TIMEOUT 300)
   endif()
 endforeach()
+
+# docs/plugins.md's examples, also built here with the project's warnings and checked by
+# their suites on every build (tests/out_of_tree/run.sh builds them against an install).
+rhr_add_plugin(example_memory_store VERSION 1.0.0 COMPONENTS memory_store:store
+  SOURCES ${PROJECT_SOURCE_DIR}/tests/out_of_tree/memory_store/memory_store.cpp
+  NO_INSTALL OUTPUT_DIRECTORY ${fixture_dir})
+rhr_add_contract_test(example_memory_store COMPONENT memory_store KIND store)
+rhr_add_plugin(example_colour_centroids VERSION 1.0.0 COMPONENTS colour_centroids:perception
+  SOURCES ${PROJECT_SOURCE_DIR}/tests/out_of_tree/colour_centroids/colour_centroids.cpp
+  NO_INSTALL OUTPUT_DIRECTORY ${fixture_dir})
+rhr_add_contract_test(example_colour_centroids COMPONENT colour_centroids KIND perception)
+rhr_add_plugin(example_local_socket VERSION 1.0.0 COMPONENTS local_socket:transport
+  SOURCES ${PROJECT_SOURCE_DIR}/tests/out_of_tree/local_socket/local_socket.cpp
+  NO_INSTALL OUTPUT_DIRECTORY ${fixture_dir})
+rhr_add_contract_test(example_local_socket COMPONENT local_socket KIND transport)
+rhr_add_plugin(example_linear_attractor VERSION 1.0.0 COMPONENTS linear_attractor:learner
+  SOURCES ${PROJECT_SOURCE_DIR}/tests/out_of_tree/linear_attractor/linear_attractor.cpp
+  NO_INSTALL OUTPUT_DIRECTORY ${fixture_dir})
+rhr_add_contract_test(example_linear_attractor COMPONENT linear_attractor KIND learner)

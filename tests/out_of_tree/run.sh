@@ -2,7 +2,9 @@
 # Installs rhr from the build tree into a fresh prefix, builds the pendulum plugin out of
 # tree against it with find_package(rhr), and runs the plant contract suite on it through
 # the installed runtime; then installs the plugin where the installed rhr finds it, and
-# checks that its manifest follows COMPONENTS. Usage: run.sh BUILD_DIR WORK_DIR
+# checks that its manifest follows COMPONENTS. Then builds docs/plugins.md's examples (a
+# store, a perception, a transport, a learner) from the installed docs, runs their suites, installs them and
+# reaches the store with `rhr store --plugin`. Usage: run.sh BUILD_DIR WORK_DIR
 set -euo pipefail
 build=$1
 work=$2
@@ -47,4 +49,32 @@ if cmake -S "$work/src" -B "$work/build3" -G Ninja -DCMAKE_PREFIX_PATH="$work/pr
   exit 1
 fi
 grep -q "has kind 'plants'" "$work/configure3.log"
-echo "out-of-tree: built, tested, installed and found; manifests follow COMPONENTS"
+
+# The docs a plugin author reads are installed with the headers.
+for doc in README.md docs/plugins.md docs/architecture.md plugins/sqlite/README.md \
+  examples/memory_store/memory_store.cpp; do
+  test -f "$work/prefix/share/doc/rhr/$doc" || { echo "run.sh: $doc is not installed" >&2; exit 1; }
+done
+
+# docs/plugins.md's examples, built from the installed copies against the install, each
+# through its kind's suite; then installed where the installed rhr finds them.
+for example in memory_store colour_centroids local_socket linear_attractor; do
+  cmake -S "$work/prefix/share/doc/rhr/examples/$example" -B "$work/$example" -G Ninja \
+    -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    ${RHR_OOT_CXX_FLAGS:+-DCMAKE_CXX_FLAGS="$RHR_OOT_CXX_FLAGS"} \
+    ${RHR_OOT_LINK_FLAGS:+-DCMAKE_MODULE_LINKER_FLAGS="$RHR_OOT_LINK_FLAGS"} > "$work/$example.configure.log"
+  cmake --build "$work/$example" -j1 > "$work/$example.build.log"
+  ctest --test-dir "$work/$example" --output-on-failure | tee "$work/$example.ctest.log"
+  cmake --install "$work/$example" --prefix "$work/prefix" > "$work/$example.install.log"
+done
+# The memory store's instances share nothing: its suite says which cases it did not run
+# and why, and CTest shows it Skipped, not Passed.
+grep -q 'contract.store.memory_store .*Skipped' "$work/memory_store.ctest.log"
+"$work/prefix/bin/rhr" plugins | grep -E '^memory_store +store +1\.0\.0 +1\.2 +ok'
+"$work/prefix/bin/rhr" plugins | grep -E '^colour_centroids +perception +1\.0\.0 +2\.0 +ok'
+"$work/prefix/bin/rhr" plugins | grep -E '^local_socket +transport +1\.0\.0 +1\.1 +ok'
+"$work/prefix/bin/rhr" plugins | grep -E '^linear_attractor +learner +1\.0\.0 +1\.0 +ok'
+# `rhr store --plugin` reaches the third-party store (an empty one: it lives in memory).
+"$work/prefix/bin/rhr" store ls --plugin memory_store | grep -q '0 objects'
+"$work/prefix/bin/rhr" store ls --plugin memory_store --param validate_documents=false | grep -q '0 objects'
+echo "out-of-tree: built, tested, installed and found; manifests follow COMPONENTS; the docs' examples pass their suites"

@@ -2,6 +2,7 @@
 // provenance and figures, behaviours with their steps, and acknowledgements. A record and
 // its parts are read in one statement, so in one snapshot.
 
+#include <algorithm>
 #include <utility>
 
 #include "postgres_store.hpp"
@@ -127,7 +128,7 @@ std::vector<ObjectRecord> PostgresStore::find_objects(
     n += 2;
     args.text(key).text(value);
   }
-  sql += " ORDER BY o.id";
+  sql += " ORDER BY o.id COLLATE \"C\"";  // byte order, as store.hpp says
   std::lock_guard<std::mutex> lock(mutex_);
   db_.ensure();
   return objects_from(db_.run(sql, args, "finding objects"));
@@ -280,12 +281,16 @@ std::vector<std::int64_t> PostgresStore::skill_versions(const std::string& objec
 std::vector<SkillRecord> PostgresStore::list_skills(const std::string& object_id) const {
   std::lock_guard<std::mutex> lock(mutex_);
   db_.ensure();
-  return skills_from(db_.run(
+  auto out = skills_from(db_.run(
       "WITH s AS MATERIALIZED (SELECT DISTINCT ON (task) object_id, task, version, document, "
       "taught_by, robot, demonstrations, created_s FROM skills WHERE object_id = $1 "
       "ORDER BY task, version DESC) " +
           std::string(kSkillsUnion),
       Args().text(object_id), "listing skills"));
+  // By task in byte order (store.hpp), whatever the database's collation.
+  std::sort(out.begin(), out.end(),
+            [](const SkillRecord& a, const SkillRecord& b) { return a.task < b.task; });
+  return out;
 }
 
 void PostgresStore::require_object(const std::string& object_id, const std::string& task) {
@@ -377,8 +382,9 @@ bool PostgresStore::remove_behaviour(const std::string& name) {
 std::vector<Behaviour> PostgresStore::list_behaviours() const {
   std::lock_guard<std::mutex> lock(mutex_);
   db_.ensure();
-  return behaviours_from(db_.run(std::string(kSelectBehaviours) + " ORDER BY b.name, s.position",
-                                 Args(), "listing behaviours"));
+  return behaviours_from(
+      db_.run(std::string(kSelectBehaviours) + " ORDER BY b.name COLLATE \"C\", s.position", Args(),
+              "listing behaviours"));
 }
 
 void PostgresStore::acknowledge(const Acknowledgement& ack) {
@@ -415,7 +421,7 @@ std::vector<Acknowledgement> PostgresStore::acknowledgements(const std::string& 
   db_.ensure();
   const Result r = db_.run(
       "SELECT robot, version, time_s FROM acknowledgements WHERE object_id = $1 AND task = $2 "
-      "ORDER BY version, robot",
+      "ORDER BY version, robot COLLATE \"C\"",
       Args().text(object_id).text(task), "reading acknowledgements");
   std::vector<Acknowledgement> out;
   for (int i = 0; i < r.rows(); ++i) {

@@ -122,7 +122,7 @@ TEST_F(PostgresStore, ARealSkillRoundTripsWithItsProvenance) {
   const auto p = rhr_test::provenance_of("operator", 5);
   EXPECT_EQ(s->upload_skill("spoon", "feed", doc, p), 1);
   EXPECT_EQ(s->upload_skill("spoon", "feed", doc, p), 2);
-  const auto got = store()->download_skill("spoon", "feed");
+  const auto got = store()->download_skill("spoon", "feed", std::nullopt);
   ASSERT_TRUE(got);
   EXPECT_EQ(got->version, 2);
   EXPECT_EQ(got->document, doc);
@@ -138,7 +138,8 @@ TEST_F(PostgresStore, BinaryDocumentsRoundTripWhenValidationIsOff) {
   std::string bytes;
   for (int i = 0; i < 1024; ++i) bytes += static_cast<char>(i % 256);
   s->upload_skill("spoon", "blob", bytes, {});
-  EXPECT_TRUE(s->download_skill("spoon", "blob")->document == bytes) << "NUL and high bytes kept";
+  EXPECT_TRUE(s->download_skill("spoon", "blob", std::nullopt)->document == bytes)
+      << "NUL and high bytes kept";
 }
 
 TEST_F(PostgresStore, MalformedAndOversizedDocumentsAreRefusedAndWriteNothing) {
@@ -151,7 +152,7 @@ TEST_F(PostgresStore, MalformedAndOversizedDocumentsAreRefusedAndWriteNothing) {
   EXPECT_TRUE(has(m, "spoon/feed")) << m;
   m = message_of([&] { s->upload_skill("spoon", "feed", rhr_test::skill_document(6, 7, 1), {}); });
   EXPECT_TRUE(has(m, "above max_document_bytes (2000)")) << m;
-  EXPECT_FALSE(s->download_skill("spoon", "feed"));
+  EXPECT_FALSE(s->download_skill("spoon", "feed", std::nullopt));
   EXPECT_TRUE(s->events_since(0).empty());
   EXPECT_EQ(raw("SELECT count(*) FROM " + schema_ + ".skill_heads"), "0|");
 }

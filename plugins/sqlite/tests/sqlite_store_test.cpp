@@ -101,7 +101,7 @@ TEST_F(SqliteStore, ARealSkillRoundTripsWithItsProvenance) {
   Provenance p = rhr_test::provenance_of("operator", 5);
   p.figures["certified"] = "true";
   EXPECT_EQ(s->upload_skill("spoon", "feed", doc, p), 1);
-  const auto got = s->download_skill("spoon", "feed");
+  const auto got = s->download_skill("spoon", "feed", std::nullopt);
   ASSERT_TRUE(got);
   EXPECT_EQ(got->document, doc);
   EXPECT_EQ(got->provenance.figures, p.figures);
@@ -109,7 +109,7 @@ TEST_F(SqliteStore, ARealSkillRoundTripsWithItsProvenance) {
   EXPECT_EQ(model.components(), 6u);
   EXPECT_EQ(model.dimension(), 7u);
   // Another instance on the same file sees it.
-  EXPECT_EQ(store()->download_skill("spoon", "feed")->document, doc);
+  EXPECT_EQ(store()->download_skill("spoon", "feed", std::nullopt)->document, doc);
 }
 
 TEST_F(SqliteStore, RelativePathsResolveAgainstTheGraphDirectory) {
@@ -132,7 +132,7 @@ TEST_F(SqliteStore, AMalformedDocumentIsRefusedSayingWhyAndWritesNothing) {
   EXPECT_TRUE(has(m, file_.string())) << m;
   EXPECT_TRUE(
       has(message_of([&] { s->upload_skill("spoon", "feed", "not: [yaml", {}); }), "spoon/feed"));
-  EXPECT_FALSE(s->download_skill("spoon", "feed"));
+  EXPECT_FALSE(s->download_skill("spoon", "feed", std::nullopt));
   EXPECT_TRUE(s->events_since(0).empty());
   EXPECT_EQ(raw(file_, "SELECT count(*) FROM skill_heads"), "0|") << "no version was taken";
 }
@@ -147,7 +147,7 @@ TEST_F(SqliteStore, AnOversizedDocumentIsRefusedBeforeAnythingIsWritten) {
   const std::string m = message_of([&] { s->upload_skill("spoon", "feed", doc, {}); });
   EXPECT_TRUE(has(m, "max_document_bytes (2000)")) << m;
   EXPECT_TRUE(has(m, std::to_string(doc.size()) + " bytes")) << m;
-  EXPECT_FALSE(s->download_skill("spoon", "feed"));
+  EXPECT_FALSE(s->download_skill("spoon", "feed", std::nullopt));
 }
 
 TEST_F(SqliteStore, InjectionLookingNamesAreStoredVerbatim) {
@@ -264,7 +264,7 @@ TEST_F(SqliteStore, AnOlderSchemaIsMigratedKeepingItsData) {
   EXPECT_EQ(raw(file_, "SELECT value FROM rhr_meta WHERE key = 'schema_version'"),
             std::to_string(rhr::plugins::sqlite_store::kSchemaVersion) + "|");
   EXPECT_EQ(s->get_object("spoon")->name, "old spoon");
-  EXPECT_EQ(s->download_skill("spoon", "feed")->document, "doc");
+  EXPECT_EQ(s->download_skill("spoon", "feed", std::nullopt)->document, "doc");
   const auto acks = s->acknowledgements("spoon", "feed");
   ASSERT_EQ(acks.size(), 1u) << "a robot's repeated receipts became one";
   EXPECT_EQ(acks[0].time_s, 20.0);
@@ -290,7 +290,7 @@ TEST_F(SqliteStore, VersionsAreNeverReusedAfterAnObjectIsRemoved) {
   EXPECT_TRUE(s->remove_object("spoon"));
   EXPECT_FALSE(s->remove_object("spoon"));
   EXPECT_FALSE(s->get_object("spoon"));
-  EXPECT_FALSE(s->download_skill("spoon", "feed"));
+  EXPECT_FALSE(s->download_skill("spoon", "feed", std::nullopt));
   EXPECT_TRUE(s->acknowledgements("spoon", "feed").empty());
   EXPECT_THROW(s->upload_skill("spoon", "feed", doc, {}), StoreError);
   s->put_object({"spoon", "spoon", {}});
@@ -308,7 +308,7 @@ TEST_F(SqliteStore, RestoreKeepsVersionAndTimeAndRefusesGoingBack) {
                           rhr_test::provenance_of("earth", 4),
                           1600000000.125};
   s->restore_skill(r);
-  const auto got = s->download_skill("spoon", "feed");
+  const auto got = s->download_skill("spoon", "feed", std::nullopt);
   ASSERT_TRUE(got);
   EXPECT_EQ(got->version, 5);
   EXPECT_EQ(got->created_s, 1600000000.125);

@@ -159,9 +159,10 @@ class Store : public Component {
   virtual std::int64_t upload_skill(const std::string& object_id, const std::string& task,
                                     const std::string& document, const Provenance& provenance) = 0;
   /// The given version, or the latest when version is nullopt; nullopt when absent.
-  virtual std::optional<SkillRecord> download_skill(
-      const std::string& object_id, const std::string& task,
-      std::optional<std::int64_t> version = std::nullopt) const = 0;
+  /// (No default argument: a default on a virtual is not seen through a store's own class.)
+  virtual std::optional<SkillRecord> download_skill(const std::string& object_id,
+                                                    const std::string& task,
+                                                    std::optional<std::int64_t> version) const = 0;
   /// Latest version of each task of an object, by task.
   virtual std::vector<SkillRecord> list_skills(const std::string& object_id) const = 0;
 
@@ -202,7 +203,7 @@ class Store : public Component {
   virtual std::vector<std::int64_t> skill_versions(const std::string& object_id,
                                                    const std::string& task) const {
     std::vector<std::int64_t> out;
-    const auto latest = download_skill(object_id, task);
+    const auto latest = download_skill(object_id, task, std::nullopt);
     if (!latest) return out;
     for (std::int64_t v = 1; v < latest->version; ++v) {
       if (download_skill(object_id, task, v)) out.push_back(v);
