@@ -15,7 +15,7 @@ cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
 cmake -S "$here/pendulum" -B "$work/build" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo ${RHR_OOT_CXX_FLAGS:+-DCMAKE_CXX_FLAGS="$RHR_OOT_CXX_FLAGS"} \
   ${RHR_OOT_LINK_FLAGS:+-DCMAKE_MODULE_LINKER_FLAGS="$RHR_OOT_LINK_FLAGS"} > "$work/configure.log"
-cmake --build "$work/build" -j2 > "$work/build.log"
+cmake --build "$work/build" -j1 > "$work/build.log"
 test -f "$work/build/plugins/pendulum.rhr.yaml"
 # The installed rhr lists the plugin from its manifest and describes it from its binary.
 "$work/prefix/bin/rhr" plugins --path "$work/build/plugins" | grep -E '^pendulum +plant +1\.0\.0 +1\.0 +ok'
@@ -34,10 +34,10 @@ test -f "$work/prefix/lib/rhr/plugins/pendulum.rhr.yaml"
 cp -r "$here/pendulum" "$work/src"
 sed -i 's/COMPONENTS pendulum:plant/COMPONENTS pendulum:plant ghost:plant/' "$work/src/CMakeLists.txt"
 cmake -S "$work/src" -B "$work/build2" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" > "$work/configure2.log"
-cmake --build "$work/build2" -j2 > "$work/build2.log"
+cmake --build "$work/build2" -j1 > "$work/build2.log"
 grep -q ghost "$work/build2/plugins/pendulum.rhr.yaml"
 sed -i 's/ ghost:plant//' "$work/src/CMakeLists.txt"
-cmake --build "$work/build2" -j2 > "$work/build2b.log"
+cmake --build "$work/build2" -j1 > "$work/build2b.log"
 if grep -q ghost "$work/build2/plugins/pendulum.rhr.yaml"; then
   echo "run.sh: the manifest kept a component removed from COMPONENTS" >&2
   exit 1

@@ -159,7 +159,7 @@ TEST_F(SqliteStore, InjectionLookingNamesAreStoredVerbatim) {
   s->put_behaviour({"b'); DROP TABLE behaviours; --", "goal", {{id, task}}});
   s->acknowledge({"robot'--", id, task, 1, 5.0});
   EXPECT_EQ(s->get_object(id)->attributes.at("key' OR '1'='1"), "' OR 1=1 --");
-  EXPECT_EQ(s->download_skill(id, task)->version, 1);
+  EXPECT_EQ(s->download_skill(id, task, std::nullopt)->version, 1);
   EXPECT_EQ(s->find_objects({{"key' OR '1'='1", "' OR 1=1 --"}}).size(), 1u);
   EXPECT_TRUE(s->find_objects({{"key", "' OR '1'='1"}}).empty());
   EXPECT_EQ(s->get_behaviour("b'); DROP TABLE behaviours; --")->steps.at(0).task, task);

@@ -303,8 +303,9 @@ TEST_P(PerceptionContract, CatalogueEntriesThatCannotBeRecognisedAreReported) {
 }
 
 // The job itself: a catalogued object is found where it is. The tolerance is 2 cm plus 5 %
-// of the range (a pixel of disparity at 2 m is 7 cm here; a perception that triangulates
-// the centroids of the face is within 2 cm).
+// of the range: a pixel of disparity at 2 m is 7 cm here, so a perception is allowed about
+// a pixel; depth x 10, a depth of the wrong sign or positions left in the camera frame are
+// metres off.
 TEST_P(PerceptionContract, ACataloguedObjectIsFoundWhereItIs) {
   Perception& perception = *subject_;
   const auto problems = perception.set_catalogue({contract_cube()});
