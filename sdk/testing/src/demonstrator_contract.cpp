@@ -1,5 +1,6 @@
 // The demonstrator contract (demonstrator.hpp): at least one demonstration, indices
-// outside [0, count) refused, and every demonstration over within its duration.
+// outside [0, count) refused, every demonstration over within its duration, and each one
+// a demonstration at all: its guidance moves the compliant hand.
 
 #include <algorithm>
 #include <climits>
@@ -31,12 +32,14 @@ sdk::JointState arm_state(double t) {
 }
 
 // Runs demonstration `index` against a compliant hand; returns the time guide() first
-// said finished, or a negative value when it never did within duration_s().
-double run_demonstration(Demonstrator& demonstrator, int index) {
+// said finished, or a negative value when it never did within duration_s(). `moved`, when
+// given, is set to how far the hand ended from where it started.
+double run_demonstration(Demonstrator& demonstrator, int index, double* moved = nullptr) {
   const double duration = demonstrator.duration_s();
   if (!std::isfinite(duration) || duration <= 0) return -1;
   demonstrator.begin(index, arm_state(0));
-  Eigen::Vector3d hand(0.3, -0.2, 0.3);
+  const Eigen::Vector3d start(0.3, -0.2, 0.3);
+  Eigen::Vector3d hand = start;
   // Simulating more than an hour would only say what a declared duration says already.
   const double horizon = std::min(duration, 3600.0);
   for (long i = 0;; ++i) {
@@ -50,8 +53,10 @@ double run_demonstration(Demonstrator& demonstrator, int index) {
       EXPECT_TRUE(std::isfinite(w.duration_s) && w.duration_s >= 0) << w.link;
       if (w.wrench.force.allFinite()) force += w.wrench.force;
     }
-    if (g.finished) return t;
-    if (t >= horizon) return -1;
+    if (g.finished || t >= horizon) {
+      if (moved) *moved = (hand - start).norm();
+      return g.finished ? t : -1;
+    }
     hand += kCompliance * force * kDt;
   }
 }
@@ -84,6 +89,21 @@ TEST_P(DemonstratorContract, EveryDemonstrationFinishesWithinItsDuration) {
   }
   // begin() starts over: the first demonstration runs again in full.
   EXPECT_GE(run_demonstration(demonstrator, 0), 0) << "demonstration 0, run again";
+}
+
+// A demonstrator that never pushes teaches nothing: the hand, giving way to its wrenches,
+// ends each demonstration at least 1 cm from where it began.
+TEST_P(DemonstratorContract, EveryDemonstrationMovesTheHand) {
+  Demonstrator& demonstrator = *subject_;
+  const int count = std::min(demonstrator.demonstration_count(), 20);
+  ASSERT_GT(count, 0);
+  for (int i = 0; i < count; ++i) {
+    double moved = 0;
+    run_demonstration(demonstrator, i, &moved);
+    EXPECT_GE(moved, 0.01) << "demonstration " << i << " moved the compliant hand " << moved
+                           << " m (" << kCompliance << " m per N s): its guidance pushes too "
+                           << "little, or not at all";
+  }
 }
 
 }  // namespace
