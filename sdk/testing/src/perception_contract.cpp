@@ -337,6 +337,8 @@ TEST_P(PerceptionContract, ACataloguedObjectIsFoundWhereItIs) {
     EXPECT_EQ(named, 1) << c.what << ": one cube, one detection named for it";
     const double range = (c.cube - c.head.translation()).norm();
     const double error = (cube->position_base - c.cube).norm();
+    // In --gtest_output's report: how far off each case is, against its tolerance.
+    RecordProperty(std::string("error_m: ") + c.what, std::to_string(error));
     EXPECT_LE(error, 0.02 + 0.05 * range)
         << c.what << ": found at (" << cube->position_base.transpose() << ") in the base frame, "
         << error << " m from where it is (" << c.cube.transpose() << ")";
