@@ -314,21 +314,23 @@ TEST_F(Teleop, BadInputIsRefusedWithItsCode) {
 TEST_F(Teleop, AByteASecondDoesNotSlowOthers) {
   Raw slow(port_);
   const std::string line = "QUERY POSITION\n";
+  std::atomic<bool> dribbled{false};
   std::thread dribble([&] {
     for (char ch : line) {
       slow.send(std::string(1, ch));
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
     }
+    dribbled = true;
   });
-  // Meanwhile another session is answered at once.
+  // Meanwhile another session logs in (a password check) and is answered five times, all
+  // before the slow line is whole (3.75 s): it never waits for the slow session.
   Raw fast(port_);
-  const auto t0 = Clock::now();
   EXPECT_EQ(fast.ask("CONNECT observer watcher moonwalk"), "OK COMMAND 1 COMPLETED");
   for (int i = 0; i < 5; ++i) {
     EXPECT_EQ(fast.ask("QUERY POSITION"), "POSITION 0.000 0.000 1.00");
     fast.line();
   }
-  EXPECT_LT(Clock::now() - t0, std::chrono::milliseconds(1500));
+  EXPECT_FALSE(dribbled) << "the fast session was answered only after the slow line";
   dribble.join();
   EXPECT_EQ(slow.line(), "KO COMMAND 1 530 not connected; send CONNECT <profile> first");
 }
