@@ -1,5 +1,6 @@
 # One folder per plugin: CMakeLists.txt, src/, tests/, README.md.
 include(GoogleTest)
+add_subdirectory(dls_arm)
 add_subdirectory(inproc)
 add_subdirectory(kinematic)
 add_subdirectory(lipm_walk)

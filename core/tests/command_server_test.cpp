@@ -1462,11 +1462,21 @@ class IdleManipulation : public rhr::sdk::Manipulation {
  public:
   std::vector<std::string> controlled_joints() const override { return {}; }
   void request(const rhr::sdk::ManipulationRequest&) override {}
-  rhr::sdk::JointCommand update(const rhr::sdk::JointState&,
-                                const std::vector<std::string>&) override {
+  void update_frame(const std::string&, const Eigen::Isometry3d&) override {}
+  rhr::sdk::JointCommand update(const rhr::sdk::JointState&, const rhr::sdk::SensorReadings&,
+                                double, const std::vector<std::string>&) override {
     return {};
   }
   rhr::sdk::MotionStatus status() const override { return rhr::sdk::MotionStatus::Idle; }
+  rhr::sdk::ManipulationFailure failure() const override { return {}; }
+  Eigen::Isometry3d hand_pose(const std::string&) const override {
+    return Eigen::Isometry3d::Identity();
+  }
+  rhr::sdk::Reachability reachable(const std::string&, const Eigen::Isometry3d&,
+                                   bool) const override {
+    return {};
+  }
+  bool holding(const std::string&) const override { return false; }
 };
 class IdleLocomotion : public rhr::sdk::Locomotion {
  public:
@@ -1719,11 +1729,27 @@ class ScriptedLocomotion
 class ScriptedManipulation
     : public ScriptedMotion<rhr::sdk::Manipulation, rhr::sdk::ManipulationRequest> {
  public:
-  rhr::sdk::JointCommand update(const rhr::sdk::JointState&,
-                                const std::vector<std::string>&) override {
+  rhr::sdk::ManipulationFailure why;
+  std::vector<std::pair<std::string, Eigen::Isometry3d>> frames;  // every update_frame
+  void update_frame(const std::string& frame, const Eigen::Isometry3d& pose) override {
+    frames.emplace_back(frame, pose);
+  }
+  rhr::sdk::JointCommand update(const rhr::sdk::JointState&, const rhr::sdk::SensorReadings&,
+                                double, const std::vector<std::string>&) override {
     advance();
     return {};
   }
+  rhr::sdk::ManipulationFailure failure() const override {
+    return status() == rhr::sdk::MotionStatus::Failed ? why : rhr::sdk::ManipulationFailure{};
+  }
+  Eigen::Isometry3d hand_pose(const std::string&) const override {
+    return Eigen::Isometry3d::Identity();
+  }
+  rhr::sdk::Reachability reachable(const std::string&, const Eigen::Isometry3d&,
+                                   bool) const override {
+    return {};
+  }
+  bool holding(const std::string&) const override { return false; }
 };
 
 TEST_F(CommandServerGraphTest, MotionsRunThroughLocomotionAndManipulation) {
@@ -1812,6 +1838,16 @@ TEST_F(CommandServerGraphTest, MotionsRunThroughLocomotionAndManipulation) {
   // Each update is given the time since the server's previous tick.
   ASSERT_FALSE(legs.dts.empty());
   EXPECT_NEAR(legs.dts.back(), 0.01, 1e-9);
+
+  // Manipulation 2.0 says why too, and the 551 reply carries it.
+  arm.fail = true;
+  arm.why = {rhr::sdk::ManipulationFailure::GraspMissed, "the right grip sensor felt 0.0 N"};
+  EXPECT_EQ(send("DROP OBJECT(cup)"), (Lines{"OK COMMAND 16 QUEUED"}));
+  tick();
+  tick();
+  EXPECT_EQ(tick(), (Lines{"KO COMMAND 16 551 manipulation: grasp missed: the right grip "
+                           "sensor felt 0.0 N"}));
+  EXPECT_TRUE(arm.requests.back().release_in_place);
 }
 
 TEST_F(CommandServerGraphTest, DirectNamesAComponentOfTheRobot) {
@@ -1881,7 +1917,17 @@ TEST_F(CommandServerGraphTest, ObjectsPerceptionSawAreListedAndReached) {
   EXPECT_NEAR(legs.requests[0].y, goal.y(), 1e-9);
   ASSERT_EQ(arm.requests.size(), 1u);
   EXPECT_EQ(arm.requests[0].type, rhr::sdk::ManipulationRequest::Grasp);
-  EXPECT_LT((arm.requests[0].target.translation() - Eigen::Vector3d(1.0, 1.45, 0.1)).norm(), 1e-9);
+  // Manipulation 2.0: the grasp is in the cup's frame, placed where perception saw it.
+  EXPECT_EQ(arm.requests[0].object, "cup");
+  EXPECT_EQ(arm.requests[0].frame, "cup");
+  EXPECT_TRUE(arm.requests[0].position_only);
+  EXPECT_LT((arm.requests[0].frame_pose.translation() - Eigen::Vector3d(1.0, 1.45, 0.1)).norm(),
+            1e-9);
+  // The cup's frame is re-read at every tick of the grasp.
+  ASSERT_FALSE(arm.frames.empty());
+  EXPECT_EQ(arm.frames.back().first, "cup");
+  EXPECT_LT((arm.frames.back().second.translation() - Eigen::Vector3d(1.0, 1.45, 0.1)).norm(),
+            1e-9);
 }
 
 TEST_F(CommandServerGraphTest, ObjectsNeedPerception) {

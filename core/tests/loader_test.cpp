@@ -114,6 +114,15 @@ TEST(Loader, LocomotionOneIsRefusedByLocomotionTwo) {
   EXPECT_TRUE(contains(e.what(), "rhr.locomotion 2.0")) << e.what();
 }
 
+TEST(Loader, ManipulationOneIsRefusedByManipulationTwo) {
+  // Manipulation 2.0 changed update() and added frames, queries and failure(): a 1.x
+  // plugin's vtable does not match, so it is refused before anything is created.
+  LoadError e = expect_load_error(fixture_loader(), "fx_manipulation_v1");
+  EXPECT_EQ(e.code(), LoadErrorCode::InterfaceMismatch);
+  EXPECT_TRUE(contains(e.what(), "implements rhr.manipulation 1.0")) << e.what();
+  EXPECT_TRUE(contains(e.what(), "rhr.manipulation 2.0")) << e.what();
+}
+
 TEST(Loader, SdkVersionMismatch) {
   LoadError e = expect_load_error(fixture_loader(), "fx_sdk_major");
   EXPECT_EQ(e.code(), LoadErrorCode::SdkVersionMismatch);
@@ -264,10 +273,9 @@ TEST(Catalog, DeepAndOversizedManifestsAreInvalidWithThePlace) {
   ASSERT_EQ(cat.problems().size(), 2u);
   EXPECT_EQ(cat.problems()[0].reason(),
             (dir / "deep.rhr.yaml").string() + ":2:76: nesting is too deep: more than 64 levels");
-  EXPECT_EQ(
-      cat.problems()[1].reason(),
-      (dir / "huge.rhr.yaml").string() +
-          ": cannot read manifest: file is 1048577 bytes; the limit is 1048576 (1 MiB)");
+  EXPECT_EQ(cat.problems()[1].reason(),
+            (dir / "huge.rhr.yaml").string() +
+                ": cannot read manifest: file is 1048577 bytes; the limit is 1048576 (1 MiB)");
   EXPECT_EQ(cat.searched()[0].status, "0 manifests, 2 invalid");
   fs::remove_all(dir);
 }

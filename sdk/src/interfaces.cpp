@@ -60,4 +60,24 @@ const char* to_string(LocomotionFailure::Reason reason) {
   }
   return "?";
 }
+
+const char* to_string(ManipulationFailure::Reason reason) {
+  switch (reason) {
+    case ManipulationFailure::None:
+      return "none";
+    case ManipulationFailure::Unreachable:
+      return "target unreachable";
+    case ManipulationFailure::GraspMissed:
+      return "grasp missed";
+    case ManipulationFailure::ObjectLost:
+      return "object lost";
+    case ManipulationFailure::JointLimit:
+      return "joint limit";
+    case ManipulationFailure::Timeout:
+      return "timed out";
+    case ManipulationFailure::Fault:
+      return "fault";
+  }
+  return "?";
+}
 }  // namespace rhr::sdk

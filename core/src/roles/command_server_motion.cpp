@@ -75,7 +75,7 @@ void CommandServer::cancel_all(int code, const std::string& reason) {
   choices_.clear();
   if (hold.size()) plant_.command(hold);
   if (locomotion_) locomotion_->request(sdk::LocomotionRequest::stop());
-  if (manipulation_) manipulation_->request({});  // a default request is Stop
+  if (manipulation_) manipulation_->request(sdk::ManipulationRequest::stop());
 }
 
 CommandServer::HeadJoints CommandServer::find_head_joints(const sdk::Plant& plant) {
@@ -177,6 +177,7 @@ void CommandServer::goal(Session& s, std::uint64_t id, const rcp::Command& comma
     Running r;
     r.arm = sdk::ManipulationRequest{};
     r.arm->type = sdk::ManipulationRequest::Release;
+    r.arm->release_in_place = true;
     enqueue(s, id, std::move(r));
     return;
   }
@@ -212,10 +213,15 @@ void CommandServer::goal(Session& s, std::uint64_t id, const rcp::Command& comma
     walk(s, id, req);
     return;
   }
+  // The grasp is in the object's frame, which follows perception's estimate while the arm
+  // moves (frame_of); perception gives no orientation, so the hand's is free.
   Running r;
   r.arm = sdk::ManipulationRequest{};
   r.arm->type = sdk::ManipulationRequest::Grasp;
-  r.arm->target.translation() = WorldModel::to_base(seen->position, odometry);
+  r.arm->object = object;
+  r.arm->frame = object;
+  r.arm->frame_pose.translation() = WorldModel::to_base(seen->position, odometry);
+  r.arm->position_only = true;
   enqueue(s, id, std::move(r));
 }
 
@@ -249,13 +255,23 @@ bool CommandServer::tick_legs(Running& r, Session* owner, double dt) {
       plant_.command(
           locomotion_->update(plant_.joint_state(), plant_.sensors(), dt, plant_.joint_names()));
     } else {
-      plant_.command(manipulation_->update(plant_.joint_state(), plant_.joint_names()));
+      // The target object's frame is re-read at every tick: the arm follows it.
+      if (world_ && r.arm->frame != sdk::kBaseFrame) {
+        if (const SeenObject* seen = world_->find(r.arm->frame)) {
+          const sdk::Pose2D odometry = locomotion_ ? locomotion_->odometry() : sdk::Pose2D{};
+          Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+          pose.translation() = WorldModel::to_base(seen->position, odometry);
+          manipulation_->update_frame(r.arm->frame, pose);
+        }
+      }
+      plant_.command(
+          manipulation_->update(plant_.joint_state(), plant_.sensors(), dt, plant_.joint_names()));
     }
   } catch (const std::exception& e) {
     if (r.legs) {
       locomotion_->request(sdk::LocomotionRequest::stop());
     } else {
-      manipulation_->request({});
+      manipulation_->request(sdk::ManipulationRequest::stop());
     }
     if (owner) ko(*owner, r.id, rcp::code::kMotionFailed, std::string(who) + ": " + e.what());
     return true;
@@ -267,13 +283,17 @@ bool CommandServer::tick_legs(Running& r, Session* owner, double dt) {
     case sdk::MotionStatus::Failed:
       if (owner) {
         std::string why = std::string(who) + " could not complete it";
+        // Locomotion 2.0 says why: fell, target unreachable, blocked; Manipulation 2.0:
+        // unreachable, grasp missed, object lost, joint limit.
+        const auto say = [&](const char* reason, const std::string& detail) {
+          why = std::string(who) + ": " + reason + (detail.empty() ? "" : ": " + detail);
+        };
         if (r.legs) {
-          // Locomotion 2.0 says why: fell, target unreachable, blocked.
           const sdk::LocomotionFailure f = locomotion_->failure();
-          if (f.reason != sdk::LocomotionFailure::None) {
-            why = std::string(who) + ": " + sdk::to_string(f.reason) +
-                  (f.detail.empty() ? "" : ": " + f.detail);
-          }
+          if (f.reason != sdk::LocomotionFailure::None) say(sdk::to_string(f.reason), f.detail);
+        } else {
+          const sdk::ManipulationFailure f = manipulation_->failure();
+          if (f.reason != sdk::ManipulationFailure::None) say(sdk::to_string(f.reason), f.detail);
         }
         ko(*owner, r.id, rcp::code::kMotionFailed, why);
       }
@@ -290,6 +310,13 @@ void CommandServer::tick_control(double t_s) {
   const double dt = last_control_s_ < 0 ? 0 : std::max(0.0, t_s - last_control_s_);
   last_control_s_ = t_s;
   tick_walker(dt);
+  tick_arm(dt);
+}
+
+void CommandServer::tick_arm(double dt) {
+  if (queue_.empty() || !queue_.front().arm) return;
+  Running& r = queue_.front();
+  if (tick_legs(r, find(r.session), dt)) queue_.pop_front();
 }
 
 void CommandServer::tick_walker(double dt) {
@@ -320,7 +347,7 @@ void CommandServer::tick_motion(double dt) {
   Session* owner = find(r.session);
   if (r.legs) return;  // tick_walker's
   if (r.arm) {
-    if (tick_legs(r, owner, dt)) queue_.pop_front();
+    if (last_control_s_ < 0) tick_arm(dt);  // else tick_control's
     return;
   }
   if (!r.started) {

@@ -105,9 +105,10 @@ void RobotHost::start(const std::map<std::string, std::unique_ptr<Link>>& links)
       "roles." + name() + ".command_server",
       [this, ls](const sdk::TickContext& tc) { serve(*ls, tc.time_s); },
       std::min(kHostRateHz, 1.0 / graph.step_s));
-  if (slots().locomotion) {  // legs on position servos want their commands every step
+  // Legs on position servos and an arm's inverse kinematics want their commands every step.
+  if (slots().locomotion || slots().manipulation) {
     services().executor->add(
-        "roles." + name() + ".locomotion",
+        "roles." + name() + ".control",
         [this](const sdk::TickContext& tc) { server_->tick_control(tc.time_s); },
         1.0 / graph.step_s);
   }

@@ -105,14 +105,14 @@ class EchoPlant {
 
 // Drives `component` (Locomotion or Manipulation) against `plant` until its status
 // leaves Running or `max_updates` pass; returns the last status.
-// Locomotion 2.0 is also given the sensors and dt.
+// Locomotion 2.0 and Manipulation 2.0 are also given the sensors and dt.
 inline sdk::JointCommand next_command(sdk::Locomotion& locomotion, const EchoPlant& plant,
                                       double dt) {
   return locomotion.update(plant.state(), plant.sensors(), dt, plant.names());
 }
 inline sdk::JointCommand next_command(sdk::Manipulation& manipulation, const EchoPlant& plant,
-                                      double) {
-  return manipulation.update(plant.state(), plant.names());
+                                      double dt) {
+  return manipulation.update(plant.state(), plant.sensors(), dt, plant.names());
 }
 
 template <class Component>

@@ -93,9 +93,9 @@ class CommandServer {
   void link_lost(SessionId session, double t_s);
   /// Advances running commands, logins and the watchdog; call every control tick.
   void tick(double t_s);
-  /// Advances the walker alone, at the plant's rate (a walker with position-controlled
-  /// legs needs its commands at 1 kHz, not at the 100 Hz of tick()). Once called, tick()
-  /// leaves the walker to it.
+  /// Advances the walker and the arm, at the plant's rate (a walker with position-controlled
+  /// legs and an arm's closed-loop inverse kinematics need their commands at 1 kHz, not at
+  /// the 100 Hz of tick()). Once called, tick() leaves the walker and the arm to it.
   void tick_control(double t_s);
 
   /// True once DISCONNECT was handled, or the login timed out: the link may be closed.
@@ -213,6 +213,8 @@ class CommandServer {
   bool tick_legs(Running& r, Session* owner, double dt);
   // The walk at the front of the queue, or the walker finishing its step after a stop.
   void tick_walker(double dt);
+  // The arm's motion at the front of the queue.
+  void tick_arm(double dt);
   void use_object(Session& s, std::uint64_t id, const std::string& object);
   void use_strategy(Session& s, std::uint64_t id, const sdk::rcp::UseStrategy& u);
   void direct(Session& s, std::uint64_t id, const std::string& text);
