@@ -123,6 +123,34 @@ int ArmClik::at_limit(const Eigen::VectorXd& q, double within) const {
 
 Eigen::VectorXd ArmClik::inverse(Eigen::VectorXd q, const Eigen::Isometry3d& target,
                                  bool position_only, int iterations) const {
+  // From where the arm is, then, if that ends short (a stretched arm starts at a
+  // singularity), from a few postures spread over the joint ranges; the best one wins.
+  const auto miss = [&](const Eigen::VectorXd& at) {
+    const Vector6d e = error_twist(target, tip_pose(at), 1.0);
+    return e.head<3>().norm() +
+           (position_only ? 0.0 : options_.orientation_weight_m * e.tail<3>().norm());
+  };
+  Eigen::VectorXd best = descend(q, target, position_only, iterations);
+  double best_miss = miss(best);
+  for (const double share : {0.5, 0.3, 0.7}) {
+    if (best_miss < 1e-4) break;
+    Eigen::VectorXd seed = q;
+    for (std::size_t k = 0; k < joints_.size(); ++k) {
+      seed[static_cast<Eigen::Index>(joints_[k])] =
+          limits_[k].lower + share * (limits_[k].upper - limits_[k].lower);
+    }
+    Eigen::VectorXd got = descend(seed, target, position_only, iterations);
+    const double m = miss(got);
+    if (m < best_miss) {
+      best = std::move(got);
+      best_miss = m;
+    }
+  }
+  return best;
+}
+
+Eigen::VectorXd ArmClik::descend(Eigen::VectorXd q, const Eigen::Isometry3d& target,
+                                 bool position_only, int iterations) const {
   clamp(q);
   for (int i = 0; i < iterations; ++i) {
     const Vector6d e = error_twist(target, tip_pose(q), 1.0);

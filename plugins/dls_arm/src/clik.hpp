@@ -71,6 +71,9 @@ class ArmClik {
   int at_limit(const Eigen::VectorXd& q, double within) const;
 
  private:
+  Eigen::VectorXd descend(Eigen::VectorXd q, const Eigen::Isometry3d& target, bool position_only,
+                          int iterations) const;
+
   const sdk::RobotModel* model_;
   std::vector<std::size_t> joints_;
   std::string tip_;

@@ -73,7 +73,7 @@ class DlsArm : public sdk::Manipulation {
             .describe("the gripper joint of the right and the left hand"),
         ParamSpec::texts("grip_sensors", {"r_grip_sensor", "l_grip_sensor"})
             .describe("the grip sensor of the right and the left hand"),
-        ParamSpec::real("gripper_open_rad", 0.8).range(-3.2, 3.2).in("rad").describe("open hand"),
+        ParamSpec::real("gripper_open_rad", 0.45).range(-3.2, 3.2).in("rad").describe("open hand"),
         ParamSpec::real("gripper_closed_rad", 0.0)
             .range(-3.2, 3.2)
             .in("rad")
@@ -255,9 +255,7 @@ class DlsArm : public sdk::Manipulation {
         if (!admissible(r.target, r.position_only, "the grasp pose")) return;
         Step open = gripper(gripper_open_);
         plan_.push_back(open);
-        Step pre = move(r.target, r.position_only);
-        pre.rise_m = approach_;
-        plan_.push_back(pre);
+        add_approach(r.target, r.position_only, false);
         plan_.push_back(move(r.target, r.position_only));
         plan_.push_back(gripper(gripper_closed_));
         Step check_grip;
@@ -272,10 +270,7 @@ class DlsArm : public sdk::Manipulation {
       case ManipulationRequest::Release:
         if (!r.release_in_place) {
           if (!admissible(r.target, r.position_only, "the place")) return;
-          Step above = move(r.target, r.position_only);
-          above.rise_m = approach_;
-          above.holding = true;
-          plan_.push_back(above);
+          add_approach(r.target, r.position_only, true);
           Step place = move(r.target, r.position_only);
           place.holding = true;
           plan_.push_back(place);
@@ -384,6 +379,7 @@ class DlsArm : public sdk::Manipulation {
     double rise_m = 0;           // Move: this much higher (base z) than the target
     bool position_only = false;  // Move, Reproduce
     bool holding = false;        // Move: the object must stay in the hand
+    bool frame_fixed = false;    // Move: `target` is in the base frame, not the request's
     double gripper = 0;          // Gripper: the angle
     // Set when the step starts.
     bool begun = false;
@@ -489,6 +485,28 @@ class DlsArm : public sdk::Manipulation {
     return true;
   }
 
+  // The way to a grasp or a place: from a hand below the pose, first up to its height short
+  // of it (a hand hanging beside a table would cross the table's edge), then above the
+  // pose, from where the next step descends onto it.
+  void add_approach(const Eigen::Isometry3d& target, bool position_only, bool holding) {
+    Step above = move(target, position_only);
+    above.rise_m = approach_;
+    above.holding = holding;
+    const Eigen::Isometry3d goal = goal_of(above);
+    const Eigen::Isometry3d hand = arm().clik->tip_pose(cmd_.size() ? cmd_ : q_);
+    const Eigen::Vector3d d = goal.translation() - hand.translation();
+    if (d.z() > 0.02 && d.head<2>().norm() > 0.04) {
+      Step up = above;
+      up.frame_fixed = true;
+      up.target = goal;
+      up.rise_m = 0;
+      up.target.translation().head<2>() -= 0.05 * d.head<2>().normalized();
+      up.position_only = true;
+      plan_.push_back(up);
+    }
+    plan_.push_back(above);
+  }
+
   Step move(const Eigen::Isometry3d& target, bool position_only) const {
     Step s;
     s.kind = Step::Move;
@@ -589,6 +607,8 @@ class DlsArm : public sdk::Manipulation {
           break;
       }
       if (!done) return;
+      log().debug("{} arm: step {} done after {:.3f} s at {}", request_.arm,
+                  static_cast<int>(s.kind), s.t, text(arm().clik->tip_pose(q_).translation()));
       plan_.pop_front();
       // A step that ended at once leaves this tick to the next one.
       if (!first) return;
@@ -596,7 +616,7 @@ class DlsArm : public sdk::Manipulation {
   }
 
   Eigen::Isometry3d goal_of(const Step& s) const {
-    Eigen::Isometry3d g = frame_pose_ * s.target;
+    Eigen::Isometry3d g = s.frame_fixed ? s.target : frame_pose_ * s.target;
     g.translation().z() += s.rise_m;
     return g;
   }
@@ -699,8 +719,9 @@ class DlsArm : public sdk::Manipulation {
     s.t += dt;
     const double u = s.duration > 0 ? std::min(1.0, s.t / s.duration) : 1.0;
     arm().gripper_cmd = s.gripper_from + u * (s.gripper - s.gripper_from);
-    // Hold the arm's joints where they are commanded.
-    return u >= 1.0 && s.t >= s.duration + 0.05;
+    // Done when the measured gripper is there (a slow or blocked finger gets a second more).
+    const double g = q_[static_cast<Eigen::Index>(arm().gripper_model)];
+    return u >= 1.0 && (std::abs(g - s.gripper) < 0.05 || s.t >= s.duration + 1.0);
   }
 
   // The measured hand's state in the policy's coordinates, in the target's frame.
@@ -811,7 +832,7 @@ class DlsArm : public sdk::Manipulation {
 
   std::unique_ptr<sdk::RobotModel> model_;
   std::array<Arm, 2> arms_;
-  double gripper_open_ = 0.8, gripper_closed_ = 0, gripper_time_ = 0.4;
+  double gripper_open_ = 0.45, gripper_closed_ = 0, gripper_time_ = 0.4;
   double gain_ = 20, max_lead_ = 0.15, reach_speed_ = 0.12, turn_speed_ = 1.0, settle_ = 1.5;
   double approach_ = 0.04, lift_ = 0.05, reachable_tol_ = 0.01;
   Eigen::Vector3d body_min_, body_max_;
