@@ -26,6 +26,16 @@ if(TARGET rhr_simbody AND TARGET rhr_lipm_walk)
   rhr_project_target(rhr_bench_walk)
 endif()
 
+# dls_arm reproducing a seds_gmm skill on the simbody plant: the cost per 1 kHz tick.
+if(TARGET rhr_simbody AND TARGET rhr_dls_arm AND TARGET rhr_seds_gmm)
+  add_executable(rhr_bench_manipulation manipulation_bench.cpp)
+  target_link_libraries(rhr_bench_manipulation PRIVATE rhr_core)
+  target_compile_definitions(rhr_bench_manipulation PRIVATE
+    RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" RHR_BENCH_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+  add_dependencies(rhr_bench_manipulation rhr_simbody rhr_dls_arm rhr_seds_gmm)
+  rhr_project_target(rhr_bench_manipulation)
+endif()
+
 add_executable(rhr_bench_executor executor_bench.cpp)
 target_link_libraries(rhr_bench_executor PRIVATE rhr_core)
 rhr_project_target(rhr_bench_executor)
