@@ -1,14 +1,16 @@
 // dls_arm reproducing a learned skill on the simbody plant (issue 13 §5): the control cost
-// of one 1 kHz tick of reproduction (the policy's GMR, the CLIK's damped least squares, the
+// of one 1 kHz tick of reproduction (median over the ticks) (the policy's GMR, the CLIK's damped least squares, the
 // joint and speed limits: one Manipulation::update) for a 3-D position policy and a 7-D
 // position and axis-angle policy, each beside the plant's own 1 ms step in the same run.
 // The policies are seds_gmm models learned from synthetic demonstrations that converge on
 // a pose the right hand reaches; all three plugins are loaded through the runtime's loader.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "bench_report.hpp"
 #include "rhr/core/plugin/loader.hpp"
@@ -119,7 +121,7 @@ Cost reproduce(rhr::core::PluginLoader& loader, rhr::sdk::Learner& learner, bool
   r.tolerance_m = 1e-4;  // keep it running for the whole measurement
   r.tolerance_rad = 1e-4;
   rig.arm->request(r);
-  double arm_s = 0, plant_s = 0;
+  std::vector<double> arm_s, plant_s;
   int ticks = 0;
   // Only ticks of a running reproduction count (a stopped arm's update is a hold).
   for (int i = 0; i < 2000 && rig.arm->status() == rhr::sdk::MotionStatus::Running; ++i, ++ticks) {
@@ -130,8 +132,8 @@ Cost reproduce(rhr::core::PluginLoader& loader, rhr::sdk::Learner& learner, bool
     rig.plant->command(cmd);
     rig.plant->step(1e-3);
     const auto c = std::chrono::steady_clock::now();
-    arm_s += std::chrono::duration<double>(b - a).count();
-    plant_s += std::chrono::duration<double>(c - b).count();
+    arm_s.push_back(std::chrono::duration<double>(b - a).count());
+    plant_s.push_back(std::chrono::duration<double>(c - b).count());
   }
   if (ticks < 500) {
     std::fprintf(stderr, "manipulation bench: the %s reproduction ended after %d ticks (%s: %s)\n",
@@ -139,7 +141,12 @@ Cost reproduce(rhr::core::PluginLoader& loader, rhr::sdk::Learner& learner, bool
                  rig.arm->failure().detail.c_str());
     return {};
   }
-  return {1e6 * arm_s / ticks, 1e6 * plant_s / ticks};
+  // Medians: a shared machine's preemptions land on single ticks.
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  return {1e6 * median(arm_s), 1e6 * median(plant_s)};
 }
 
 }  // namespace
