@@ -11,7 +11,7 @@ static:
     name: teaching table
     shape: box                 # the top only, so that it reaches over the robot's toes
     size: [0.22, 0.44, 0.02]
-    at: [0.15, 0, 0.29]
+    at: [0.17, 0, 0.29]
     colour: [120, 80, 50]
 objects:
   - id: spoon
@@ -22,7 +22,7 @@ objects:
     parts:
       - { shape: box, size: [0.10, 0.012, 0.006], at: [0, 0, 0.003] }
       - { shape: box, size: [0.035, 0.026, 0.008], at: [0.065, 0, 0.004] }
-    at: [0.12, -0.13, 0.30]
+    at: [0.13, -0.13, 0.30]
     attributes: { tag: "RFID:0451", colour: silver, shape: spoon }
   - id: cup
     name: cup
@@ -30,5 +30,5 @@ objects:
     shape: cylinder
     size: [0.032, 0.075]
     colour: [220, 40, 40]
-    at: [0.13, -0.04, 0.3375]
+    at: [0.14, -0.04, 0.3375]
     attributes: { tag: "AR:3", colour: red, shape: cup }
