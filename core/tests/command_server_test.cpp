@@ -1938,4 +1938,94 @@ TEST_F(CommandServerGraphTest, ObjectsNeedPerception) {
                    "this robot does not have"}));
 }
 
+// A learner that turns any model into ẋ = −(x − target), of the model's dimension.
+class LinearLearner : public rhr::sdk::Learner {
+ public:
+  std::vector<std::string> methods() const override { return {"seds"}; }
+  rhr::sdk::SkillModel learn(const rhr::sdk::DemonstrationSet&,
+                             const rhr::sdk::ProgressCallback&) override {
+    throw std::invalid_argument("LinearLearner does not learn");
+  }
+  std::unique_ptr<rhr::sdk::Policy> policy(const rhr::sdk::SkillModel& model) const override {
+    class Linear : public rhr::sdk::Policy {
+     public:
+      explicit Linear(Eigen::VectorXd target) : target_(std::move(target)) {}
+      std::size_t dimension() const override { return static_cast<std::size_t>(target_.size()); }
+      Eigen::VectorXd velocity(const Eigen::VectorXd& x) const override { return target_ - x; }
+
+     private:
+      Eigen::VectorXd target_;
+    };
+    return std::make_unique<Linear>(model.target);
+  }
+};
+
+// USE OBJECT → USE STRATEGY: the certified skill becomes the learner's policy, reproduced
+// by manipulation in the object's frame where perception saw it; the reply is the USE
+// command's STARTED and COMPLETED (or 551 with manipulation's reason).
+TEST_F(CommandServerGraphTest, TheChosenSkillIsReproducedInTheObjectsFrame) {
+  ScriptedManipulation arm;
+  LinearLearner learner;
+  rhr::core::WorldModel world;
+  rhr::sdk::Detection handle;
+  handle.object_id = "door_handle";
+  handle.position_base = Eigen::Vector3d(0.3, -0.1, 0.2);
+  handle.confidence = 0.9;
+  world.update({handle}, rhr::sdk::Pose2D{});
+  CommandServerComponents parts;
+  parts.store = &store_;
+  parts.manipulation = &arm;
+  parts.learner = &learner;
+  parts.world = &world;
+  make(std::move(parts));
+  connect_and_control();
+  ASSERT_EQ(send("USE OBJECT(door_handle)").size(), 2u);
+  EXPECT_EQ(send("USE STRATEGY FOR 3 push_left"), (Lines{"OK COMMAND 4 COMPLETED"}));
+  double t = 0;
+  const auto tick = [&] {
+    const std::size_t before = replies_.size();
+    server_->tick(t += 0.01);
+    return Lines(replies_.begin() + static_cast<std::ptrdiff_t>(before), replies_.end());
+  };
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 3 STARTED"}));
+  tick();
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 3 COMPLETED"}));
+  ASSERT_EQ(arm.requests.size(), 1u);
+  const auto& r = arm.requests[0];
+  EXPECT_EQ(r.type, rhr::sdk::ManipulationRequest::Reproduce);
+  EXPECT_EQ(r.frame, "door_handle");
+  EXPECT_LT((r.frame_pose.translation() - Eigen::Vector3d(0.3, -0.1, 0.2)).norm(), 1e-9);
+  ASSERT_TRUE(r.policy);
+  EXPECT_EQ(r.policy->dimension(), 1u) << "the skill document's dimension";
+  EXPECT_EQ(r.attractor.size(), 1);
+
+  // A reproduction manipulation cannot complete fails with its reason.
+  arm.fail = true;
+  arm.why = {rhr::sdk::ManipulationFailure::Fault, "a policy of the hand's pose is 3-D"};
+  ASSERT_EQ(send("USE OBJECT(door_handle)").size(), 2u);
+  EXPECT_EQ(send("USE STRATEGY FOR 5 push_left"), (Lines{"OK COMMAND 6 COMPLETED"}));
+  tick();
+  tick();
+  EXPECT_EQ(tick(), (Lines{"KO COMMAND 5 551 manipulation: fault: a policy of the hand's pose is "
+                           "3-D"}));
+}
+
+TEST_F(CommandServerGraphTest, AReproductionNeedsToKnowWhereTheObjectIs) {
+  ScriptedManipulation arm;
+  LinearLearner learner;
+  CommandServerComponents parts;
+  parts.store = &store_;
+  parts.manipulation = &arm;
+  parts.learner = &learner;
+  make(std::move(parts));
+  connect_and_control();
+  ASSERT_EQ(send("USE OBJECT(door_handle)").size(), 2u);
+  EXPECT_EQ(send("USE STRATEGY FOR 3 push_left"),
+            (Lines{"OK COMMAND 4 COMPLETED",
+                   "KO COMMAND 3 502 reproducing skill push_left v1 of OBJECT(door_handle) needs "
+                   "a perception component to locate the object, which this robot's command "
+                   "server does not have"}));
+  EXPECT_TRUE(arm.requests.empty());
+}
+
 }  // namespace

@@ -30,7 +30,8 @@ std::string cs::number(double v) {
 
 CommandServer::CommandServer(sdk::Plant& plant, sdk::Locomotion* locomotion,
                              CommandServerOptions options)
-    : CommandServer(plant, CommandServerComponents{locomotion, nullptr, nullptr, {}, nullptr},
+    : CommandServer(plant,
+                    CommandServerComponents{locomotion, nullptr, nullptr, {}, nullptr, nullptr},
                     std::move(options)) {}
 
 CommandServer::CommandServer(sdk::Plant& plant, CommandServerComponents components,
@@ -38,6 +39,7 @@ CommandServer::CommandServer(sdk::Plant& plant, CommandServerComponents componen
     : plant_(plant),
       locomotion_(components.locomotion),
       manipulation_(components.manipulation),
+      learner_(components.learner),
       store_(components.store),
       named_(std::move(components.named)),
       world_(components.world),

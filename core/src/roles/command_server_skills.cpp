@@ -8,6 +8,7 @@
 
 #include "command_server_detail.hpp"
 
+#include "rhr/sdk/manipulation.hpp"
 #include "rhr/sdk/skill_io.hpp"
 #include "rhr/sdk/stability.hpp"
 
@@ -94,9 +95,11 @@ void CommandServer::use_strategy(Session& s, std::uint64_t id, const rcp::UseStr
     return;
   }
   sdk::StabilityCertificate cert;
+  sdk::SkillModel model;
   try {
-    cert = sdk::certify(
-        sdk::from_document(record->document, chosen.task + " v" + std::to_string(chosen.version)));
+    model =
+        sdk::from_document(record->document, chosen.task + " v" + std::to_string(chosen.version));
+    cert = sdk::certify(model);
   } catch (const std::exception& e) {
     ko(s, choice.id, rcp::code::kBadSkill, what + " is malformed: " + e.what());
     return;
@@ -106,13 +109,49 @@ void CommandServer::use_strategy(Session& s, std::uint64_t id, const rcp::UseStr
     ko(s, choice.id, rcp::code::kBadSkill, what + " is not certified stable: " + cert.reason);
     return;
   }
-  ko(s, choice.id, rcp::code::kUnavailable,
-     manipulation_
-         ? "reproducing " + what +
-               " needs a learner to turn the skill into a policy, and this robot's command "
-               "server is given none"
-         : "reproducing " + what +
-               " needs a manipulation component, which this graph does not have");
+  if (!manipulation_ || !learner_) {
+    ko(s, choice.id, rcp::code::kUnavailable,
+       manipulation_
+           ? "reproducing " + what +
+                 " needs a learner to turn the skill into a policy, and this robot's command "
+                 "server is given none"
+           : "reproducing " + what +
+                 " needs a manipulation component, which this graph does not have");
+    return;
+  }
+  // The skill is expressed in the object's frame, placed where perception last saw it
+  // (and re-read at every tick of the reproduction, tick_legs).
+  const SeenObject* seen = world_ ? world_->find(choice.object) : nullptr;
+  if (!seen) {
+    ko(s, choice.id, world_ ? rcp::code::kNoSuchItem : rcp::code::kUnavailable,
+       world_ ? "reproducing " + what + ": the robot has not seen " + object_ref(choice.object) +
+                    ", whose frame the skill is in"
+              : "reproducing " + what +
+                    " needs a perception component to locate the object, which this robot's "
+                    "command server does not have");
+    return;
+  }
+  Running r;
+  r.session = s.id;
+  r.id = choice.id;
+  r.arm = sdk::ManipulationRequest{};
+  r.arm->type = sdk::ManipulationRequest::Reproduce;
+  r.arm->frame = choice.object;
+  const sdk::Pose2D odometry = locomotion_ ? locomotion_->odometry() : sdk::Pose2D{};
+  r.arm->frame_pose.translation() = WorldModel::to_base(seen->position, odometry);
+  r.arm->attractor = model.target;
+  // 3-D: position; 7-D: position and axis-angle; 6-D: position and rotation vector (a
+  // policy of another size is refused by manipulation, which the 551 reply says).
+  if (model.dimension() == 6) r.arm->orientation = sdk::OrientationCoordinates::RotationVector;
+  try {
+    r.arm->policy = learner_->policy(model);
+  } catch (const std::exception& e) {
+    ko(s, choice.id, rcp::code::kBadSkill,
+       "the learner cannot turn " + what + " into a policy: " + e.what());
+    return;
+  }
+  // The USE command was answered QUEUED already: it now waits in the motion queue.
+  queue_.push_back(std::move(r));
 }
 
 void CommandServer::direct(Session& s, std::uint64_t id, const std::string& text) {

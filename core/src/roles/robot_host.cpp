@@ -95,6 +95,7 @@ void RobotHost::start(const std::map<std::string, std::unique_ptr<Link>>& links)
   CommandServerComponents parts;
   parts.locomotion = slots().locomotion;
   parts.manipulation = slots().manipulation;
+  parts.learner = slots().learner;
   parts.store = services().store;
   parts.named = components();
   parts.world = world_model();

@@ -25,6 +25,7 @@
 #include "rhr/core/roles/rcp_limits.hpp"
 #include "rhr/core/roles/users.hpp"
 #include "rhr/core/roles/world_model.hpp"
+#include "rhr/sdk/learner.hpp"
 #include "rhr/sdk/locomotion.hpp"
 #include "rhr/sdk/manipulation.hpp"
 #include "rhr/sdk/plant.hpp"
@@ -61,6 +62,8 @@ struct CommandServerComponents {
   /// What the robot's perception has seen (QUERY SENSOR [objects], GOTO and GRAB OBJECT);
   /// null when the robot has no perception.
   const WorldModel* world = nullptr;
+  /// Turns the skill USE chose into the policy manipulation reproduces; null: USE ends 502.
+  const sdk::Learner* learner = nullptr;
 };
 
 class CommandServer {
@@ -225,6 +228,7 @@ class CommandServer {
   std::optional<HeadJoints> head_;
   sdk::Locomotion* locomotion_;
   sdk::Manipulation* manipulation_;
+  const sdk::Learner* learner_;
   sdk::Store* store_;
   std::map<std::string, sdk::Component*> named_;
   const WorldModel* world_;
