@@ -40,43 +40,62 @@ Vector6d ArmClik::error_twist(const Eigen::Isometry3d& desired, const Eigen::Iso
   return t;
 }
 
+namespace {
+
+// Jᵀ(JJᵀ + λ²I)⁻¹ with λ from the smallest singular value (Maciejewski & Klein's rule):
+// none far from a singularity, growing to `max_damping` at one.
+Eigen::MatrixXd damped_pinv(const Eigen::MatrixXd& a, double threshold, double max_damping,
+                            double* min_singular, double* damping) {
+  const Eigen::Index m = a.rows();
+  const Eigen::MatrixXd aat = a * a.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(aat, Eigen::EigenvaluesOnly);
+  const double sigma = std::sqrt(std::max(0.0, eig.eigenvalues().minCoeff()));
+  double lambda2 = 0;
+  if (sigma < threshold) {
+    const double r = sigma / threshold;
+    lambda2 = (1 - r * r) * max_damping * max_damping;
+  }
+  // A tiny floor keeps the solve defined for a task of more rows than joints.
+  lambda2 = std::max(lambda2, 1e-10);
+  if (min_singular) *min_singular = sigma;
+  if (damping) *damping = std::sqrt(lambda2);
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(aat + lambda2 * Eigen::MatrixXd::Identity(m, m));
+  return a.transpose() * ldlt.solve(Eigen::MatrixXd::Identity(m, m));
+}
+
+}  // namespace
+
 ClikStep ArmClik::solve(const Eigen::VectorXd& q, const Vector6d& twist, bool position_only,
                         bool avoid_limits) const {
   const auto n = static_cast<Eigen::Index>(joints_.size());
   const sdk::Jacobian full = model_->jacobian(q, tip_);
-  const Eigen::Index m = position_only ? 3 : 6;
-  Eigen::MatrixXd a(m, n);
-  Eigen::VectorXd b(m);
-  const double w = options_.orientation_weight_m;
+  Eigen::MatrixXd jp(3, n), jo(3, n);
   for (Eigen::Index k = 0; k < n; ++k) {
     const auto col = full.col(static_cast<Eigen::Index>(joints_[static_cast<std::size_t>(k)]));
-    a.block(0, k, 3, 1) = col.head<3>();
-    if (!position_only) a.block(3, k, 3, 1) = w * col.tail<3>();
+    jp.col(k) = col.head<3>();
+    jo.col(k) = col.tail<3>();
   }
-  b.head<3>() = twist.head<3>();
-  if (!position_only) b.tail<3>() = w * twist.tail<3>();
-
-  // Damping from the smallest singular value (Maciejewski & Klein's rule): none far from a
-  // singularity, growing to max_damping at one.
-  const Eigen::MatrixXd aat = a * a.transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(aat, Eigen::EigenvaluesOnly);
   ClikStep out;
-  out.min_singular = std::sqrt(std::max(0.0, eig.eigenvalues().minCoeff()));
-  const double eps = options_.singular_threshold;
-  double lambda2 = 0;
-  if (out.min_singular < eps) {
-    const double r = out.min_singular / eps;
-    lambda2 = (1 - r * r) * options_.max_damping * options_.max_damping;
+  // Position first; the orientation in what the position leaves free (task priority,
+  // Nakamura et al. 1987): an arm of fewer than six joints then still puts its hand where
+  // it is asked and turns it as near as it can, instead of trading position for
+  // orientation. Each pseudo-inverse is damped near its own singularities.
+  const Eigen::MatrixXd jp_pinv = damped_pinv(jp, options_.singular_threshold, options_.max_damping,
+                                              &out.min_singular, &out.damping);
+  const Eigen::MatrixXd eye = Eigen::MatrixXd::Identity(n, n);
+  Eigen::MatrixXd null = eye - jp_pinv * jp;
+  out.qdot = jp_pinv * twist.head<3>();
+  if (!position_only) {
+    const double w = options_.orientation_weight_m;
+    // In metres, like the position's: w·ω against w·J_o.
+    const Eigen::MatrixXd jo_null = w * jo * null;
+    const Eigen::MatrixXd jo_pinv =
+        damped_pinv(jo_null, options_.singular_threshold, options_.max_damping, nullptr, nullptr);
+    out.qdot += jo_pinv * (w * twist.tail<3>() - w * jo * out.qdot);
+    null = null - jo_pinv * jo_null;
   }
-  // A tiny floor keeps the solve defined for a task of more rows than joints.
-  lambda2 = std::max(lambda2, 1e-10);
-  out.damping = std::sqrt(lambda2);
-  const Eigen::MatrixXd reg = aat + lambda2 * Eigen::MatrixXd::Identity(m, m);
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(reg);
-  const Eigen::MatrixXd pinv = a.transpose() * ldlt.solve(Eigen::MatrixXd::Identity(m, m));
-  out.qdot = pinv * b;
 
-  // Away from the limits, in what the task leaves free.
+  // Away from the limits, in what the tasks leave free.
   Eigen::VectorXd z = Eigen::VectorXd::Zero(n);
   const double margin = options_.limit_margin_rad;
   for (Eigen::Index k = 0; k < n; ++k) {
@@ -85,9 +104,7 @@ ClikStep ArmClik::solve(const Eigen::VectorXd& q, const Vector6d& twist, bool po
     if (v - l.lower < margin) z[k] = options_.limit_gain_per_s * (margin - (v - l.lower)) / margin;
     if (l.upper - v < margin) z[k] = -options_.limit_gain_per_s * (margin - (l.upper - v)) / margin;
   }
-  if (avoid_limits && z.squaredNorm() > 0) {
-    out.qdot += (Eigen::MatrixXd::Identity(n, n) - pinv * a) * z;
-  }
+  if (avoid_limits && z.squaredNorm() > 0) out.qdot += null * z;
 
   double worst = 0;
   for (Eigen::Index k = 0; k < n; ++k) {
