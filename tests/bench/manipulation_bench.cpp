@@ -1,9 +1,10 @@
 // dls_arm reproducing a learned skill on the simbody plant (issue 13 §5): the control cost
-// of one 1 kHz tick of reproduction (median over the ticks) (the policy's GMR, the CLIK's damped least squares, the
-// joint and speed limits: one Manipulation::update) for a 3-D position policy and a 7-D
-// position and axis-angle policy, each beside the plant's own 1 ms step in the same run.
-// The policies are seds_gmm models learned from synthetic demonstrations that converge on
-// a pose the right hand reaches; all three plugins are loaded through the runtime's loader.
+// of one 1 kHz tick of reproduction, median over the ticks (the policy's GMR, the CLIK's
+// damped least squares, the joint and speed limits: one Manipulation::update), for a 3-D
+// position policy and a 7-D position and axis-angle policy, each beside the plant's own
+// 1 ms step in the same run. The policies are seds_gmm models learned from synthetic
+// demonstrations that converge on a pose the right hand reaches; all three plugins are
+// loaded through the runtime's loader.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
