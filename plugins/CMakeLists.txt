@@ -1,9 +1,11 @@
 # One folder per plugin: CMakeLists.txt, src/, tests/, README.md.
 include(GoogleTest)
+add_subdirectory(dls_arm)
 add_subdirectory(inproc)
 add_subdirectory(kinematic)
 add_subdirectory(lipm_walk)
 add_subdirectory(scripted_operator)
+add_subdirectory(scripted_teacher)
 add_subdirectory(postgres)
 add_subdirectory(seds_gmm)
 add_subdirectory(tcp)

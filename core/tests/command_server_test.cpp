@@ -1462,11 +1462,21 @@ class IdleManipulation : public rhr::sdk::Manipulation {
  public:
   std::vector<std::string> controlled_joints() const override { return {}; }
   void request(const rhr::sdk::ManipulationRequest&) override {}
-  rhr::sdk::JointCommand update(const rhr::sdk::JointState&,
-                                const std::vector<std::string>&) override {
+  void update_frame(const std::string&, const Eigen::Isometry3d&) override {}
+  rhr::sdk::JointCommand update(const rhr::sdk::JointState&, const rhr::sdk::SensorReadings&,
+                                double, const std::vector<std::string>&) override {
     return {};
   }
   rhr::sdk::MotionStatus status() const override { return rhr::sdk::MotionStatus::Idle; }
+  rhr::sdk::ManipulationFailure failure() const override { return {}; }
+  Eigen::Isometry3d hand_pose(const std::string&) const override {
+    return Eigen::Isometry3d::Identity();
+  }
+  rhr::sdk::Reachability reachable(const std::string&, const Eigen::Isometry3d&,
+                                   bool) const override {
+    return {};
+  }
+  bool holding(const std::string&) const override { return false; }
 };
 class IdleLocomotion : public rhr::sdk::Locomotion {
  public:
@@ -1743,11 +1753,27 @@ class ScriptedLocomotion
 class ScriptedManipulation
     : public ScriptedMotion<rhr::sdk::Manipulation, rhr::sdk::ManipulationRequest> {
  public:
-  rhr::sdk::JointCommand update(const rhr::sdk::JointState&,
-                                const std::vector<std::string>&) override {
+  rhr::sdk::ManipulationFailure why;
+  std::vector<std::pair<std::string, Eigen::Isometry3d>> frames;  // every update_frame
+  void update_frame(const std::string& frame, const Eigen::Isometry3d& pose) override {
+    frames.emplace_back(frame, pose);
+  }
+  rhr::sdk::JointCommand update(const rhr::sdk::JointState&, const rhr::sdk::SensorReadings&,
+                                double, const std::vector<std::string>&) override {
     advance();
     return {};
   }
+  rhr::sdk::ManipulationFailure failure() const override {
+    return status() == rhr::sdk::MotionStatus::Failed ? why : rhr::sdk::ManipulationFailure{};
+  }
+  Eigen::Isometry3d hand_pose(const std::string&) const override {
+    return Eigen::Isometry3d::Identity();
+  }
+  rhr::sdk::Reachability reachable(const std::string&, const Eigen::Isometry3d&,
+                                   bool) const override {
+    return {};
+  }
+  bool holding(const std::string&) const override { return false; }
 };
 
 TEST_F(CommandServerGraphTest, MotionsRunThroughLocomotionAndManipulation) {
@@ -1836,6 +1862,16 @@ TEST_F(CommandServerGraphTest, MotionsRunThroughLocomotionAndManipulation) {
   // Each update is given the time since the server's previous tick.
   ASSERT_FALSE(legs.dts.empty());
   EXPECT_NEAR(legs.dts.back(), 0.01, 1e-9);
+
+  // Manipulation 2.0 says why too, and the 551 reply carries it.
+  arm.fail = true;
+  arm.why = {rhr::sdk::ManipulationFailure::GraspMissed, "the right grip sensor felt 0.0 N"};
+  EXPECT_EQ(send("DROP OBJECT(cup)"), (Lines{"OK COMMAND 16 QUEUED"}));
+  tick();
+  tick();
+  EXPECT_EQ(tick(), (Lines{"KO COMMAND 16 551 manipulation: grasp missed: the right grip "
+                           "sensor felt 0.0 N"}));
+  EXPECT_TRUE(arm.requests.back().release_in_place);
 }
 
 TEST_F(CommandServerGraphTest, DirectNamesAComponentOfTheRobot) {
@@ -1905,7 +1941,17 @@ TEST_F(CommandServerGraphTest, ObjectsPerceptionSawAreListedAndReached) {
   EXPECT_NEAR(legs.requests[0].y, goal.y(), 1e-9);
   ASSERT_EQ(arm.requests.size(), 1u);
   EXPECT_EQ(arm.requests[0].type, rhr::sdk::ManipulationRequest::Grasp);
-  EXPECT_LT((arm.requests[0].target.translation() - Eigen::Vector3d(1.0, 1.45, 0.1)).norm(), 1e-9);
+  // Manipulation 2.0: the grasp is in the cup's frame, placed where perception saw it.
+  EXPECT_EQ(arm.requests[0].object, "cup");
+  EXPECT_EQ(arm.requests[0].frame, "cup");
+  EXPECT_TRUE(arm.requests[0].position_only);
+  EXPECT_LT((arm.requests[0].frame_pose.translation() - Eigen::Vector3d(1.0, 1.45, 0.1)).norm(),
+            1e-9);
+  // The cup's frame is re-read at every tick of the grasp.
+  ASSERT_FALSE(arm.frames.empty());
+  EXPECT_EQ(arm.frames.back().first, "cup");
+  EXPECT_LT((arm.frames.back().second.translation() - Eigen::Vector3d(1.0, 1.45, 0.1)).norm(),
+            1e-9);
 }
 
 TEST_F(CommandServerGraphTest, ObjectsNeedPerception) {
@@ -1914,6 +1960,96 @@ TEST_F(CommandServerGraphTest, ObjectsNeedPerception) {
   EXPECT_EQ(send("QUERY SENSOR [objects]"),
             (Lines{"KO COMMAND 2 502 QUERY SENSOR objects needs a perception component, which "
                    "this robot does not have"}));
+}
+
+// A learner that turns any model into ẋ = −(x − target), of the model's dimension.
+class LinearLearner : public rhr::sdk::Learner {
+ public:
+  std::vector<std::string> methods() const override { return {"seds"}; }
+  rhr::sdk::SkillModel learn(const rhr::sdk::DemonstrationSet&,
+                             const rhr::sdk::ProgressCallback&) override {
+    throw std::invalid_argument("LinearLearner does not learn");
+  }
+  std::unique_ptr<rhr::sdk::Policy> policy(const rhr::sdk::SkillModel& model) const override {
+    class Linear : public rhr::sdk::Policy {
+     public:
+      explicit Linear(Eigen::VectorXd target) : target_(std::move(target)) {}
+      std::size_t dimension() const override { return static_cast<std::size_t>(target_.size()); }
+      Eigen::VectorXd velocity(const Eigen::VectorXd& x) const override { return target_ - x; }
+
+     private:
+      Eigen::VectorXd target_;
+    };
+    return std::make_unique<Linear>(model.target);
+  }
+};
+
+// USE OBJECT → USE STRATEGY: the certified skill becomes the learner's policy, reproduced
+// by manipulation in the object's frame where perception saw it; the reply is the USE
+// command's STARTED and COMPLETED (or 551 with manipulation's reason).
+TEST_F(CommandServerGraphTest, TheChosenSkillIsReproducedInTheObjectsFrame) {
+  ScriptedManipulation arm;
+  LinearLearner learner;
+  rhr::core::WorldModel world;
+  rhr::sdk::Detection handle;
+  handle.object_id = "door_handle";
+  handle.position_base = Eigen::Vector3d(0.3, -0.1, 0.2);
+  handle.confidence = 0.9;
+  world.update({handle}, rhr::sdk::Pose2D{});
+  CommandServerComponents parts;
+  parts.store = &store_;
+  parts.manipulation = &arm;
+  parts.learner = &learner;
+  parts.world = &world;
+  make(std::move(parts));
+  connect_and_control();
+  ASSERT_EQ(send("USE OBJECT(door_handle)").size(), 2u);
+  EXPECT_EQ(send("USE STRATEGY FOR 3 push_left"), (Lines{"OK COMMAND 4 COMPLETED"}));
+  double t = 0;
+  const auto tick = [&] {
+    const std::size_t before = replies_.size();
+    server_->tick(t += 0.01);
+    return Lines(replies_.begin() + static_cast<std::ptrdiff_t>(before), replies_.end());
+  };
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 3 STARTED"}));
+  tick();
+  EXPECT_EQ(tick(), (Lines{"OK COMMAND 3 COMPLETED"}));
+  ASSERT_EQ(arm.requests.size(), 1u);
+  const auto& r = arm.requests[0];
+  EXPECT_EQ(r.type, rhr::sdk::ManipulationRequest::Reproduce);
+  EXPECT_EQ(r.frame, "door_handle");
+  EXPECT_LT((r.frame_pose.translation() - Eigen::Vector3d(0.3, -0.1, 0.2)).norm(), 1e-9);
+  ASSERT_TRUE(r.policy);
+  EXPECT_EQ(r.policy->dimension(), 1u) << "the skill document's dimension";
+  EXPECT_EQ(r.attractor.size(), 1);
+
+  // A reproduction manipulation cannot complete fails with its reason.
+  arm.fail = true;
+  arm.why = {rhr::sdk::ManipulationFailure::Fault, "a policy of the hand's pose is 3-D"};
+  ASSERT_EQ(send("USE OBJECT(door_handle)").size(), 2u);
+  EXPECT_EQ(send("USE STRATEGY FOR 5 push_left"), (Lines{"OK COMMAND 6 COMPLETED"}));
+  tick();
+  tick();
+  EXPECT_EQ(tick(), (Lines{"KO COMMAND 5 551 manipulation: fault: a policy of the hand's pose is "
+                           "3-D"}));
+}
+
+TEST_F(CommandServerGraphTest, AReproductionNeedsToKnowWhereTheObjectIs) {
+  ScriptedManipulation arm;
+  LinearLearner learner;
+  CommandServerComponents parts;
+  parts.store = &store_;
+  parts.manipulation = &arm;
+  parts.learner = &learner;
+  make(std::move(parts));
+  connect_and_control();
+  ASSERT_EQ(send("USE OBJECT(door_handle)").size(), 2u);
+  EXPECT_EQ(send("USE STRATEGY FOR 3 push_left"),
+            (Lines{"OK COMMAND 4 COMPLETED",
+                   "KO COMMAND 3 502 reproducing skill push_left v1 of OBJECT(door_handle) needs "
+                   "a perception component to locate the object, which this robot's command "
+                   "server does not have"}));
+  EXPECT_TRUE(arm.requests.empty());
 }
 
 }  // namespace

@@ -26,6 +26,7 @@
 #include "rhr/core/roles/rcp_limits.hpp"
 #include "rhr/core/roles/users.hpp"
 #include "rhr/core/roles/world_model.hpp"
+#include "rhr/sdk/learner.hpp"
 #include "rhr/sdk/locomotion.hpp"
 #include "rhr/sdk/manipulation.hpp"
 #include "rhr/sdk/plant.hpp"
@@ -62,6 +63,8 @@ struct CommandServerComponents {
   /// What the robot's perception has seen (QUERY SENSOR [objects], GOTO and GRAB OBJECT);
   /// null when the robot has no perception.
   const WorldModel* world = nullptr;
+  /// Turns the skill USE chose into the policy manipulation reproduces; null: USE ends 502.
+  const sdk::Learner* learner = nullptr;
 };
 
 class CommandServer {
@@ -99,9 +102,9 @@ class CommandServer {
   /// takes no clock time, as the clock would otherwise run ahead of it by a thousandfold.
   /// True when none is left.
   bool settle_logins(std::chrono::milliseconds limit);
-  /// Advances the walker alone, at the plant's rate (a walker with position-controlled
-  /// legs needs its commands at 1 kHz, not at the 100 Hz of tick()). Once called, tick()
-  /// leaves the walker to it.
+  /// Advances the walker and the arm, at the plant's rate (a walker with position-controlled
+  /// legs and an arm's closed-loop inverse kinematics need their commands at 1 kHz, not at
+  /// the 100 Hz of tick()). Once called, tick() leaves the walker and the arm to it.
   void tick_control(double t_s);
 
   /// True once DISCONNECT was handled, or the login timed out: the link may be closed.
@@ -219,6 +222,8 @@ class CommandServer {
   bool tick_legs(Running& r, Session* owner, double dt);
   // The walk at the front of the queue, or the walker finishing its step after a stop.
   void tick_walker(double dt);
+  // The arm's motion at the front of the queue.
+  void tick_arm(double dt);
   void use_object(Session& s, std::uint64_t id, const std::string& object);
   void use_strategy(Session& s, std::uint64_t id, const sdk::rcp::UseStrategy& u);
   void direct(Session& s, std::uint64_t id, const std::string& text);
@@ -229,6 +234,7 @@ class CommandServer {
   std::optional<HeadJoints> head_;
   sdk::Locomotion* locomotion_;
   sdk::Manipulation* manipulation_;
+  const sdk::Learner* learner_;
   sdk::Store* store_;
   std::map<std::string, sdk::Component*> named_;
   const WorldModel* world_;
