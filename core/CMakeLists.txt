@@ -24,6 +24,8 @@ add_library(rhr_core SHARED
   src/roles/users.cpp
   src/roles/body_tracker.cpp
   src/roles/command_log.cpp
+  src/roles/video_link.cpp
+  src/roles/video_server.cpp
 )
 add_library(rhr::core ALIAS rhr_core)
 set_target_properties(rhr_core PROPERTIES OUTPUT_NAME rhr_core EXPORT_NAME core VERSION ${PROJECT_VERSION}
@@ -44,7 +46,7 @@ rhr_project_target(rhr_core)
 add_library(rhr_robot_vision MODULE src/roles/robot_perception.cpp)
 set_target_properties(rhr_robot_vision PROPERTIES PREFIX "lib"
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/rhr")
-target_link_libraries(rhr_robot_vision PRIVATE rhr_core spdlog::spdlog)
+target_link_libraries(rhr_robot_vision PRIVATE rhr_core spdlog::spdlog opencv_imgcodecs)
 rhr_project_target(rhr_robot_vision)
 install(TARGETS rhr_robot_vision LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/rhr)
 target_compile_definitions(rhr_core PRIVATE

@@ -11,3 +11,4 @@ add_subdirectory(simbody)
 # After simbody: its scene tests render with the simbody plant.
 add_subdirectory(colour_blobs)
 add_subdirectory(sqlite)
+add_subdirectory(web_console)

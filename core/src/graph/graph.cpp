@@ -456,8 +456,9 @@ class Parser {
             r.components.push_back(std::move(spec));
           }
         } else if (f.key == "serves" || f.key == "connects") {
-          static const std::vector<std::string> link_keys = {"rcp"};
-          static const std::vector<std::string> serve_keys = {"rcp", "users", "limits", "runtime"};
+          static const std::vector<std::string> link_keys = {"rcp", "video"};
+          static const std::vector<std::string> serve_keys = {"rcp",    "video",  "users",
+                                                              "limits", "runtime"};
           if (!expect_map(f.value, sub, "'" + f.key + "'")) continue;
           for (const auto& l :
                entries(f.value, sub, f.key == "serves" ? &serve_keys : &link_keys)) {
@@ -474,6 +475,13 @@ class Parser {
             }
             if (l.key == "runtime") {
               runtime_params(l.value, sub + ".runtime", r.rcp);
+              continue;
+            }
+            if (l.key == "video") {
+              if (auto s = scalar(l.value, sub + ".video", "the link name")) {
+                (f.key == "serves" ? r.serves_video : r.connects_video) = *s;
+                link_refs_.push_back({*s, at(l.value), sub + ".video"});
+              }
               continue;
             }
             if (auto s = scalar(l.value, sub + ".rcp", "the link name")) {
@@ -675,6 +683,33 @@ class Parser {
       if (!r.connects_rcp.empty() && r.kind != RoleKind::Operator) {
         error(r.where, path + ".connects", "only an operator role connects to a robot");
       }
+      if (!r.serves_video.empty()) {
+        bool sees = false;
+        for (const auto& c : r.components) sees = sees || c.slot_kind == sdk::Kind::Perception;
+        if (r.kind != RoleKind::Robot) {
+          error(r.where, path + ".serves.video", "only a robot role serves video");
+        } else if (r.serves_rcp.empty()) {
+          error(r.where, path + ".serves.video", "a robot serves video beside RCP: add 'rcp:'");
+        } else if (r.serves_video == r.serves_rcp) {
+          error(r.where, path + ".serves.video",
+                "the video link must be another link than RCP's '" + r.serves_rcp + "'");
+        } else if (!sees) {
+          error(r.where, path + ".serves.video",
+                "serving video needs a perception component (each frame carries its "
+                "detections)");
+        } else if (++servers[r.serves_video] == 2) {
+          error(r.where, path + ".serves.video",
+                "link '" + r.serves_video + "' is already served by another role");
+        }
+      }
+      if (!r.connects_video.empty()) {
+        if (r.kind != RoleKind::Operator) {
+          error(r.where, path + ".connects.video", "only an operator role connects to video");
+        } else if (r.connects_rcp.empty()) {
+          error(r.where, path + ".connects.video",
+                "an operator connects to video beside RCP: add 'rcp:'");
+        }
+      }
       if (!r.teaches.empty() && r.kind != RoleKind::Teacher) {
         error(r.where, path + ".teaches", "only a teacher role teaches");
       }
@@ -692,6 +727,11 @@ class Parser {
       if (!r.connects_rcp.empty() && g.link(r.connects_rcp) && servers[r.connects_rcp] == 0) {
         error(r.where, "roles." + r.name + ".connects.rcp",
               "no robot role serves link '" + r.connects_rcp + "'");
+      }
+      if (!r.connects_video.empty() && g.link(r.connects_video) &&
+          servers[r.connects_video] == 0) {
+        error(r.where, "roles." + r.name + ".connects.video",
+              "no robot role serves video on link '" + r.connects_video + "'");
       }
     }
   }

@@ -114,6 +114,8 @@ void validate_components(const Graph& graph, const PluginLoader& loader,
     for (const RoleSpec* r : roles) {
       if (r->serves_rcp == l.name) endpoints.push_back({l.address, Use::Listen});
       if (r->connects_rcp == l.name) endpoints.push_back({l.address, Use::Connect});
+      if (r->serves_video == l.name) endpoints.push_back({l.address, Use::Listen});
+      if (r->connects_video == l.name) endpoints.push_back({l.address, Use::Connect});
     }
     if (!endpoints.empty()) v.component(l.transport, "", std::move(endpoints), &l);
   }

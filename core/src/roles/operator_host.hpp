@@ -1,7 +1,9 @@
 #pragma once
 // Private to core: the host of an operator role. It connects to the robot's RCP link
-// through a delayed channel and passes lines between it and the role's console.
+// through a delayed channel and passes lines between it and the role's console; with a
+// `video:` link it also takes the robot's camera frames and hands the newest to the console.
 
+#include <map>
 #include <memory>
 #include <optional>
 
@@ -27,9 +29,26 @@ class OperatorHost final : public RoleHost {
  private:
   // One session tick: what arrived goes to the console, what it has to say goes out.
   void exchange(double t_s);
+  // The video link's tick: the console's request out, the newest frame of each camera in.
+  void exchange_video(double t_s);
+  // Connects `link` through a delay stage; throws RuntimeError naming the link and why.
+  std::unique_ptr<DelayedChannel> connect(const Link& link) const;
+  // A closed command link is connected again for a console that reconnects().
+  bool reconnect(double t_s);
+  void apply_delay_request();
+  void tell_console(const std::string& detail);
 
+  const Link* rcp_link_ = nullptr;
+  const Link* video_link_ = nullptr;
   std::unique_ptr<DelayedChannel> channel_;
+  std::unique_ptr<DelayedChannel> video_;
   bool peer_closed_ = false;
+  bool video_closed_ = false;
+  bool console_1_1_ = false;  // the console has the 1.1 calls (frames, link state, delay)
+  std::optional<sdk::VideoSettings> video_asked_;  // what the robot was last asked for
+  bool video_asked_once_ = false;
+  double last_reconnect_s_ = -1e300;
+  std::string video_error_;
   std::optional<CommandLog> log_;  // when the run is recorded
 };
 

@@ -57,6 +57,19 @@ void RobotHost::start_perception() {
       std::min(rate, 1.0 / services().graph->step_s));
 }
 
+void RobotHost::start_video(const std::map<std::string, std::unique_ptr<Link>>& links) {
+  if (spec().serves_video.empty()) return;
+  if (!perception_ || !perception_->ready()) {
+    throw RuntimeError("roles." + name() + ".serves.video: the role's perception has no " +
+                       "stereo pair to stream (see the warning above)");
+  }
+  video_ = std::make_unique<VideoServer>(name(), *links.at(spec().serves_video), *perception_,
+                                         services(), log());
+  services().executor->add(
+      "roles." + name() + ".video", [this](const sdk::TickContext& tc) { video_->tick(tc.time_s); },
+      std::min(kHostRateHz, 1.0 / services().graph->step_s));
+}
+
 void RobotHost::start(const std::map<std::string, std::unique_ptr<Link>>& links) {
   if (services().record && slots().plant) {
     body_.emplace();
@@ -68,6 +81,7 @@ void RobotHost::start(const std::map<std::string, std::unique_ptr<Link>>& links)
         std::min(BodyTracker::kRateHz, 1.0 / services().graph->step_s));
   }
   start_perception();
+  start_video(links);
   if (spec().serves_rcp.empty()) return;
   const Graph& graph = *services().graph;
   Link& link = *links.at(spec().serves_rcp);
@@ -216,9 +230,11 @@ bool RobotHost::take_input_waiting() { return std::exchange(input_waiting_, fals
 
 void RobotHost::pump() {
   for (auto& s : sessions_) s.channel->pump();
+  if (video_) video_->pump();
 }
 
 void RobotHost::set_delay(const std::string& link, const DelaySpec& delay) {
+  if (video_ && video_->link_name() == link) video_->set_delay(delay);
   if (spec().serves_rcp != link) return;
   for (auto& s : sessions_) s.channel->set_delay(delay);
 }
@@ -228,6 +244,7 @@ void RobotHost::close() noexcept {
     for (auto& s : sessions_) s.channel->close();
     sessions_.clear();
     if (listener_) listener_->close();
+    if (video_) video_->close();
   } catch (const std::exception& e) {
     log().warn("closing links: {}", e.what());
   }

@@ -12,6 +12,7 @@
 #include "rhr/core/roles/command_server.hpp"
 #include "rhr/core/runtime/delayed_link.hpp"
 #include "robot_vision.hpp"
+#include "video_server.hpp"
 #include "role_host.hpp"
 
 namespace rhr::core {
@@ -60,7 +61,11 @@ class RobotHost final : public RoleHost {
   // Sends every session's replies held since the last flush, each session's in one batch.
   void flush();
 
+  // Serves the role's head cameras on its video link, when the graph names one.
+  void start_video(const std::map<std::string, std::unique_ptr<Link>>& links);
+
   std::unique_ptr<RobotVision> perception_;
+  std::unique_ptr<VideoServer> video_;
   std::optional<BodyTracker> body_;  // with a plant, when the run is recorded
   std::unique_ptr<sdk::Listener> listener_;
   std::unique_ptr<CommandServer> server_;

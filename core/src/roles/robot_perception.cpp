@@ -2,6 +2,10 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
+
 namespace rhr::core {
 
 RobotPerception::RobotPerception(sdk::Plant& plant, sdk::Perception& perception,
@@ -54,12 +58,68 @@ void RobotPerception::tick(double t_s) {
     if (locomotion_) odometry = locomotion_->odometry();
     world_.update(detections, odometry);
     world_.count_frame();
+    latest_ = frame;
+    latest_capture_s_ = t_s;
+    latest_detections_ = detections;
+    ++sequence_;
     last_error_.clear();
   } catch (const std::exception& e) {
     // Said once per kind of failure, not at every frame.
     if (e.what() != last_error_) log_.warn("perception skipped a frame: {}", e.what());
     last_error_ = e.what();
   }
+}
+
+std::vector<sdk::VideoFrame> RobotPerception::encode_latest(const sdk::VideoSettings& settings,
+                                                            std::uint64_t after_sequence) {
+  if (!latest_ || sequence_ <= after_sequence) return {};
+  // Sessions asking alike share one encoding of a capture.
+  if (encoded_sequence_ == sequence_ && encoded_settings_ == settings) return encoded_;
+  const bool png = settings.encoding == "png";
+  std::vector<int> options;
+  if (png) {
+    options = {cv::IMWRITE_PNG_COMPRESSION, 1};  // fast: PNG is the lossless choice, not the small one
+  } else {
+    options = {cv::IMWRITE_JPEG_QUALITY, std::clamp(settings.quality, 1, 100)};
+  }
+  std::vector<sdk::VideoFrame> out;
+  std::vector<uchar> bytes;
+  for (const bool left : {true, false}) {
+    const cv::Mat& image = left ? latest_->left : latest_->right;
+    if (image.empty()) continue;
+    if (!cv::imencode(png ? ".png" : ".jpg", image, bytes, options)) {
+      throw std::runtime_error(std::string("cannot encode the ") + (left ? "left" : "right") +
+                               " camera's image as " + settings.encoding);
+    }
+    sdk::VideoFrame f;
+    f.camera = left ? "left" : "right";
+    f.encoding = png ? "png" : "jpeg";
+    f.data.assign(bytes.begin(), bytes.end());
+    f.width = image.cols;
+    f.height = image.rows;
+    f.sequence = sequence_;
+    f.capture_s = latest_capture_s_;
+    for (const auto& d : latest_detections_) {
+      const cv::Rect& box = left ? d.box_left : d.box_right;
+      if (box.area() <= 0) continue;
+      sdk::FrameDetection fd;
+      fd.object_id = d.object_id;
+      fd.colour = d.colour;
+      fd.x = box.x;
+      fd.y = box.y;
+      fd.width = box.width;
+      fd.height = box.height;
+      fd.distance_m = d.distance_m;
+      fd.bearing_rad = d.bearing_rad;
+      fd.confidence = d.confidence;
+      f.detections.push_back(std::move(fd));
+    }
+    out.push_back(std::move(f));
+  }
+  encoded_sequence_ = sequence_;
+  encoded_settings_ = settings;
+  encoded_ = out;
+  return out;
 }
 
 }  // namespace rhr::core

@@ -33,6 +33,8 @@ class RobotPerception final : public RobotVision {
   bool ready() const override { return pair_.has_value(); }
   void tick(double t_s) override;
   const WorldModel& world() const override { return world_; }
+  std::vector<sdk::VideoFrame> encode_latest(const sdk::VideoSettings& settings,
+                                             std::uint64_t after_sequence) override;
 
  private:
   void refresh_catalogue(double t_s);
@@ -48,6 +50,14 @@ class RobotPerception final : public RobotVision {
   double catalogue_read_s_ = -1;
   std::size_t catalogue_size_ = 0;
   std::string last_error_;
+  // The newest capture, for the video link, and what was last encoded of it.
+  std::optional<sdk::StereoFrame> latest_;
+  std::vector<sdk::Detection> latest_detections_;
+  double latest_capture_s_ = 0;  // graph time of the tick that captured it
+  std::uint64_t sequence_ = 0;
+  std::uint64_t encoded_sequence_ = 0;
+  sdk::VideoSettings encoded_settings_;
+  std::vector<sdk::VideoFrame> encoded_;
 };
 
 }  // namespace rhr::core

@@ -4,9 +4,12 @@
 // librhr_core) that a robot host loads only when its role has a perception component: a
 // graph without one, and every `rhr` command, start without loading OpenCV.
 
+#include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "rhr/core/roles/world_model.hpp"
+#include "rhr/sdk/console.hpp"
 #include "rhr/sdk/locomotion.hpp"
 #include "rhr/sdk/perception.hpp"
 #include "rhr/sdk/plant.hpp"
@@ -30,6 +33,12 @@ class RobotVision {
   /// skipped: it never stops the robot.
   virtual void tick(double t_s) = 0;
   virtual const WorldModel& world() const = 0;
+  /// The newest capture after `after_sequence`, encoded as `settings` say: one frame per
+  /// camera ("left", then "right"), each with that capture's detections boxed in its own
+  /// image and stamped with the capture time; empty when nothing newer was captured.
+  /// Throws std::runtime_error when the encoder fails.
+  virtual std::vector<sdk::VideoFrame> encode_latest(const sdk::VideoSettings& settings,
+                                                     std::uint64_t after_sequence) = 0;
 };
 
 /// Loads the module and makes the loop; every reference must outlive it, `locomotion` and

@@ -52,9 +52,16 @@ sdk::Component* RoleHost::component(const std::string& name) const {
   return it == components_.end() ? nullptr : it->second;
 }
 
-void RoleHost::add(const ComponentSpec& spec, sdk::Component* component) {
+sdk::Version RoleHost::slot_version(sdk::Kind kind) const {
+  auto it = slot_versions_.find(kind);
+  return it == slot_versions_.end() ? sdk::Version{} : it->second;
+}
+
+void RoleHost::add(const ComponentSpec& spec, sdk::Component* component,
+                   sdk::Version interface_version) {
   components_[spec.name] = component;
   if (!spec.slot_kind) return;
+  slot_versions_[*spec.slot_kind] = interface_version;
   if (!slots_.fill(*spec.slot_kind, component)) {
     // The graph's checks make this unreachable through `rhr run`; a caller that skipped
     // check_components gets the reason.

@@ -51,6 +51,9 @@ struct HostServices {
   sdk::Store* store = nullptr;
   /// The delay stage a link has now (it may have been changed while running).
   std::function<DelaySpec(const std::string&)> delay_of;
+  /// Changes a link's delay stage at both ends this process holds (a console's delay
+  /// control); throws RuntimeError for figures that are not finite and >= 0.
+  std::function<void(const std::string&, const DelaySpec&)> set_link_delay;
   /// This process runs one role only (`--role`): peers are in other processes.
   bool single_role = false;
   /// Keep what the run report needs (robots' ground truth, operators' commands).
@@ -87,7 +90,12 @@ class RoleHost {
   sdk::Component* component(const std::string& name) const;
 
   /// Takes a created component: it fills the slot the graph gave it (if any).
-  void add(const ComponentSpec& spec, sdk::Component* component);
+  /// `interface_version`: the interface the component was built against (its
+  /// ComponentInfo's), which a host checks before calling what a later minor version added.
+  void add(const ComponentSpec& spec, sdk::Component* component,
+           sdk::Version interface_version = {});
+  /// The interface version given with the component of the slot `kind`; 0.0 when none.
+  sdk::Version slot_version(sdk::Kind kind) const;
   /// Called once every host holds its components, before anything is configured: a
   /// teacher finds the plant of the robot it teaches here.
   virtual void bind(const std::vector<RoleHost*>& hosts) { (void)hosts; }
@@ -120,6 +128,7 @@ class RoleHost {
   std::shared_ptr<spdlog::logger> log_;
   Slots slots_;
   std::map<std::string, sdk::Component*> components_;
+  std::map<sdk::Kind, sdk::Version> slot_versions_;
 };
 
 /// The logger named `name`, sharing the default logger's sinks and level.

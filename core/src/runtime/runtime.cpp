@@ -85,7 +85,8 @@ Runtime::Impl::Impl(const Graph& graph, const PluginLoader& loader, RunOptions o
   }
 
   for (const RoleSpec* r : roles) {
-    for (const std::string* link_name : {&r->serves_rcp, &r->connects_rcp}) {
+    for (const std::string* link_name :
+         {&r->serves_rcp, &r->connects_rcp, &r->serves_video, &r->connects_video}) {
       if (link_name->empty() || links_.count(*link_name)) continue;
       const LinkSpec* ls = graph.link(*link_name);
       auto link = std::make_unique<Link>();
@@ -114,11 +115,17 @@ Runtime::Impl::Impl(const Graph& graph, const PluginLoader& loader, RunOptions o
   services.executor = executor_.get();
   services.store = store_ ? store_.as<sdk::Store>() : nullptr;
   services.delay_of = [this](const std::string& link) { return delay_of(link); };
+  services.set_link_delay = [this](const std::string& link, const DelaySpec& d) {
+    set_link_delay(link, d);
+  };
   services.single_role = !options_.role.empty();
   services.record = options_.record;
   for (const RoleSpec* r : roles) {
     auto host = make_role_host(*r, services);
-    for (const auto& c : r->components) host->add(c, create(loader, c, r->name + "." + c.name));
+    for (const auto& c : r->components) {
+      sdk::Component* made = create(loader, c, r->name + "." + c.name);
+      host->add(c, made, components_.back().second.info().interface_version);
+    }
     for (const auto& c : r->components) {
       if (c.slot_kind) continue;
       // Reachable by name (DIRECT, find_peer) and ticked, but no slot: the role's own work

@@ -113,6 +113,11 @@ struct RoleSpec {
   std::vector<ComponentSpec> components;
   std::string serves_rcp;    ///< robot: the link it serves RCP on
   std::string connects_rcp;  ///< operator: the link it connects to
+  /// robot: `serves: { video: LINK }`, the link it streams its head cameras on (needs a
+  /// perception component: each frame carries its detections); operator: `connects: {
+  /// video: LINK }`, the link it takes them from. Lossy by design (docs/rcp.md, "Video").
+  std::string serves_video;
+  std::string connects_video;
   std::string users_file;    ///< robot: `serves: { users: FILE }`, relative to the graph
   SourceLocation users_where;  ///< where the users file is named
   /// robot: `serves: { limits: {...}, runtime: {...} }`, the RCP server's limits and the
