@@ -10,7 +10,7 @@
 # (1.3 s one way) and Mars (3 to 22 min).
 rhr: 1
 name: console
-clock: { mode: wall, step_s: 0.002 }
+clock: { mode: wall, step_s: 0.001 }
 
 # The catalogue perception looks for (the antenna, the spoon, the cup) and the antenna's
 # reach skill: `rhr store import` above fills it.

@@ -37,3 +37,20 @@ if(RHR_BUILD_TESTS)
   rhr_project_target(rhr_web_console_tests)
   gtest_discover_tests(rhr_web_console_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
+
+# The page in a real browser (tests/e2e): Debian's chromium driven by playwright-core
+# (pinned in tests/e2e/package-lock.json; scripts/install-deps.sh installs both). Serial:
+# the robot walks on the wall clock, and a loaded machine would make it stumble.
+if(RHR_BUILD_TESTS)
+  find_program(RHR_NODE node)
+  if(RHR_NODE)
+    add_test(NAME web_console.e2e
+             COMMAND ${RHR_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/e2e/console_e2e.mjs
+                     --rhr $<TARGET_FILE:rhr> --source ${PROJECT_SOURCE_DIR}
+                     --artifacts ${CMAKE_BINARY_DIR}/e2e-artifacts)
+    set_tests_properties(web_console.e2e PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE LABELS e2e)
+  else()
+    message(WARNING "web_console: no node: the browser test web_console.e2e is not registered "
+                    "(scripts/install-deps.sh installs nodejs and chromium)")
+  endif()
+endif()

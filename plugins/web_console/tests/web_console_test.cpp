@@ -103,9 +103,12 @@ TEST(WebConsolePage, IsServedFromThePluginWithItsNamedControls) {
   EXPECT_FALSE(has(r.body, "https://"));
   const auto js = web_test::http_get(c.port, "/app.js");
   EXPECT_EQ(js.status, 200);
+  EXPECT_EQ(js.header("Content-Type"), "text/javascript; charset=utf-8");
   EXPECT_TRUE(has(js.body, "textContent"));
   EXPECT_FALSE(has(js.body, "innerHTML")) << "robot text never becomes HTML";
-  EXPECT_EQ(web_test::http_get(c.port, "/style.css").status, 200);
+  const auto css = web_test::http_get(c.port, "/style.css");
+  EXPECT_EQ(css.status, 200);
+  EXPECT_EQ(css.header("Content-Type"), "text/css; charset=utf-8");
   EXPECT_EQ(web_test::http_get(c.port, "/secret").status, 404);
   EXPECT_EQ(web_test::http_get(c.port, "/../CMakeLists.txt").status, 404);
 }

@@ -111,6 +111,7 @@ function onLog(m) {
   li.className = sent ? 'sent' : 'received' + (m.text.startsWith('KO') ? ' ko' : '');
   li.textContent = `${Number(m.time_s).toFixed(3).padStart(10)} ${m.dir} ${m.text}`;
   li.dataset.time = String(performance.now());
+  if (sent && m.id) li.dataset.id = String(m.id);
   const list = $('log-lines');
   list.appendChild(li);
   while (list.children.length > 1000) list.removeChild(list.firstChild);

@@ -109,11 +109,11 @@ try {
   await until('the page to reach its console', async () => (await page.getByRole('status', { name: 'Link state' }).innerText()).includes('Not logged in'));
 
   step = 'connect and take control';
-  await page.getByLabel('User').fill('demo');
-  await page.getByLabel('Password').fill('moonwalk');
+  await page.getByLabel('User', { exact: true }).fill('demo');
+  await page.getByLabel('Password', { exact: true }).fill('moonwalk');
   await page.getByRole('button', { name: 'Connect', exact: true }).click();
   await until('logged in', async () => (await page.locator('body').getAttribute('data-logged-in')) === 'yes');
-  if ((await page.getByLabel('Password').inputValue()) !== '') throw new Error('the password stayed in the page');
+  if ((await page.getByLabel('Password', { exact: true }).inputValue()) !== '') throw new Error('the password stayed in the page');
   if ((await logText()).includes('moonwalk')) throw new Error('the password is shown in the log');
   await page.getByRole('button', { name: 'Take control' }).click();
   await until('control', async () => (await page.locator('body').getAttribute('data-control')) === 'yes');
@@ -142,8 +142,8 @@ try {
   await shot('02-detection');
 
   step = 'objects reported';
-  await until('the antenna in the objects list', async () => (await page.getByLabel('Object').locator('option').allInnerTexts()).includes('antenna'), 20000);
-  await page.getByLabel('Object').selectOption('antenna');
+  await until('the antenna in the objects list', async () => (await page.getByRole('combobox', { name: 'Object', exact: true }).locator('option').allInnerTexts()).includes('antenna'), 20000);
+  await page.getByRole('combobox', { name: 'Object', exact: true }).selectOption('antenna');
 
   step = 'drive forward with the pad and see the pose change';
   const poseText = page.getByRole('status', { name: 'Pose' });
@@ -180,13 +180,21 @@ try {
   log(`strategy answered: ${useReply.trim()}`);
 
   step = 'robot text is shown as text';
+  // The robot echoes what it cannot find: its replies carry the markup back to the page.
   const hostile = '<img src=x onerror=alert(1)>';
-  await page.getByLabel('Command').fill(`GOTO OBJECT(${hostile})`);
-  await page.getByRole('button', { name: 'Send' }).click();
-  await until('the robot\'s answer to the hostile name', async () => (await page.locator('#log-lines li.received').allInnerTexts()).some((t) => t.includes('KO') && t.includes('<img')), 15000);
-  if ((await page.locator('#log-lines img, #notes img').count()) > 0) throw new Error('robot text became an <img> element');
+  for (const line of [`DIRECT ${hostile}`, 'QUERY PARAM <img>']) {
+    await page.getByLabel('Command', { exact: true }).fill(line);
+    await page.getByRole('button', { name: 'Send' }).click();
+  }
+  await until('the robot\'s answers naming <img', async () => {
+    const got = await page.locator('#log-lines li.received').allInnerTexts();
+    return got.some((t) => t.includes("no component '<img'")) && got.some((t) => t.includes("'<img>' is not a name"));
+  }, 15000);
+  if (!(await logText()).includes(`> DIRECT ${hostile}`)) throw new Error('the hostile line is not shown literally');
+  if ((await page.locator('img').count()) > 0) throw new Error('robot text became an <img> element');
   await sleep(300);
   if (dialogs.length) throw new Error(`a script ran from robot text: alert(${dialogs.join(', ')})`);
+  log('robot text with markup shown literally; no element, no script');
 
   step = 'a 3 s delay: a reply no sooner than 6 s';
   await page.getByRole('spinbutton', { name: 'Delay (s)' }).fill('3');
@@ -210,7 +218,7 @@ try {
   await page.getByRole('button', { name: 'Mars, nearest (3 min)' }).click();
   await until('the Mars delay in force', async () => (await page.getByRole('status', { name: 'Link state' }).innerText()).includes('delay 180.0 s'));
   await page.getByRole('spinbutton', { name: 'Body rotation (°)' }).fill('45');
-  await page.getByLabel('Command').fill('MOVE WALKING FORWARD 20 STEPS');
+  await page.getByLabel('Command', { exact: true }).fill('MOVE WALKING FORWARD 20 STEPS');
   await page.getByRole('button', { name: 'Send' }).click();
   await until('the ghost drawn', async () => (await poseText.getAttribute('data-ghost')) === 'yes');
   await shot('05-ghost-mars');
