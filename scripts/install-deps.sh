@@ -23,6 +23,7 @@ packages=(
   clang libclang-rt-14-dev
   clang-format
   python3-sklearn
+  chromium nodejs
 )
 
 missing=()
@@ -32,15 +33,29 @@ for p in "${packages[@]}"; do
   fi
 done
 
-if [ "${#missing[@]}" -eq 0 ]; then
-  echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
+# npm: Debian's package, unless the nodejs installed already brings its own.
+if ! command -v npm >/dev/null 2>&1; then
+  missing+=(npm)
 fi
 
-echo "install-deps: installing ${missing[*]}"
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
-echo "install-deps: done"
+if [ "${#missing[@]}" -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+else
+  echo "install-deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  echo "install-deps: done"
+fi
+
+# The web console's browser test: playwright-core as its lockfile pins it. It drives the
+# chromium above and downloads no browser of its own.
+root=$(cd "$(dirname "$0")/.." && pwd)
+e2e=$root/plugins/web_console/tests/e2e
+if [ ! -f "$e2e/node_modules/playwright-core/package.json" ] ||
+   [ "$e2e/package-lock.json" -nt "$e2e/node_modules/.package-lock.json" ]; then
+  echo "install-deps: npm ci in $e2e"
+  (cd "$e2e" && npm ci --no-audit --no-fund)
+fi
