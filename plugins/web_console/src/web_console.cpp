@@ -94,10 +94,13 @@ class WebConsole : public sdk::Console, private web::ServerHandler, private web:
     }
     rate_hz_ = params.get_double("rate_hz");
     port_file_ = params.get_string("port_file");
+    // The robot's side works before start() and after stop(): lines and frames simply
+    // reach no page.
+    bridge_ = std::make_unique<web::Bridge>(bridge_options_, static_cast<web::PageSink&>(*this),
+                                            log());
   }
 
   void start() override {
-    bridge_ = std::make_unique<web::Bridge>(bridge_options_, static_cast<web::PageSink&>(*this), log());
     server_ = std::make_unique<web::WebServer>(options_, web::page_assets(),
                                                static_cast<web::ServerHandler&>(*this), logger());
     server_->start();
@@ -117,6 +120,7 @@ class WebConsole : public sdk::Console, private web::ServerHandler, private web:
 
   void stop() noexcept override {
     if (server_) server_->stop();
+    server_.reset();
   }
 
   void receive(const std::string& line, double t_s) override { bridge_->receive(line, t_s); }
@@ -138,11 +142,11 @@ class WebConsole : public sdk::Console, private web::ServerHandler, private web:
   void on_close(web::ClientId id) override { bridge_->page_closed(id); }
   void on_binary(web::ClientId id) override { bridge_->page_binary(id); }
   void send_text(web::ClientId id, std::string json) override {
-    server_->send_text(id, std::move(json));
+    if (server_) server_->send_text(id, std::move(json));
   }
   void send_frame(web::ClientId id, const std::string& camera,
                   std::shared_ptr<const std::string> data) override {
-    server_->send_frame(id, camera, std::move(data));
+    if (server_) server_->send_frame(id, camera, std::move(data));
   }
 
   // The component's logger, shared with the server's thread (spdlog loggers are thread-safe).

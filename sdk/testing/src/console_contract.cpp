@@ -1,7 +1,9 @@
 // The console contract (console.hpp): any incoming line is accepted, outgoing lines are
 // single non-empty lines, and finished() never turns back to false.
 
+#include <limits>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 
 #include "rhr/sdk/console.hpp"
@@ -98,6 +100,57 @@ TEST_P(ConsoleContract, ShowsFramesWithoutComplaint) {
   EXPECT_NO_THROW(console.show_frame("left", image));
   EXPECT_NO_THROW(console.show_frame("unknown_camera", image));
   EXPECT_NO_THROW(console.outgoing(0.0));
+}
+
+// Interface 1.1: frames, link state and the delay request take any value without
+// throwing, and what the console asks back is well formed.
+TEST_P(ConsoleContract, TakesFramesAndLinkStatesOfAnyKind_1_1) {
+  const sdk::Version v = GetParam().interface_version;
+  if (v.major == 1 && v.minor < 1 && !(v.major == 0 && v.minor == 0)) {
+    GTEST_SKIP() << "built against console " << v.str() << ": no 1.1 calls";
+  }
+  Console& console = *subject_;
+  sdk::VideoFrame good;
+  good.camera = "left";
+  good.encoding = "jpeg";
+  good.data = std::string("\xff\xd8\xff\xd9", 4);
+  good.width = 320;
+  good.height = 240;
+  good.capture_s = 1.5;
+  good.received_s = 1.6;
+  good.detections.push_back({"antenna", "blue", 10, 20, 30, 40, 1.6, -0.15, 0.9});
+  sdk::VideoFrame bad = good;
+  bad.camera = "\x01<script>";
+  bad.encoding = "gif";
+  bad.data.clear();
+  bad.width = -1;
+  bad.capture_s = std::numeric_limits<double>::quiet_NaN();
+  bad.detections.push_back({std::string(5000, 'x'), "", -5, -5, 0, 0, -1, 99, 7});
+  for (const auto& f : {good, bad}) EXPECT_NO_THROW(console.receive_frame(f));
+  sdk::LinkState open;
+  open.rcp_open = open.video_open = open.has_video = true;
+  open.one_way_delay_s = 1.3;
+  open.rcp_address = "tcp:127.0.0.1:7400";
+  open.detail = "connected";
+  sdk::LinkState closed;
+  closed.one_way_delay_s = std::numeric_limits<double>::infinity();
+  closed.detail = std::string("garbage \xff\x00", 10);
+  EXPECT_NO_THROW(console.link_changed(open));
+  EXPECT_NO_THROW(console.link_changed(closed));
+  EXPECT_NO_THROW(console.link_changed(open));
+  std::optional<sdk::VideoSettings> want;
+  EXPECT_NO_THROW(want = console.video_settings());
+  if (want) {
+    EXPECT_TRUE(want->rate_hz > 0 && want->rate_hz <= 60) << want->rate_hz;
+    EXPECT_TRUE(want->encoding == "jpeg" || want->encoding == "png") << want->encoding;
+    EXPECT_TRUE(want->quality >= 1 && want->quality <= 100) << want->quality;
+  }
+  std::optional<double> delay;
+  EXPECT_NO_THROW(delay = console.take_delay_request());
+  EXPECT_NO_THROW(console.reconnects());
+  std::vector<std::string> out;
+  EXPECT_NO_THROW(out = console.outgoing(0.1));
+  well_formed(out, 0.1);
 }
 
 }  // namespace
