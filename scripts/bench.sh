@@ -31,3 +31,10 @@ for b in "$build"/bin/rhr_bench_*; do
     *) "$b" ;;
   esac
 done
+# The web console's figures: the page in headless chromium (playwright-core of the browser
+# test, installed by install-deps.sh), robot and console as two processes.
+if command -v node >/dev/null && [ -f "$root/plugins/web_console/tests/e2e/node_modules/playwright-core/package.json" ]; then
+  node "$root/tests/bench/web_console_bench.mjs" --rhr "$build/bin/rhr" --seconds 6
+else
+  echo "bench.sh: no node or playwright-core (scripts/install-deps.sh); web_console's figures are skipped" >&2
+fi

@@ -58,6 +58,8 @@ TEST(VideoLink, FramesCarryStampsDetectionsAndBytes) {
   f.height = 240;
   f.sequence = 42;
   f.capture_s = 12.345678;
+  f.encode_s = 0.0021;
+  f.capture_unix_s = 1797465600.125;
   f.detections.push_back({"antenna", "blue", 150, 60, 12, 40, 1.6, -0.15, 0.93});
   f.detections.push_back({"", "yellow", 0, 0, 3, 3, 11.2, 0.0, 0.5});
   const auto g = video::parse_frame(video::format_frame(f));
@@ -68,6 +70,8 @@ TEST(VideoLink, FramesCarryStampsDetectionsAndBytes) {
   EXPECT_EQ(g.height, 240);
   EXPECT_EQ(g.sequence, 42u);
   EXPECT_DOUBLE_EQ(g.capture_s, 12.345678);
+  EXPECT_DOUBLE_EQ(g.encode_s, 0.0021);
+  EXPECT_DOUBLE_EQ(g.capture_unix_s, 1797465600.125);
   ASSERT_EQ(g.detections.size(), 2u);
   EXPECT_EQ(g.detections[0].object_id, "antenna");
   EXPECT_EQ(g.detections[0].x, 150);
@@ -79,16 +83,16 @@ TEST(VideoLink, FramesCarryStampsDetectionsAndBytes) {
 
 TEST(VideoLink, MalformedFramesAreRefusedWithWhy) {
   EXPECT_TRUE(contains(error_of([] { video::parse_frame(""); }), "no frame header"));
-  EXPECT_TRUE(contains(error_of([] { video::parse_frame("JUNK 1 left jpeg 1 1 0 0\nx"); }),
+  EXPECT_TRUE(contains(error_of([] { video::parse_frame("JUNK 1 left jpeg 1 1 0 0 0 0\nx"); }),
                        "not a FRAME"));
-  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 0 1 0 0\nx"); }), "width"));
-  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 1 1 inf 0\nx"); }),
+  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 0 1 0 0 0 0\nx"); }), "width"));
+  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 1 1 inf 0 0 0\nx"); }),
                        "capture_s"));
-  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 1 1 0 2\nDETECTION a b 1 1 1 1 1 1 1\nx"); }),
+  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 1 1 0 0 0 2\nDETECTION a b 1 1 1 1 1 1 1\nx"); }),
                        "detection"));
-  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 1 1 0 0\n"); }),
+  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 1 1 0 0 0 0\n"); }),
                        "no image bytes"));
-  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 1 1 0 99999\nx"); }),
+  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 1 1 0 0 0 99999\nx"); }),
                        "detections"));
 }
 

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <chrono>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
@@ -60,6 +61,8 @@ void RobotPerception::tick(double t_s) {
     world_.count_frame();
     latest_ = frame;
     latest_capture_s_ = t_s;
+    latest_capture_unix_s_ =
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     latest_detections_ = detections;
     ++sequence_;
     last_error_.clear();
@@ -87,6 +90,7 @@ std::vector<sdk::VideoFrame> RobotPerception::encode_latest(const sdk::VideoSett
   for (const bool left : {true, false}) {
     const cv::Mat& image = left ? latest_->left : latest_->right;
     if (image.empty()) continue;
+    const auto t0 = std::chrono::steady_clock::now();
     if (!cv::imencode(png ? ".png" : ".jpg", image, bytes, options)) {
       throw std::runtime_error(std::string("cannot encode the ") + (left ? "left" : "right") +
                                " camera's image as " + settings.encoding);
@@ -94,11 +98,13 @@ std::vector<sdk::VideoFrame> RobotPerception::encode_latest(const sdk::VideoSett
     sdk::VideoFrame f;
     f.camera = left ? "left" : "right";
     f.encoding = png ? "png" : "jpeg";
+    f.encode_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     f.data.assign(bytes.begin(), bytes.end());
     f.width = image.cols;
     f.height = image.rows;
     f.sequence = sequence_;
     f.capture_s = latest_capture_s_;
+    f.capture_unix_s = latest_capture_unix_s_;
     for (const auto& d : latest_detections_) {
       const cv::Rect& box = left ? d.box_left : d.box_right;
       if (box.area() <= 0) continue;

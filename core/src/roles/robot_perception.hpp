@@ -54,6 +54,7 @@ class RobotPerception final : public RobotVision {
   std::optional<sdk::StereoFrame> latest_;
   std::vector<sdk::Detection> latest_detections_;
   double latest_capture_s_ = 0;  // graph time of the tick that captured it
+  double latest_capture_unix_s_ = 0;
   std::uint64_t sequence_ = 0;
   std::uint64_t encoded_sequence_ = 0;
   sdk::VideoSettings encoded_settings_;

@@ -94,7 +94,7 @@ std::string format_frame(const sdk::VideoFrame& f) {
   std::string out = "FRAME " + std::to_string(f.sequence) + " " + token(f.camera) + " " +
                     token(f.encoding) + " " + std::to_string(f.width) + " " +
                     std::to_string(f.height) + " " + fixed(f.capture_s, 6) + " " +
-                    std::to_string(f.detections.size()) + "\n";
+                    fixed(f.capture_unix_s, 6) + " " + fixed(f.encode_s, 6) + " " + std::to_string(f.detections.size()) + "\n";
   for (const auto& d : f.detections) {
     out += "DETECTION " + token(d.object_id) + " " + token(d.colour) + " " + std::to_string(d.x) +
            " " + std::to_string(d.y) + " " + std::to_string(d.width) + " " +
@@ -119,6 +119,8 @@ sdk::VideoFrame parse_frame(const std::string& message) {
   f.width = whole(head, "width", 1, 16384);
   f.height = whole(head, "height", 1, 16384);
   f.capture_s = number(head, "capture_s");
+  f.capture_unix_s = number(head, "capture_unix_s");
+  f.encode_s = number(head, "encode_s");
   const int n = whole(head, "detections", 0, 1024);
   std::size_t pos = at + 1;
   for (int i = 0; i < n; ++i) {

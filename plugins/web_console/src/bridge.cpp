@@ -361,6 +361,8 @@ void Bridge::receive_frame(const sdk::VideoFrame& f) {
                                  .add("sequence", static_cast<double>(f.sequence))
                                  .add("capture_s", f.capture_s)
                                  .add("received_s", f.received_s)
+                                 .add("encode_s", f.encode_s)
+                                 .add("capture_unix_ms", f.capture_unix_s * 1000.0)
                                  .add("graph_epoch_ms", graph_epoch_ms_)
                                  .raw("detections", dets)
                                  .str();

@@ -14,7 +14,7 @@ const state = {
   objects: new Map(),    // id -> {x, y, z, age, confidence}
   sent: new Map(),       // command id -> {line, motion}
   pollPending: { position: 0, objects: 0 },
-  stats: { frames: 0, latencies: [], decodeMs: [], bytes: 0 },
+  stats: { frames: 0, latencies: [], decodeMs: [], encodeMs: [], bytes: 0 },
   lastCamera: {},
 };
 window.rhrConsole = state;  // for tests and benchmarks: read-only use
@@ -316,11 +316,14 @@ async function onFrame(buf) {
     g.fillStyle = '#fff';
     g.fillText(label, d.x + 3, Math.max(11, d.y - 4));  // canvas text: never HTML
   }
-  const latency = decoded - (h.graph_epoch_ms + h.capture_s * 1000);
+  // The robot's wall-clock stamp when it has one (robot and console may be two processes
+  // whose graph clocks started apart), else its graph time on the console's clock.
+  const latency = decoded - (h.capture_unix_ms > 0 ? h.capture_unix_ms : h.graph_epoch_ms + h.capture_s * 1000);
   const st = state.stats;
   st.frames += 1; st.bytes += buf.byteLength;
   st.latencies.push(latency); st.decodeMs.push(performance.now() - t0);
-  if (st.latencies.length > 5000) { st.latencies.shift(); st.decodeMs.shift(); }
+  st.encodeMs.push(Number(h.encode_s) * 1000);
+  if (st.latencies.length > 5000) { st.latencies.shift(); st.decodeMs.shift(); st.encodeMs.shift(); }
   state.lastCamera[h.camera] = { sequence: h.sequence, capture_s: h.capture_s, detections: h.detections.length };
   cv.dataset.frames = String((Number(cv.dataset.frames) || 0) + 1);
   cv.dataset.detections = String(h.detections.length);

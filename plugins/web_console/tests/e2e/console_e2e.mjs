@@ -4,12 +4,12 @@
 // to the artifacts directory. Exit 0: every step passed; 1: a step failed (named).
 //
 //   node console_e2e.mjs --rhr build/bin/rhr --source . --artifacts build/e2e-artifacts
-import { spawn, execFileSync } from 'node:child_process';
+import { spawn } from 'node:child_process';
 import fs from 'node:fs';
-import net from 'node:net';
-import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
+
+import { prepareConsoleGraph, waitForPort } from './console_graph.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const arg = (name, fallback) => {
@@ -42,31 +42,9 @@ async function until(what, fn, timeoutMs = 15000, everyMs = 100) {
   }
   throw new Error(`timed out after ${timeoutMs} ms waiting for: ${what} (last: ${last})`);
 }
-const freePort = () => new Promise((resolve, reject) => {
-  const s = net.createServer();
-  s.once('error', reject);
-  s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => resolve(p)); });
-});
 
 // ---- the graph, as shipped, on this run's ports and store ----
-const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'rhr_console_e2e_'));
-const store = path.join(dir, 'moon.sqlite');
-execFileSync(rhrBin, ['store', 'import', '--url', `sqlite:${store}`, '--in', path.join(source, 'config/examples/moon-store.yaml')], { stdio: 'inherit' });
-const [rcpPort, videoPort] = [await freePort(), await freePort()];
-const portFile = path.join(dir, 'console.port');
-let graph = fs.readFileSync(path.join(source, 'config/examples/console.yaml'), 'utf8');
-const replace = (from, to) => {
-  if (!graph.includes(from)) throw new Error(`console.yaml no longer holds '${from}'`);
-  graph = graph.split(from).join(to);
-};
-replace('../../var/console-moon.sqlite', store);
-replace('../../models/', path.join(source, 'models') + '/');
-replace('users: users.yaml', `users: ${path.join(source, 'config/examples/users.yaml')}`);
-replace('127.0.0.1:7400', `127.0.0.1:${rcpPort}`);
-replace('127.0.0.1:7401', `127.0.0.1:${videoPort}`);
-replace('port: 8080', `port: 0\n          port_file: ${portFile}`);
-const graphFile = path.join(dir, 'console.yaml');
-fs.writeFileSync(graphFile, graph);
+const { dir, graphFile, portFile, rcpPort, videoPort } = await prepareConsoleGraph(source, rhrBin);
 
 const robotLog = fs.openSync(path.join(artifacts, 'rhr-run.log'), 'w');
 const rhr = spawn(rhrBin, ['run', graphFile], { stdio: ['ignore', robotLog, robotLog] });
@@ -78,10 +56,7 @@ let failed = null;
 let step = 'starting';
 const screenshots = [];
 try {
-  const port = Number(await until('the console to write its port', () => {
-    if (rhrExit !== null) throw new Error(`rhr run exited (${rhrExit}); see ${path.join(artifacts, 'rhr-run.log')}`);
-    return fs.existsSync(portFile) && fs.readFileSync(portFile, 'utf8').trim();
-  }, 60000, 100));
+  const port = await waitForPort(portFile, () => rhrExit);
   log(`console on port ${port}; robot RCP ${rcpPort}, video ${videoPort}`);
 
   browser = await chromium.launch({ executablePath: chromiumPath, headless: true, args: ['--no-sandbox'] });

@@ -46,6 +46,10 @@ struct VideoFrame {
   std::uint64_t sequence = 0;  ///< the robot's frame counter: both cameras of a capture share it
   double capture_s = 0;        ///< graph time the robot captured it
   double received_s = 0;       ///< graph time it reached the operator's host
+  double encode_s = 0;         ///< wall time the robot took to encode it (for figures)
+  /// The capture's wall-clock time (s since 1970, the robot's clock): latency across
+  /// processes whose graph clocks started apart.
+  double capture_unix_s = 0;
   std::vector<FrameDetection> detections;  ///< perception's result for this very capture
 };
 
