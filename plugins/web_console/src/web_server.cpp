@@ -29,6 +29,8 @@ namespace {
 constexpr std::chrono::seconds kRequestTimeout{10};
 constexpr std::size_t kHeaderLimit = 8192;
 constexpr std::size_t kBodyLimit = 4096;
+// Frames sent to a page and not yet acknowledged ("ack"): one per camera.
+constexpr std::size_t kFramesInFlight = 2;
 
 }  // namespace
 
@@ -64,7 +66,9 @@ struct WebServer::Impl {
   bool stopping = false;
 
   void do_accept();
-  void make_room();
+  // True when the new connection may be served: there is room, or the oldest connection
+  // that has not opened a WebSocket was closed for it.
+  bool make_room();
   const Asset* asset(const std::string& target) const {
     const std::string path = target.substr(0, target.find('?'));
     for (const auto& a : assets) {
@@ -161,7 +165,14 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
     std::string text = beast::buffers_to_string(buffer_.data());
     buffer_.consume(buffer_.size());
-    server_.handler.on_text(id_, text);
+    if (text == "ack") {
+      // The page has drawn a frame: one more may go (frames are paced by the page, so a
+      // slow page gets the newest frame, not a backlog in the socket's buffers).
+      if (unacked_ > 0) --unacked_;
+      write_next();
+    } else {
+      server_.handler.on_text(id_, text);
+    }
     do_read();
   }
   void finish() {
@@ -178,10 +189,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (!texts_.empty()) {
       next = std::move(texts_.front());
       texts_.pop_front();
-    } else if (!frames_.empty()) {
+    } else if (!frames_.empty() && unacked_ < kFramesInFlight) {
       next = std::move(frames_.begin()->second);
       frames_.erase(frames_.begin());
       text = false;
+      ++unacked_;
     } else {
       return;
     }
@@ -212,6 +224,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::deque<std::shared_ptr<const std::string>> texts_;
   std::map<std::string, std::shared_ptr<const std::string>> frames_;
   std::optional<websocket::close_reason> close_after_write_;
+  std::size_t unacked_ = 0;  // frames sent that the page has not acknowledged
   bool writing_ = false;
   bool closed_ = false;
   bool finished_ = false;
@@ -327,16 +340,19 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   Counted counted_;
 };
 
-void WebServer::Impl::make_room() {
+bool WebServer::Impl::make_room() {
   pending.remove_if([](const std::weak_ptr<HttpSession>& w) { return w.expired(); });
-  if (open < options.max_connections) return;
-  if (!pending.empty()) {
-    if (auto oldest = pending.front().lock()) {
-      log->debug("connections full ({}): closing the oldest request still waiting", open.load());
-      oldest->drop();
-    }
+  if (open < options.max_connections) return true;
+  while (!pending.empty()) {
+    auto oldest = pending.front().lock();
     pending.pop_front();
+    if (!oldest) continue;
+    // Its count goes when its handlers have run; its slot is the new connection's now.
+    log->debug("connections full ({}): closing the oldest request still waiting", open.load());
+    oldest->drop();
+    return true;
   }
+  return false;
 }
 
 void WebServer::Impl::do_accept() {
@@ -345,8 +361,7 @@ void WebServer::Impl::do_accept() {
     if (ec) {
       log->warn("accept: {}", ec.message());
     } else {
-      make_room();
-      if (open >= options.max_connections) {
+      if (!make_room()) {
         error_code ignored;
         socket.close(ignored);  // every slot holds a page's WebSocket
       } else {

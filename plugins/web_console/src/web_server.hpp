@@ -3,7 +3,8 @@
 // the page's files, upgrades `/ws` for pages whose Origin is allowed, and hands each text
 // message to a handler, all on its one I/O thread. What others send goes through post():
 // text messages queue (bounded: a page that does not read is closed), frames keep only
-// the newest per camera.
+// the newest per camera, and at most two frames are on their way to a page until it
+// acknowledges one ("ack"), so a slow page drops frames rather than queueing them.
 
 #include <spdlog/logger.h>
 

@@ -94,11 +94,23 @@ void PageClient::send_fragmented(const std::string& text, std::size_t fragment) 
 std::optional<Message> PageClient::next(std::chrono::milliseconds timeout) {
   if (closed_) return std::nullopt;
   auto& ws = impl_->ws;
-  beast::get_lowest_layer(ws).expires_after(timeout);
+  // Blocking reads ignore the stream's expiry: read asynchronously, for `timeout` at most.
   beast::error_code ec;
+  bool done = false;
   impl_->buffer.clear();
-  ws.read(impl_->buffer, ec);
-  if (ec) {
+  beast::get_lowest_layer(ws).expires_after(timeout);
+  ws.async_read(impl_->buffer, [&](beast::error_code e, std::size_t) {
+    ec = e;
+    done = true;
+  });
+  impl_->ioc.restart();
+  impl_->ioc.run_for(timeout + std::chrono::milliseconds(500));
+  if (!done) {
+    beast::get_lowest_layer(ws).close();
+    impl_->ioc.restart();
+    impl_->ioc.run();
+  }
+  if (!done || ec) {
     // A timeout leaves the stream unusable in Beast: the page counts as closed.
     closed_ = true;
     return std::nullopt;

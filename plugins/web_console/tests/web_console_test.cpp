@@ -356,6 +356,7 @@ TEST(WebConsoleVideo, FramesCarryTheirCaptureTimeAndDetections) {
     auto m = page.next(10s);
     ASSERT_TRUE(m) << all_seen(page);
     if (m->text) continue;
+    page.send("ack");  // drawn: the next may come
     ASSERT_GE(m->data.size(), 4u);
     const std::size_t n = (std::size_t(std::uint8_t(m->data[0])) << 24) |
                           (std::size_t(std::uint8_t(m->data[1])) << 16) |
@@ -384,15 +385,45 @@ TEST(WebConsoleVideo, FramesCarryTheirCaptureTimeAndDetections) {
   EXPECT_EQ(jpeg, left + right) << "every frame is a whole JPEG";
   EXPECT_GT(antenna, 0) << "the antenna, 1.6 m ahead, is boxed in the frames";
   EXPECT_TRUE(increasing) << "each left frame is a newer capture";
-  // PNG on request.
+  // A page that draws nothing (sends no "ack") gets no backlog: at most two frames.
   page.send("video 5 png 1");
-  bool png = false;
-  for (int i = 0; i < 60 && !png; ++i) {
+  int unacked = 0;
+  for (auto m = page.next(3s); m; m = page.next(3s)) unacked += m->text ? 0 : 1;
+  EXPECT_LE(unacked, 2) << "frames wait for the page's ack; newer ones replace older";
+}
+
+TEST(WebConsoleVideo, APageThatAcknowledgesGetsFreshPngFrames) {
+  const auto loader = make_loader();
+  rhr_test::TempDir dir("rhr_web_console_png");
+  const auto port_file = dir.path() / "port";
+  const auto file = dir.path() / "video.yaml";
+  std::ofstream(file) << "rhr: 1\nname: console_png\nclock: { mode: wall, step_s: 0.002 }\n"
+                         "links:\n  rcp: { plugin: inproc }\n  video: { plugin: inproc }\n"
+                         "roles:\n  robot:\n    kind: robot\n    components:\n"
+                         "      plant: { plugin: simbody, params: { scene: "
+                      << kSource
+                      << "/models/scenes/moon.yaml } }\n"
+                         "      perception: { plugin: colour_blobs, rate_hz: 10 }\n"
+                         "    serves: { rcp: rcp, video: video }\n"
+                         "  operator:\n    kind: operator\n    connects: { rcp: rcp, video: video }\n"
+                         "    components:\n      console: { plugin: web_console, params: { port: 0, "
+                         "video_encoding: png, port_file: "
+                      << port_file.string() << " } }\n";
+  RunningGraph run(file, loader);
+  const int port = read_port(port_file);
+  ASSERT_GT(port, 0);
+  PageClient page(port, origin(port));
+  page.send("rcp CONNECT operator");
+  int png = 0;
+  const auto end = std::chrono::steady_clock::now() + 20s;
+  while (png < 10 && std::chrono::steady_clock::now() < end) {
     auto m = page.next(10s);
-    ASSERT_TRUE(m);
-    if (!m->text && m->data.find("\x89PNG") != std::string::npos) png = true;
+    ASSERT_TRUE(m) << all_seen(page);
+    if (m->text) continue;
+    if (m->data.find("\x89PNG") != std::string::npos) ++png;
+    page.send("ack");
   }
-  EXPECT_TRUE(png);
+  EXPECT_GE(png, 10) << "acknowledged, frames keep coming";
 }
 
 TEST(WebConsoleJson, EscapesRobotTextSoItStaysText) {

@@ -289,6 +289,10 @@ function showStrategyDialog(line) {
 
 // ---- video ----
 async function onFrame(buf) {
+  try { await drawFrame(buf); } finally { send('ack'); }  // the console sends the next frame on ack
+}
+
+async function drawFrame(buf) {
   const t0 = performance.now();
   const view = new DataView(buf);
   if (buf.byteLength < 4) return;
