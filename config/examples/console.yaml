@@ -3,7 +3,7 @@
 # on 127.0.0.1:7400 with the demo users of users.yaml and streams its head cameras on
 # 127.0.0.1:7401; the operator's web_console serves the page on http://127.0.0.1:8080.
 #
-#   rhr store import --url sqlite:var/console-moon.sqlite --in config/examples/moon-store.yaml
+#   mkdir -p var && rhr store import --url sqlite:var/console-moon.sqlite --in config/examples/moon-store.yaml
 #   rhr run config/examples/console.yaml          # then open http://127.0.0.1:8080
 #
 # Log in as demo / moonwalk, press Take control. The delay control's presets are the Moon

@@ -2,7 +2,7 @@
 # one skill for the antenna, a reach learned with `rhr skill learn --state x,y` (seds,
 # certified stable) from three synthetic demonstrations that converge on the grasp point.
 # It is what config/examples/console.yaml's store holds:
-#   rhr store import --url sqlite:var/console-moon.sqlite --in config/examples/moon-store.yaml
+#   mkdir -p var && rhr store import --url sqlite:var/console-moon.sqlite --in config/examples/moon-store.yaml
 format: rhr-store-export
 format_version: 1
 objects:
