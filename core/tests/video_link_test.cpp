@@ -85,10 +85,14 @@ TEST(VideoLink, MalformedFramesAreRefusedWithWhy) {
   EXPECT_TRUE(contains(error_of([] { video::parse_frame(""); }), "no frame header"));
   EXPECT_TRUE(contains(error_of([] { video::parse_frame("JUNK 1 left jpeg 1 1 0 0 0 0\nx"); }),
                        "not a FRAME"));
-  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 0 1 0 0 0 0\nx"); }), "width"));
+  EXPECT_TRUE(
+      contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 0 1 0 0 0 0\nx"); }), "width"));
   EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 1 1 inf 0 0 0\nx"); }),
                        "capture_s"));
-  EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 1 1 0 0 0 2\nDETECTION a b 1 1 1 1 1 1 1\nx"); }),
+  EXPECT_TRUE(contains(error_of([] {
+                         video::parse_frame(
+                             "FRAME 1 left jpeg 1 1 0 0 0 2\nDETECTION a b 1 1 1 1 1 1 1\nx");
+                       }),
                        "detection"));
   EXPECT_TRUE(contains(error_of([] { video::parse_frame("FRAME 1 left jpeg 1 1 0 0 0 0\n"); }),
                        "no image bytes"));
@@ -99,7 +103,8 @@ TEST(VideoLink, MalformedFramesAreRefusedWithWhy) {
 std::string graph_with(const std::string& robot_serves, const std::string& op_connects,
                        const std::string& robot_extra = "      perception: { plugin: eyes }\n") {
   return "rhr: 1\nname: v\nlinks:\n  rcp: { plugin: inproc }\n  cams: { plugin: inproc }\n"
-         "roles:\n  robot:\n    kind: robot\n    components:\n      plant: { plugin: kinematic }\n" +
+         "roles:\n  robot:\n    kind: robot\n    components:\n      plant: { plugin: kinematic "
+         "}\n" +
          robot_extra + "    serves: " + robot_serves +
          "\n  operator:\n    kind: operator\n    connects: " + op_connects +
          "\n    components:\n      console: { plugin: web_console }\n";
@@ -130,8 +135,8 @@ TEST(VideoLinkGraph, BadVideoEntriesAreNamed) {
   EXPECT_TRUE(contains(errors(graph_with("{ video: cams }", "{ rcp: rcp }")), "add 'rcp:'"));
   EXPECT_TRUE(contains(errors(graph_with("{ rcp: rcp }", "{ rcp: rcp, video: cams }")),
                        "no robot role serves video on link 'cams'"));
-  EXPECT_TRUE(contains(errors(graph_with("{ rcp: rcp, video: nowhere }", "{ rcp: rcp }")),
-                       "nowhere"));
+  EXPECT_TRUE(
+      contains(errors(graph_with("{ rcp: rcp, video: nowhere }", "{ rcp: rcp }")), "nowhere"));
   EXPECT_TRUE(contains(errors(graph_with("{ rcp: rcp, vidoe: cams }", "{ rcp: rcp }")), "vidoe"));
 }
 

@@ -457,8 +457,8 @@ class Parser {
           }
         } else if (f.key == "serves" || f.key == "connects") {
           static const std::vector<std::string> link_keys = {"rcp", "video"};
-          static const std::vector<std::string> serve_keys = {"rcp",    "video",  "users",
-                                                              "limits", "runtime"};
+          static const std::vector<std::string> serve_keys = {"rcp", "video", "users", "limits",
+                                                              "runtime"};
           if (!expect_map(f.value, sub, "'" + f.key + "'")) continue;
           for (const auto& l :
                entries(f.value, sub, f.key == "serves" ? &serve_keys : &link_keys)) {
@@ -728,8 +728,7 @@ class Parser {
         error(r.where, "roles." + r.name + ".connects.rcp",
               "no robot role serves link '" + r.connects_rcp + "'");
       }
-      if (!r.connects_video.empty() && g.link(r.connects_video) &&
-          servers[r.connects_video] == 0) {
+      if (!r.connects_video.empty() && g.link(r.connects_video) && servers[r.connects_video] == 0) {
         error(r.where, "roles." + r.name + ".connects.video",
               "no robot role serves video on link '" + r.connects_video + "'");
       }

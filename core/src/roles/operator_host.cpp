@@ -10,8 +10,8 @@ namespace rhr::core {
 
 namespace {
 
-constexpr int kLinesPerTick = 256;   // lines a console takes per tick
-constexpr int kFramesPerTick = 64;   // video messages read per tick; only the newest is shown
+constexpr int kLinesPerTick = 256;  // lines a console takes per tick
+constexpr int kFramesPerTick = 64;  // video messages read per tick; only the newest is shown
 constexpr double kReconnectEveryS = 1.0;
 constexpr std::chrono::milliseconds kConnectTimeout{2000};
 

@@ -12,8 +12,8 @@
 #include "rhr/core/roles/command_server.hpp"
 #include "rhr/core/runtime/delayed_link.hpp"
 #include "robot_vision.hpp"
-#include "video_server.hpp"
 #include "role_host.hpp"
+#include "video_server.hpp"
 
 namespace rhr::core {
 

@@ -81,7 +81,8 @@ std::vector<sdk::VideoFrame> RobotPerception::encode_latest(const sdk::VideoSett
   const bool png = settings.encoding == "png";
   std::vector<int> options;
   if (png) {
-    options = {cv::IMWRITE_PNG_COMPRESSION, 1};  // fast: PNG is the lossless choice, not the small one
+    options = {cv::IMWRITE_PNG_COMPRESSION,
+               1};  // fast: PNG is the lossless choice, not the small one
   } else {
     options = {cv::IMWRITE_JPEG_QUALITY, std::clamp(settings.quality, 1, 100)};
   }

@@ -46,8 +46,8 @@ double number(std::istringstream& in, const char* field) {
 int whole(std::istringstream& in, const char* field, double lo, double hi) {
   const double v = number(in, field);
   if (v != std::floor(v) || v < lo || v > hi) {
-    throw std::invalid_argument(std::string(field) + " must be a whole number in [" +
-                                fixed(lo, 0) + ", " + fixed(hi, 0) + "]");
+    throw std::invalid_argument(std::string(field) + " must be a whole number in [" + fixed(lo, 0) +
+                                ", " + fixed(hi, 0) + "]");
   }
   return static_cast<int>(v);
 }
@@ -94,12 +94,13 @@ std::string format_frame(const sdk::VideoFrame& f) {
   std::string out = "FRAME " + std::to_string(f.sequence) + " " + token(f.camera) + " " +
                     token(f.encoding) + " " + std::to_string(f.width) + " " +
                     std::to_string(f.height) + " " + fixed(f.capture_s, 6) + " " +
-                    fixed(f.capture_unix_s, 6) + " " + fixed(f.encode_s, 6) + " " + std::to_string(f.detections.size()) + "\n";
+                    fixed(f.capture_unix_s, 6) + " " + fixed(f.encode_s, 6) + " " +
+                    std::to_string(f.detections.size()) + "\n";
   for (const auto& d : f.detections) {
     out += "DETECTION " + token(d.object_id) + " " + token(d.colour) + " " + std::to_string(d.x) +
            " " + std::to_string(d.y) + " " + std::to_string(d.width) + " " +
-           std::to_string(d.height) + " " + fixed(d.distance_m, 4) + " " +
-           fixed(d.bearing_rad, 5) + " " + fixed(d.confidence, 3) + "\n";
+           std::to_string(d.height) + " " + fixed(d.distance_m, 4) + " " + fixed(d.bearing_rad, 5) +
+           " " + fixed(d.confidence, 3) + "\n";
   }
   out += f.data;
   return out;

@@ -4,7 +4,8 @@
 // camera image: a text header, one line per detection, then the encoded image's bytes.
 //
 //   operator -> robot:  VIDEO <rate_hz> jpeg|png <quality>      or   VIDEO OFF
-//   robot -> operator:  FRAME <seq> <camera> <encoding> <w> <h> <capture_s> <capture_unix_s> <encode_s> <n>\n
+//   robot -> operator:  FRAME <seq> <camera> <encoding> <w> <h> <capture_s> <capture_unix_s>
+//   <encode_s> <n>\n
 //                       DETECTION <id|-> <colour|-> <x> <y> <w> <h> <dist_m> <bearing> <conf>\n
 //                       ... (n lines), then the image bytes
 //                       VIDEO ERROR <reason>                      (a request it refused)

@@ -60,8 +60,8 @@ bool needs_control(const std::string& keyword) {
 
 double epoch_ms_now() {
   using namespace std::chrono;
-  return static_cast<double>(duration_cast<microseconds>(system_clock::now().time_since_epoch())
-                                 .count()) /
+  return static_cast<double>(
+             duration_cast<microseconds>(system_clock::now().time_since_epoch()).count()) /
          1000.0;
 }
 
@@ -87,11 +87,14 @@ std::string Bridge::hello() const {
   std::string keep_out = "[";
   for (const auto& k : options_.keep_out) {
     if (keep_out.size() > 1) keep_out += ",";
-    keep_out += "[" + json_number(k.x) + "," + json_number(k.y) + "," + json_number(k.radius_m) + "]";
+    keep_out +=
+        "[" + json_number(k.x) + "," + json_number(k.y) + "," + json_number(k.radius_m) + "]";
   }
   keep_out += "]";
   JsonObject video;
-  video.add("rate_hz", video_.rate_hz).add("encoding", video_.encoding).add("quality", video_.quality);
+  video.add("rate_hz", video_.rate_hz)
+      .add("encoding", video_.encoding)
+      .add("quality", video_.quality);
   return JsonObject()
       .add("t", "hello")
       .add("robot", rcp_address_)
@@ -128,7 +131,8 @@ void Bridge::page_opened(ClientId id) {
   pages_.insert(id);
   sink_.send_text(id, hello());
   send_state(id);
-  if (owner_ != 0) note(id, "warn", "another page holds this console's session; this one watches nothing");
+  if (owner_ != 0)
+    note(id, "warn", "another page holds this console's session; this one watches nothing");
 }
 
 void Bridge::page_closed(ClientId id) {
@@ -176,8 +180,9 @@ void Bridge::rcp_from_page(ClientId id, const std::string& raw) {
     return;
   }
   if (line.size() > kMaxLineBytes) {
-    note(id, "error", "a command of " + std::to_string(line.size()) + " bytes was not sent: at most " +
-                          std::to_string(kMaxLineBytes));
+    note(id, "error",
+         "a command of " + std::to_string(line.size()) + " bytes was not sent: at most " +
+             std::to_string(kMaxLineBytes));
     return;
   }
   for (const char c : line) {
@@ -212,7 +217,8 @@ void Bridge::rcp_from_page(ClientId id, const std::string& raw) {
     return;
   }
   if (waiting_.size() >= options_.max_waiting_lines) {
-    note(id, "error", "not sent: " + std::to_string(waiting_.size()) + " lines are waiting already");
+    note(id, "error",
+         "not sent: " + std::to_string(waiting_.size()) + " lines are waiting already");
     return;
   }
   waiting_.push_back(line);
@@ -237,8 +243,9 @@ void Bridge::video_from_page(ClientId id, const std::string& args) {
   video_.rate_hz = *rate;
   video_.encoding = w[1];
   video_.quality = static_cast<int>(*quality);
-  note(id, "info", "video: " + json_number(*rate) + " frames/s, " + w[1] +
-                       (w[1] == "jpeg" ? " quality " + std::to_string(video_.quality) : ""));
+  note(id, "info",
+       "video: " + json_number(*rate) + " frames/s, " + w[1] +
+           (w[1] == "jpeg" ? " quality " + std::to_string(video_.quality) : ""));
 }
 
 void Bridge::delay_from_page(ClientId id, const std::string& args) {
@@ -370,7 +377,8 @@ void Bridge::receive_frame(const sdk::VideoFrame& f) {
   auto msg = std::make_shared<std::string>();
   msg->reserve(4 + header.size() + f.data.size());
   const auto n = static_cast<std::uint32_t>(header.size());
-  for (int shift = 24; shift >= 0; shift -= 8) msg->push_back(static_cast<char>((n >> shift) & 0xff));
+  for (int shift = 24; shift >= 0; shift -= 8)
+    msg->push_back(static_cast<char>((n >> shift) & 0xff));
   *msg += header;
   *msg += f.data;
   sink_.send_frame(owner_, f.camera, std::move(msg));

@@ -34,10 +34,10 @@ struct KeepOut {
 };
 
 struct BridgeOptions {
-  sdk::VideoSettings video;        ///< what a page gets until it asks for another
-  std::vector<KeepOut> keep_out;   ///< drawn on the map
-  int drive_steps = 20;            ///< steps a held drive button asks for
-  double step_length_m = 0.04;     ///< the ghost's guess of one step
+  sdk::VideoSettings video;       ///< what a page gets until it asks for another
+  std::vector<KeepOut> keep_out;  ///< drawn on the map
+  int drive_steps = 20;           ///< steps a held drive button asks for
+  double step_length_m = 0.04;    ///< the ghost's guess of one step
   std::size_t max_waiting_lines = 256;
 };
 
@@ -65,12 +65,12 @@ class Bridge {
  private:
   enum class Sent { Other, Connect, ControlBegin, ControlEnd, Disconnect };
   void note(ClientId id, const std::string& level, const std::string& text);  // lock held
-  void send_state(ClientId id);                                              // lock held
-  void rcp_from_page(ClientId id, const std::string& line);                  // lock held
-  void video_from_page(ClientId id, const std::string& args);                // lock held
-  void delay_from_page(ClientId id, const std::string& args);                // lock held
+  void send_state(ClientId id);                                               // lock held
+  void rcp_from_page(ClientId id, const std::string& line);                   // lock held
+  void video_from_page(ClientId id, const std::string& args);                 // lock held
+  void delay_from_page(ClientId id, const std::string& args);                 // lock held
   void log_line(const char* dir, const std::string& line, double t_s, long long id);
-  std::string hello() const;                                                 // lock held
+  std::string hello() const;  // lock held
 
   BridgeOptions options_;
   PageSink& sink_;

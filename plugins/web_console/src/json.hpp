@@ -16,9 +16,13 @@ std::string json_number(double v);
 class JsonObject {
  public:
   JsonObject& add(const std::string& key, const std::string& value);
-  JsonObject& add(const std::string& key, const char* value) { return add(key, std::string(value)); }
+  JsonObject& add(const std::string& key, const char* value) {
+    return add(key, std::string(value));
+  }
   JsonObject& add(const std::string& key, double value);
-  JsonObject& add(const std::string& key, int value) { return add(key, static_cast<double>(value)); }
+  JsonObject& add(const std::string& key, int value) {
+    return add(key, static_cast<double>(value));
+  }
   JsonObject& add(const std::string& key, bool value);
   /// `json` is written as it is: an array or object built by the caller.
   JsonObject& raw(const std::string& key, const std::string& json);

@@ -96,17 +96,17 @@ class WebConsole : public sdk::Console, private web::ServerHandler, private web:
     port_file_ = params.get_string("port_file");
     // The robot's side works before start() and after stop(): lines and frames simply
     // reach no page.
-    bridge_ = std::make_unique<web::Bridge>(bridge_options_, static_cast<web::PageSink&>(*this),
-                                            log());
+    bridge_ =
+        std::make_unique<web::Bridge>(bridge_options_, static_cast<web::PageSink&>(*this), log());
   }
 
   void start() override {
     server_ = std::make_unique<web::WebServer>(options_, web::page_assets(),
                                                static_cast<web::ServerHandler&>(*this), logger());
     server_->start();
-    log().info("the console is at http://{}:{}/", options_.address.find(':') != std::string::npos
-                                                       ? "[" + options_.address + "]"
-                                                       : options_.address,
+    log().info("the console is at http://{}:{}/",
+               options_.address.find(':') != std::string::npos ? "[" + options_.address + "]"
+                                                               : options_.address,
                server_->port());
     if (!port_file_.empty()) {
       std::ofstream out(port_file_ + ".tmp");

@@ -1,5 +1,6 @@
 #include "web_server.hpp"
 
+#include <atomic>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -9,10 +10,9 @@
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <deque>
-#include <atomic>
 #include <list>
-#include <optional>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 
 namespace rhr::plugins::web {
@@ -142,9 +142,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     do_read();
   }
   void do_read() {
-    ws_.async_read(buffer_, [self = shared_from_this()](error_code ec, std::size_t) {
-      self->on_read(ec);
-    });
+    ws_.async_read(buffer_,
+                   [self = shared_from_this()](error_code ec, std::size_t) { self->on_read(ec); });
   }
   void on_read(error_code ec) {
     if (ec) {
@@ -248,8 +247,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     parser_->header_limit(kHeaderLimit);
     parser_->body_limit(kBodyLimit);
     stream_.expires_after(kRequestTimeout);
-    http::async_read(stream_, buffer_, *parser_,
-                     [self = shared_from_this()](error_code ec, std::size_t) { self->on_read(ec); });
+    http::async_read(
+        stream_, buffer_, *parser_,
+        [self = shared_from_this()](error_code ec, std::size_t) { self->on_read(ec); });
   }
 
   void on_read(error_code ec) {
@@ -376,8 +376,8 @@ void WebServer::Impl::do_accept() {
 
 WebServer::WebServer(ServerOptions options, std::vector<Asset> assets, ServerHandler& handler,
                      std::shared_ptr<spdlog::logger> log)
-    : impl_(std::make_unique<Impl>(std::move(options), std::move(assets), handler,
-                                   std::move(log))) {}
+    : impl_(
+          std::make_unique<Impl>(std::move(options), std::move(assets), handler, std::move(log))) {}
 
 WebServer::~WebServer() { stop(); }
 

@@ -32,7 +32,7 @@ struct ServerOptions {
   /// HTTP and WebSocket connections at once; beyond, the oldest that has not opened a
   /// WebSocket is closed to make room, else the new one.
   std::size_t max_connections = 64;
-  std::size_t max_message_bytes = 65536;  ///< largest WebSocket message from a page
+  std::size_t max_message_bytes = 65536;   ///< largest WebSocket message from a page
   std::size_t max_queued_messages = 4096;  ///< text messages waiting for a slow page
   /// Origins allowed besides http://HOST:PORT of the bound address, 127.0.0.1 and localhost.
   std::vector<std::string> extra_origins;

@@ -27,7 +27,8 @@ HttpReply http_get(int port, const std::string& target, const std::string& host)
   net::io_context ioc;
   beast::tcp_stream stream(ioc);
   stream.expires_after(std::chrono::seconds(10));
-  stream.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
+  stream.connect(
+      tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
   http::request<http::empty_body> req(http::verb::get, target, 11);
   req.set(http::field::host, host.empty() ? "127.0.0.1:" + std::to_string(port) : host);
   http::write(stream, req);
@@ -37,7 +38,8 @@ HttpReply http_get(int port, const std::string& target, const std::string& host)
   HttpReply r;
   r.status = static_cast<int>(res.result_int());
   r.body = res.body();
-  for (const auto& f : res) r.headers.emplace_back(std::string(f.name_string()), std::string(f.value()));
+  for (const auto& f : res)
+    r.headers.emplace_back(std::string(f.name_string()), std::string(f.value()));
   beast::error_code ec;
   stream.socket().shutdown(tcp::socket::shutdown_both, ec);
   return r;

@@ -4,9 +4,9 @@
 // the Moon that streams video with its detections). Plugins are loaded from the build.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
-#include <atomic>
 #include <chrono>
 #include <fstream>
 #include <sstream>
@@ -37,7 +37,9 @@ rhr::core::PluginLoader make_loader() {
 
 std::string origin(int port) { return "http://127.0.0.1:" + std::to_string(port); }
 
-bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+bool has(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
 
 std::string all_seen(const PageClient& p) {
   std::string out;
@@ -92,11 +94,29 @@ TEST(WebConsolePage, IsServedFromThePluginWithItsNamedControls) {
   EXPECT_EQ(r.status, 200);
   EXPECT_TRUE(has(r.header("Content-Type"), "text/html"));
   EXPECT_TRUE(has(r.header("Content-Security-Policy"), "default-src 'self'"));
-  for (const char* name : {"Connect", "Disconnect", "Take control", "Release control", "Stop",
-                           "Forward", "Back", "Turn left", "Turn right", "Head left",
-                           "Head right", "Head up", "Head down", "Send", "Go to", "Grab", "Drop",
-                           "Use", "aria-label=\"Left camera\"", "aria-label=\"Right camera\"",
-                           "aria-label=\"Log\"", "aria-label=\"Select strategy\"", "Delay (s)"}) {
+  for (const char* name : {"Connect",
+                           "Disconnect",
+                           "Take control",
+                           "Release control",
+                           "Stop",
+                           "Forward",
+                           "Back",
+                           "Turn left",
+                           "Turn right",
+                           "Head left",
+                           "Head right",
+                           "Head up",
+                           "Head down",
+                           "Send",
+                           "Go to",
+                           "Grab",
+                           "Drop",
+                           "Use",
+                           "aria-label=\"Left camera\"",
+                           "aria-label=\"Right camera\"",
+                           "aria-label=\"Log\"",
+                           "aria-label=\"Select strategy\"",
+                           "Delay (s)"}) {
     EXPECT_TRUE(has(r.body, name)) << name;
   }
   EXPECT_FALSE(has(r.body, "http://")) << "no CDN: every file comes from the console";
@@ -155,7 +175,8 @@ TEST(WebConsoleSocket, GarbageFromAPageGetsAClearMessageAndTheConsoleGoesOn) {
   // A command over the robot's line limit, in 100-byte fragments: reassembled and refused.
   page.send_fragmented("rcp QUERY PARAM " + std::string(3000, 'x'), 100);
   EXPECT_TRUE(page.wait_for("a command of 3012 bytes was not sent", 5s)) << all_seen(page);
-  for (const char* bad : {"delay -1", "delay NaN", "delay nan", "delay 1e999", "delay ", "delay 1,3"}) {
+  for (const char* bad :
+       {"delay -1", "delay NaN", "delay nan", "delay 1e999", "delay ", "delay 1,3"}) {
     page.send(bad);
     EXPECT_TRUE(page.wait_for("delay refused", 5s)) << bad << "\n" << all_seen(page);
   }
@@ -327,21 +348,22 @@ TEST(WebConsoleVideo, FramesCarryTheirCaptureTimeAndDetections) {
   }
   const auto port_file = dir.path() / "port";
   const auto file = dir.path() / "video.yaml";
-  std::ofstream(file) << "rhr: 1\nname: console_video\nclock: { mode: wall, step_s: 0.002 }\n"
-                         "store: { plugin: sqlite, params: { path: "
-                      << store
-                      << " } }\n"
-                         "links:\n  rcp: { plugin: inproc }\n  video: { plugin: inproc }\n"
-                         "roles:\n  robot:\n    kind: robot\n    components:\n"
-                         "      plant: { plugin: simbody, params: { scene: "
-                      << kSource
-                      << "/models/scenes/moon.yaml } }\n"
-                         "      perception: { plugin: colour_blobs, rate_hz: 10 }\n"
-                         "    serves: { rcp: rcp, video: video }\n"
-                         "  operator:\n    kind: operator\n    connects: { rcp: rcp, video: video }\n"
-                         "    components:\n      console: { plugin: web_console, params: { port: 0, "
-                         "port_file: "
-                      << port_file.string() << " } }\n";
+  std::ofstream(file)
+      << "rhr: 1\nname: console_video\nclock: { mode: wall, step_s: 0.002 }\n"
+         "store: { plugin: sqlite, params: { path: "
+      << store
+      << " } }\n"
+         "links:\n  rcp: { plugin: inproc }\n  video: { plugin: inproc }\n"
+         "roles:\n  robot:\n    kind: robot\n    components:\n"
+         "      plant: { plugin: simbody, params: { scene: "
+      << kSource
+      << "/models/scenes/moon.yaml } }\n"
+         "      perception: { plugin: colour_blobs, rate_hz: 10 }\n"
+         "    serves: { rcp: rcp, video: video }\n"
+         "  operator:\n    kind: operator\n    connects: { rcp: rcp, video: video }\n"
+         "    components:\n      console: { plugin: web_console, params: { port: 0, "
+         "port_file: "
+      << port_file.string() << " } }\n";
   RunningGraph run(file, loader);
   const int port = read_port(port_file);
   ASSERT_GT(port, 0);
@@ -397,18 +419,19 @@ TEST(WebConsoleVideo, APageThatAcknowledgesGetsFreshPngFrames) {
   rhr_test::TempDir dir("rhr_web_console_png");
   const auto port_file = dir.path() / "port";
   const auto file = dir.path() / "video.yaml";
-  std::ofstream(file) << "rhr: 1\nname: console_png\nclock: { mode: wall, step_s: 0.002 }\n"
-                         "links:\n  rcp: { plugin: inproc }\n  video: { plugin: inproc }\n"
-                         "roles:\n  robot:\n    kind: robot\n    components:\n"
-                         "      plant: { plugin: simbody, params: { scene: "
-                      << kSource
-                      << "/models/scenes/moon.yaml } }\n"
-                         "      perception: { plugin: colour_blobs, rate_hz: 10 }\n"
-                         "    serves: { rcp: rcp, video: video }\n"
-                         "  operator:\n    kind: operator\n    connects: { rcp: rcp, video: video }\n"
-                         "    components:\n      console: { plugin: web_console, params: { port: 0, "
-                         "video_encoding: png, port_file: "
-                      << port_file.string() << " } }\n";
+  std::ofstream(file)
+      << "rhr: 1\nname: console_png\nclock: { mode: wall, step_s: 0.002 }\n"
+         "links:\n  rcp: { plugin: inproc }\n  video: { plugin: inproc }\n"
+         "roles:\n  robot:\n    kind: robot\n    components:\n"
+         "      plant: { plugin: simbody, params: { scene: "
+      << kSource
+      << "/models/scenes/moon.yaml } }\n"
+         "      perception: { plugin: colour_blobs, rate_hz: 10 }\n"
+         "    serves: { rcp: rcp, video: video }\n"
+         "  operator:\n    kind: operator\n    connects: { rcp: rcp, video: video }\n"
+         "    components:\n      console: { plugin: web_console, params: { port: 0, "
+         "video_encoding: png, port_file: "
+      << port_file.string() << " } }\n";
   RunningGraph run(file, loader);
   const int port = read_port(port_file);
   ASSERT_GT(port, 0);
@@ -428,8 +451,7 @@ TEST(WebConsoleVideo, APageThatAcknowledgesGetsFreshPngFrames) {
 
 TEST(WebConsoleJson, EscapesRobotTextSoItStaysText) {
   using rhr::plugins::web::json_string;
-  EXPECT_EQ(json_string("<img src=x onerror=alert(1)>"),
-            "\"\\u003cimg src=x onerror=alert(1)>\"");
+  EXPECT_EQ(json_string("<img src=x onerror=alert(1)>"), "\"\\u003cimg src=x onerror=alert(1)>\"");
   EXPECT_EQ(json_string("a\"b\\c\n\x01"), "\"a\\\"b\\\\c\\n\\u0001\"");
   EXPECT_EQ(json_string("\xff\xc3\xa4"), "\"\\ufffd\xc3\xa4\"") << "invalid UTF-8 is replaced";
   EXPECT_EQ(json_string("\xed\xa0\x80"), "\"\\ufffd\\ufffd\\ufffd\"") << "no surrogates";

@@ -2,8 +2,8 @@
 /// @file
 /// Consoles: the operator's interface to a remote robot (seed §3.3.1).
 
-#include <opencv2/core/mat.hpp>
 #include <cstdint>
+#include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,8 +29,8 @@ struct VideoSettings {
 
 /// One object the robot's perception found in a frame, as seen in that camera's image.
 struct FrameDetection {
-  std::string object_id;  ///< the catalogued object, or empty for an unknown blob
-  std::string colour;     ///< its colour class
+  std::string object_id;                    ///< the catalogued object, or empty for an unknown blob
+  std::string colour;                       ///< its colour class
   int x = 0, y = 0, width = 0, height = 0;  ///< its box in this image, px
   double distance_m = 0;                    ///< from the robot's base, horizontal
   double bearing_rad = 0;                   ///< 0 ahead, positive to the left
@@ -55,9 +55,9 @@ struct VideoFrame {
 
 /// The operator's links as the host sees them (interface 1.1).
 struct LinkState {
-  bool rcp_open = false;    ///< the command link is connected
-  bool video_open = false;  ///< the video link is connected (false when the role has none)
-  bool has_video = false;   ///< the role's graph names a video link
+  bool rcp_open = false;       ///< the command link is connected
+  bool video_open = false;     ///< the video link is connected (false when the role has none)
+  bool has_video = false;      ///< the role's graph names a video link
   double one_way_delay_s = 0;  ///< the delay stage of the command link now
   std::string rcp_address;     ///< the command link's address, as the graph names it
   std::string video_address;   ///< the video link's, or empty

@@ -118,7 +118,7 @@ struct RoleSpec {
   /// video: LINK }`, the link it takes them from. Lossy by design (docs/rcp.md, "Video").
   std::string serves_video;
   std::string connects_video;
-  std::string users_file;    ///< robot: `serves: { users: FILE }`, relative to the graph
+  std::string users_file;      ///< robot: `serves: { users: FILE }`, relative to the graph
   SourceLocation users_where;  ///< where the users file is named
   /// robot: `serves: { limits: {...}, runtime: {...} }`, the RCP server's limits and the
   /// values and bounds of its runtime parameters (docs/rcp.md, "Limits")
