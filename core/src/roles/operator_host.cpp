@@ -41,6 +41,20 @@ std::unique_ptr<DelayedChannel> OperatorHost::connect(const Link& link) const {
       hs.graph->seed ^ (&link == video_link_ ? 0x71de0 : 0x0e47), link.version);
 }
 
+void OperatorHost::observe_rcp() {
+  const HostServices& hs = services();
+  if (!hs.messages || !channel_) return;
+  const std::string& link = rcp_link_->spec->name;
+  std::string robot = link;
+  for (const RoleSpec& r : hs.graph->roles) {
+    if (r.serves_rcp == link) robot = r.name;
+  }
+  channel_->observe([log = hs.messages, link, from = name(), to = robot](
+                        const std::string& line, double sent_s, double arrived_s) {
+    log->add(link, from, to, line, sent_s, arrived_s);
+  });
+}
+
 void OperatorHost::start(const std::map<std::string, std::unique_ptr<Link>>& links) {
   if (spec().connects_rcp.empty()) return;
   const HostServices& hs = services();
@@ -48,6 +62,7 @@ void OperatorHost::start(const std::map<std::string, std::unique_ptr<Link>>& lin
   if (!spec().connects_video.empty()) video_link_ = links.at(spec().connects_video).get();
   channel_ = connect(*rcp_link_);
   log().info("connected to link '{}'", rcp_link_->spec->name);
+  observe_rcp();
   if (video_link_) {
     video_ = connect(*video_link_);
     log().info("connected to video link '{}'", video_link_->spec->name);
@@ -110,6 +125,7 @@ bool OperatorHost::reconnect(double t_s) {
   last_reconnect_s_ = t_s;
   try {
     channel_ = connect(*rcp_link_);
+    observe_rcp();
     peer_closed_ = false;
     if (video_link_ && (video_closed_ || !video_)) {
       video_ = connect(*video_link_);

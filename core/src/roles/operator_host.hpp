@@ -33,6 +33,8 @@ class OperatorHost final : public RoleHost {
   void exchange_video(double t_s);
   // Connects `link` through a delay stage; throws RuntimeError naming the link and why.
   std::unique_ptr<DelayedChannel> connect(const Link& link) const;
+  // Lets the run's message log see the command link's lines (HostServices::messages).
+  void observe_rcp();
   // A closed command link is connected again for a console that reconnects().
   bool reconnect(double t_s);
   void apply_delay_request();
