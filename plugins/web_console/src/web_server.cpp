@@ -404,7 +404,13 @@ void WebServer::start() {
     s.hosts.push_back(h + ":" + p);
     s.origins.push_back("http://" + h + ":" + p);
   }
-  for (const auto& o : s.options.extra_origins) s.origins.push_back(o);
+  for (const auto& o : s.options.extra_origins) {
+    s.origins.push_back(o);
+    // A page served under that name sends it as Host too.
+    for (const char* scheme : {"http://", "https://"}) {
+      if (o.rfind(scheme, 0) == 0) s.hosts.push_back(o.substr(std::string(scheme).size()));
+    }
+  }
   s.work.emplace(s.ioc.get_executor());
   s.do_accept();
   s.thread = std::thread([&s] {
