@@ -449,6 +449,57 @@ TEST(WebConsoleVideo, APageThatAcknowledgesGetsFreshPngFrames) {
   EXPECT_GE(png, 10) << "acknowledged, frames keep coming";
 }
 
+// A video link slower than the stream (50 kB/s for ~90 kB/s of JPEG): the robot drops
+// frames rather than queue them, so what arrives stays fresh instead of falling behind.
+TEST(WebConsoleVideo, ASlowLinkDropsFramesInsteadOfFallingBehind) {
+  const auto loader = make_loader();
+  rhr_test::TempDir dir("rhr_web_console_slow");
+  const auto port_file = dir.path() / "port";
+  const auto file = dir.path() / "slow.yaml";
+  std::ofstream(file)
+      << "rhr: 1\nname: console_slow\nclock: { mode: wall, step_s: 0.002 }\n"
+         "links:\n  rcp: { plugin: inproc }\n"
+         "  video: { plugin: inproc, delay: { bandwidth_bps: 400000 } }\n"
+         "roles:\n  robot:\n    kind: robot\n    components:\n"
+         "      plant: { plugin: simbody, params: { scene: "
+      << kSource
+      << "/models/scenes/moon.yaml } }\n"
+         "      perception: { plugin: colour_blobs, rate_hz: 10 }\n"
+         "    serves: { rcp: rcp, video: video }\n"
+         "  operator:\n    kind: operator\n    connects: { rcp: rcp, video: video }\n"
+         "    components:\n      console: { plugin: web_console, params: { port: 0, "
+         "video_quality: 90, port_file: "
+      << port_file.string() << " } }\n";
+  RunningGraph run(file, loader);
+  const int port = read_port(port_file);
+  ASSERT_GT(port, 0);
+  PageClient page(port, origin(port));
+  page.send("rcp CONNECT operator");
+  const auto start = std::chrono::steady_clock::now();
+  double worst_late_s = 0;
+  int frames = 0;
+  while (std::chrono::steady_clock::now() - start < 8s) {
+    auto m = page.next(5s);
+    ASSERT_TRUE(m) << all_seen(page);
+    if (m->text) continue;
+    page.send("ack");
+    ++frames;
+    const auto at = m->data.find("\"capture_unix_ms\":");
+    ASSERT_NE(at, std::string::npos);
+    const double capture_ms = std::stod(m->data.substr(at + 18));
+    const double now_ms = std::chrono::duration<double, std::milli>(
+                              std::chrono::system_clock::now().time_since_epoch())
+                              .count();
+    if (std::chrono::steady_clock::now() - start > 5s) {
+      worst_late_s = std::max(worst_late_s, (now_ms - capture_ms) / 1000);
+    }
+  }
+  EXPECT_GT(frames, 20) << "the link still carries what it can";
+  EXPECT_LT(frames, 8 * 20) << "not every frame of 2 cameras at 10 Hz fits 50 kB/s";
+  // Queued, the backlog after 8 s would be seconds long; dropped, a frame is fresh.
+  EXPECT_LT(worst_late_s, 1.5) << frames << " frames";
+}
+
 TEST(WebConsoleJson, EscapesRobotTextSoItStaysText) {
   using rhr::plugins::web::json_string;
   EXPECT_EQ(json_string("<img src=x onerror=alert(1)>"), "\"\\u003cimg src=x onerror=alert(1)>\"");
