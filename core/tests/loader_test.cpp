@@ -93,7 +93,9 @@ TEST(Loader, InterfaceMajorVersionMismatch) {
   LoadError e = expect_load_error(fixture_loader(), "fx_interface_major");
   EXPECT_EQ(e.code(), LoadErrorCode::InterfaceMismatch);
   EXPECT_TRUE(contains(e.what(), "rhr.console 99.0")) << e.what();
-  EXPECT_TRUE(contains(e.what(), "rhr.console 1.0")) << e.what();
+  EXPECT_TRUE(contains(
+      e.what(), "this runtime provides rhr.console " + rhr::sdk::Console::interface_version.str()))
+      << e.what();
 }
 
 TEST(Loader, APerceptionPluginOfInterfaceOneIsRefused) {
@@ -264,10 +266,9 @@ TEST(Catalog, DeepAndOversizedManifestsAreInvalidWithThePlace) {
   ASSERT_EQ(cat.problems().size(), 2u);
   EXPECT_EQ(cat.problems()[0].reason(),
             (dir / "deep.rhr.yaml").string() + ":2:76: nesting is too deep: more than 64 levels");
-  EXPECT_EQ(
-      cat.problems()[1].reason(),
-      (dir / "huge.rhr.yaml").string() +
-          ": cannot read manifest: file is 1048577 bytes; the limit is 1048576 (1 MiB)");
+  EXPECT_EQ(cat.problems()[1].reason(),
+            (dir / "huge.rhr.yaml").string() +
+                ": cannot read manifest: file is 1048577 bytes; the limit is 1048576 (1 MiB)");
   EXPECT_EQ(cat.searched()[0].status, "0 manifests, 2 invalid");
   fs::remove_all(dir);
 }
