@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
+#include "message_log.hpp"
 #include "rhr/core/graph/graph.hpp"
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/core/runtime/executor.hpp"
-#include "message_log.hpp"
 #include "rhr/core/runtime/run_report.hpp"
 #include "rhr/sdk/console.hpp"
 #include "rhr/sdk/demonstrator.hpp"
