@@ -21,6 +21,7 @@ const rhrBin = path.resolve(arg('--rhr', path.join(source, 'build/bin/rhr')));
 const artifacts = path.resolve(arg('--artifacts', path.join(source, 'build/e2e-artifacts')));
 const chromiumPath = arg('--chromium', fs.existsSync('/usr/lib/chromium/chromium') ? '/usr/lib/chromium/chromium' : '/usr/bin/chromium');
 fs.mkdirSync(artifacts, { recursive: true });
+fs.rmSync(path.join(artifacts, 'failure.png'), { force: true });  // from an earlier run
 
 let chromium;
 try {
