@@ -93,7 +93,9 @@ TEST(Loader, InterfaceMajorVersionMismatch) {
   LoadError e = expect_load_error(fixture_loader(), "fx_interface_major");
   EXPECT_EQ(e.code(), LoadErrorCode::InterfaceMismatch);
   EXPECT_TRUE(contains(e.what(), "rhr.console 99.0")) << e.what();
-  EXPECT_TRUE(contains(e.what(), "rhr.console 1.0")) << e.what();
+  EXPECT_TRUE(contains(
+      e.what(), "this runtime provides rhr.console " + rhr::sdk::Console::interface_version.str()))
+      << e.what();
 }
 
 TEST(Loader, APerceptionPluginOfInterfaceOneIsRefused) {
