@@ -13,6 +13,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <optional>
@@ -21,6 +22,7 @@
 #include <vector>
 
 #include "footsteps.hpp"
+#include "keepout_map.hpp"
 #include "preview_control.hpp"
 #include "rhr/sdk/kinematics.hpp"
 #include "rhr/sdk/locomotion.hpp"
@@ -61,6 +63,13 @@ void require_positive(const std::optional<double>& v, const char* what) {
   }
 }
 
+// `v` with `digits` decimals, as error messages and the model's text show it.
+std::string fixed(double v, int digits) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+
 Eigen::Vector3d rotation_error(const Eigen::Matrix3d& want, const Eigen::Matrix3d& have) {
   const Eigen::AngleAxisd aa(want * have.transpose());
   return aa.angle() * aa.axis();
@@ -82,7 +91,7 @@ class LipmWalk : public sdk::Locomotion {
             .in("m/s²")
             .describe("gravity of the plant; 0: measured by the IMU when the first request "
                       "arrives (9.81 without an IMU)"),
-        ParamSpec::real("com_height_m", 0.29)
+        ParamSpec::real("com_height_m", 0.27)
             .range(0.1, 1)
             .in("m")
             .describe("CoM height while walking"),
@@ -100,7 +109,7 @@ class LipmWalk : public sdk::Locomotion {
             .range(0, 0.1)
             .in("rad")
             .describe("extra roll of the stance hip in single support, against its servo's give"),
-        ParamSpec::real("zmp_inward_m", 0.015)
+        ParamSpec::real("zmp_inward_m", 0.005)
             .range(0, 0.03)
             .in("m")
             .describe("ZMP in single support, inward of the sole's centre"),
@@ -129,19 +138,39 @@ class LipmWalk : public sdk::Locomotion {
             .in("s")
             .describe("preview sample time"),
         ParamSpec::real("attitude_gain", 0.0)
-            .range(0, 5)
+            .range(-5, 5)
             .describe("ankle rotation per radian of torso tilt (IMU)"),
         ParamSpec::real("torso_gain", 0.0)
-            .range(0, 5)
+            .range(-5, 5)
             .describe("pelvis rotation in the IK per radian of torso tilt (IMU)"),
         ParamSpec::real("attitude_damping_s", 0.05)
             .range(0, 1)
             .in("s")
             .describe("ankle rotation per rad/s of tilt rate, as a time constant"),
         ParamSpec::real("cop_gain", 0.0)
-            .range(0, 50)
+            .range(-50, 50)
             .in("rad/m")
             .describe("ankle rotation per metre of CoP error (sole switches)"),
+        ParamSpec::real("swing_mass_kg", 0.75)
+            .range(0, 100)
+            .in("kg")
+            .describe("mass that moves with the swing foot (HOAP-3: foot, ankle, shank and half "
+                      "the thigh), whose accelerations the CoM plan makes up for; 0: none"),
+        ParamSpec::real("swing_mass_height_m", 0.08)
+            .range(0, 1)
+            .in("m")
+            .describe("height of that mass above the swing sole"),
+        ParamSpec::text("map", "").describe(
+            "YAML file of keep-out circles in the odometry frame that go-to walks around; "
+            "empty: none"),
+        ParamSpec::real("map_clearance_m", 0.15)
+            .range(0, 1)
+            .in("m")
+            .describe("distance the robot's middle keeps from each keep-out circle"),
+        ParamSpec::real("model_mass_error", 0)
+            .range(-0.5, 0.5)
+            .describe("the controller's model is wrong by this fraction: trunk, arms and head "
+                      "(1 + e) times their mass, the legs (1 - e); for tests of model error"),
         ParamSpec::real("drift_per_m", 0.05)
             .at_least(0)
             .describe("odometry confidence lost per metre"),
@@ -179,7 +208,12 @@ class LipmWalk : public sdk::Locomotion {
     cop_gain_ = params.get_double("cop_gain");
     drift_per_m_ = params.get_double("drift_per_m");
     drift_per_rad_ = params.get_double("drift_per_rad");
+    clearance_ = params.get_double("map_clearance_m");
+    swing_mass_ = params.get_double("swing_mass_kg");
+    swing_mass_height_ = params.get_double("swing_mass_height_m");
+    mass_error_ = params.get_double("model_mass_error");
     load_model(context);
+    load_map(context, params.get_string("map"));
   }
 
   std::vector<std::string> controlled_joints() const override {
@@ -231,8 +265,36 @@ class LipmWalk : public sdk::Locomotion {
         if (std::hypot(r.x - c.x, r.y - c.y) > kMaxDistanceM) {
           throw std::invalid_argument("lipm_walk: go-to target is more than 1 km away");
         }
-        plan = plan_go_to(left, right, r.x, r.y, r.heading_rad.has_value(),
-                          r.heading_rad.value_or(0), limits);
+        if (map_.circles.empty()) {
+          plan = plan_go_to(left, right, r.x, r.y, r.heading_rad.has_value(),
+                            r.heading_rad.value_or(0), limits);
+          break;
+        }
+        const Eigen::Vector2d target(r.x, r.y);
+        if (const KeepOut* k = keepout_at(map_, target, clearance_)) {
+          refuse(LocomotionFailure::Unreachable,
+                 "target (" + fixed(r.x, 3) + ", " + fixed(r.y, 3) +
+                     ") is inside keep-out area '" + k->name + "' (radius " +
+                     fixed(k->radius, 2) + " m, clearance " +
+                     fixed(clearance_, 2) + " m) of " + map_.source);
+          return;
+        }
+        const auto path = plan_path(map_, {c.x, c.y}, target, clearance_);
+        if (!path) {
+          refuse(LocomotionFailure::Blocked,
+                 "no path reaches (" + fixed(r.x, 3) + ", " +
+                     fixed(r.y, 3) + ") around the keep-out areas of " + map_.source);
+          return;
+        }
+        for (std::size_t i = 0; i < path->size(); ++i) {
+          const bool last = i + 1 == path->size();
+          const auto leg = plan_go_to(left, right, (*path)[i].x(), (*path)[i].y(),
+                                      last && r.heading_rad.has_value(), r.heading_rad.value_or(0),
+                                      limits);
+          for (const auto& p : leg) (p.side == Side::Left ? left : right) = p.to;
+          plan.insert(plan.end(), leg.begin(), leg.end());
+        }
+        if (path->size() > 1) log().info("go-to around the keep-out areas: {} corners", path->size() - 1);
         break;
       }
       case LocomotionRequest::Stop:
@@ -272,10 +334,13 @@ class LipmWalk : public sdk::Locomotion {
                                   std::to_string(state.position.size()) + " positions for " +
                                   std::to_string(joint_names.size()) + " joints");
     }
+    if (!started_ && status_ != MotionStatus::Running) return {};
     if (!started_) begin(state, sensors);
     time_ += dt;
     sense(sensors, dt);
-    if (status_ == MotionStatus::Failed) return hold(joint_names);
+    if (status_ == MotionStatus::Failed && failure_.reason == LocomotionFailure::Fell) {
+      return hold(joint_names);
+    }
     if (!planned_) {
       replan(pending_, std::max(time_, ready_until_));
       planned_ = true;
@@ -330,6 +395,55 @@ class LipmWalk : public sdk::Locomotion {
     double start, ds, ss;  // double support begins at `start`, then the swing
   };
 
+  // A request that cannot be met: the walk in progress comes to a stand, and the walker
+  // says why (the command server's 551).
+  void refuse(LocomotionFailure::Reason reason, const std::string& detail) {
+    log().warn("{}: {}", sdk::to_string(reason), detail);
+    if (status_ == MotionStatus::Running && started_) {
+      pending_.clear();
+      replan({}, std::max(time_, ready_until_));
+      planned_ = true;
+    }
+    failure_ = {reason, detail};
+    status_ = MotionStatus::Failed;
+  }
+
+  void load_map(const sdk::ComponentContext& context, const std::string& name) {
+    if (name.empty()) return;
+    try {
+      map_ = load_keepout_map(sdk::find_data_file(name, context));
+    } catch (const std::exception& e) {
+      throw std::runtime_error(std::string("lipm_walk: parameter 'map': ") + e.what());
+    }
+    log().info("keep-out map {}: {} circles", map_.source, map_.circles.size());
+  }
+
+  // The model with the trunk's links (1 + e) and the legs' (1 - e) times their URDF mass.
+  std::string perturb_masses(const std::string& xml) const {
+    std::string out = xml;
+    std::size_t at = 0;
+    while ((at = out.find("<link", at)) != std::string::npos) {
+      const std::size_t name_at = out.find("name=\"", at);
+      const std::size_t end = out.find("</link>", at);
+      if (name_at == std::string::npos || end == std::string::npos) break;
+      const std::size_t name_end = out.find('"', name_at + 6);
+      const std::string name = out.substr(name_at + 6, name_end - name_at - 6);
+      const std::size_t mass = out.find("<mass", at);
+      if (mass != std::string::npos && mass < end) {
+        const std::size_t v = out.find("value=\"", mass) + 7;
+        const std::size_t v_end = out.find('"', v);
+        const double m = std::stod(out.substr(v, v_end - v));
+        const auto chain = model_->chain(name);
+        const bool leg = !chain.empty() && (std::find(legs_.begin(), legs_.end(), chain.front()) !=
+                                            legs_.end());
+        const double scaled = m * (leg ? 1 - mass_error_ : 1 + mass_error_);
+        out.replace(v, v_end - v, fixed(scaled, 9));
+      }
+      at = end;
+    }
+    return out;
+  }
+
   void load_model(const sdk::ComponentContext& context) {
     std::string xml;
     if (auto* plant = context.peer<sdk::Plant>("plant")) xml = plant->robot_description();
@@ -340,6 +454,19 @@ class LipmWalk : public sdk::Locomotion {
     } catch (const std::exception& e) {
       throw std::runtime_error(std::string("lipm_walk: parameter 'model': ") + e.what());
     }
+    find_legs();
+    if (mass_error_ != 0) {
+      if (xml.empty()) {
+        xml = sdk::read_data_file(sdk::find_data_file(model_param_, context), 64 << 20);
+      }
+      model_ = sdk::RobotModel::from_urdf_string(perturb_masses(xml), "the perturbed model");
+      find_legs();
+      log().warn("the controller's model masses are perturbed: trunk x{:.3f}, legs x{:.3f} ({:.3f} kg)",
+                 1 + mass_error_, 1 - mass_error_, model_->total_mass());
+    }
+  }
+
+  void find_legs() {
     for (const auto* sole : {&left_sole_, &right_sole_}) {
       if (!model_->has_link(*sole)) {
         throw std::runtime_error("lipm_walk: the model '" + model_->name() +
@@ -400,6 +527,8 @@ class LipmWalk : public sdk::Locomotion {
     if (!(gravity_ > 0.1 && gravity_ < 100)) gravity_ = 9.81;
     preview_.emplace(preview_period_, com_height_, gravity_, preview_s_);
     future_.assign(preview_->horizon(), 0.0);
+    future_y_.assign(preview_->horizon(), 0.0);
+    total_mass_ = model_->total_mass();
     // The odometry frame: the middle of the feet, facing where they face.
     left_ = foot_at({0, 0, 0}, Side::Left, limits_.separation_m);
     right_ = foot_at({0, 0, 0}, Side::Right, limits_.separation_m);
@@ -409,8 +538,10 @@ class LipmWalk : public sdk::Locomotion {
     ready_until_ = ready_;
     started_ = true;
     log().info(
-        "walking on g = {:.2f} m/s², CoM at {:.3f} m, preview {} samples ({} Riccati iterations)",
-        gravity_, com_height_, preview_->horizon(), preview_->iterations());
+        "walking on g = {:.2f} m/s², CoM at {:.3f} m, preview {} samples ({} Riccati "
+        "iterations, {:.1f} % of the gains' weight)",
+        gravity_, com_height_, preview_->horizon(), preview_->iterations(),
+        100 * preview_->captured());
   }
 
   // Keeps the steps under way at `from`, drops the rest, and times `plan` after them.
@@ -483,13 +614,15 @@ class LipmWalk : public sdk::Locomotion {
     const double t_ = preview_->period();
     while (sample_time_ + t_ <= time_ + 1e-12) {
       for (std::size_t j = 0; j < future_.size(); ++j) {
-        future_[j] = zmp_ref(sample_time_ + t_ * static_cast<double>(j + 1)).x();
+        const double t = sample_time_ + t_ * static_cast<double>(j + 1);
+        // The plan's CoM is the cart-table's: the swing leg's own dynamics would move the
+        // ZMP off the reference, so the reference the CoM follows is moved the other way.
+        const Eigen::Vector2d p = zmp_ref(t) - swing_zmp_error(t);
+        future_[j] = p.x();
+        future_y_[j] = p.y();
       }
       ux_ = preview_->jerk(sx_, future_.data());
-      for (std::size_t j = 0; j < future_.size(); ++j) {
-        future_[j] = zmp_ref(sample_time_ + t_ * static_cast<double>(j + 1)).y();
-      }
-      uy_ = preview_->jerk(sy_, future_.data());
+      uy_ = preview_->jerk(sy_, future_y_.data());
       sx_ = PreviewControl::advance(sx_, ux_, t_);
       sy_ = PreviewControl::advance(sy_, uy_, t_);
       sample_time_ += t_;
@@ -497,6 +630,34 @@ class LipmWalk : public sdk::Locomotion {
     const double tau = time_ - sample_time_;
     cx_ = PreviewControl::advance(sx_, ux_, tau);
     cy_ = PreviewControl::advance(sy_, uy_, tau);
+  }
+
+  // Where the swinging foot's sole is at `t` (x, y, z), when a foot swings then.
+  std::optional<Eigen::Vector3d> swing_at(double t) const {
+    for (const auto& s : steps_) {
+      const double phi = (t - s.start - s.ds) / s.ss;
+      if (phi < 0 || phi >= 1) continue;
+      const double h = lift_share_ > 0 ? smooth((phi - lift_share_) / (1 - 2 * lift_share_))
+                                       : phi - std::sin(2 * kPi * phi) / (2 * kPi);
+      return Eigen::Vector3d(s.from.x + h * (s.to.x - s.from.x), s.from.y + h * (s.to.y - s.from.y),
+                             swing_height_ * (1 - std::cos(2 * kPi * phi)) / 2);
+    }
+    return std::nullopt;
+  }
+
+  // How far the swing leg's accelerations move the ZMP from the cart-table's: its mass
+  // (`swing_mass_kg`, carried `swing_mass_height_m` above the sole) accelerates
+  // horizontally below the CoM height, and vertically beside the support point.
+  Eigen::Vector2d swing_zmp_error(double t) const {
+    if (swing_mass_ <= 0) return Eigen::Vector2d::Zero();
+    constexpr double h = 0.01;
+    const auto a = swing_at(t - h), b = swing_at(t), c = swing_at(t + h);
+    if (!a || !b || !c) return Eigen::Vector2d::Zero();
+    const Eigen::Vector3d acc = (*a - 2 * *b + *c) / (h * h);
+    const double z = b->z() + swing_mass_height_;
+    const Eigen::Vector2d lever = b->head<2>() - zmp_ref(t);
+    return swing_mass_ / (total_mass_ * gravity_) *
+           (acc.head<2>() * (com_height_ - z) + acc.z() * lever);
   }
 
   // Steps whose swing has ended move their foot for good.
@@ -567,7 +728,7 @@ class LipmWalk : public sdk::Locomotion {
     const double yaw = yaw_r + wrap_angle(yaw_l - yaw_r) / 2;
     Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
     base.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    if (have_imu_ && torso_gain_ > 0) {
+    if (have_imu_ && torso_gain_ != 0) {
       // The torso is tilted back against what the IMU measures (hip strategy).
       base.linear() = base.linear() *
                       Eigen::AngleAxisd(-torso_gain_ * pitch_, Eigen::Vector3d::UnitY()) *
@@ -669,7 +830,7 @@ class LipmWalk : public sdk::Locomotion {
       roll_ = alpha * (roll_ + w.x() * dt) + (1 - alpha) * roll_acc;
       pitch_ = alpha * (pitch_ + w.y() * dt) + (1 - alpha) * pitch_acc;
       if ((std::abs(roll_) > kFallTiltRad || std::abs(pitch_) > kFallTiltRad) &&
-          status_ != MotionStatus::Failed) {
+          failure_.reason != LocomotionFailure::Fell) {
         failure_ = {LocomotionFailure::Fell, "torso tilted by roll " +
                                                  std::to_string(roll_ * 180 / kPi) + "°, pitch " +
                                                  std::to_string(pitch_ * 180 / kPi) + "°"};
@@ -710,15 +871,18 @@ class LipmWalk : public sdk::Locomotion {
 
   // Parameters.
   std::string model_param_, left_sole_, right_sole_;
-  double gravity_param_ = 0, com_height_ = 0.29;
+  double gravity_param_ = 0, com_height_ = 0.27;
   StepLimits limits_;
-  double zmp_inward_ = 0.015, hip_roll_comp_ = 0.015;
+  double zmp_inward_ = 0.005, hip_roll_comp_ = 0.015;
   double single_ = 0.7, double_ = 0.1, start_ = 0.8, settle_ = 0.6, ready_ = 1.0;
   double lift_share_ = 0;
   double swing_height_ = 0.04, preview_s_ = 1.6, preview_period_ = 0.01;
   double torso_gain_ = 0;
   double attitude_gain_ = 0.0, attitude_damping_ = 0.05, cop_gain_ = 0;
   double drift_per_m_ = 0.05, drift_per_rad_ = 0.02;
+  double clearance_ = 0.15, mass_error_ = 0;
+  double swing_mass_ = 0.75, swing_mass_height_ = 0.08;
+  KeepOutMap map_;
 
   // The model.
   std::optional<sdk::RobotModel> model_;
@@ -741,7 +905,8 @@ class LipmWalk : public sdk::Locomotion {
   FootPose left_, right_;
   double walked_ = 0, turned_ = 0;
   std::optional<PreviewControl> preview_;
-  std::vector<double> future_;
+  std::vector<double> future_, future_y_;
+  double total_mass_ = 1;
   Eigen::Vector3d sx_ = Eigen::Vector3d::Zero(), sy_ = Eigen::Vector3d::Zero();  // at sample_time_
   Eigen::Vector3d cx_ = Eigen::Vector3d::Zero(), cy_ = Eigen::Vector3d::Zero();  // at time_
   double ux_ = 0, uy_ = 0, sample_time_ = 0;

@@ -41,10 +41,18 @@ PreviewControl::PreviewControl(double period_s, double com_height_m, double grav
   Eigen::Vector3d v = c.transpose() * q_zmp;
   const auto n = static_cast<std::size_t>(std::lround(preview_s / period_s));
   gains_.resize(n);
+  double sum = 0;
   for (std::size_t j = 0; j < n; ++j) {
     gains_[j] = b.dot(v) / s;
+    sum += gains_[j];
     v = closed.transpose() * v;
   }
+  // A finite preview drops the tail of the gains, and then a constant reference p is
+  // tracked at p · Σf / K₁: on the Moon (z_c / g six times Earth's) 5 % short, 5 cm a metre
+  // from the origin. Scaled so that Σf = K₁, the CoM settles on the reference anywhere.
+  captured_ = sum / state_gain_[0];
+  if (!(captured_ > 0)) throw std::runtime_error("preview control: the preview gains vanish");
+  for (double& g : gains_) g /= captured_;
 }
 
 double PreviewControl::jerk(const Eigen::Vector3d& x, const double* future) const {

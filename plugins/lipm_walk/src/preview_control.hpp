@@ -27,6 +27,9 @@ class PreviewControl {
   static Eigen::Vector3d advance(const Eigen::Vector3d& x, double u, double tau);
   /// The ZMP of state `x`.
   double zmp(const Eigen::Vector3d& x) const { return x[0] - height_over_g_ * x[2]; }
+  /// Share of the infinite preview's weight the horizon held, before the gains were scaled
+  /// to track a constant reference exactly (1: the horizon is long enough).
+  double captured() const { return captured_; }
   /// Riccati iterations the gains took to converge.
   int iterations() const { return iterations_; }
 
@@ -36,6 +39,7 @@ class PreviewControl {
   Eigen::RowVector3d state_gain_;  // K
   std::vector<double> gains_;      // f_1 .. f_N
   int iterations_ = 0;
+  double captured_ = 1;
 };
 
 }  // namespace rhr::lipm

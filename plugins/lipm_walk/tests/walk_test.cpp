@@ -4,159 +4,21 @@
 // or pitch beyond 45°, at any instant.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <map>
-#include <stdexcept>
 #include <string>
+#include <tuple>
 
-#include "rhr/core/plugin/loader.hpp"
-#include "rhr/sdk/locomotion.hpp"
-#include "rhr/sdk/plant.hpp"
+#include "keepout_map.hpp"
+#include "walk_harness.hpp"
 
 namespace {
 
-using rhr::sdk::LocomotionRequest;
-using rhr::sdk::MotionStatus;
-constexpr double kPi = 3.14159265358979323846;
-
-rhr::core::PluginLoader& loader() {
-  static rhr::core::PluginLoader l = [] {
-    rhr::core::SearchPath path;
-    path.add(RHR_PLUGIN_DIR, "test");
-    return rhr::core::PluginLoader(rhr::core::PluginCatalog::discover(path));
-  }();
-  return l;
-}
-
-double yaw_of(const Eigen::Isometry3d& t) { return std::atan2(t.linear()(1, 0), t.linear()(0, 0)); }
-
-class Walk {
- public:
-  explicit Walk(const std::string& scene, std::map<std::string, double> walker_params = {})
-      : plant_handle_(loader().create("simbody", rhr::sdk::Kind::Plant)),
-        walker_handle_(loader().create("lipm_walk", rhr::sdk::Kind::Locomotion)) {
-    plant_ = plant_handle_.as<rhr::sdk::Plant>();
-    walker_ = walker_handle_.as<rhr::sdk::Locomotion>();
-    rhr::sdk::ComponentContext pc;
-    pc.role = "robot";
-    pc.name = "plant";
-    pc.base_dir = RHR_SOURCE_DIR "/models";
-    rhr::sdk::Params pp;
-    pp.apply_defaults(plant_handle_.info().parameters);
-    if (!scene.empty()) pp.set("scene", std::string(RHR_SOURCE_DIR "/models/scenes/") + scene);
-    plant_->configure(pc, pp);
-    rhr::sdk::ComponentContext wc = pc;
-    wc.name = "walk";
-    wc.find_peer = [this](const std::string& n) -> rhr::sdk::Component* {
-      return n == "plant" ? plant_ : nullptr;
-    };
-    rhr::sdk::Params wp;
-    wp.apply_defaults(walker_handle_.info().parameters);
-    for (const auto& [k, v] : walker_params) wp.set(k, v);
-    walker_->configure(wc, wp);
-    for (int i = 0; i < 300; ++i) plant_->step(1e-3);  // settle on the soles
-    standing_height_ = plant_->ground_truth().base.translation().z();
-    start_ = feet_middle();
-  }
-
-  // Runs `request` until it ends or `max_s` passes; returns the final status.
-  MotionStatus run(const LocomotionRequest& request, double max_s = 120) {
-    walker_->request(request);
-    return drive(max_s, [&] { return walker_->status() != MotionStatus::Running; });
-  }
-
-  template <class Done>
-  MotionStatus drive(double max_s, Done done) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const int per = std::max(1, static_cast<int>(std::lround(update_s_ / 1e-3)));
-    for (double t = 0; t < max_s; t += per * 1e-3) {
-      const auto c0 = std::chrono::steady_clock::now();
-      plant_->command(walker_->update(plant_->joint_state(), plant_->sensors(), per * 1e-3,
-                                      plant_->joint_names()));
-      control_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
-      ++updates_;
-      for (int k = 0; k < per; ++k) {
-        plant_->step(1e-3);
-        observe();
-      }
-      sim_s_ += per * 1e-3;
-      if (done()) break;
-    }
-    wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return walker_->status();
-  }
-
-  void observe() {
-    const Eigen::Isometry3d base = plant_->ground_truth().base;
-    const Eigen::Vector3d z = base.linear().col(2);
-    const double tilt = std::acos(std::clamp(z.z(), -1.0, 1.0));
-    max_tilt_deg_ = std::max(max_tilt_deg_, tilt * 180 / kPi);
-    min_height_ratio_ = std::min(min_height_ratio_, base.translation().z() / standing_height_);
-    fell_ = fell_ || tilt > kPi / 4 || base.translation().z() < 0.6 * standing_height_;
-  }
-
-  // Ground truth of the middle of the soles, in the start frame (x, y, heading).
-  Eigen::Vector3d feet_middle() const {
-    const Eigen::Isometry3d l = plant_->ground_truth_link_pose("l_sole");
-    const Eigen::Isometry3d r = plant_->ground_truth_link_pose("r_sole");
-    const Eigen::Vector3d m = (l.translation() + r.translation()) / 2;
-    const double yl = yaw_of(l), yr = yaw_of(r);
-    return {m.x(), m.y(), yr + std::remainder(yl - yr, 2 * kPi) / 2};
-  }
-  // Where the robot is relative to where it started, in the start's frame.
-  Eigen::Vector3d moved() const {
-    const Eigen::Vector3d now = feet_middle();
-    const double c = std::cos(start_.z()), s = std::sin(start_.z());
-    const double dx = now.x() - start_.x(), dy = now.y() - start_.y();
-    return {c * dx + s * dy, -s * dx + c * dy, std::remainder(now.z() - start_.z(), 2 * kPi)};
-  }
-
-  rhr::sdk::Locomotion& walker() { return *walker_; }
-  double update_s_ = 0.001;  // the walker runs at the plant rate, as the robot host runs it
-  rhr::sdk::Plant& plant() { return *plant_; }
-  bool fell() const { return fell_; }
-  double max_tilt_deg() const { return max_tilt_deg_; }
-  double min_height_ratio() const { return min_height_ratio_; }
-  double sim_s() const { return sim_s_; }
-  double wall_s() const { return wall_s_; }
-  double control_us() const { return updates_ ? 1e6 * control_s_ / updates_ : 0; }
-
- private:
-  rhr::core::ComponentHandle plant_handle_, walker_handle_;
-  rhr::sdk::Plant* plant_ = nullptr;
-  rhr::sdk::Locomotion* walker_ = nullptr;
-  double standing_height_ = 0;
-  Eigen::Vector3d start_;
-  bool fell_ = false;
-  double max_tilt_deg_ = 0, min_height_ratio_ = 1e9;
-  double sim_s_ = 0, wall_s_ = 0, control_s_ = 0;
-  long updates_ = 0;
-};
-
-LocomotionRequest walk(int steps) {
-  LocomotionRequest r;
-  r.type = LocomotionRequest::Walk;
-  r.steps = steps;
-  return r;
-}
-LocomotionRequest turn(double deg) {
-  LocomotionRequest r;
-  r.type = LocomotionRequest::Turn;
-  r.angle_rad = deg * kPi / 180;
-  return r;
-}
-
-std::string summary(const Walk& w) {
-  const Eigen::Vector3d m = w.moved();
-  return "moved (" + std::to_string(m.x()) + ", " + std::to_string(m.y()) + ", " +
-         std::to_string(m.z() * 180 / kPi) + "°), max tilt " + std::to_string(w.max_tilt_deg()) +
-         "°, min height " + std::to_string(w.min_height_ratio()) + " of standing, " +
-         std::to_string(w.sim_s()) + " s simulated in " + std::to_string(w.wall_s()) +
-         " s, walker " + std::to_string(w.control_us()) + " µs per update";
-}
+using namespace walk_harness;
 
 class OnEarthAndMoon : public ::testing::TestWithParam<std::string> {};
 
@@ -173,8 +35,8 @@ TEST_P(OnEarthAndMoon, TakesTheWalkingPostureAndShiftsItsWeightOntoTheSupportFoo
   const rhr::sdk::LocomotionState s = w.walker().state();
   ASSERT_EQ(s.phase, rhr::sdk::GaitPhase::RightSupport);
   ASSERT_TRUE(s.zmp_measured.has_value()) << "the sole switches give a ZMP";
-  // The right sole's centre is at y = -0.044; the ZMP sits zmp_inward_m (1.5 cm) inside it.
-  EXPECT_NEAR(s.zmp_planned.y(), -0.029, 0.004) << "planned ZMP on the right sole";
+  // The right sole's centre is at y = -0.044; the ZMP sits zmp_inward_m (5 mm) inside it.
+  EXPECT_NEAR(s.zmp_planned.y(), -0.039, 0.004) << "planned ZMP on the right sole";
   // The measured ZMP is inside the right sole (y from -0.0805 to -0.0075), 3 mm in.
   EXPECT_LT(s.zmp_measured->y(), -0.0105)
       << "measured ZMP (" << s.zmp_measured->x() << ", " << s.zmp_measured->y() << ")";
@@ -194,41 +56,86 @@ TEST_P(OnEarthAndMoon, TakesTheWalkingPostureAndShiftsItsWeightOntoTheSupportFoo
   std::printf("%s: weight shift: %s\n", GetParam().c_str(), summary(w).c_str());
 }
 
-TEST_P(OnEarthAndMoon, WalksTenStepsForwardWithoutFalling) {
-  if (GetParam() == "lab.yaml") {
-    GTEST_SKIP() << "on Earth the robot falls after 3 to 5 forward steps (README, Status)";
-  }
+// The support polygon margin the tests ask of the measured ZMP: the sole switches' centre
+// of pressure stays this far inside the hull of the soles that carry weight (the soles are
+// 0.108 × 0.073 m), so no foot rocks onto an edge.
+constexpr double kZmpMarginM = 0.005;
+
+TEST_P(OnEarthAndMoon, WalksTwentyStepsForwardWithTheZmpInsideTheSupportPolygon) {
   Walk w(GetParam());
-  EXPECT_EQ(w.run(walk(10)), MotionStatus::Completed) << w.walker().failure().detail;
+  w.track_zmp_ = true;
+  EXPECT_EQ(w.run(walk(20)), MotionStatus::Completed) << w.walker().failure().detail;
   const Eigen::Vector3d m = w.moved();
   EXPECT_FALSE(w.fell()) << summary(w);
-  EXPECT_NEAR(m.x(), 0.5, 0.1) << summary(w);
+  EXPECT_LT(w.max_tilt_deg(), 5) << summary(w);
+  EXPECT_NEAR(m.x(), 1.0, 0.1) << summary(w);
   EXPECT_NEAR(m.y(), 0, 0.05) << summary(w);
-  EXPECT_NEAR(m.z(), 0, 10 * kPi / 180) << summary(w);
+  EXPECT_NEAR(m.z(), 0, 5 * kPi / 180) << summary(w);
+  EXPECT_GT(w.min_zmp_margin_m(), kZmpMarginM) << summary(w);
   const auto odo = w.walker().odometry();
-  EXPECT_NEAR(odo.x, 0.5, 1e-6) << "ten steps of 5 cm";
-  std::printf("%s: 10 steps: %s\n", GetParam().c_str(), summary(w).c_str());
+  EXPECT_NEAR(odo.x, 1.0, 1e-6) << "twenty steps of 5 cm";
+  std::printf("%s: 20 steps: %s\n", GetParam().c_str(), summary(w).c_str());
 }
 
-TEST_P(OnEarthAndMoon, WalksBackward) {
+TEST_P(OnEarthAndMoon, WalksTenStepsBackward) {
   Walk w(GetParam());
-  EXPECT_EQ(w.run(walk(-6)), MotionStatus::Completed) << w.walker().failure().detail;
+  w.track_zmp_ = true;
+  EXPECT_EQ(w.run(walk(-10)), MotionStatus::Completed) << w.walker().failure().detail;
   EXPECT_FALSE(w.fell()) << summary(w);
-  EXPECT_NEAR(w.moved().x(), -0.3, 0.08) << summary(w);
+  EXPECT_LT(w.max_tilt_deg(), 5) << summary(w);
+  EXPECT_NEAR(w.moved().x(), -0.5, 0.08) << summary(w);
+  EXPECT_NEAR(w.moved().y(), 0, 0.05) << summary(w);
+  EXPECT_GT(w.min_zmp_margin_m(), kZmpMarginM) << summary(w);
+  std::printf("%s: 10 steps back: %s\n", GetParam().c_str(), summary(w).c_str());
 }
 
-TEST_P(OnEarthAndMoon, TurnsNinetyDegreesLeftInPlace) {
-  Walk w(GetParam());
-  EXPECT_EQ(w.run(turn(90)), MotionStatus::Completed) << w.walker().failure().detail;
+class Turns : public ::testing::TestWithParam<std::tuple<std::string, double>> {};
+
+TEST_P(Turns, InPlace) {
+  const auto& [scene, deg] = GetParam();
+  Walk w(scene);
+  w.track_zmp_ = true;
+  EXPECT_EQ(w.run(turn(deg)), MotionStatus::Completed) << w.walker().failure().detail;
   const Eigen::Vector3d m = w.moved();
   EXPECT_FALSE(w.fell()) << summary(w);
-  EXPECT_NEAR(m.z() * 180 / kPi, 90, 10) << summary(w);
+  EXPECT_LT(w.max_tilt_deg(), 5) << summary(w);
+  EXPECT_NEAR(std::remainder(m.z() * 180 / kPi - deg, 360), 0, 5) << summary(w);
   EXPECT_LT(std::hypot(m.x(), m.y()), 0.05) << summary(w);
-  std::printf("%s: turn 90: %s\n", GetParam().c_str(), summary(w).c_str());
+  EXPECT_GT(w.min_zmp_margin_m(), kZmpMarginM) << summary(w);
+  std::printf("%s: turn %.0f: %s\n", scene.c_str(), deg, summary(w).c_str());
+}
+
+INSTANTIATE_TEST_SUITE_P(OnEarthAndMoon, Turns,
+                         ::testing::Combine(::testing::Values("lab.yaml", "moon.yaml"),
+                                            ::testing::Values(90.0, -90.0, 180.0)),
+                         [](const ::testing::TestParamInfo<std::tuple<std::string, double>>& p) {
+                           const double deg = std::get<1>(p.param);
+                           return std::string(std::get<0>(p.param) == "lab.yaml" ? "Earth"
+                                                                                  : "Moon") +
+                                  (deg < 0 ? "Right" : "Left") +
+                                  std::to_string(static_cast<int>(std::abs(deg)));
+                         });
+
+TEST_P(OnEarthAndMoon, GoesToAPointAndTurnsToTheAskedHeading) {
+  Walk w(GetParam());
+  w.track_zmp_ = true;
+  EXPECT_EQ(w.run(go_to(0.4, 0.2, 0)), MotionStatus::Completed) << w.walker().failure().detail;
+  EXPECT_FALSE(w.fell()) << summary(w);
+  const auto odo = w.walker().odometry();
+  EXPECT_NEAR(odo.x, 0.4, 1e-6);
+  EXPECT_NEAR(odo.y, 0.2, 1e-6);
+  // Ground truth within the issue's 5 cm and 5°.
+  const Eigen::Vector3d m = w.moved();
+  EXPECT_LT(std::hypot(m.x() - 0.4, m.y() - 0.2), 0.05) << summary(w);
+  EXPECT_NEAR(m.z() * 180 / kPi, 0, 5) << summary(w);
+  EXPECT_GT(w.min_zmp_margin_m(), kZmpMarginM) << summary(w);
+  EXPECT_LT(odo.confidence, 1.0) << "confidence falls with the distance walked";
+  std::printf("%s: go to (0.4, 0.2, 0°): %s\n", GetParam().c_str(), summary(w).c_str());
 }
 
 TEST_P(OnEarthAndMoon, StopsMidWalkWithBothFeetDown) {
   Walk w(GetParam());
+  w.track_zmp_ = true;
   w.walker().request(walk(20));
   w.drive(4.0, [] { return false; });
   w.walker().request(LocomotionRequest::stop());
@@ -244,27 +151,7 @@ TEST_P(OnEarthAndMoon, StopsMidWalkWithBothFeetDown) {
   EXPECT_GT(left, 0.2 * (left + right)) << "left " << left << " N, right " << right << " N";
   EXPECT_GT(right, 0.2 * (left + right)) << "left " << left << " N, right " << right << " N";
   EXPECT_LT(w.moved().x(), 0.5) << "stopped long before 20 steps";
-}
-
-TEST_P(OnEarthAndMoon, GoesToAPointAndTurnsToTheAskedHeading) {
-  if (GetParam() == "lab.yaml") GTEST_SKIP() << "walks forward: falls on Earth (README, Status)";
-  Walk w(GetParam());
-  LocomotionRequest r;
-  r.type = LocomotionRequest::GoTo;
-  r.x = 0.4;
-  r.y = 0.2;
-  r.heading_rad = 0;
-  EXPECT_EQ(w.run(r), MotionStatus::Completed) << w.walker().failure().detail;
-  EXPECT_FALSE(w.fell()) << summary(w);
-  const auto odo = w.walker().odometry();
-  EXPECT_NEAR(odo.x, 0.4, 1e-6);
-  EXPECT_NEAR(odo.y, 0.2, 1e-6);
-  // Ground truth within the issue's 5 cm and 5°.
-  const Eigen::Vector3d m = w.moved();
-  EXPECT_LT(std::hypot(m.x() - 0.4, m.y() - 0.2), 0.05) << summary(w);
-  EXPECT_NEAR(m.z() * 180 / kPi, 0, 5) << summary(w);
-  EXPECT_LT(odo.confidence, 1.0) << "confidence falls with the distance walked";
-  std::printf("%s: go to (0.4, 0.2, 0°): %s\n", GetParam().c_str(), summary(w).c_str());
+  EXPECT_GT(w.min_zmp_margin_m(), kZmpMarginM) << summary(w);
 }
 
 // Pushed over, the walker says it fell (the reason the command server puts in its 551) and
@@ -307,6 +194,168 @@ INSTANTIATE_TEST_SUITE_P(Scenes, OnEarthAndMoon, ::testing::Values("lab.yaml", "
                            return p.param == "lab.yaml" ? "Earth" : "Moon";
                          });
 
+
+// The controller's model is not the plant: its trunk 10 % heavier and its legs 10 % lighter,
+// or the other way round; the walk goes on.
+class WithModelError : public ::testing::TestWithParam<std::tuple<std::string, double>> {};
+
+TEST_P(WithModelError, WalksTenStepsWithoutFalling) {
+  const auto& [scene, error] = GetParam();
+  Walk w(scene, {{"model_mass_error", error}});
+  w.track_zmp_ = true;
+  EXPECT_EQ(w.run(walk(10)), MotionStatus::Completed) << w.walker().failure().detail;
+  EXPECT_FALSE(w.fell()) << summary(w);
+  EXPECT_LT(w.max_tilt_deg(), 5) << summary(w);
+  EXPECT_NEAR(w.moved().x(), 0.5, 0.05) << summary(w);
+  std::printf("%s, model masses %+.0f %%: %s\n", scene.c_str(), error * 100, summary(w).c_str());
+}
+
+INSTANTIATE_TEST_SUITE_P(OnEarthAndMoon, WithModelError,
+                         ::testing::Combine(::testing::Values("lab.yaml", "moon.yaml"),
+                                            ::testing::Values(0.1, -0.1)),
+                         [](const ::testing::TestParamInfo<std::tuple<std::string, double>>& p) {
+                           return std::string(std::get<0>(p.param) == "lab.yaml" ? "Earth"
+                                                                                  : "Moon") +
+                                  (std::get<1>(p.param) > 0 ? "TrunkHeavier" : "TrunkLighter");
+                         });
+
+// A push on the torso for 0.1 s in mid single support; the impulses are below the largest
+// survived (README, Pushes).
+struct Push {
+  const char* scene;
+  Eigen::Vector3d force;  // N, for 0.1 s
+  const char* name;
+};
+
+class WhenPushed : public ::testing::TestWithParam<Push> {};
+
+TEST_P(WhenPushed, KeepsWalking) {
+  const Push& p = GetParam();
+  Walk w(p.scene);
+  w.walker().request(walk(8));
+  // The third swing (0.3 s into it): ready 1 s, start 0.8 s, then steps of 0.8 s.
+  w.push(p.force, 0.1, 1.0 + 0.8 + 2 * 0.8 + 0.1 + 0.3);
+  EXPECT_EQ(w.drive(30, [&] { return w.walker().status() != MotionStatus::Running; }),
+            MotionStatus::Completed)
+      << w.walker().failure().detail;
+  EXPECT_FALSE(w.fell()) << summary(w);
+  std::printf("%s pushed %s (%.2f N·s): %s\n", p.scene, p.name, p.force.norm() * 0.1,
+              summary(w).c_str());
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    OnEarthAndMoon, WhenPushed,
+    ::testing::Values(Push{"lab.yaml", {0, 15, 0}, "EarthSideways"},
+                      Push{"lab.yaml", {15, 0, 0}, "EarthForward"},
+                      Push{"moon.yaml", {0, 3, 0}, "MoonSideways"},
+                      Push{"moon.yaml", {3, 0, 0}, "MoonForward"}),
+    [](const ::testing::TestParamInfo<Push>& p) { return std::string(p.param.name); });
+
+// Go-to in the Moon's corridor with the keep-out map of its craters: five trips, each from a
+// start near a crater (the scene's robot moved there) to a target around it, the map put into
+// that start's odometry frame. Each ends within 5 cm and 5° of its target in ground truth.
+struct Trip {
+  double start_x, start_y;          // in the scene
+  double x, y, heading_deg;         // the target, in the scene
+  const char* name;
+};
+
+// moon-map.yaml moved into the odometry frame of a robot standing at (x, y) in the scene
+// (the odometry starts at the middle of the feet, 0.021 m behind the robot's origin).
+std::string map_for_start(double x, double y) {
+  const rhr::lipm::KeepOutMap m =
+      rhr::lipm::load_keepout_map(RHR_SOURCE_DIR "/models/scenes/moon-map.yaml");
+  char name[96];
+  std::snprintf(name, sizeof name, "moon-map-from-%.3f-%.3f.yaml", x, y);
+  const auto file = scratch_dir() / name;
+  std::ofstream out(file);
+  out << "rhr_keepout_map: 1\nframe: odometry\ncircles:\n";
+  for (const auto& c : m.circles) {
+    out << "  - { name: " << c.name << ", at: [" << c.centre.x() - x << ", "
+        << c.centre.y() - y << "], radius: " << c.radius << " }\n";
+  }
+  return file.string();
+}
+
+class InTheMoonCorridor : public ::testing::TestWithParam<Trip> {};
+
+TEST_P(InTheMoonCorridor, GoesToATargetAroundTheCraters) {
+  const Trip& t = GetParam();
+  Walk w(scene_with_robot_at("moon.yaml", t.start_x, t.start_y), {},
+         {{"map", map_for_start(t.start_x, t.start_y)}});
+  // The target in the odometry frame: the scene's, less the start of the feet's middle.
+  const double ox = t.start_x - 0.021, oy = t.start_y;
+  EXPECT_EQ(w.run(go_to(t.x - ox, t.y - oy, t.heading_deg), 200), MotionStatus::Completed)
+      << w.walker().failure().detail;
+  EXPECT_FALSE(w.fell()) << summary(w);
+  const Eigen::Vector3d at = w.feet_middle();
+  EXPECT_LT(std::hypot(at.x() - t.x, at.y() - t.y), 0.05)
+      << "ground truth (" << at.x() << ", " << at.y() << "), " << summary(w);
+  EXPECT_NEAR(std::remainder(at.z() * 180 / kPi - t.heading_deg, 360), 0, 5) << summary(w);
+  std::printf("moon corridor %s: ended at (%.3f, %.3f, %.1f°) for (%.3f, %.3f, %.0f°): %s\n",
+              t.name, at.x(), at.y(), at.z() * 180 / kPi, t.x, t.y, t.heading_deg,
+              summary(w).c_str());
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Moon, InTheMoonCorridor,
+    ::testing::Values(Trip{2.4, 0.0, 3.9, 0.35, 0, "BehindTheFirstCrater"},
+                      Trip{4.6, 0.2, 6.4, -0.3, 0, "BehindTheSecondCrater"},
+                      Trip{7.2, 0.0, 8.9, 0.5, 0, "BehindTheThirdCrater"},
+                      Trip{4.6, 0.2, 5.6, 0.35, 90, "NorthOfTheSecondCrater"},
+                      Trip{7.2, 0.0, 8.1, -0.35, -90, "SouthOfTheThirdCrater"}),
+    [](const ::testing::TestParamInfo<Trip>& p) { return std::string(p.param.name); });
+
+// A target inside a keep-out area, or one no way reaches, fails with that reason, and the
+// robot does not move.
+TEST(KeepOutAreas, ATargetInACraterOrWalledInFailsWithTheReason) {
+  Walk w("moon.yaml", {}, {{"map", RHR_SOURCE_DIR "/models/scenes/moon-map.yaml"}});
+  w.walker().request(go_to(3.25, 0.4, std::nullopt));
+  EXPECT_EQ(w.walker().status(), MotionStatus::Failed);
+  EXPECT_EQ(w.walker().failure().reason, rhr::sdk::LocomotionFailure::Unreachable);
+  EXPECT_NE(w.walker().failure().detail.find("first crater"), std::string::npos)
+      << w.walker().failure().detail;
+  w.drive(0.5, [] { return false; });
+  EXPECT_LT(w.moved().head<2>().norm(), 0.005) << "nothing moved";
+
+  const auto file = scratch_dir() / "walled-in.yaml";
+  {
+    std::ofstream out(file);
+    out << "rhr_keepout_map: 1\ncircles:\n";
+    for (int k = 0; k < 10; ++k) {
+      const double a = 2 * kPi * k / 10;
+      out << "  - { at: [" << 2 + 0.8 * std::cos(a) << ", " << 0.8 * std::sin(a)
+          << "], radius: 0.2 }\n";
+    }
+  }
+  Walk v("lab.yaml", {}, {{"map", file.string()}});
+  v.walker().request(go_to(2.0, 0.0, std::nullopt));
+  EXPECT_EQ(v.walker().status(), MotionStatus::Failed);
+  EXPECT_EQ(v.walker().failure().reason, rhr::sdk::LocomotionFailure::Blocked);
+  // A target it can reach still walks afterwards.
+  EXPECT_EQ(v.run(walk(2)), MotionStatus::Completed) << v.walker().failure().detail;
+}
+
+TEST(KeepOutAreas, ABadMapFileIsAClearConfigurationError) {
+  const auto bad = scratch_dir() / "negative.yaml";
+  std::ofstream(bad) << "rhr_keepout_map: 1\ncircles:\n  - { at: [1, 2], radius: -1 }\n";
+  try {
+    Walk w("moon.yaml", {}, {{"map", bad.string()}});
+    ADD_FAILURE() << "a negative radius is refused";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("parameter 'map'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(bad.string() + ":3:27"), std::string::npos) << e.what();
+  }
+  try {
+    Walk w("moon.yaml", {}, {{"map", "/nonexistent/moon-map.yaml"}});
+    ADD_FAILURE() << "a missing map is refused";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/moon-map.yaml"), std::string::npos)
+        << e.what();
+  }
+}
+
+
 }  // namespace
 
 namespace {
@@ -325,14 +374,25 @@ TEST(LipmWalkDebug, Trace) {
   if (const char* g = std::getenv("LIPM_LIFT")) params["lift_share"] = std::atof(g);
   if (const char* g = std::getenv("LIPM_SEP")) params["separation_m"] = std::atof(g);
   if (const char* g = std::getenv("LIPM_SS")) params["single_support_s"] = std::atof(g);
-  Walk w(env, params);
-  if (const char* d = std::getenv("LIPM_DT")) w.update_s_ = std::atof(d);
+  std::map<std::string, std::string> texts;
+  if (const char* m = std::getenv("LIPM_MAP")) texts["map"] = m;
+  std::string scene = env;
+  if (const char* at = std::getenv("LIPM_AT")) {  // "x,y": the robot moved there in the scene
+    scene = scene_with_robot_at(env, std::atof(at), std::atof(std::strchr(at, ',') + 1));
+  }
+  Walk w(scene, params, texts);
+  w.track_zmp_ = true;
   LocomotionRequest r = walk(std::getenv("LIPM_STEPS") ? std::atoi(std::getenv("LIPM_STEPS")) : 10);
   if (const char* g = std::getenv("LIPM_LEN")) r.step_length_m = std::atof(g);
+  if (const char* g = std::getenv("LIPM_GOTO")) {  // "x,y,heading_deg" in the odometry frame
+    double x = 0, y = 0, h = 0;
+    std::sscanf(g, "%lf,%lf,%lf", &x, &y, &h);
+    r = go_to(x, y, h);
+  }
   if (!std::getenv("LIPM_STAND")) w.walker().request(r);
   double next = 0;
   double t = 0;
-  w.drive(20, [&] {
+  w.drive(std::getenv("LIPM_MAX") ? std::atof(std::getenv("LIPM_MAX")) : 20, [&] {
     t = w.plant().time_s() - 0.3;
     if (t >= next) {
       next += std::getenv("LIPM_EVERY") ? std::atof(std::getenv("LIPM_EVERY")) : 0.1;
@@ -351,7 +411,12 @@ TEST(LipmWalkDebug, Trace) {
       double lf = 0, rf = 0;
       for (const auto& c : w.plant().sensors().contacts)
         (c.name[0] == 'l' ? lf : rf) += c.normal_force_n;
-      std::printf("   forces L %.1f R %.1f\n", lf, rf);
+      const Eigen::Isometry3d lst = w.plant().ground_truth_link_pose("l_sole"), rst = w.plant().ground_truth_link_pose("r_sole");
+      const Eigen::Vector3d ls = lst.translation(), rs = rst.translation();
+      std::printf("   soles L (%.3f %.3f %.3f) R (%.3f %.3f %.3f)\n", ls.x(), ls.y(), ls.z(), rs.x(), rs.y(), rs.z());
+      std::printf("   forces L %.1f R %.1f margin %.1f mm\n", lf, rf, w.last_zmp_margin_m() * 1e3);
+      for (const auto& c : w.plant().sensors().contacts) std::printf(" %s %.1f", c.name.c_str(), c.normal_force_n);
+      std::printf("\n");
       const auto js = w.plant().joint_state();
       const auto cmd = w.walker().update(js, w.plant().sensors(), 0, w.plant().joint_names());
       for (std::size_t i = 0; i < cmd.joints.size() && i < 12; ++i) {
