@@ -108,7 +108,8 @@ class LipmWalk : public sdk::Locomotion {
         ParamSpec::real("hip_roll_compensation_rad", 0.015)
             .range(0, 0.1)
             .in("rad")
-            .describe("extra roll of the stance hip in single support, against its servo's give"),
+            .describe("extra roll of the stance hip in single support, against its servo's give, "
+                      "at 9.81 m/s² (in proportion to the gravity)"),
         ParamSpec::real("zmp_inward_m", 0.005)
             .range(0, 0.03)
             .in("m")
@@ -785,7 +786,9 @@ class LipmWalk : public sdk::Locomotion {
     const double envelope = std::min({1.0, phi / 0.15, (1 - phi) / 0.15});
     const bool right_stance = s.side == Side::Left;
     const auto& chain = right_stance ? right_chain_ : left_chain_;
-    q[static_cast<Eigen::Index>(chain[1])] += (right_stance ? -1 : 1) * hip_roll_comp_ * envelope;
+    // The servo gives in proportion to the load it carries: on the Moon a sixth of Earth's.
+    const double comp = hip_roll_comp_ * gravity_ / 9.81;
+    q[static_cast<Eigen::Index>(chain[1])] += (right_stance ? -1 : 1) * comp * envelope;
   }
 
   // IMU attitude and sole CoP feedback on the ankles of the feet on the ground.

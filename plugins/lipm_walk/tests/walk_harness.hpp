@@ -43,14 +43,22 @@ inline double yaw_of(const Eigen::Isometry3d& t) {
   return std::atan2(t.linear()(1, 0), t.linear()(0, 0));
 }
 
+// A directory of this process for the scenes and maps the tests write, removed at exit.
 inline std::filesystem::path scratch_dir() {
-  static const std::filesystem::path dir = [] {
+  struct Scratch {
+    std::filesystem::path path;
+    ~Scratch() {
+      std::error_code ec;
+      std::filesystem::remove_all(path, ec);
+    }
+  };
+  static const Scratch dir{[] {
     const auto d = std::filesystem::temp_directory_path() /
                    ("rhr-lipm-walk-" + std::to_string(static_cast<long>(::getpid())));
     std::filesystem::create_directories(d);
     return d;
-  }();
-  return dir;
+  }()};
+  return dir.path;
 }
 
 // A copy of `scene` (of models/scenes) with the robot standing at (x, y), facing +x.

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <tuple>
 
@@ -374,6 +375,14 @@ TEST(LipmWalkDebug, Trace) {
   if (const char* g = std::getenv("LIPM_LIFT")) params["lift_share"] = std::atof(g);
   if (const char* g = std::getenv("LIPM_SEP")) params["separation_m"] = std::atof(g);
   if (const char* g = std::getenv("LIPM_SS")) params["single_support_s"] = std::atof(g);
+  if (const char* list = std::getenv("LIPM_PARAMS")) {  // "name=value,name=value"
+    std::stringstream in(list);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      const auto eq = item.find('=');
+      if (eq != std::string::npos) params[item.substr(0, eq)] = std::atof(item.c_str() + eq + 1);
+    }
+  }
   std::map<std::string, std::string> texts;
   if (const char* m = std::getenv("LIPM_MAP")) texts["map"] = m;
   std::string scene = env;
