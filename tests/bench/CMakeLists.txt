@@ -16,13 +16,15 @@ foreach(peer opencv_em opencv_segmentation tcp_echo_limit)
   rhr_project_target(rhr_peer_${peer})
 endforeach()
 
-# lipm_walk on the simbody plant: walking speed and the walker's cost per tick.
+# lipm_walk on the simbody plant: walking speed, the walker's cost per tick, and the
+# real-time factor of a GOTO across the Moon's corridor through `rhr run`.
 if(TARGET rhr_simbody AND TARGET rhr_lipm_walk)
   add_executable(rhr_bench_walk walk_bench.cpp)
+  target_include_directories(rhr_bench_walk PRIVATE ${PROJECT_SOURCE_DIR}/plugins/lipm_walk/tests)
   target_link_libraries(rhr_bench_walk PRIVATE rhr_core)
-  target_compile_definitions(rhr_bench_walk PRIVATE
-    RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" RHR_BENCH_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
-  add_dependencies(rhr_bench_walk rhr_simbody rhr_lipm_walk)
+  target_compile_definitions(rhr_bench_walk PRIVATE RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}" RHR_BENCH_RHR="$<TARGET_FILE:rhr>")
+  add_dependencies(rhr_bench_walk rhr rhr_simbody rhr_lipm_walk rhr_inproc rhr_scripted_operator)
   rhr_project_target(rhr_bench_walk)
 endif()
 

@@ -1,112 +1,153 @@
-// lipm_walk on the simbody plant (issue 12 §5): walking speed on flat ground at the seed's
-// gait (5 cm steps, 0.7 s single + 0.1 s double support) and at a longer step, and the
-// walker's cost per 1 kHz tick beside the plant's own step in the same run. Both plugins are
-// loaded through the runtime's loader; ground truth measures the distance.
+// lipm_walk on the simbody plant (issue 12 §5), both loaded through the runtime's loader:
+// - walking speed on flat ground, Earth (lab.yaml's floor, the robot 2 m behind the teaching
+//   table) and Moon, at the seed's gait (5 cm steps, 0.7 s single + 0.1 s double support)
+//   and at the fastest gait the tests walk (10 cm steps in 0.8 s), from
+//   ground truth between the first lift-off and the last landing, beside the plan's own;
+// - the walker's cost per 1 kHz tick beside the plant's own step in the same run;
+// - the real-time factor of a whole GOTO across the Moon's corridor, around its three
+//   craters, through `rhr run` (plant + walker + command server + scripted operator), read
+//   from its run report, beside the target of 10×.
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "bench_report.hpp"
-#include "rhr/core/plugin/loader.hpp"
-#include "rhr/sdk/locomotion.hpp"
-#include "rhr/sdk/plant.hpp"
+#include "walk_harness.hpp"
 
 namespace {
+
+using namespace walk_harness;
 
 struct Outcome {
   double speed_mps = 0;   // ground-truth distance over the time between lift-off and last landing
   double walker_us = 0;   // per update
   double plant_us = 0;    // per 1 ms step
   double fell_at_s = -1;  // -1: never fell
-  double distance_m = 0;
 };
 
-Outcome walk(rhr::core::PluginLoader& loader, const std::string& scene, double step_m) {
-  auto ph = loader.create("simbody", rhr::sdk::Kind::Plant);
-  auto wh = loader.create("lipm_walk", rhr::sdk::Kind::Locomotion);
-  auto* plant = ph.as<rhr::sdk::Plant>();
-  auto* walker = wh.as<rhr::sdk::Locomotion>();
-  rhr::sdk::ComponentContext pc;
-  pc.role = "robot";
-  pc.name = "plant";
-  pc.base_dir = RHR_BENCH_MODELS_DIR;
-  rhr::sdk::Params pp;
-  pp.apply_defaults(ph.info().parameters);
-  pp.set("scene", std::string(RHR_BENCH_MODELS_DIR "/scenes/") + scene);
-  plant->configure(pc, pp);
-  rhr::sdk::ComponentContext wc = pc;
-  wc.name = "locomotion";
-  wc.find_peer = [plant](const std::string& n) -> rhr::sdk::Component* {
-    return n == "plant" ? plant : nullptr;
-  };
-  rhr::sdk::Params wp;
-  wp.apply_defaults(wh.info().parameters);
-  walker->configure(wc, wp);
-  for (int i = 0; i < 300; ++i) plant->step(1e-3);
-  const double standing = plant->ground_truth().base.translation().z();
-
-  rhr::sdk::LocomotionRequest r;
-  r.type = rhr::sdk::LocomotionRequest::Walk;
-  r.steps = 10;
-  r.step_length_m = step_m;
-  walker->request(r);
+Outcome walk(const std::string& scene, double step_m, double single_s, double double_s) {
+  Walk w(scene, {{"single_support_s", single_s}, {"double_support_s", double_s}});
+  auto& plant = w.plant();
+  auto& walker = w.walker();
+  walker.request(walk_harness::walk(20, step_m));
+  const double standing = plant.ground_truth().base.translation().z();
   Outcome o;
   double walker_s = 0, plant_s = 0;
   long ticks = 0;
-  double lift_s = -1, land_s = -1;
+  double lift_s = -1, land_s = -1, distance = 0;
   Eigen::Vector3d at_lift = Eigen::Vector3d::Zero();
-  for (double t = 0; t < 30 && walker->status() == rhr::sdk::MotionStatus::Running; t += 1e-3) {
+  bool was_swinging = false;
+  for (double t = 0; t < 60 && walker.status() == rhr::sdk::MotionStatus::Running; t += 1e-3) {
     const auto a = std::chrono::steady_clock::now();
-    plant->command(
-        walker->update(plant->joint_state(), plant->sensors(), 1e-3, plant->joint_names()));
+    plant.command(walker.update(plant.joint_state(), plant.sensors(), 1e-3, plant.joint_names()));
     const auto b = std::chrono::steady_clock::now();
-    plant->step(1e-3);
+    plant.step(1e-3);
     const auto c = std::chrono::steady_clock::now();
     walker_s += std::chrono::duration<double>(b - a).count();
     plant_s += std::chrono::duration<double>(c - b).count();
     ++ticks;
-    const Eigen::Isometry3d base = plant->ground_truth().base;
-    const rhr::sdk::GaitPhase phase = walker->state().phase;
+    const Eigen::Isometry3d base = plant.ground_truth().base;
+    const rhr::sdk::GaitPhase phase = walker.state().phase;
     const bool swinging =
         phase == rhr::sdk::GaitPhase::LeftSupport || phase == rhr::sdk::GaitPhase::RightSupport;
+    const Eigen::Vector3d feet = w.feet_middle();
     if (swinging && lift_s < 0) {
       lift_s = t;
-      at_lift = base.translation();
+      at_lift = feet;
     }
-    if (swinging) land_s = t;
-    if (o.fell_at_s < 0 &&
-        (base.translation().z() < 0.6 * standing || base.linear()(2, 2) < std::cos(M_PI / 4))) {
+    if (was_swinging && !swinging) {  // a landing
+      land_s = t;
+      distance = (feet - at_lift).head<2>().norm();
+    }
+    was_swinging = swinging;
+    if (base.translation().z() < 0.6 * standing || base.linear()(2, 2) < std::cos(kPi / 4)) {
       o.fell_at_s = t;
       break;
     }
-    if (land_s > 0 && !swinging && lift_s > 0 && std::abs(t - land_s - 1e-3) < 1e-9) {
-      o.distance_m = (base.translation() - at_lift).head<2>().norm();
-    }
   }
-  if (land_s > lift_s && lift_s >= 0) o.speed_mps = o.distance_m / (land_s - lift_s);
+  if (land_s > lift_s && lift_s >= 0) o.speed_mps = distance / (land_s - lift_s);
   o.walker_us = 1e6 * walker_s / static_cast<double>(ticks);
   o.plant_us = 1e6 * plant_s / static_cast<double>(ticks);
   return o;
 }
 
+double number_after(const std::string& text, const std::string& key) {
+  const auto at = text.find(key);
+  if (at == std::string::npos) return std::nan("");
+  return std::atof(text.c_str() + at + key.size());
+}
+
+// `rhr run` of a graph that walks from the corridor's start to behind the third crater.
+void corridor_goto() {
+  const auto dir = scratch_dir();
+  const auto graph = dir / "corridor.yaml";
+  const auto report = dir / "corridor-report.json";
+  std::ofstream(graph) << "rhr: 1\nname: corridor\nclock: { mode: simulated, step_s: 0.001 }\n"
+                          "links:\n  earth_moon: { plugin: inproc }\nroles:\n  robot:\n"
+                          "    kind: robot\n    components:\n      plant: { plugin: simbody, "
+                          "params: { scene: " RHR_SOURCE_DIR "/models/scenes/moon.yaml } }\n"
+                          "      locomotion: { plugin: lipm_walk, params: { map: " RHR_SOURCE_DIR
+                          "/models/scenes/moon-map.yaml } }\n"
+                          "    serves: { rcp: earth_moon }\n  operator:\n    kind: operator\n"
+                          "    connects: { rcp: earth_moon }\n    components:\n      console:\n"
+                          "        plugin: scripted_operator\n        params:\n"
+                          "          reply_timeout_s: 600\n          script:\n"
+                          "            - CONNECT operator\n            - CONTROL BEGIN\n"
+                          "            - GOTO 9.0 0.0\n            - QUERY POSITION\n"
+                          "            - CONTROL END\n            - DISCONNECT\n";
+  const std::string command = "'" RHR_BENCH_RHR "' run '" + graph.string() + "' --report '" +
+                              report.string() + "' > /dev/null 2>&1";
+  const int status = std::system(command.c_str());
+  std::ifstream in(report);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string r = text.str();
+  const double sim = number_after(r, "\"sim_time_s\":"), wall = number_after(r, "\"wall_time_s\":");
+  const bool done = r.find("\"result\": \"COMPLETED\"") != std::string::npos ||
+                    r.find("\"result\":\"COMPLETED\"") != std::string::npos;
+  const bool fell = r.find("\"fell\": true") != std::string::npos ||
+                    r.find("\"fell\":true") != std::string::npos;
+  if (status != 0 || !done || fell || !(wall > 0)) {
+    std::fprintf(stderr, "corridor GOTO: status %d, %s%s; report: %s\n", status,
+                 done ? "completed" : "not completed", fell ? ", fell" : "", r.c_str());
+  }
+  rhr::bench::emit("walk", "moon_corridor_goto_real_time_factor", wall > 0 ? sim / wall : 0, "x",
+                   "target", 10);
+  rhr::bench::emit("walk", "moon_corridor_goto_sim_time", sim, "s", "", 0);
+}
+
 }  // namespace
 
 int main() {
-  rhr::core::SearchPath path;
-  path.add(RHR_BENCH_PLUGIN_DIR, "bench");
-  rhr::core::PluginLoader loader(rhr::core::PluginCatalog::discover(path));
-  for (const auto& [scene, name] :
-       {std::pair{"moon.yaml", "moon"}, std::pair{"lab.yaml", "earth"}}) {
-    for (double step : {0.05, 0.08}) {
-      const Outcome o = walk(loader, scene, step);
-      const std::string gait = step < 0.06 ? "seed_gait" : "step_8cm";
+  struct Gait {
+    const char* name;
+    double step_m, single_s, double_s;
+  };
+  const struct {
+    const char* scene;
+    const char* name;
+    Gait fastest;
+  } worlds[] = {{"moon.yaml", "moon", {"fastest", 0.10, 0.7, 0.1}},
+                {"lab.yaml", "earth", {"fastest", 0.10, 0.7, 0.1}}};
+  for (const auto& world : worlds) {
+    for (const Gait& g : {Gait{"seed_gait", 0.05, 0.7, 0.1}, world.fastest}) {
+      const Outcome o = walk(world.scene, g.step_m, g.single_s, g.double_s);
+      const double planned = g.step_m / (g.single_s + g.double_s);
+      const std::string metric = std::string(world.name) + "_speed_" + g.name;
       // The peer of a speed is the plan's own: step length over step period.
-      rhr::bench::emit("walk", std::string(name) + "_speed_" + gait,
-                       o.fell_at_s < 0 ? o.speed_mps : 0, "m/s", "planned step/period", step / 0.8);
-      rhr::bench::emit("walk", std::string(name) + "_fell_at_" + gait, o.fell_at_s, "s", "", 0);
-      rhr::bench::emit("walk", std::string(name) + "_walker_per_tick_" + gait, o.walker_us, "us",
-                       "simbody step", o.plant_us);
+      rhr::bench::emit("walk", metric, o.fell_at_s < 0 ? o.speed_mps : 0, "m/s",
+                       "planned step/period", planned);
+      rhr::bench::emit("walk", metric + "_vs_target", o.fell_at_s < 0 ? o.speed_mps : 0, "m/s",
+                       "target 0.1 m/s", 0.1);
+      rhr::bench::emit("walk", std::string(world.name) + "_fell_at_" + g.name, o.fell_at_s, "s",
+                       "", 0);
+      rhr::bench::emit("walk", std::string(world.name) + "_walker_per_tick_" + g.name,
+                       o.walker_us, "us", "simbody step", o.plant_us);
     }
   }
+  corridor_goto();
   return 0;
 }

@@ -301,7 +301,7 @@ class LipmWalk : public sdk::Locomotion {
       case LocomotionRequest::Stop:
         if (status_ == MotionStatus::Running) {
           pending_.clear();
-          if (started_) replan({}, std::max(time_, ready_until_));
+          if (started_) replan(closing_step(), std::max(time_, ready_until_));
           planned_ = true;
           stopping_ = true;
         } else if (status_ != MotionStatus::Failed) {
@@ -396,13 +396,30 @@ class LipmWalk : public sdk::Locomotion {
     double start, ds, ss;  // double support begins at `start`, then the swing
   };
 
+  // A stop mid-swing: after the swing foot lands, the other one steps beside it, so that the
+  // CoM has a step's time to come to rest over both feet.
+  std::vector<Placement> closing_step() const {
+    const auto k = current_step();
+    if (!k) return {};
+    const Step& s = steps_[*k];
+    const Side stance = other(s.side);
+    const FootPose& now = stance == Side::Left ? left_ : right_;
+    const FootPose beside =
+        offset(s.to, 0, stance == Side::Left ? limits_.separation_m : -limits_.separation_m);
+    if (std::hypot(beside.x - now.x, beside.y - now.y) < 1e-3 &&
+        std::abs(wrap_angle(beside.theta - now.theta)) < 1e-3) {
+      return {};
+    }
+    return {{stance, beside}};
+  }
+
   // A request that cannot be met: the walk in progress comes to a stand, and the walker
   // says why (the command server's 551).
   void refuse(LocomotionFailure::Reason reason, const std::string& detail) {
     log().warn("{}: {}", sdk::to_string(reason), detail);
     if (status_ == MotionStatus::Running && started_) {
       pending_.clear();
-      replan({}, std::max(time_, ready_until_));
+      replan(closing_step(), std::max(time_, ready_until_));
       planned_ = true;
     }
     failure_ = {reason, detail};

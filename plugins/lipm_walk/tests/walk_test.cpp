@@ -78,6 +78,20 @@ TEST_P(OnEarthAndMoon, WalksTwentyStepsForwardWithTheZmpInsideTheSupportPolygon)
   std::printf("%s: 20 steps: %s\n", GetParam().c_str(), summary(w).c_str());
 }
 
+// The fastest gait of the benchmark (tests/bench/walk_bench.cpp): 10 cm steps in 0.8 s
+// (0.125 m/s planned), on Earth and on the Moon.
+TEST_P(OnEarthAndMoon, WalksTwentyStepsAtTheFastestGait) {
+  Walk w(GetParam());
+  w.track_zmp_ = true;
+  EXPECT_EQ(w.run(walk(20, 0.1)), MotionStatus::Completed) << w.walker().failure().detail;
+  EXPECT_FALSE(w.fell()) << summary(w);
+  EXPECT_LT(w.max_tilt_deg(), 5) << summary(w);
+  EXPECT_NEAR(w.moved().x(), 2.0, 0.1) << summary(w);
+  EXPECT_NEAR(w.moved().y(), 0, 0.05) << summary(w);
+  EXPECT_GT(w.min_zmp_margin_m(), kZmpMarginM) << summary(w);
+  std::printf("%s: 20 steps of 10 cm: %s\n", GetParam().c_str(), summary(w).c_str());
+}
+
 TEST_P(OnEarthAndMoon, WalksTenStepsBackward) {
   Walk w(GetParam());
   w.track_zmp_ = true;
@@ -153,6 +167,7 @@ TEST_P(OnEarthAndMoon, StopsMidWalkWithBothFeetDown) {
   EXPECT_GT(right, 0.2 * (left + right)) << "left " << left << " N, right " << right << " N";
   EXPECT_LT(w.moved().x(), 0.5) << "stopped long before 20 steps";
   EXPECT_GT(w.min_zmp_margin_m(), kZmpMarginM) << summary(w);
+  std::printf("%s: stop after 4 s: %s\n", GetParam().c_str(), summary(w).c_str());
 }
 
 // Pushed over, the walker says it fell (the reason the command server puts in its 551) and
@@ -282,7 +297,8 @@ class InTheMoonCorridor : public ::testing::TestWithParam<Trip> {};
 
 TEST_P(InTheMoonCorridor, GoesToATargetAroundTheCraters) {
   const Trip& t = GetParam();
-  Walk w(scene_with_robot_at("moon.yaml", t.start_x, t.start_y), {},
+  // 10 cm steps (the fastest gait on the Moon), so that each trip takes seconds.
+  Walk w(scene_with_robot_at("moon.yaml", t.start_x, t.start_y), {{"step_length_m", 0.1}},
          {{"map", map_for_start(t.start_x, t.start_y)}});
   // The target in the odometry frame: the scene's, less the start of the feet's middle.
   const double ox = t.start_x - 0.021, oy = t.start_y;
