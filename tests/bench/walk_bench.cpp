@@ -6,7 +6,9 @@
 // - the walker's cost per 1 kHz tick beside the plant's own step in the same run;
 // - the real-time factor of a whole GOTO across the Moon's corridor, around its three
 //   craters, through `rhr run` (plant + walker + command server + scripted operator), read
-//   from its run report, beside the target of 10×.
+//   from its run report, beside the target of 10×;
+// - the largest push survived: a force on the torso for 0.1 s in mid single support,
+//   sideways (towards the swing foot) and forward, as an impulse in N·s.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -119,6 +121,29 @@ void corridor_goto() {
   rhr::bench::emit("walk", "moon_corridor_goto_sim_time", sim, "s", "", 0);
 }
 
+// Whether the robot walks 8 steps to their end, pushed on the torso by `force` for 0.1 s
+// 0.3 s into the third swing (the left foot's, on the right foot).
+bool survives(const std::string& scene, const Eigen::Vector3d& force) {
+  Walk w(scene);
+  w.walker().request(walk_harness::walk(8));
+  w.push(force, 0.1, 1.0 + 0.8 + 2 * 0.8 + 0.1 + 0.3);
+  const auto status =
+      w.drive(30, [&] { return w.walker().status() != rhr::sdk::MotionStatus::Running; });
+  return status == rhr::sdk::MotionStatus::Completed && !w.fell();
+}
+
+// The largest impulse (N·s) survived in `direction`, by bisection of the force to 1/64 of
+// `most_n`.
+double largest_push(const std::string& scene, const Eigen::Vector3d& direction, double most_n) {
+  double lo = 0, hi = most_n;
+  if (survives(scene, hi * direction)) return hi * 0.1;
+  for (int i = 0; i < 6; ++i) {
+    const double mid = (lo + hi) / 2;
+    (survives(scene, mid * direction) ? lo : hi) = mid;
+  }
+  return lo * 0.1;
+}
+
 }  // namespace
 
 int main() {
@@ -146,6 +171,14 @@ int main() {
                        "", 0);
       rhr::bench::emit("walk", std::string(world.name) + "_walker_per_tick_" + g.name,
                        o.walker_us, "us", "simbody step", o.plant_us);
+    }
+  }
+  for (const auto& world : worlds) {
+    const double most = world.name == std::string("earth") ? 200 : 60;
+    for (const auto& [dir, name] : {std::pair{Eigen::Vector3d(0, 1, 0), "sideways"},
+                                    std::pair{Eigen::Vector3d(1, 0, 0), "forward"}}) {
+      rhr::bench::emit("walk", std::string(world.name) + "_largest_push_" + name,
+                       largest_push(world.scene, dir, most), "N*s", "", 0);
     }
   }
   corridor_goto();

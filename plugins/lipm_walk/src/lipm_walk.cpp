@@ -139,17 +139,17 @@ class LipmWalk : public sdk::Locomotion {
             .in("s")
             .describe("preview sample time"),
         ParamSpec::real("attitude_gain", 0.0)
-            .range(-5, 5)
+            .range(0, 5)
             .describe("ankle rotation per radian of torso tilt (IMU)"),
         ParamSpec::real("torso_gain", 0.0)
-            .range(-5, 5)
+            .range(0, 5)
             .describe("pelvis rotation in the IK per radian of torso tilt (IMU)"),
         ParamSpec::real("attitude_damping_s", 0.05)
             .range(0, 1)
             .in("s")
             .describe("ankle rotation per rad/s of tilt rate, as a time constant"),
         ParamSpec::real("cop_gain", 0.0)
-            .range(-50, 50)
+            .range(0, 50)
             .in("rad/m")
             .describe("ankle rotation per metre of CoP error (sole switches)"),
         ParamSpec::real("swing_mass_kg", 0.75)
@@ -746,7 +746,7 @@ class LipmWalk : public sdk::Locomotion {
     const double yaw = yaw_r + wrap_angle(yaw_l - yaw_r) / 2;
     Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
     base.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    if (have_imu_ && torso_gain_ != 0) {
+    if (have_imu_ && torso_gain_ > 0) {
       // The torso is tilted back against what the IMU measures (hip strategy).
       base.linear() = base.linear() *
                       Eigen::AngleAxisd(-torso_gain_ * pitch_, Eigen::Vector3d::UnitY()) *
@@ -776,7 +776,7 @@ class LipmWalk : public sdk::Locomotion {
       Eigen::Matrix<double, 6, 1> e;
       e.head<3>() = target.translation() - have.translation();
       e.tail<3>() = rotation_error(target.linear(), have.linear());
-      if (e.norm() < 1e-7) break;
+      if (e.norm() < 1e-5) break;  // 10 µm and 10 µrad
       const sdk::Jacobian jf = model_->jacobian(q_, sole);
       Eigen::Matrix<double, 6, 6> j;
       for (int c = 0; c < 6; ++c)

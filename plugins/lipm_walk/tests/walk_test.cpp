@@ -235,8 +235,8 @@ INSTANTIATE_TEST_SUITE_P(OnEarthAndMoon, WithModelError,
                                   (std::get<1>(p.param) > 0 ? "TrunkHeavier" : "TrunkLighter");
                          });
 
-// A push on the torso for 0.1 s in mid single support; the impulses are below the largest
-// survived (README, Pushes).
+// A push on the torso for 0.1 s in mid single support, sideways towards the swing foot or
+// forward; the impulses are below the largest survived (README, Pushes).
 struct Push {
   const char* scene;
   Eigen::Vector3d force;  // N, for 0.1 s
@@ -261,10 +261,12 @@ TEST_P(WhenPushed, KeepsWalking) {
 
 INSTANTIATE_TEST_SUITE_P(
     OnEarthAndMoon, WhenPushed,
-    ::testing::Values(Push{"lab.yaml", {0, 15, 0}, "EarthSideways"},
-                      Push{"lab.yaml", {15, 0, 0}, "EarthForward"},
-                      Push{"moon.yaml", {0, 3, 0}, "MoonSideways"},
-                      Push{"moon.yaml", {3, 0, 0}, "MoonForward"}),
+    // About three quarters of the largest impulses survived (Earth 1.9 and 2.5 N·s, Moon 1.4
+    // and 1.6 N·s sideways and forward; README).
+    ::testing::Values(Push{"lab.yaml", {0, 14, 0}, "EarthSideways"},
+                      Push{"lab.yaml", {19, 0, 0}, "EarthForward"},
+                      Push{"moon.yaml", {0, 10, 0}, "MoonSideways"},
+                      Push{"moon.yaml", {12, 0, 0}, "MoonForward"}),
     [](const ::testing::TestParamInfo<Push>& p) { return std::string(p.param.name); });
 
 // Go-to in the Moon's corridor with the keep-out map of its craters: five trips, each from a

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -73,8 +74,9 @@ int main(int argc, char** argv) {
   const auto px = [&](double x) { return (x - x0) * scale; };
   const auto py = [&](double y) { return (y1 - y) * scale; };
   std::ostringstream svg;
+  svg << std::fixed << std::setprecision(1);
   svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << (x1 - x0) * scale
-      << "\" height=\"" << (y1 - y0) * scale + 60 << "\" font-family=\"sans-serif\" "
+      << "\" height=\"" << (y1 - y0) * scale + 80 << "\" font-family=\"sans-serif\" "
       << "font-size=\"13\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   // A grid every 0.1 m.
   for (double x = std::ceil(x0 * 10) / 10; x <= x1; x += 0.1) {
@@ -122,21 +124,21 @@ int main(int argc, char** argv) {
       << "\" r=\"6\" fill=\"none\" stroke=\"black\"/>\n";
   // The legend.
   const double ly = py(y0) + 20;
-  const char* names[] = {"planned footsteps (left, right)", "planned ZMP", "measured ZMP",
+  const char* names[] = {"planned footsteps (left blue, right red)", "planned ZMP", "measured ZMP",
                          "planned CoM", "feet's middle (ground truth)"};
   const char* colours[] = {"#2060d0", "#e08000", "#30a030", "black", "#8040c0"};
-  for (int i = 0; i < 5; ++i) {
-    svg << "<line x1=\"" << 10 + i * 190 << "\" y1=\"" << ly << "\" x2=\"" << 35 + i * 190
-        << "\" y2=\"" << ly << "\" stroke=\"" << colours[i] << "\" stroke-width=\"3\"/>"
-        << "<text x=\"" << 40 + i * 190 << "\" y=\"" << ly + 4 << "\">" << names[i]
-        << "</text>\n";
+  for (int i = 0; i < 5; ++i) {  // two rows
+    const double x = 10 + (i % 3) * 300, y = ly + (i / 3) * 20;
+    svg << "<line x1=\"" << x << "\" y1=\"" << y << "\" x2=\"" << x + 25 << "\" y2=\"" << y
+        << "\" stroke=\"" << colours[i] << "\" stroke-width=\"3\"/>"
+        << "<text x=\"" << x + 30 << "\" y=\"" << y + 4 << "\">" << names[i] << "</text>\n";
   }
   char caption[256];
   std::snprintf(caption, sizeof caption,
                 "GOTO %.3f %.3f heading 0 on the Moon (odometry frame, m; grid 0.1 m): ended at "
                 "(%.3f, %.3f, %.1f°) in ground truth, %.1f s",
                 target.x(), target.y(), end.x(), end.y(), end.z() * 180 / kPi, w.sim_s());
-  svg << "<text x=\"10\" y=\"" << ly + 28 << "\">" << caption << "</text>\n</svg>\n";
+  svg << "<text x=\"10\" y=\"" << ly + 48 << "\">" << caption << "</text>\n</svg>\n";
   std::ofstream(argv[1]) << svg.str();
   return status == rhr::sdk::MotionStatus::Completed && !w.fell() ? 0 : 1;
 }
