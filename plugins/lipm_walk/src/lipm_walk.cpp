@@ -91,7 +91,7 @@ class LipmWalk : public sdk::Locomotion {
             .in("m/s²")
             .describe("gravity of the plant; 0: measured by the IMU when the first request "
                       "arrives (9.81 without an IMU)"),
-        ParamSpec::real("com_height_m", 0.27)
+        ParamSpec::real("com_height_m", 0.28)
             .range(0.1, 1)
             .in("m")
             .describe("CoM height while walking"),
@@ -891,7 +891,7 @@ class LipmWalk : public sdk::Locomotion {
 
   // Parameters.
   std::string model_param_, left_sole_, right_sole_;
-  double gravity_param_ = 0, com_height_ = 0.27;
+  double gravity_param_ = 0, com_height_ = 0.28;
   StepLimits limits_;
   double zmp_inward_ = 0.005, hip_roll_comp_ = 0.015;
   double single_ = 0.7, double_ = 0.1, start_ = 0.8, settle_ = 0.6, ready_ = 1.0;
