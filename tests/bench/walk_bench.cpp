@@ -90,7 +90,8 @@ void corridor_goto() {
   std::ofstream(graph) << "rhr: 1\nname: corridor\nclock: { mode: simulated, step_s: 0.001 }\n"
                           "links:\n  earth_moon: { plugin: inproc }\nroles:\n  robot:\n"
                           "    kind: robot\n    components:\n      plant: { plugin: simbody, "
-                          "params: { scene: " RHR_SOURCE_DIR "/models/scenes/moon.yaml } }\n"
+                          "params: { scene: " RHR_SOURCE_DIR
+                          "/models/scenes/moon.yaml } }\n"
                           "      locomotion: { plugin: lipm_walk, params: { map: " RHR_SOURCE_DIR
                           "/models/scenes/moon-map.yaml } }\n"
                           "    serves: { rcp: earth_moon }\n  operator:\n    kind: operator\n"
@@ -110,14 +111,25 @@ void corridor_goto() {
   const double sim = number_after(r, "\"sim_time_s\":"), wall = number_after(r, "\"wall_time_s\":");
   const bool done = r.find("\"result\": \"COMPLETED\"") != std::string::npos ||
                     r.find("\"result\":\"COMPLETED\"") != std::string::npos;
-  const bool fell = r.find("\"fell\": true") != std::string::npos ||
-                    r.find("\"fell\":true") != std::string::npos;
+  const bool fell =
+      r.find("\"fell\": true") != std::string::npos || r.find("\"fell\":true") != std::string::npos;
   if (status != 0 || !done || fell || !(wall > 0)) {
     std::fprintf(stderr, "corridor GOTO: status %d, %s%s; report: %s\n", status,
                  done ? "completed" : "not completed", fell ? ", fell" : "", r.c_str());
   }
+  // The peer: the plant alone, standing on the Moon, in the same run (what the machine
+  // allows at all).
+  double plant_rtf = 0;
+  {
+    Walk standing("moon.yaml");
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < 5000; ++i) standing.plant().step(1e-3);
+    plant_rtf = 5.0 / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
   rhr::bench::emit("walk", "moon_corridor_goto_real_time_factor", wall > 0 ? sim / wall : 0, "x",
-                   "target", 10);
+                   "simbody plant alone, standing", plant_rtf);
+  rhr::bench::emit("walk", "moon_corridor_goto_real_time_factor_vs_target",
+                   wall > 0 ? sim / wall : 0, "x", "target", 10);
   rhr::bench::emit("walk", "moon_corridor_goto_sim_time", sim, "s", "", 0);
 }
 
@@ -167,10 +179,10 @@ int main() {
                        "planned step/period", planned);
       rhr::bench::emit("walk", metric + "_vs_target", o.fell_at_s < 0 ? o.speed_mps : 0, "m/s",
                        "target 0.1 m/s", 0.1);
-      rhr::bench::emit("walk", std::string(world.name) + "_fell_at_" + g.name, o.fell_at_s, "s",
-                       "", 0);
-      rhr::bench::emit("walk", std::string(world.name) + "_walker_per_tick_" + g.name,
-                       o.walker_us, "us", "simbody step", o.plant_us);
+      rhr::bench::emit("walk", std::string(world.name) + "_fell_at_" + g.name, o.fell_at_s, "s", "",
+                       0);
+      rhr::bench::emit("walk", std::string(world.name) + "_walker_per_tick_" + g.name, o.walker_us,
+                       "us", "simbody step", o.plant_us);
     }
   }
   for (const auto& world : worlds) {

@@ -177,8 +177,7 @@ const KeepOut* keepout_at(const KeepOutMap& map, const Eigen::Vector2d& p, doubl
 
 std::optional<std::vector<Eigen::Vector2d>> plan_path(const KeepOutMap& map,
                                                       const Eigen::Vector2d& from,
-                                                      const Eigen::Vector2d& to,
-                                                      double clearance) {
+                                                      const Eigen::Vector2d& to, double clearance) {
   // Each circle grown by the clearance; one that holds `from` shrinks to leave it outside.
   std::vector<std::pair<Eigen::Vector2d, double>> obstacles;
   for (const auto& c : map.circles) {

@@ -274,28 +274,28 @@ class LipmWalk : public sdk::Locomotion {
         const Eigen::Vector2d target(r.x, r.y);
         if (const KeepOut* k = keepout_at(map_, target, clearance_)) {
           refuse(LocomotionFailure::Unreachable,
-                 "target (" + fixed(r.x, 3) + ", " + fixed(r.y, 3) +
-                     ") is inside keep-out area '" + k->name + "' (radius " +
-                     fixed(k->radius, 2) + " m, clearance " +
+                 "target (" + fixed(r.x, 3) + ", " + fixed(r.y, 3) + ") is inside keep-out area '" +
+                     k->name + "' (radius " + fixed(k->radius, 2) + " m, clearance " +
                      fixed(clearance_, 2) + " m) of " + map_.source);
           return;
         }
         const auto path = plan_path(map_, {c.x, c.y}, target, clearance_);
         if (!path) {
-          refuse(LocomotionFailure::Blocked,
-                 "no path reaches (" + fixed(r.x, 3) + ", " +
-                     fixed(r.y, 3) + ") around the keep-out areas of " + map_.source);
+          refuse(LocomotionFailure::Blocked, "no path reaches (" + fixed(r.x, 3) + ", " +
+                                                 fixed(r.y, 3) + ") around the keep-out areas of " +
+                                                 map_.source);
           return;
         }
         for (std::size_t i = 0; i < path->size(); ++i) {
           const bool last = i + 1 == path->size();
-          const auto leg = plan_go_to(left, right, (*path)[i].x(), (*path)[i].y(),
-                                      last && r.heading_rad.has_value(), r.heading_rad.value_or(0),
-                                      limits);
+          const auto leg =
+              plan_go_to(left, right, (*path)[i].x(), (*path)[i].y(),
+                         last && r.heading_rad.has_value(), r.heading_rad.value_or(0), limits);
           for (const auto& p : leg) (p.side == Side::Left ? left : right) = p.to;
           plan.insert(plan.end(), leg.begin(), leg.end());
         }
-        if (path->size() > 1) log().info("go-to around the keep-out areas: {} corners", path->size() - 1);
+        if (path->size() > 1)
+          log().info("go-to around the keep-out areas: {} corners", path->size() - 1);
         break;
       }
       case LocomotionRequest::Stop:
@@ -452,8 +452,8 @@ class LipmWalk : public sdk::Locomotion {
         const std::size_t v_end = out.find('"', v);
         const double m = std::stod(out.substr(v, v_end - v));
         const auto chain = model_->chain(name);
-        const bool leg = !chain.empty() && (std::find(legs_.begin(), legs_.end(), chain.front()) !=
-                                            legs_.end());
+        const bool leg =
+            !chain.empty() && (std::find(legs_.begin(), legs_.end(), chain.front()) != legs_.end());
         const double scaled = m * (leg ? 1 - mass_error_ : 1 + mass_error_);
         out.replace(v, v_end - v, fixed(scaled, 9));
       }
@@ -479,8 +479,9 @@ class LipmWalk : public sdk::Locomotion {
       }
       model_ = sdk::RobotModel::from_urdf_string(perturb_masses(xml), "the perturbed model");
       find_legs();
-      log().warn("the controller's model masses are perturbed: trunk x{:.3f}, legs x{:.3f} ({:.3f} kg)",
-                 1 + mass_error_, 1 - mass_error_, model_->total_mass());
+      log().warn(
+          "the controller's model masses are perturbed: trunk x{:.3f}, legs x{:.3f} ({:.3f} kg)",
+          1 + mass_error_, 1 - mass_error_, model_->total_mass());
     }
   }
 

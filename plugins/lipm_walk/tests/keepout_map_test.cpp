@@ -48,13 +48,13 @@ TEST(KeepOutMap, BadFilesAreRefusedNamingFileLineAndWhy) {
             "m.yaml:3:32: circles[0]: unknown key 'r' (expected one of: at, name, radius)");
   EXPECT_EQ(error_of("rhr_keepout_map: 2\ncircles: []\n"),
             "m.yaml:1:18: rhr_keepout_map: version 2 is not 1");
-  EXPECT_EQ(error_of("circles: []\n"), "m.yaml:1:1: rhr_keepout_map: missing (this reader reads "
-                                       "version 1)");
+  EXPECT_EQ(error_of("circles: []\n"),
+            "m.yaml:1:1: rhr_keepout_map: missing (this reader reads "
+            "version 1)");
   EXPECT_EQ(error_of("rhr_keepout_map: 1\nframe: world\ncircles: []\n"),
             "m.yaml:2:8: frame: the only frame is 'odometry'");
   EXPECT_NE(error_of("rhr_keepout_map: 1\ncircles: [\n").find("m.yaml:"), std::string::npos);
-  EXPECT_NE(error_of("rhr_keepout_map: 1\ncircles: [\n").find("not valid YAML"),
-            std::string::npos);
+  EXPECT_NE(error_of("rhr_keepout_map: 1\ncircles: [\n").find("not valid YAML"), std::string::npos);
   EXPECT_EQ(error_of(""), "m.yaml: empty; a keep-out map has rhr_keepout_map: 1 and circles");
   try {
     load_keepout_map("/nonexistent/map.yaml");

@@ -228,7 +228,8 @@ class Walk {
     constexpr double kAlpha = 1e-3 / (0.01 + 1e-3);
     zmp_force_ += kAlpha * (force - zmp_force_);
     zmp_moment_ += kAlpha * (moment - zmp_moment_);
-    for (const char foot : {'l', 'r'}) foot_force_[foot] += kAlpha * (per_foot[foot] - foot_force_[foot]);
+    for (const char foot : {'l', 'r'})
+      foot_force_[foot] += kAlpha * (per_foot[foot] - foot_force_[foot]);
     if (sim_s_ < zmp_from_s_ || zmp_force_ < 0.3 * weight_n_) return;
     std::vector<Eigen::Vector2d> corners;
     for (const auto& [name, p] : at) {

@@ -4,6 +4,7 @@
 // or pitch beyond 45°, at any instant.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -126,7 +127,7 @@ INSTANTIATE_TEST_SUITE_P(OnEarthAndMoon, Turns,
                          [](const ::testing::TestParamInfo<std::tuple<std::string, double>>& p) {
                            const double deg = std::get<1>(p.param);
                            return std::string(std::get<0>(p.param) == "lab.yaml" ? "Earth"
-                                                                                  : "Moon") +
+                                                                                 : "Moon") +
                                   (deg < 0 ? "Right" : "Left") +
                                   std::to_string(static_cast<int>(std::abs(deg)));
                          });
@@ -205,11 +206,34 @@ TEST_P(OnEarthAndMoon, AFallIsReportedAndAbsurdRequestsAreRefused) {
   EXPECT_TRUE(cmd.values.allFinite());
 }
 
+// A plant whose joints are not the model's legs: a clear error naming the missing joint, and
+// no command (the command server answers 551 with it).
+TEST(BadInput, APlantWithoutTheModelsLegsIsRefusedNamingTheJoint) {
+  Walk w("lab.yaml");
+  w.walker().request(walk(2));
+  std::vector<std::string> names = w.plant().joint_names();
+  const auto knee = std::find(names.begin(), names.end(), "l_knee");
+  ASSERT_NE(knee, names.end());
+  *knee = "l_knee_renamed";
+  try {
+    w.walker().update(w.plant().joint_state(), w.plant().sensors(), 1e-3, names);
+    ADD_FAILURE() << "a plant without l_knee is refused";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'l_knee'"), std::string::npos) << e.what();
+  }
+  rhr::sdk::JointState short_state = w.plant().joint_state();
+  short_state.position.conservativeResize(3);
+  EXPECT_THROW(w.walker().update(short_state, w.plant().sensors(), 1e-3, w.plant().joint_names()),
+               std::invalid_argument);
+  EXPECT_THROW(w.walker().update(w.plant().joint_state(), w.plant().sensors(), std::nan(""),
+                                 w.plant().joint_names()),
+               std::invalid_argument);
+}
+
 INSTANTIATE_TEST_SUITE_P(Scenes, OnEarthAndMoon, ::testing::Values("lab.yaml", "moon.yaml"),
                          [](const ::testing::TestParamInfo<std::string>& p) {
                            return p.param == "lab.yaml" ? "Earth" : "Moon";
                          });
-
 
 // The controller's model is not the plant: its trunk 10 % heavier and its legs 10 % lighter,
 // or the other way round; the walk goes on.
@@ -231,7 +255,7 @@ INSTANTIATE_TEST_SUITE_P(OnEarthAndMoon, WithModelError,
                                             ::testing::Values(0.1, -0.1)),
                          [](const ::testing::TestParamInfo<std::tuple<std::string, double>>& p) {
                            return std::string(std::get<0>(p.param) == "lab.yaml" ? "Earth"
-                                                                                  : "Moon") +
+                                                                                 : "Moon") +
                                   (std::get<1>(p.param) > 0 ? "TrunkHeavier" : "TrunkLighter");
                          });
 
@@ -259,22 +283,23 @@ TEST_P(WhenPushed, KeepsWalking) {
               summary(w).c_str());
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    OnEarthAndMoon, WhenPushed,
-    // About three quarters of the largest impulses survived (Earth 1.9 and 2.5 N·s, Moon 1.4
-    // and 1.6 N·s sideways and forward; README).
-    ::testing::Values(Push{"lab.yaml", {0, 14, 0}, "EarthSideways"},
-                      Push{"lab.yaml", {19, 0, 0}, "EarthForward"},
-                      Push{"moon.yaml", {0, 10, 0}, "MoonSideways"},
-                      Push{"moon.yaml", {12, 0, 0}, "MoonForward"}),
-    [](const ::testing::TestParamInfo<Push>& p) { return std::string(p.param.name); });
+INSTANTIATE_TEST_SUITE_P(OnEarthAndMoon, WhenPushed,
+                         // About three quarters of the largest impulses survived (Earth 3.75
+                         // and 3.1 N·s, Moon 1.3 and 1.5 N·s sideways and forward; README).
+                         ::testing::Values(Push{"lab.yaml", {0, 28, 0}, "EarthSideways"},
+                                           Push{"lab.yaml", {23, 0, 0}, "EarthForward"},
+                                           Push{"moon.yaml", {0, 10, 0}, "MoonSideways"},
+                                           Push{"moon.yaml", {12, 0, 0}, "MoonForward"}),
+                         [](const ::testing::TestParamInfo<Push>& p) {
+                           return std::string(p.param.name);
+                         });
 
 // Go-to in the Moon's corridor with the keep-out map of its craters: five trips, each from a
 // start near a crater (the scene's robot moved there) to a target around it, the map put into
 // that start's odometry frame. Each ends within 5 cm and 5° of its target in ground truth.
 struct Trip {
-  double start_x, start_y;          // in the scene
-  double x, y, heading_deg;         // the target, in the scene
+  double start_x, start_y;   // in the scene
+  double x, y, heading_deg;  // the target, in the scene
   const char* name;
 };
 
@@ -289,8 +314,8 @@ std::string map_for_start(double x, double y) {
   std::ofstream out(file);
   out << "rhr_keepout_map: 1\nframe: odometry\ncircles:\n";
   for (const auto& c : m.circles) {
-    out << "  - { name: " << c.name << ", at: [" << c.centre.x() - x << ", "
-        << c.centre.y() - y << "], radius: " << c.radius << " }\n";
+    out << "  - { name: " << c.name << ", at: [" << c.centre.x() - x << ", " << c.centre.y() - y
+        << "], radius: " << c.radius << " }\n";
   }
   return file.string();
 }
@@ -374,7 +399,6 @@ TEST(KeepOutAreas, ABadMapFileIsAClearConfigurationError) {
   }
 }
 
-
 }  // namespace
 
 namespace {
@@ -438,11 +462,14 @@ TEST(LipmWalkDebug, Trace) {
       double lf = 0, rf = 0;
       for (const auto& c : w.plant().sensors().contacts)
         (c.name[0] == 'l' ? lf : rf) += c.normal_force_n;
-      const Eigen::Isometry3d lst = w.plant().ground_truth_link_pose("l_sole"), rst = w.plant().ground_truth_link_pose("r_sole");
+      const Eigen::Isometry3d lst = w.plant().ground_truth_link_pose("l_sole"),
+                              rst = w.plant().ground_truth_link_pose("r_sole");
       const Eigen::Vector3d ls = lst.translation(), rs = rst.translation();
-      std::printf("   soles L (%.3f %.3f %.3f) R (%.3f %.3f %.3f)\n", ls.x(), ls.y(), ls.z(), rs.x(), rs.y(), rs.z());
+      std::printf("   soles L (%.3f %.3f %.3f) R (%.3f %.3f %.3f)\n", ls.x(), ls.y(), ls.z(),
+                  rs.x(), rs.y(), rs.z());
       std::printf("   forces L %.1f R %.1f margin %.1f mm\n", lf, rf, w.last_zmp_margin_m() * 1e3);
-      for (const auto& c : w.plant().sensors().contacts) std::printf(" %s %.1f", c.name.c_str(), c.normal_force_n);
+      for (const auto& c : w.plant().sensors().contacts)
+        std::printf(" %s %.1f", c.name.c_str(), c.normal_force_n);
       std::printf("\n");
       const auto js = w.plant().joint_state();
       const auto cmd = w.walker().update(js, w.plant().sensors(), 0, w.plant().joint_names());

@@ -64,8 +64,8 @@ int main(int argc, char** argv) {
   });
   const Eigen::Vector3d end = w.moved();
   std::fprintf(stderr, "%s: %zu footsteps, ended at (%.3f, %.3f, %.1f°) for (%.3f, %.3f, 0°)%s\n",
-               rhr::sdk::to_string(status), plan.size(), end.x(), end.y(),
-               end.z() * 180 / kPi, target.x(), target.y(), w.fell() ? ", fell" : "");
+               rhr::sdk::to_string(status), plan.size(), end.x(), end.y(), end.z() * 180 / kPi,
+               target.x(), target.y(), w.fell() ? ", fell" : "");
 
   // The drawing: 1 m = 500 px, x to the right, y up.
   const auto circles = rhr::lipm::load_keepout_map(map).circles;
@@ -75,8 +75,8 @@ int main(int argc, char** argv) {
   const auto py = [&](double y) { return (y1 - y) * scale; };
   std::ostringstream svg;
   svg << std::fixed << std::setprecision(1);
-  svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << (x1 - x0) * scale
-      << "\" height=\"" << (y1 - y0) * scale + 80 << "\" font-family=\"sans-serif\" "
+  svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << (x1 - x0) * scale << "\" height=\""
+      << (y1 - y0) * scale + 80 << "\" font-family=\"sans-serif\" "
       << "font-size=\"13\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   // A grid every 0.1 m.
   for (double x = std::ceil(x0 * 10) / 10; x <= x1; x += 0.1) {
@@ -93,8 +93,8 @@ int main(int argc, char** argv) {
         << "\" fill=\"none\" stroke=\"#999\" stroke-dasharray=\"6 4\"/>\n"
         << "<circle cx=\"" << px(c.centre.x()) << "\" cy=\"" << py(c.centre.y()) << "\" r=\""
         << c.radius * scale << "\" fill=\"#ccc\"/>\n"
-        << "<text x=\"" << px(c.centre.x()) - 40 << "\" y=\"" << py(c.centre.y()) << "\">"
-        << c.name << "</text>\n";
+        << "<text x=\"" << px(c.centre.x()) - 40 << "\" y=\"" << py(c.centre.y()) << "\">" << c.name
+        << "</text>\n";
   }
   // Footsteps: the sole (0.108 × 0.073 m, its centre 0.014 m ahead of the ankle) where each lands.
   for (const auto& f : plan) {
@@ -112,8 +112,8 @@ int main(int argc, char** argv) {
     }
     svg << "\"/>\n";
   };
-  polyline([](const Sample& s) { return std::optional<Eigen::Vector2d>(s.zmp_planned); },
-           "#e08000", "stroke-width=\"1.5\"");
+  polyline([](const Sample& s) { return std::optional<Eigen::Vector2d>(s.zmp_planned); }, "#e08000",
+           "stroke-width=\"1.5\"");
   polyline([](const Sample& s) { return s.zmp_measured; }, "#30a030",
            "stroke-width=\"0.8\" stroke-opacity=\"0.8\"");
   polyline([](const Sample& s) { return std::optional<Eigen::Vector2d>(s.com); }, "black",
