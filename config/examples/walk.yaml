@@ -1,6 +1,7 @@
 # walk: the HOAP-3 walks on the Moon (issue 12). The simbody plant in the Moon scene, the
 # lipm_walk walker (ZMP preview control of the cart-table model, gravity measured by the
-# IMU), and a scripted operator that walks, turns and goes to a point.
+# IMU, the craters' keep-out map), and a scripted operator that walks, turns and goes to a
+# point.
 #
 #   rhr run config/examples/walk.yaml --report walk-report.json
 rhr: 1
@@ -15,7 +16,8 @@ roles:
     kind: robot
     components:
       plant: { plugin: simbody, params: { scene: ../../models/scenes/moon.yaml } }
-      locomotion: { plugin: lipm_walk }
+      # The craters of the corridor as keep-out areas: GOTO walks around them.
+      locomotion: { plugin: lipm_walk, params: { map: ../../models/scenes/moon-map.yaml } }
     serves: { rcp: earth_moon }
 
   operator:
