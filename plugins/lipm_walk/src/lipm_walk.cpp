@@ -441,9 +441,15 @@ class LipmWalk : public sdk::Locomotion {
     std::string out = xml;
     std::size_t at = 0;
     while ((at = out.find("<link", at)) != std::string::npos) {
+      const std::size_t tag_end = out.find('>', at);
+      if (tag_end == std::string::npos) break;
+      if (out[tag_end - 1] == '/') {  // <link name="..."/>: a frame without mass
+        at = tag_end;
+        continue;
+      }
       const std::size_t name_at = out.find("name=\"", at);
       const std::size_t end = out.find("</link>", at);
-      if (name_at == std::string::npos || end == std::string::npos) break;
+      if (name_at == std::string::npos || name_at > tag_end || end == std::string::npos) break;
       const std::size_t name_end = out.find('"', name_at + 6);
       const std::string name = out.substr(name_at + 6, name_end - name_at - 6);
       const std::size_t mass = out.find("<mass", at);
