@@ -141,7 +141,7 @@ class LipmWalk : public sdk::Locomotion {
         ParamSpec::real("attitude_gain", 0.0)
             .range(0, 5)
             .describe("ankle rotation per radian of torso tilt (IMU)"),
-        ParamSpec::real("torso_gain", 0.0)
+        ParamSpec::real("torso_gain", 0.3)
             .range(0, 5)
             .describe("pelvis rotation in the IK per radian of torso tilt (IMU)"),
         ParamSpec::real("attitude_damping_s", 0.05)
@@ -904,7 +904,7 @@ class LipmWalk : public sdk::Locomotion {
   double single_ = 0.7, double_ = 0.1, start_ = 0.8, settle_ = 0.6, ready_ = 1.0;
   double lift_share_ = 0;
   double swing_height_ = 0.04, preview_s_ = 1.6, preview_period_ = 0.01;
-  double torso_gain_ = 0;
+  double torso_gain_ = 0.3;
   double attitude_gain_ = 0.0, attitude_damping_ = 0.05, cop_gain_ = 0;
   double drift_per_m_ = 0.05, drift_per_rad_ = 0.02;
   double clearance_ = 0.15, mass_error_ = 0;

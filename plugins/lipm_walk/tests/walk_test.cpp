@@ -441,6 +441,11 @@ TEST(LipmWalkDebug, Trace) {
     r = go_to(x, y, h);
   }
   if (!std::getenv("LIPM_STAND")) w.walker().request(r);
+  if (const char* f = std::getenv("LIPM_PUSH")) {  // "fx,fy": N for 0.1 s, as WhenPushed does
+    double fx = 0, fy = 0;
+    std::sscanf(f, "%lf,%lf", &fx, &fy);
+    w.push({fx, fy, 0}, 0.1, 1.0 + 0.8 + 2 * 0.8 + 0.1 + 0.3);
+  }
   double next = 0;
   double t = 0;
   w.drive(std::getenv("LIPM_MAX") ? std::atof(std::getenv("LIPM_MAX")) : 20, [&] {
