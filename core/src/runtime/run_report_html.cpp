@@ -53,11 +53,14 @@ constexpr double kRow = 18;  // px per event row
 constexpr double kLaneGap = 260;
 constexpr double kTop = 40, kLeft = 90;
 
-const char* colour_of(const std::string& line) {
+// Commands and data lines are told apart by who sends them: a robot's POSITION or SENSOR
+// line is an answer, not a command.
+const char* colour_of(const MessageRecord& m, const std::string& first_sender) {
+  const std::string& line = m.line;
   if (line.rfind("KO", 0) == 0) return "#c62828";
   if (line.rfind("OK", 0) == 0) return "#2e7d32";
   if (line.rfind("NOTIFY", 0) == 0 || line.rfind("SELECT", 0) == 0) return "#ef6c00";
-  return "#1565c0";
+  return m.from == first_sender ? "#1565c0" : "#6a1b9a";
 }
 
 std::string sequence_svg(const RunReport& r) {
@@ -130,7 +133,7 @@ std::string sequence_svg(const RunReport& r) {
     const MessageRecord& m = r.messages[i];
     const double x1 = x_of(m.from), x2 = x_of(m.to);
     const double y1 = y_at(sent_row[i]), y2 = y_at(arrived_row[i]);
-    const char* c = colour_of(m.line);
+    const char* c = colour_of(m, r.messages[0].from);
     s += "<g><title>" + esc(m.line) + " (" + esc(m.link) + ", sent " + fmt("%.3f", m.sent_s) +
          " s, arrived " + fmt("%.3f", m.arrived_s) + " s)</title><line x1=\"" + fmt("%.1f", x1) +
          "\" y1=\"" + fmt("%.1f", y1) + "\" x2=\"" + fmt("%.1f", x2) + "\" y2=\"" +
@@ -243,8 +246,8 @@ std::string RunReport::to_html() const {
   }
 
   h += "<h2>Messages</h2>\n<p>One lane per role; time runs down the page, and an arrow ends "
-       "where its link's delay let the line arrive. Blue: commands, green: OK, red: KO, orange: "
-       "notifications and offers.</p>\n";
+       "where its link's delay let the line arrive. Blue: commands, purple: answers with data, "
+       "green: OK, red: KO, orange: notifications and offers.</p>\n";
   h += sequence_svg(*this);
 
   h += "<h2>Commands</h2>\n<table><tr><th>role</th><th>id</th><th>line</th><th>result</th>"
