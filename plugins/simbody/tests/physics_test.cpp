@@ -378,3 +378,151 @@ TEST(SimbodyPhysics, Hoap3MarchesInPlaceWithoutFallingOrSinking) {
 }
 
 }  // namespace
+
+namespace {
+
+// The right hand open in posture `q`, and the spoon resting on two posts with its handle
+// under the hand's grasp point (the tip at the posture `at` gives), its top `gap` below it.
+struct SpoonUnderHand {
+  Eigen::Isometry3d tip;
+  double handle_top = 0;
+  std::string yaml;
+};
+
+SpoonUnderHand spoon_under_hand(const Eigen::VectorXd& at, double gap) {
+  const auto urdf = hoap3_urdf();
+  World probe(urdf, "hoap3.urdf", parse_scene("rhr_scene: 1\n", "empty"), hoap3_options(), at);
+  SpoonUnderHand s;
+  s.tip = probe.frame_pose("r_hand_tip");
+  const Eigen::Vector3d p = s.tip.translation();
+  s.handle_top = p.z() - gap;
+  const double bottom = s.handle_top - 0.006;
+  std::ostringstream yaml;
+  yaml << "rhr_scene: 1\nstatic:\n"
+       << "  - { id: rear_post, shape: box, size: [0.025, 0.03, " << bottom << "], at: ["
+       << p.x() - 0.0475 << ", " << p.y() << ", " << bottom / 2 << "] }\n"
+       << "  - { id: front_post, shape: box, size: [0.05, 0.03, " << bottom << "], at: ["
+       << p.x() + 0.065 << ", " << p.y() << ", " << bottom / 2 << "] }\n"
+       << "objects:\n  - id: spoon\n    mass: 0.03\n    shape: composite\n    parts:\n"
+       << "      - { shape: box, size: [0.10, 0.012, 0.006], at: [0, 0, 0.003] }\n"
+       << "      - { shape: box, size: [0.035, 0.026, 0.008], at: [0.065, 0, 0.004] }\n"
+       << "    at: [" << p.x() << ", " << p.y() << ", " << bottom << "]\n";
+  s.yaml = yaml.str();
+  return s;
+}
+
+// Raises the right arm forward for 0.5 s and returns how far the spoon rose (m).
+double lift_arm(World& w) {
+  const Eigen::Vector3d spoon0 = w.ground_truth().objects.at("spoon").translation();
+  JointCommand raise;
+  raise.add(joint(w, "r_shoulder_pitch"), JointMode::Position, 0.5);
+  w.command(raise);
+  run(w, 0.5);
+  return w.ground_truth().objects.at("spoon").translation().z() - spoon0.z();
+}
+
+}  // namespace
+
+TEST(SimbodyGrasp, ClosingOverTheSpoonsHandleWithinTheMarginHoldsAndLiftsIt) {
+  const auto urdf = hoap3_urdf();
+  const auto model = rhr::sdk::RobotModel::from_urdf_string(urdf);
+  Eigen::VectorXd q = standing(model.joint_names());
+  const auto gripper = *model.joint_index("r_gripper");
+  q[static_cast<Eigen::Index>(gripper)] = 0.6;
+  // The README's margin is 12 mm: the grasp point above the handle's top by 2, 6 and 10 mm
+  // holds, 14 mm does not.
+  for (const double gap : {0.002, 0.006, 0.010, 0.014}) {
+    SCOPED_TRACE("grasp point " + std::to_string(gap * 1000) + " mm above the handle");
+    const auto s = spoon_under_hand(q, gap);
+    World w(urdf, "hoap3.urdf", parse_scene(s.yaml, "grasp-scene"), hoap3_options(), q);
+    run(w, 0.3);
+    JointCommand close;
+    close.add(gripper, JointMode::Position, 0.0);
+    w.command(close);
+    run(w, 0.3);
+    const bool inside = gap < 0.012;
+    EXPECT_EQ(w.held_object(0), inside ? "spoon" : "");
+    EXPECT_EQ(w.sensors().grips[0].holding, inside);
+    const double rise = lift_arm(w);
+    if (inside) {
+      EXPECT_GT(rise, 0.02) << "the spoon rose " << rise << " m with the hand";
+      EXPECT_TRUE(w.sensors().grips[0].holding);
+    } else {
+      EXPECT_LT(std::abs(rise), 0.002) << "the spoon left its posts";
+      EXPECT_FALSE(w.sensors().grips[0].holding);
+    }
+  }
+}
+
+TEST(SimbodyGrasp, AHandThatSettlesOntoTheSpoonWhileItsFingersCloseHoldsIt) {
+  // The fingers close slowly; the hand, swung out sideways, is still far from the handle when
+  // they pass grasp_close_rad, and comes down to 4 mm above it before they stop.
+  const auto urdf = hoap3_urdf();
+  const auto model = rhr::sdk::RobotModel::from_urdf_string(urdf);
+  Eigen::VectorXd q = standing(model.joint_names());
+  const auto gripper = *model.joint_index("r_gripper");
+  const auto roll = *model.joint_index("r_shoulder_roll");
+  q[static_cast<Eigen::Index>(gripper)] = 0.6;
+  const auto s = spoon_under_hand(q, 0.004);
+  Eigen::VectorXd out = q;
+  out[static_cast<Eigen::Index>(roll)] = -0.4;
+  World w(urdf, "hoap3.urdf", parse_scene(s.yaml, "grasp-scene"), hoap3_options(), out);
+  run(w, 0.2);
+  const auto gap = [&] { return w.frame_pose("r_hand_tip").translation().z() - s.handle_top; };
+  const auto offset_y = [&] {
+    return w.frame_pose("r_hand_tip").translation().y() - s.tip.translation().y();
+  };
+  bool lowered = false;
+  double gap_at_close = -1, off_at_close = 0;
+  for (int i = 0; i < 1500; ++i) {
+    JointCommand c;
+    c.add(gripper, JointMode::Position, std::max(0.0, 0.6 - 0.5 * i * 1e-3));
+    const double g = w.joint_state().position[static_cast<Eigen::Index>(gripper)];
+    if (g < 0.2 && gap_at_close < 0) {
+      gap_at_close = gap();
+      off_at_close = offset_y();
+    }
+    if (g < 0.19 && !lowered) {
+      c.add(roll, JointMode::Position, 0.0);
+      lowered = true;
+    }
+    w.command(c);
+    w.step(1e-3);
+    if (!lowered) {
+      EXPECT_EQ(w.held_object(0), "");
+    }
+  }
+  EXPECT_GT(std::hypot(gap_at_close, off_at_close), 0.03)
+      << "the hand was not yet near the handle when the fingers passed 0.2 rad";
+  EXPECT_LT(gap(), 0.006);
+  EXPECT_LT(std::abs(offset_y()), 0.003);
+  EXPECT_EQ(w.held_object(0), "spoon");
+  EXPECT_TRUE(w.sensors().grips[0].holding);
+  EXPECT_GT(lift_arm(w), 0.02);
+  EXPECT_EQ(w.held_object(0), "spoon");
+}
+
+TEST(SimbodyGrasp, AHandClosedOnNothingDoesNotPickUpTheSpoonItIsThenMovedOnto) {
+  const auto urdf = hoap3_urdf();
+  const auto model = rhr::sdk::RobotModel::from_urdf_string(urdf);
+  Eigen::VectorXd q = standing(model.joint_names());
+  const auto gripper = *model.joint_index("r_gripper");
+  const auto roll = *model.joint_index("r_shoulder_roll");
+  q[static_cast<Eigen::Index>(gripper)] = 0.6;
+  const auto s = spoon_under_hand(q, 0.004);
+  Eigen::VectorXd out = q;
+  out[static_cast<Eigen::Index>(roll)] = -0.4;
+  World w(urdf, "hoap3.urdf", parse_scene(s.yaml, "grasp-scene"), hoap3_options(), out);
+  run(w, 0.2);
+  JointCommand close;
+  close.add(gripper, JointMode::Position, 0.0);
+  w.command(close);
+  run(w, 0.4);  // the fingers have stopped, with nothing between them
+  JointCommand onto;
+  onto.add(roll, JointMode::Position, 0.0);
+  w.command(onto);
+  run(w, 0.6);
+  EXPECT_LT(w.frame_pose("r_hand_tip").translation().z() - s.handle_top, 0.006);
+  EXPECT_EQ(w.held_object(0), "");
+  EXPECT_FALSE(w.sensors().grips[0].holding);
+}
