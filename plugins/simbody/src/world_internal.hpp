@@ -27,8 +27,10 @@ constexpr double kBroadPhaseMargin = 1e-6;
 // Islands with more mobilities than this are solved as sparse matrices: a heap of objects
 // touching each other stays one island, coupled only where they touch.
 constexpr int kDenseIslandMobilities = 120;
-// A gripper turning slower than this (rad/s) has stopped closing: its grasp is decided.
+// A gripper turning slower than this (rad/s), within this of its target (rad), has closed:
+// its grasp is decided.
 constexpr double kGripperRestRadPerS = 0.05;
+constexpr double kGripperRestRad = 0.02;
 
 inline Eigen::Vector3d to_eigen(const SimTK::Vec3& v) { return {v[0], v[1], v[2]}; }
 inline SimTK::Vec3 to_simtk(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }

@@ -465,20 +465,25 @@ void World::step(double h) {
                    w.wrenches.end());
 
   // Grasp and release. A closing hand looks for an object at every step until its fingers
-  // stop: the hand still settles (onto a table, say) while they close, so the first step
-  // below grasp_close_rad may find the grasp point a few millimetres further off than
-  // where the fingers end up. Once they rest without an object, the hand stays empty
-  // until it opens again.
+  // have closed: the hand still settles (onto a table, say) while they close, so the first
+  // step below grasp_close_rad may find the grasp point a few millimetres further off than
+  // where the fingers end up. A finger stopped short of its target (on the table) is still
+  // closing. Once they rest at their target without an object, the hand stays empty until
+  // it opens again.
   for (auto& hand : hands_) {
-    const double g = w.state.getQ()[w.joints[hand.gripper].q];
-    const double g_rate = w.state.getU()[w.joints[hand.gripper].u];
+    const auto& gj = w.joints[hand.gripper];
+    const auto& gl = limits_[hand.gripper];
+    const double g = w.state.getQ()[gj.q];
+    const double g_rate = w.state.getU()[gj.u];
+    const bool pushing = gj.mode == sdk::JointMode::Position &&
+                         std::abs(std::clamp(gj.target, gl.lower, gl.upper) - g) > kGripperRestRad;
     if (hand.held >= 0 && g > options_.grasp_open_rad) {
       hand.held = -1;
       hand.armed = true;
     } else if (hand.held < 0 && g > options_.grasp_open_rad) {
       hand.armed = true;
     } else if (hand.held < 0 && hand.armed && g < options_.grasp_close_rad) {
-      if (std::abs(g_rate) < kGripperRestRadPerS) hand.armed = false;
+      if (!pushing && std::abs(g_rate) < kGripperRestRadPerS) hand.armed = false;
       const Isometry3d xg = frame_pose(hand.grasp_frame);
       double best = options_.grasp_margin_m;
       for (std::size_t o = 0; o < w.object_body.size(); ++o) {
