@@ -96,6 +96,20 @@ pid_t spawn(const std::function<int()>& body) {
   ::_exit(code);
 }
 
+// A connection from a forked child, tried three times: twenty processes connecting at
+// once to a server on a loaded machine can meet its connect timeout.
+std::shared_ptr<rhr::sdk::Store> connect_patiently(const StoreFactory& make) {
+  for (int attempt = 1;; ++attempt) {
+    try {
+      return make();
+    } catch (const std::exception& e) {
+      if (attempt == 3) throw;
+      std::fprintf(stderr, "store bench child: %s; trying again\n", e.what());
+      std::this_thread::sleep_for(std::chrono::milliseconds(500 * attempt));
+    }
+  }
+}
+
 int wait_for(pid_t pid) {
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
@@ -238,7 +252,14 @@ void load(const std::string& name, const StoreFactory& make, const RawPeer& peer
   std::vector<pid_t> reader_pids;
   for (int r = 0; r < readers; ++r) {
     reader_pids.push_back(spawn([&] {
-      auto mine = make();
+      std::shared_ptr<rhr::sdk::Store> mine;
+      try {
+        mine = connect_patiently(make);
+      } catch (...) {
+        const char failed = 'x';  // the parent waits for every reader: say it will not come
+        write_exact(ready[1], &failed, 1);
+        throw;
+      }
       std::map<std::pair<std::string, std::int64_t>, int> seen;
       mine->subscribe([&](const rhr::sdk::StoreEvent& e) {
         if (e.object_id == object_id) ++seen[{e.task, e.version}];
@@ -262,8 +283,12 @@ void load(const std::string& name, const StoreFactory& make, const RawPeer& peer
     }));
   }
   for (int r = 0; r < readers; ++r) {
-    char c;
-    read_exact(ready[0], &c, 1);
+    char c = 'x';
+    if (!read_exact(ready[0], &c, 1) || c != 'r') {
+      for (const pid_t pid : reader_pids) ::kill(pid, SIGKILL);
+      for (const pid_t pid : reader_pids) wait_for(pid);
+      throw std::runtime_error(name + ": a subscriber of the load phase could not connect");
+    }
   }
   const auto run_writers = [&](bool raw) {
     int report[2];
@@ -278,7 +303,7 @@ void load(const std::string& name, const StoreFactory& make, const RawPeer& peer
         if (raw) {
           insert = peer.writer();
         } else {
-          mine = make();
+          mine = connect_patiently(make);
         }
         std::this_thread::sleep_until(start);
         const auto end = start + std::chrono::duration<double>(seconds);
