@@ -256,9 +256,12 @@ void load_store(const std::string& verb, const Options& o, StoreHandle& h) {
   h.handle = h.loader->create(plugin, sdk::Kind::Store);
   h.store = h.handle.as<sdk::Store>();
   const auto& declared = h.handle.info().parameters;
-  for (const auto& [name, text] : o.params) {
+  for (const auto& param : o.params) {
+    const std::string& name = param.first;
+    const std::string& text = param.second;
+    // A structured binding cannot be captured in C++17 (clang refuses it).
     auto spec = std::find_if(declared.begin(), declared.end(),
-                             [&](const sdk::ParamSpec& s) { return s.name == name; });
+                             [&name](const sdk::ParamSpec& s) { return s.name == name; });
     if (spec == declared.end()) {
       std::string names;
       for (const auto& s : declared) names += (names.empty() ? "" : ", ") + s.name;
