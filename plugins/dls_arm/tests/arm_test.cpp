@@ -19,13 +19,14 @@
 #include "rhr/sdk/locomotion.hpp"
 #include "rhr/sdk/manipulation.hpp"
 #include "rhr/sdk/plant.hpp"
+#include "rhr/sdk/types.hpp"
 
 namespace {
 
+using rhr::sdk::kPi;
 using rhr::sdk::ManipulationFailure;
 using rhr::sdk::ManipulationRequest;
 using rhr::sdk::MotionStatus;
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 rhr::core::PluginLoader& loader() {

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rhr/sdk/types.hpp"
+
 namespace rhr::lipm {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using rhr::sdk::kPi;
 }
 
 double wrap_angle(double a) { return std::remainder(a, 2 * kPi); }

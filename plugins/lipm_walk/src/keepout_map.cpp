@@ -11,6 +11,7 @@
 
 #include "rhr/sdk/input_limits.hpp"
 #include "rhr/sdk/paths.hpp"
+#include "rhr/sdk/types.hpp"
 
 namespace rhr::lipm {
 
@@ -19,7 +20,7 @@ namespace {
 constexpr std::uintmax_t kMaxMapBytes = 1 << 20;
 constexpr double kMaxCoordinateM = 10000;  // 10 km
 constexpr double kMaxRadiusM = 1000;
-constexpr double kPi = 3.14159265358979323846;
+using rhr::sdk::kPi;
 
 class Reader {
  public:

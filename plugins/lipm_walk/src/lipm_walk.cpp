@@ -28,6 +28,7 @@
 #include "rhr/sdk/locomotion.hpp"
 #include "rhr/sdk/paths.hpp"
 #include "rhr/sdk/plugin.hpp"
+#include "rhr/sdk/types.hpp"
 
 namespace rhr::lipm {
 
@@ -41,7 +42,7 @@ using sdk::ParamSpec;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using rhr::sdk::kPi;
 constexpr int kMaxSteps = 100000;          // placements one request may plan
 constexpr double kMaxTurnRad = 100 * kPi;  // 50 turns
 constexpr double kMaxDistanceM = 1000;     // a go-to farther than this is refused

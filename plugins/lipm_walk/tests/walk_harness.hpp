@@ -23,12 +23,13 @@
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/sdk/locomotion.hpp"
 #include "rhr/sdk/plant.hpp"
+#include "rhr/sdk/types.hpp"
 
 namespace walk_harness {
 
+using rhr::sdk::kPi;
 using rhr::sdk::LocomotionRequest;
 using rhr::sdk::MotionStatus;
-constexpr double kPi = 3.14159265358979323846;
 
 inline rhr::core::PluginLoader& loader() {
   static rhr::core::PluginLoader l = [] {
