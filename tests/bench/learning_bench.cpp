@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -105,6 +106,7 @@ rhr::sdk::SkillModel typical_skill() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // each figure as soon as it is measured
   std::string sklearn, opencv;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
@@ -149,7 +151,11 @@ int main(int argc, char** argv) {
   }
   if (!opencv.empty()) {
     double ll = std::nan("");
-    const double s = peer_figure("'" + opencv + "' '" + csv.string() + "' 6", "fit_s_median", &ll);
+    // RHR_BENCH_PEER_FITS: how many fits the peer's median is of (5 unless told).
+    const char* fits = std::getenv("RHR_BENCH_PEER_FITS");
+    const std::string n = fits && std::atoi(fits) > 0 ? std::to_string(std::atoi(fits)) : "5";
+    const double s =
+        peer_figure("'" + opencv + "' '" + csv.string() + "' 6 " + n, "fit_s_median", &ll);
     rhr::bench::emit("em_7000x4_k6", "fit_time", em_s * 1e3, "ms", "OpenCV cv::ml::EM generic",
                      s * 1e3);
   }
@@ -212,7 +218,8 @@ int main(int argc, char** argv) {
   {
     const rhr::sdk::SkillModel model = typical_skill();
     const std::string doc = rhr::sdk::to_document(model);
-    const int reps = 200;
+    // 20 documents a sample: a yaml-cpp load or dump of this size takes about 10 ms.
+    const int reps = 20;
     std::size_t sink = 0;
     const auto per_doc = [&](const std::function<void()>& fn) {
       return rhr::bench::median_seconds(

@@ -1,8 +1,8 @@
 // Benchmark peer: OpenCV's cv::ml::EM (full covariances, at most 100 iterations, eps 1e-6)
 // fitted to the x, y, vx and vy columns of a demonstration CSV (demo,t,x,y,vx,vy).
-//   rhr_peer_opencv_em DATA.csv [K]   (K defaults to 6)
+//   rhr_peer_opencv_em DATA.csv [K [FITS]]   (K defaults to 6, FITS to 5)
 // Prints one JSON line: {"peer":"opencv-em","n","k","fit_s_median","avg_loglik"}, the
-// median wall time of five trainEM calls and the mean log-likelihood per point of the last.
+// median wall time of FITS trainEM calls and the mean log-likelihood per point of the last.
 #include <opencv2/core.hpp>
 #include <opencv2/ml.hpp>
 
@@ -17,7 +17,6 @@
 
 namespace {
 
-constexpr int kFits = 5;
 const std::vector<std::string> kColumns = {"x", "y", "vx", "vy"};
 
 std::vector<std::string> split_commas(const std::string& line) {
@@ -71,13 +70,19 @@ cv::Mat read_points(const char* path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || argc > 3) {
-    std::fprintf(stderr, "usage: %s DATA.csv [K]\n", argv[0]);
+  if (argc < 2 || argc > 4) {
+    std::fprintf(stderr, "usage: %s DATA.csv [K [FITS]]\n", argv[0]);
     return 2;
   }
-  const int k = argc == 3 ? std::atoi(argv[2]) : 6;
+  const int k = argc >= 3 ? std::atoi(argv[2]) : 6;
   if (k < 1) {
     std::fprintf(stderr, "opencv_em: K must be a positive number, got %s\n", argv[2]);
+    return 2;
+  }
+  // One fit here takes seconds (about 1500 times ours), so CI asks for fewer.
+  const int fits = argc == 4 ? std::atoi(argv[3]) : 5;
+  if (fits < 1) {
+    std::fprintf(stderr, "opencv_em: FITS must be a positive number, got %s\n", argv[3]);
     return 2;
   }
   const cv::Mat points = read_points(argv[1]);
@@ -87,7 +92,7 @@ int main(int argc, char** argv) {
   }
   std::vector<double> seconds;
   double mean_log_likelihood = 0;
-  for (int fit = 0; fit < kFits; ++fit) {
+  for (int fit = 0; fit < fits; ++fit) {
     cv::Ptr<cv::ml::EM> em = cv::ml::EM::create();
     em->setClustersNumber(k);
     em->setCovarianceMatrixType(cv::ml::EM::COV_MAT_GENERIC);
