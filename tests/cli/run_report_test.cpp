@@ -247,3 +247,100 @@ TEST_F(RunReport, TheWalkersPathIsSampledEveryTenthOfASecond) {
 }
 
 }  // namespace
+
+namespace {
+
+// hello.yaml's script with a `report:` section: parts of a mission judged from the commands
+// (issue 14 §3), and a keep-out map drawn under the path.
+const char* const kSubtaskGraph = R"(rhr: 1
+name: parts
+clock: { mode: simulated, step_s: 0.001 }
+links:
+  earth_robot: { plugin: inproc }
+report:
+  map: map.yaml
+  subtasks:
+    - { name: look around, from: MOVE HEAD LEFT, to: QUERY SENSOR }
+    - { name: walk, from: MOVE WALKING }
+    - { name: walk allowed to fail, from: QUERY POSITION, to: CONTROL END, allow: [502] }
+    - { name: go somewhere, from: GOTO }
+roles:
+  robot:
+    kind: robot
+    components:
+      plant: { plugin: kinematic }
+    serves: { rcp: earth_robot }
+  operator:
+    kind: operator
+    connects: { rcp: earth_robot }
+    components:
+      console:
+        plugin: scripted_operator
+        params:
+          script:
+            - CONNECT operator
+            - CONTROL BEGIN
+            - MOVE HEAD LEFT 30 DEGREES
+            - MOVE HEAD UP 10 DEGREES
+            - QUERY POSITION
+            - QUERY SENSOR [encoders]
+            - MOVE WALKING FORWARD 3 STEPS
+            - CONTROL END
+            - DISCONNECT
+)";
+
+TEST_F(RunReport, SubtasksAreJudgedFromTheCommandsAndDrawnWithTheMap) {
+  write("parts.yaml", kSubtaskGraph);
+  write("map.yaml",
+        "rhr_keepout_map: 1\nframe: odometry\ncircles:\n"
+        "  - { name: first crater, at: [1.5, 0.4], radius: 0.3 }\n");
+  ASSERT_EQ(rhr("run parts.yaml --report r.json --report-html r.html"), 0)
+      << slurp(dir_ / "stderr");
+  const std::string j = slurp(dir_ / "r.json");
+  const std::regex subtask(
+      R"re(\{"name": "([^"]+)", "ok": (true|false), "start_s": ([0-9.e+-]+|null), "end_s": ([0-9.e+-]+|null), "commands": (\d+)(, "why": "([^"]*)")?\})re");
+  std::vector<std::smatch> found;
+  for (auto it = std::sregex_iterator(j.begin(), j.end(), subtask); it != std::sregex_iterator();
+       ++it)
+    found.push_back(*it);
+  ASSERT_EQ(found.size(), 4u) << j;
+  EXPECT_EQ(found[0][1], "look around");
+  EXPECT_EQ(found[0][2], "true") << found[0][0];
+  EXPECT_EQ(found[0][5], "4") << "MOVE HEAD twice, QUERY POSITION, QUERY SENSOR";
+  EXPECT_LT(std::stod(found[0][3]), std::stod(found[0][4]));
+  // MOVE WALKING on a plant without a walker ends KO 502.
+  EXPECT_EQ(found[1][2], "false");
+  EXPECT_NE(found[1][7].str().find("'MOVE WALKING FORWARD 3 STEPS': KO 502"), std::string::npos)
+      << found[1][0];
+  EXPECT_EQ(found[2][2], "true") << "502 is allowed inside: " << found[2][0];
+  EXPECT_EQ(found[2][5], "4");
+  EXPECT_EQ(found[3][2], "false");
+  EXPECT_EQ(found[3][3], "null");
+  EXPECT_EQ(found[3][7], "no command began with 'GOTO'");
+  // The kinematic plant has no scene objects.
+  EXPECT_NE(j.find("\"objects_end\": {}"), std::string::npos) << j;
+
+  const std::string h = slurp(dir_ / "r.html");
+  EXPECT_NE(h.find("<h2>Subtasks</h2>"), std::string::npos);
+  EXPECT_NE(h.find("aria-label=\"Subtasks over time\""), std::string::npos);
+  EXPECT_NE(h.find("<title>keep out: first crater</title>"), std::string::npos) << h;
+}
+
+TEST_F(RunReport, ABadMapOrSubtaskIsRefusedBeforeTheRunNamingWhere) {
+  std::string graph = kSubtaskGraph;
+  write("parts.yaml", graph);
+  write("map.yaml", "rhr_keepout_map: 1\ncircles:\n  - { name: hole, at: [1.5], radius: 0.3 }\n");
+  std::string err;
+  EXPECT_EQ(rhr("run parts.yaml --report r.json", &err), 1);
+  EXPECT_NE(err.find("report.map: "), std::string::npos) << err;
+  EXPECT_NE(err.find("map.yaml:3: a circle needs at: [x, y] and radius"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir_ / "r.json"));
+
+  graph.replace(graph.find("to: QUERY SENSOR"), 16, "until: QUERY SENSOR");
+  write("parts.yaml", graph);
+  EXPECT_NE(rhr("run parts.yaml --report r.json", &err), 0);
+  EXPECT_NE(err.find("report.subtasks[0].until"), std::string::npos) << err;
+  EXPECT_NE(err.find("unknown key 'until'"), std::string::npos) << err;
+}
+
+}  // namespace

@@ -295,8 +295,8 @@ class Parser {
       error(root, "", std::string("a role graph must be a mapping, not ") + node_type(root));
       return g;
     }
-    static const std::vector<std::string> top = {"rhr",   "name",  "seed",  "plugin_paths",
-                                                 "clock", "store", "links", "roles"};
+    static const std::vector<std::string> top = {"rhr",   "name",  "seed",  "plugin_paths", "clock",
+                                                 "store", "links", "roles", "report"};
     bool has_version = false;
     YAML::Node roles_node, links_node;
     for (const auto& e : entries(root, "", &top)) {
@@ -330,6 +330,8 @@ class Parser {
         }
       } else if (e.key == "clock") {
         clock(e.value, g);
+      } else if (e.key == "report") {
+        report(e.value, g);
       } else if (e.key == "store") {
         g.store = component("store", e.key_node, e.value, "store", false);
         g.store->slot_kind = sdk::Kind::Store;
@@ -368,6 +370,58 @@ class Parser {
         }
       } else if (e.key == "step_s") {
         if (auto v = number(e.value, "clock.step_s", 1e-6, 1.0)) g.step_s = *v;
+      }
+    }
+  }
+
+  void report(const YAML::Node& n, Graph& g) {
+    static const std::vector<std::string> keys = {"map", "subtasks"};
+    static const std::vector<std::string> subtask_keys = {"name", "role", "from", "to", "allow"};
+    if (!expect_map(n, "report", "'report'")) return;
+    for (const auto& e : entries(n, "report", &keys)) {
+      if (e.key == "map") {
+        if (auto s = scalar(e.value, "report.map", "'map'")) {
+          const fs::path p(*s);
+          g.report.map = p.is_absolute() ? p : g.base_dir / p;
+        }
+        continue;
+      }
+      if (!e.value.IsSequence()) {
+        error(e.value, "report.subtasks", "must be a list of subtasks");
+        continue;
+      }
+      for (std::size_t i = 0; i < e.value.size(); ++i) {
+        const std::string path = "report.subtasks[" + std::to_string(i) + "]";
+        const YAML::Node t = e.value[i];
+        if (!expect_map(t, path, "a subtask")) continue;
+        SubtaskSpec st;
+        st.where = at(t);
+        for (const auto& f : entries(t, path, &subtask_keys)) {
+          const std::string sub = path + "." + f.key;
+          if (f.key == "allow") {
+            if (!f.value.IsSequence()) {
+              error(f.value, sub, "must be a list of KO codes");
+              continue;
+            }
+            for (std::size_t k = 0; k < f.value.size(); ++k) {
+              if (auto v = number(f.value[k], sub + "[" + std::to_string(k) + "]", 400, 599)) {
+                st.allow.push_back(static_cast<int>(*v));
+              }
+            }
+            continue;
+          }
+          auto s = scalar(f.value, sub, "'" + f.key + "'");
+          if (!s) continue;
+          if (f.key == "name") st.name = *s;
+          if (f.key == "role") st.role = *s;
+          if (f.key == "from") st.from = *s;
+          if (f.key == "to") st.to = *s;
+        }
+        if (st.name.empty()) error(t, path, "missing key 'name'");
+        if (st.from.empty())
+          error(t, path, "missing key 'from' (the line its first command begins with)");
+        if (st.to.empty()) st.to = st.from;
+        g.report.subtasks.push_back(std::move(st));
       }
     }
   }
@@ -648,10 +702,19 @@ class Parser {
   }
 
   void cross_check(const Graph& g) {
-    std::vector<std::string> link_names, robot_names;
+    std::vector<std::string> link_names, robot_names, operator_names;
     for (const auto& l : g.links) link_names.push_back(l.name);
     for (const auto& r : g.roles) {
       if (r.kind == RoleKind::Robot) robot_names.push_back(r.name);
+      if (r.kind == RoleKind::Operator) operator_names.push_back(r.name);
+    }
+    for (std::size_t i = 0; i < g.report.subtasks.size(); ++i) {
+      const SubtaskSpec& st = g.report.subtasks[i];
+      const RoleSpec* r = st.role.empty() ? nullptr : g.role(st.role);
+      if (!st.role.empty() && (!r || r->kind != RoleKind::Operator)) {
+        error(st.where, "report.subtasks[" + std::to_string(i) + "].role",
+              "no operator role named '" + st.role + "'" + did_you_mean(st.role, operator_names));
+      }
     }
     for (const auto& ref : link_refs_) {
       if (!g.link(ref.name)) {

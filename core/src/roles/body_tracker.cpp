@@ -35,6 +35,12 @@ void BodyTracker::sample(const sdk::GroundTruth& truth) {
     rec.fell_at_s = truth.time_s;
   }
   add_path_point({truth.time_s, p.x(), p.y(), rec.yaw_deg});
+  for (const auto& [id, pose] : truth.objects) {
+    const Eigen::Vector3d o = pose.translation();
+    const std::array<double, 3> at{o.x(), o.y(), o.z()};
+    if (rec.samples == 1) rec.objects_start[id] = at;
+    rec.objects_end[id] = at;
+  }
 }
 
 // A point every path_step_s; the newest sample is kept aside and ends the path.

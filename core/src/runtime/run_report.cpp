@@ -1,7 +1,13 @@
 #include "rhr/core/runtime/run_report.hpp"
 
+#include <yaml-cpp/yaml.h>
+
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+
+#include "rhr/sdk/paths.hpp"
 
 namespace rhr::core {
 namespace {
@@ -46,7 +52,104 @@ std::string num(double v, int digits = 6) {
 
 std::string time_or_null(double t) { return t < 0 ? "null" : num(t, 9); }
 
+bool starts_with(const std::string& s, const std::string& prefix) {
+  return s.compare(0, prefix.size(), prefix) == 0;
+}
+
+// The code of a final `KO <code> <text>`, or 0 for anything else.
+int ko_code(const std::string& result) {
+  if (!starts_with(result, "KO ")) return 0;
+  return std::atoi(result.c_str() + 3);
+}
+
 }  // namespace
+
+std::vector<SubtaskRecord> judge_subtasks(const std::vector<SubtaskSpec>& specs,
+                                          const std::vector<CommandRecord>& commands) {
+  std::vector<SubtaskRecord> out;
+  for (const SubtaskSpec& spec : specs) {
+    SubtaskRecord r;
+    r.name = spec.name;
+    const auto counts = [&](const CommandRecord& c) {
+      return spec.role.empty() || c.role == spec.role;
+    };
+    std::size_t first = commands.size(), last = commands.size();
+    for (std::size_t i = 0; i < commands.size(); ++i) {
+      if (!counts(commands[i])) continue;
+      if (first == commands.size()) {
+        if (starts_with(commands[i].line, spec.from)) first = i;
+      }
+      if (first != commands.size() && starts_with(commands[i].line, spec.to)) last = i;
+    }
+    if (first == commands.size()) {
+      r.why = "no command began with '" + spec.from + "'";
+    } else if (last == commands.size()) {
+      r.start_s = commands[first].sent_s;
+      r.why = "no command after '" + commands[first].line + "' began with '" + spec.to + "'";
+    } else {
+      r.start_s = commands[first].sent_s;
+      r.end_s = commands[last].done_s;
+      r.ok = true;
+      for (std::size_t i = first; i <= last; ++i) {
+        const CommandRecord& c = commands[i];
+        if (!counts(c)) continue;
+        ++r.commands;
+        if (!r.ok) continue;
+        const int code = ko_code(c.result);
+        bool allowed = false;
+        for (int a : spec.allow) allowed = allowed || (code == a && i != last);
+        if (c.result == "COMPLETED" || allowed) continue;
+        r.ok = false;
+        r.why = "'" + c.line + "': " + (c.result.empty() ? "no final answer" : c.result);
+      }
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::vector<KeepOutCircle> read_keepout_map(const std::filesystem::path& file) {
+  const std::string name = file.string();
+  // A regular file of at most 1 MiB (a FIFO or /dev/zero does not hang the run).
+  const std::string text = sdk::read_data_file(file, 1u << 20);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(name + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  const auto where = [&](const YAML::Node& n) {
+    return name + ":" + std::to_string(n.Mark().line + 1);
+  };
+  if (!root.IsMap() || !root["rhr_keepout_map"]) {
+    throw std::runtime_error(name + ": not a keep-out map (no 'rhr_keepout_map: 1')");
+  }
+  std::vector<KeepOutCircle> out;
+  const YAML::Node circles = root["circles"];
+  if (!circles) return out;
+  if (!circles.IsSequence()) throw std::runtime_error(where(circles) + ": circles must be a list");
+  for (const YAML::Node& c : circles) {
+    KeepOutCircle k;
+    try {
+      if (!c.IsMap() || !c["at"] || !c["at"].IsSequence() || c["at"].size() != 2 || !c["radius"]) {
+        throw std::runtime_error("a circle needs at: [x, y] and radius");
+      }
+      k.x = c["at"][0].as<double>();
+      k.y = c["at"][1].as<double>();
+      k.radius = c["radius"].as<double>();
+      if (c["name"]) k.name = c["name"].as<std::string>();
+    } catch (const YAML::Exception& e) {
+      throw std::runtime_error(where(c) + ": " + e.msg);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(where(c) + ": " + e.what());
+    }
+    if (!std::isfinite(k.x) || !std::isfinite(k.y) || !(k.radius > 0) || !std::isfinite(k.radius)) {
+      throw std::runtime_error(where(c) + ": a circle needs a finite centre and a radius > 0");
+    }
+    out.push_back(std::move(k));
+  }
+  return out;
+}
 
 std::string RunReport::to_json() const {
   std::string j = "{\"graph\": " + quoted(graph) + ", \"sim_time_s\": " + num(sim_time_s, 9) +
@@ -69,7 +172,19 @@ std::string RunReport::to_json() const {
       j += std::string(i == 0 ? "" : ", ") + "[" + num(p.t_s, 9) + ", " + num(p.x) + ", " +
            num(p.y) + ", " + num(p.yaw_deg, 4) + "]";
     }
-    j += "]}";
+    j += "]";
+    for (const auto* objects : {&r.objects_start, &r.objects_end}) {
+      j += std::string(",\n   \"") +
+           (objects == &r.objects_start ? "objects_start" : "objects_end") + "\": {";
+      bool first_object = true;
+      for (const auto& [id, p] : *objects) {
+        j += std::string(first_object ? "" : ", ") + quoted(id) + ": [" + num(p[0]) + ", " +
+             num(p[1]) + ", " + num(p[2]) + "]";
+        first_object = false;
+      }
+      j += "}";
+    }
+    j += "}";
     first = false;
   }
   j += std::string(robots.empty() ? "" : "\n ") + "},\n \"commands\": [";
@@ -91,7 +206,16 @@ std::string RunReport::to_json() const {
     first = false;
   }
   j += std::string(messages.empty() ? "" : "\n ") +
-       "], \"messages_dropped\": " + std::to_string(messages_dropped);
+       "], \"messages_dropped\": " + std::to_string(messages_dropped) + ",\n \"subtasks\": [";
+  first = true;
+  for (const SubtaskRecord& t : subtasks) {
+    j += std::string(first ? "" : ",") + "\n  {\"name\": " + quoted(t.name) +
+         ", \"ok\": " + (t.ok ? "true" : "false") + ", \"start_s\": " + time_or_null(t.start_s) +
+         ", \"end_s\": " + time_or_null(t.end_s) + ", \"commands\": " + std::to_string(t.commands) +
+         (t.why.empty() ? "" : ", \"why\": " + quoted(t.why)) + "}";
+    first = false;
+  }
+  j += std::string(subtasks.empty() ? "" : "\n ") + "]";
   if (!error.empty()) j += ",\n \"error\": " + quoted(error);
   return j + "}\n";
 }

@@ -154,15 +154,20 @@ std::string sequence_svg(const RunReport& r) {
   return s;
 }
 
-std::string path_svg(const std::string& role, const RobotRecord& rec) {
+std::string path_svg(const std::string& role, const RobotRecord& rec,
+                     const std::vector<KeepOutCircle>& keep_out) {
   if (rec.path.empty()) return "<p>No path was recorded for " + esc(role) + ".</p>\n";
   double x0 = rec.path[0].x, x1 = x0, y0 = rec.path[0].y, y1 = y0;
-  for (const PathPoint& p : rec.path) {
-    x0 = std::min(x0, p.x);
-    x1 = std::max(x1, p.x);
-    y0 = std::min(y0, p.y);
-    y1 = std::max(y1, p.y);
-  }
+  const auto include = [&](double x, double y, double margin) {
+    x0 = std::min(x0, x - margin);
+    x1 = std::max(x1, x + margin);
+    y0 = std::min(y0, y - margin);
+    y1 = std::max(y1, y + margin);
+  };
+  for (const PathPoint& p : rec.path) include(p.x, p.y, 0);
+  // The map and the objects the robot worked with are part of the picture.
+  for (const KeepOutCircle& c : keep_out) include(c.x, c.y, c.radius);
+  for (const auto& [id, p] : rec.objects_end) include(p[0], p[1], 0);
   // At least a metre square around the path, the same scale on both axes.
   const double span = std::max({x1 - x0, y1 - y0, 1.0}) * 1.15;
   const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
@@ -191,6 +196,33 @@ std::string path_svg(const std::string& role, const RobotRecord& rec) {
          fmt("%.1f", py(g) + 3) + "\" font-size=\"10\" text-anchor=\"end\">" + fmt("%g", g + 0.0) +
          "</text>\n";
   }
+  for (const KeepOutCircle& c : keep_out) {
+    s += "<circle cx=\"" + fmt("%.1f", px(c.x)) + "\" cy=\"" + fmt("%.1f", py(c.y)) + "\" r=\"" +
+         fmt("%.1f", c.radius * k) +
+         "\" fill=\"#d7ccc8\" stroke=\"#8d6e63\" stroke-dasharray=\"3 2\"><title>keep out: " +
+         esc(c.name) + "</title></circle>\n";
+  }
+  // Objects: where each was at the start (hollow) and at the end (filled), joined when it
+  // was carried.
+  for (const auto& [id, end] : rec.objects_end) {
+    const auto start = rec.objects_start.find(id);
+    const double sx = start == rec.objects_start.end() ? end[0] : start->second[0];
+    const double sy = start == rec.objects_start.end() ? end[1] : start->second[1];
+    const bool moved = std::hypot(end[0] - sx, end[1] - sy) > 0.05;
+    if (moved) {
+      s += "<line x1=\"" + fmt("%.1f", px(sx)) + "\" y1=\"" + fmt("%.1f", py(sy)) + "\" x2=\"" +
+           fmt("%.1f", px(end[0])) + "\" y2=\"" + fmt("%.1f", py(end[1])) +
+           "\" stroke=\"#ef6c00\" stroke-dasharray=\"2 2\"/><circle cx=\"" + fmt("%.1f", px(sx)) +
+           "\" cy=\"" + fmt("%.1f", py(sy)) +
+           "\" r=\"4\" fill=\"none\" stroke=\"#ef6c00\"><title>" + esc(id) +
+           " at the start</title></circle>\n";
+    }
+    s += "<circle cx=\"" + fmt("%.1f", px(end[0])) + "\" cy=\"" + fmt("%.1f", py(end[1])) +
+         "\" r=\"3\" fill=\"#ef6c00\"><title>" + esc(id) + " at the end: " + fmt("%.3f", end[0]) +
+         ", " + fmt("%.3f", end[1]) + ", " + fmt("%.3f", end[2]) + "</title></circle><text x=\"" +
+         fmt("%.1f", px(end[0]) + 5) + "\" y=\"" + fmt("%.1f", py(end[1]) - 4) +
+         "\" font-size=\"9\" fill=\"#6d4c41\">" + esc(id) + "</text>\n";
+  }
   s += "<polyline fill=\"none\" stroke=\"#1565c0\" stroke-width=\"2\" points=\"";
   for (const PathPoint& p : rec.path) s += fmt("%.1f", px(p.x)) + "," + fmt("%.1f", py(p.y)) + " ";
   s += "\"/>\n";
@@ -206,8 +238,44 @@ std::string path_svg(const std::string& role, const RobotRecord& rec) {
        "\" r=\"5\" fill=\"#c62828\"><title>end " + fmt("%.3f", b.t_s) + " s</title></circle>\n";
   s += "<text x=\"" + fmt("%.0f", pad) + "\" y=\"" + fmt("%.0f", pad - 10) +
        "\" font-size=\"12\">x, y in metres (world frame); green: start, red: end and "
-       "heading</text>\n</svg>\n";
+       "heading; orange: objects" +
+       std::string(keep_out.empty() ? "" : "; brown: the keep-out map") + "</text>\n</svg>\n";
   return s;
+}
+
+// The subtasks on the clock's axis, one bar each from its first command to its last answer.
+std::string subtasks_svg(const RunReport& r) {
+  double t1 = r.sim_time_s;
+  for (const SubtaskRecord& t : r.subtasks) t1 = std::max(t1, t.end_s);
+  if (!(t1 > 0)) return "";
+  const double left = 160, width = 700, row = 26;
+  const double height = 30 + row * static_cast<double>(r.subtasks.size()) + 20;
+  const auto x = [&](double t) { return left + width * t / t1; };
+  std::string s =
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" role=\"img\" aria-label=\"Subtasks "
+      "over time\" width=\"" +
+      fmt("%.0f", left + width + 40) + "\" height=\"" + fmt("%.0f", height) + "\">\n";
+  const double tick = t1 > 600 ? 120 : (t1 > 120 ? 30 : (t1 > 30 ? 10 : 5));
+  for (double t = 0; t <= t1 + 1e-9; t += tick) {
+    s += "<line x1=\"" + fmt("%.1f", x(t)) + "\" y1=\"20\" x2=\"" + fmt("%.1f", x(t)) + "\" y2=\"" +
+         fmt("%.0f", height - 16) + "\" stroke=\"#e0e0e0\"/><text x=\"" + fmt("%.1f", x(t)) +
+         "\" y=\"" + fmt("%.0f", height - 4) + "\" font-size=\"10\" text-anchor=\"middle\">" +
+         fmt("%g s", t) + "</text>\n";
+  }
+  for (std::size_t i = 0; i < r.subtasks.size(); ++i) {
+    const SubtaskRecord& t = r.subtasks[i];
+    const double y = 24 + row * static_cast<double>(i);
+    s += "<text x=\"" + fmt("%.0f", left - 8) + "\" y=\"" + fmt("%.1f", y + 14) +
+         "\" font-size=\"12\" text-anchor=\"end\">" + esc(t.name) + "</text>\n";
+    if (t.start_s < 0) continue;
+    const double end = t.end_s < 0 ? r.sim_time_s : t.end_s;
+    s += "<rect x=\"" + fmt("%.1f", x(t.start_s)) + "\" y=\"" + fmt("%.1f", y) + "\" width=\"" +
+         fmt("%.1f", std::max(2.0, x(end) - x(t.start_s))) + "\" height=\"" + fmt("%.0f", row - 8) +
+         "\" fill=\"" + (t.ok ? "#66bb6a" : "#ef5350") + "\"><title>" + esc(t.name) + ": " +
+         fmt("%.2f", t.start_s) + " – " + fmt("%.2f", end) + " s" +
+         (t.why.empty() ? "" : " (" + esc(t.why) + ")") + "</title></rect>\n";
+  }
+  return s + "</svg>\n";
 }
 
 }  // namespace
@@ -227,6 +295,20 @@ std::string RunReport::to_html() const {
        " commands, " + std::to_string(messages.size() + messages_dropped) + " messages.</p>\n";
   if (!error.empty()) h += "<p class=\"ko\">The run ended early: " + esc(error) + "</p>\n";
 
+  if (!subtasks.empty()) {
+    h += "<h2>Subtasks</h2>\n<table><tr><th>subtask</th><th>result</th><th>start (s)</th>"
+         "<th>end (s)</th><th>took (s)</th><th>commands</th><th>why not</th></tr>\n";
+    for (const SubtaskRecord& t : subtasks) {
+      const bool timed = t.start_s >= 0 && t.end_s >= 0;
+      h += "<tr><td>" + esc(t.name) + "</td><td class=\"" + (t.ok ? "ok\">done" : "ko\">not done") +
+           "</td><td>" + (t.start_s < 0 ? "–" : fmt("%.2f", t.start_s)) + "</td><td>" +
+           (t.end_s < 0 ? "–" : fmt("%.2f", t.end_s)) + "</td><td>" +
+           (timed ? fmt("%.2f", t.end_s - t.start_s) : "–") + "</td><td>" +
+           std::to_string(t.commands) + "</td><td>" + esc(t.why) + "</td></tr>\n";
+    }
+    h += "</table>\n" + subtasks_svg(*this);
+  }
+
   if (!robots.empty()) {
     h += "<h2>Robots</h2>\n<table><tr><th>role</th><th>x (m)</th><th>y (m)</th><th>yaw (°)</th>"
          "<th>walked (m)</th><th>lowest base (m)</th><th>largest tilt (°)</th><th>fell</th></tr>\n";
@@ -241,7 +323,7 @@ std::string RunReport::to_html() const {
     }
     h += "</table>\n";
     for (const auto& [role, r] : robots) {
-      h += "<h3>Path of " + esc(role) + "</h3>\n" + path_svg(role, r);
+      h += "<h3>Path of " + esc(role) + "</h3>\n" + path_svg(role, r, keep_out);
     }
   }
 

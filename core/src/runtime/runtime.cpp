@@ -61,7 +61,8 @@ class Runtime::Impl {
   std::vector<sdk::Component*> started_;
   std::map<std::string, DelaySpec> delays_;  // changed while running
   bool stopped_ = false;
-  double wall_time_s_ = 0;  // over every run_until
+  double wall_time_s_ = 0;               // over every run_until
+  std::vector<KeepOutCircle> keep_out_;  // report.map, read before the run
 };
 
 Runtime::Impl::Impl(const Graph& graph, const PluginLoader& loader, RunOptions options)
@@ -70,6 +71,13 @@ Runtime::Impl::Impl(const Graph& graph, const PluginLoader& loader, RunOptions o
       graph.clock_mode == ClockMode::Wall ? Clock::Mode::Wall : Clock::Mode::Simulated,
       graph.step_s);
   executor_ = std::make_unique<Executor>(*clock_);
+  if (options_.record && !graph.report.map.empty()) {
+    try {
+      keep_out_ = read_keepout_map(graph.report.map);
+    } catch (const std::exception& e) {
+      throw RuntimeError(std::string("report.map: ") + e.what());
+    }
+  }
 
   std::vector<const RoleSpec*> roles;
   if (!options_.role.empty()) {
@@ -365,6 +373,8 @@ RunReport Runtime::Impl::report() const {
   for (const auto& h : hosts_) h->report(r);
   r.messages = messages_.records();
   r.messages_dropped = messages_.dropped();
+  r.subtasks = judge_subtasks(graph_.report.subtasks, r.commands);
+  r.keep_out = keep_out_;
   return r;
 }
 

@@ -127,6 +127,26 @@ struct RoleSpec {
   SourceLocation where;
 };
 
+/// A part of a mission, judged from the commands an operator sent (`report: { subtasks:
+/// [...] }`): it starts with the first command whose line begins with `from`, ends with the
+/// last one after it that begins with `to`, and is done when that command completed and no
+/// command between failed with a code outside `allow`.
+struct SubtaskSpec {
+  std::string name;
+  std::string role;  ///< the operator role whose commands count; "" for any
+  std::string from, to;
+  std::vector<int> allow;  ///< KO codes a command inside may end with (e.g. 452)
+  SourceLocation where;
+};
+
+/// What `rhr run --report` adds for this graph (`report:`).
+struct ReportSpec {
+  /// A keep-out map (`rhr_keepout_map: 1`, as lipm_walk reads) drawn under the robots'
+  /// paths in the HTML report; relative to the graph's directory.
+  std::filesystem::path map;
+  std::vector<SubtaskSpec> subtasks;
+};
+
 /// A parsed role graph.
 struct Graph {
   std::filesystem::path file;
@@ -139,6 +159,7 @@ struct Graph {
   std::optional<ComponentSpec> store;
   std::vector<LinkSpec> links;
   std::vector<RoleSpec> roles;
+  ReportSpec report;
 
   const RoleSpec* role(const std::string& name) const;
   const LinkSpec* link(const std::string& name) const;

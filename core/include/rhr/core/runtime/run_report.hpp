@@ -4,11 +4,15 @@
 /// logs: where each robot ended in ground truth, whether it fell, and every command each
 /// operator sent with its outcome. `rhr run --report FILE` writes it as JSON.
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
+
+#include "rhr/core/graph/graph.hpp"
 
 namespace rhr::core {
 
@@ -37,6 +41,9 @@ struct RobotRecord {
   /// last one. A long run keeps at most kMaxPathPoints: the step doubles when they fill.
   std::vector<PathPoint> path;
   double path_step_s = 0.1;
+  /// The scene's movable objects in ground truth (world frame, m) at the first and the
+  /// last sample: where the antenna was carried to, whether the cup stayed up.
+  std::map<std::string, std::array<double, 3>> objects_start, objects_end;
 };
 
 /// The most points a robot's path keeps.
@@ -68,6 +75,30 @@ struct MessageRecord {
   double arrived_s = 0;
 };
 
+/// A part of a mission as the graph's `report.subtasks` defines it (SubtaskSpec).
+struct SubtaskRecord {
+  std::string name;
+  bool ok = false;
+  double start_s = -1;  ///< when its first command was sent, or -1 when none was
+  double end_s = -1;    ///< when its last command had its final answer, or -1
+  std::size_t commands = 0;
+  std::string why;  ///< when not ok: the command that failed and how, or what never came
+};
+
+/// Judges each subtask from the commands, in the order they were sent.
+std::vector<SubtaskRecord> judge_subtasks(const std::vector<SubtaskSpec>& specs,
+                                          const std::vector<CommandRecord>& commands);
+
+/// A keep-out circle of a map (`report.map`), in the map's frame.
+struct KeepOutCircle {
+  std::string name;
+  double x = 0, y = 0, radius = 0;
+};
+
+/// Reads a keep-out map (`rhr_keepout_map: 1`, `circles: [{name, at: [x, y], radius}]`).
+/// Throws std::runtime_error naming the file, the line and what is wrong.
+std::vector<KeepOutCircle> read_keepout_map(const std::filesystem::path& file);
+
 /// The most messages a report keeps; later ones are counted in `messages_dropped`.
 inline constexpr std::size_t kMaxMessages = 50000;
 
@@ -79,6 +110,8 @@ struct RunReport {
   std::vector<CommandRecord> commands;        ///< in the order they were sent, per role
   std::vector<MessageRecord> messages;        ///< every line on every link, by sent_s
   std::uint64_t messages_dropped = 0;         ///< beyond kMaxMessages
+  std::vector<SubtaskRecord> subtasks;        ///< the graph's `report.subtasks`, judged
+  std::vector<KeepOutCircle> keep_out;        ///< the graph's `report.map`, for the picture
   std::string error;                          ///< why the run ended early, or ""
 
   /// The report as one JSON object (documented in README.md, "rhr run --report").
