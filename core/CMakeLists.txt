@@ -28,6 +28,7 @@ add_library(rhr_core SHARED
   src/roles/video_link.cpp
   src/roles/video_server.cpp
   src/roles/message_log.cpp
+  src/roles/skill_figure.cpp
 )
 add_library(rhr::core ALIAS rhr_core)
 set_target_properties(rhr_core PROPERTIES OUTPUT_NAME rhr_core EXPORT_NAME core VERSION ${PROJECT_VERSION}

@@ -5,6 +5,8 @@
 #include <filesystem>
 
 #include "rhr/sdk/rcp.hpp"
+#include "rhr/sdk/skill_io.hpp"
+#include "skill_figure.hpp"
 
 namespace rhr::core {
 
@@ -14,6 +16,8 @@ constexpr int kAcceptsPerTick = 32;  // a burst of 1,000 is taken in ~0.3 s
 constexpr int kLinesPerTick = 64;    // per session and tick: one session cannot starve
 // On a simulated clock, how long a tick waits for password checks before going on.
 constexpr std::chrono::milliseconds kLoginSettleLimit{10000};
+constexpr double kSnapshotEveryS = 60;  // of clock time, besides each first sighting
+constexpr double kSnapshotRateHz = 2;   // how often a snapshot is considered
 
 std::string source_of(const std::string& peer) {
   // "tcp:127.0.0.2:50312" -> "127.0.0.2", "tls:[::1]:443" -> "::1"; a peer without a port
@@ -57,6 +61,48 @@ void RobotHost::start_perception() {
       "roles." + name() + ".perception",
       [this](const sdk::TickContext& tc) { perception_->tick(tc.time_s); },
       std::min(rate, 1.0 / services().graph->step_s));
+  if (services().record) {
+    services().executor->add(
+        "roles." + name() + ".snapshots",
+        [this](const sdk::TickContext& tc) { take_snapshot(tc.time_s); },
+        std::min(kSnapshotRateHz, 1.0 / services().graph->step_s));
+  }
+}
+
+void RobotHost::take_snapshot(double t_s) {
+  if (snapshots_.size() >= kMaxSnapshots) return;
+  bool due = !snapshots_.empty() && t_s - last_snapshot_s_ >= kSnapshotEveryS;
+  for (const auto& [id, seen] : perception_->world().objects()) {
+    due = due || !snapshot_objects_.count(id);
+  }
+  if (!due) return;
+  sdk::VideoSettings settings;
+  settings.quality = 70;
+  std::vector<sdk::VideoFrame> frames;
+  try {
+    frames = perception_->encode_latest(settings, 0);
+  } catch (const std::exception& e) {
+    log().warn("run report: no snapshot at {:.1f} s: {}", t_s, e.what());
+    return;
+  }
+  for (const auto& f : frames) {
+    if (f.camera != "left") continue;
+    Snapshot s;
+    s.robot = name();
+    s.camera = f.camera;
+    s.t_s = f.capture_s;
+    s.encoding = f.encoding;
+    s.data = f.data;
+    s.width = f.width;
+    s.height = f.height;
+    for (const auto& d : f.detections) {
+      if (!d.object_id.empty()) s.objects.push_back(d.object_id);
+    }
+    snapshots_.push_back(std::move(s));
+  }
+  // What the world model holds is shown now, or will be by the next periodic snapshot.
+  for (const auto& [id, seen] : perception_->world().objects()) snapshot_objects_.insert(id);
+  last_snapshot_s_ = t_s;
 }
 
 void RobotHost::start_video(const std::map<std::string, std::unique_ptr<Link>>& links) {
@@ -260,6 +306,8 @@ void RobotHost::set_delay(const std::string& link, const DelaySpec& delay) {
 }
 
 void RobotHost::close() noexcept {
+  // The store stops after the hosts close: its skills are drawn while it is open.
+  if (services().record) closed_figures_ = skill_figures();
   try {
     for (auto& s : sessions_) s.channel->close();
     sessions_.clear();
@@ -272,6 +320,49 @@ void RobotHost::close() noexcept {
 
 void RobotHost::report(RunReport& out) const {
   if (body_) out.robots[name()] = body_->record();
+  out.snapshots.insert(out.snapshots.end(), snapshots_.begin(), snapshots_.end());
+  out.figures = closed_figures_ ? *closed_figures_ : skill_figures();
+}
+
+std::vector<ReportFigure> RobotHost::skill_figures() const {
+  // The newest version of each skill in the store, as this robot's learner would run it.
+  std::vector<ReportFigure> out;
+  sdk::Store* store = services().store;
+  sdk::Learner* learner = slots().learner;
+  if (!store || !learner) return out;
+  try {
+    for (const auto& object : store->find_objects({})) {
+      std::map<std::string, sdk::SkillRecord> newest;
+      for (auto& r : store->list_skills(object.id)) {
+        auto& n = newest[r.task];
+        if (r.version > n.version) n = std::move(r);
+      }
+      for (const auto& [task, listed] : newest) {
+        const auto record = store->download_skill(object.id, task, listed.version);
+        if (!record) continue;
+        const std::string label =
+            task + " v" + std::to_string(record->version) + " of " + object.id;
+        try {
+          const sdk::SkillModel model = sdk::from_document(record->document, label);
+          const auto policy = learner->policy(model);
+          ReportFigure fig;
+          fig.title = "Skill " + label;
+          fig.caption = model.method + ", " + std::to_string(model.components()) +
+                        " Gaussians over " + std::to_string(model.dimension()) + " states in the " +
+                        (model.frame.empty() ? "skill's" : model.frame) +
+                        " frame: one-sigma ellipses of the position part (blue), the paths " +
+                        "the policy takes (purple) and the attractor (red)";
+          fig.svg = skill_svg(model, *policy);
+          if (!fig.svg.empty()) out.push_back(std::move(fig));
+        } catch (const std::exception& e) {
+          log().warn("run report: no figure of skill {}: {}", label, e.what());
+        }
+      }
+    }
+  } catch (const std::exception& e) {
+    log().warn("run report: the store's skills are not drawn: {}", e.what());
+  }
+  return out;
 }
 
 }  // namespace rhr::core

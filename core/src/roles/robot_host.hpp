@@ -6,6 +6,8 @@
 #include <cstddef>
 #include <memory>
 #include <optional>
+#include <set>
+#include <string>
 #include <vector>
 
 #include "body_tracker.hpp"
@@ -61,6 +63,12 @@ class RobotHost final : public RoleHost {
   // Sends every session's replies held since the last flush, each session's in one batch.
   void flush();
 
+  // For the run report: the head camera's image when an object is first seen, and every
+  // kSnapshotEveryS of clock time.
+  void take_snapshot(double t_s);
+  // The newest version of each skill in the store, drawn as this robot's learner runs it.
+  std::vector<ReportFigure> skill_figures() const;
+
   // Serves the role's head cameras on its video link, when the graph names one.
   void start_video(const std::map<std::string, std::unique_ptr<Link>>& links);
 
@@ -72,6 +80,10 @@ class RobotHost final : public RoleHost {
   sdk::Version link_version_;
   std::vector<Session> sessions_;
   bool input_waiting_ = false;
+  std::vector<Snapshot> snapshots_;
+  std::set<std::string> snapshot_objects_;  // the objects some snapshot shows already
+  double last_snapshot_s_ = 0;
+  std::optional<std::vector<ReportFigure>> closed_figures_;  // drawn when the host closed
 };
 
 }  // namespace rhr::core

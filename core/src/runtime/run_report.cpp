@@ -215,7 +215,18 @@ std::string RunReport::to_json() const {
          (t.why.empty() ? "" : ", \"why\": " + quoted(t.why)) + "}";
     first = false;
   }
-  j += std::string(subtasks.empty() ? "" : "\n ") + "]";
+  j += std::string(subtasks.empty() ? "" : "\n ") + "],\n \"snapshots\": [";
+  first = true;
+  for (const Snapshot& p : snapshots) {
+    j += std::string(first ? "" : ", ") + "{\"robot\": " + quoted(p.robot) +
+         ", \"t_s\": " + num(p.t_s, 9) + ", \"objects\": [";
+    for (std::size_t i = 0; i < p.objects.size(); ++i) {
+      j += (i ? ", " : "") + quoted(p.objects[i]);
+    }
+    j += "]}";
+    first = false;
+  }
+  j += "]";
   if (!error.empty()) j += ",\n \"error\": " + quoted(error);
   return j + "}\n";
 }

@@ -47,6 +47,31 @@ std::string fmt(const char* f, double v) {
   return buf;
 }
 
+std::string base64(const std::string& bytes) {
+  static const char* const abc = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned v = static_cast<unsigned char>(bytes[i]) << 16 |
+                       static_cast<unsigned char>(bytes[i + 1]) << 8 |
+                       static_cast<unsigned char>(bytes[i + 2]);
+    out += abc[v >> 18 & 63];
+    out += abc[v >> 12 & 63];
+    out += abc[v >> 6 & 63];
+    out += abc[v & 63];
+  }
+  if (i < bytes.size()) {
+    unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
+    if (i + 1 < bytes.size()) v |= static_cast<unsigned char>(bytes[i + 1]) << 8;
+    out += abc[v >> 18 & 63];
+    out += abc[v >> 12 & 63];
+    out += i + 1 < bytes.size() ? abc[v >> 6 & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
 // The most messages the diagram draws; the JSON report has them all.
 constexpr std::size_t kDrawnMessages = 400;
 constexpr double kRow = 18;  // px per event row
@@ -237,9 +262,8 @@ std::string path_svg(const std::string& role, const RobotRecord& rec,
   s += "<circle cx=\"" + fmt("%.1f", px(b.x)) + "\" cy=\"" + fmt("%.1f", py(b.y)) +
        "\" r=\"5\" fill=\"#c62828\"><title>end " + fmt("%.3f", b.t_s) + " s</title></circle>\n";
   s += "<text x=\"" + fmt("%.0f", pad) + "\" y=\"" + fmt("%.0f", pad - 10) +
-       "\" font-size=\"12\">x, y in metres (world frame); green: start, red: end and "
-       "heading; orange: objects" +
-       std::string(keep_out.empty() ? "" : "; brown: the keep-out map") + "</text>\n</svg>\n";
+       "\" font-size=\"11\">x, y in m (world); green: start, red: end, orange: objects" +
+       std::string(keep_out.empty() ? "" : ", brown: keep-out map") + "</text>\n</svg>\n";
   return s;
 }
 
@@ -325,6 +349,30 @@ std::string RunReport::to_html() const {
     for (const auto& [role, r] : robots) {
       h += "<h3>Path of " + esc(role) + "</h3>\n" + path_svg(role, r, keep_out);
     }
+  }
+
+  if (!snapshots.empty()) {
+    h += "<h2>What the robots saw</h2>\n<p>The left head camera when an object was first seen "
+         "and every minute after, with perception's boxes.</p>\n<div>\n";
+    for (const Snapshot& p : snapshots) {
+      if (p.encoding != "jpeg" && p.encoding != "png") continue;
+      std::string objects;
+      for (const auto& o : p.objects) objects += (objects.empty() ? "" : ", ") + o;
+      h += "<figure style=\"display:inline-block;margin:0 1em 1em 0\"><img alt=\"" + esc(p.robot) +
+           " camera at " + fmt("%.1f", p.t_s) + " s\" width=\"" + std::to_string(p.width) +
+           "\" height=\"" + std::to_string(p.height) + "\" src=\"data:image/" + p.encoding +
+           ";base64," + base64(p.data) + "\"><figcaption>" + esc(p.robot) + ", " +
+           fmt("%.1f s", p.t_s) + (objects.empty() ? "" : ": " + esc(objects)) +
+           "</figcaption></figure>\n";
+    }
+    h += "</div>\n";
+  }
+
+  std::vector<std::string> drawn;  // robots sharing a store draw the same skills
+  for (const ReportFigure& f : figures) {
+    if (std::find(drawn.begin(), drawn.end(), f.title) != drawn.end()) continue;
+    drawn.push_back(f.title);
+    h += "<h2>" + esc(f.title) + "</h2>\n<p>" + esc(f.caption) + "</p>\n" + f.svg;
   }
 
   h += "<h2>Messages</h2>\n<p>One lane per role; time runs down the page, and an arrow ends "

@@ -99,6 +99,26 @@ struct KeepOutCircle {
 /// Throws std::runtime_error naming the file, the line and what is wrong.
 std::vector<KeepOutCircle> read_keepout_map(const std::filesystem::path& file);
 
+/// A robot's camera image at a moment of the run, with perception's boxes drawn in it:
+/// when an object was first seen, and now and then.
+struct Snapshot {
+  std::string robot, camera;
+  double t_s = 0;
+  std::string encoding;  ///< "jpeg" or "png"
+  std::string data;      ///< the encoded image (in the HTML page, not in the JSON)
+  int width = 0, height = 0;
+  std::vector<std::string> objects;  ///< the catalogued objects detected in it
+};
+
+/// The most snapshots a robot keeps.
+inline constexpr std::size_t kMaxSnapshots = 16;
+
+/// A picture a role adds to the page (e.g. a learned skill's plot), as SVG.
+struct ReportFigure {
+  std::string title, caption;
+  std::string svg;  ///< one <svg> element, made by rhr (not from run text)
+};
+
 /// The most messages a report keeps; later ones are counted in `messages_dropped`.
 inline constexpr std::size_t kMaxMessages = 50000;
 
@@ -112,6 +132,8 @@ struct RunReport {
   std::uint64_t messages_dropped = 0;         ///< beyond kMaxMessages
   std::vector<SubtaskRecord> subtasks;        ///< the graph's `report.subtasks`, judged
   std::vector<KeepOutCircle> keep_out;        ///< the graph's `report.map`, for the picture
+  std::vector<Snapshot> snapshots;            ///< every robot's, by time
+  std::vector<ReportFigure> figures;          ///< the skills learned or used, ...
   std::string error;                          ///< why the run ended early, or ""
 
   /// The report as one JSON object (documented in README.md, "rhr run --report").
