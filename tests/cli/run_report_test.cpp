@@ -344,3 +344,47 @@ TEST_F(RunReport, ABadMapOrSubtaskIsRefusedBeforeTheRunNamingWhere) {
 }
 
 }  // namespace
+
+namespace {
+
+// A robot on the Moon that sees and has a learner and a store with a skill: the page shows
+// what its camera saw and the skill as its learner runs it.
+TEST_F(RunReport, APageShowsTheCameraWhenAnObjectIsFirstSeenAndTheStoresSkills) {
+  ASSERT_EQ(
+      rhr("store import --url sqlite:s.db --in " RHR_SOURCE_DIR "/config/examples/moon-store.yaml"),
+      0)
+      << slurp(dir_ / "stderr");
+  write("look.yaml",
+        "rhr: 1\nname: look\nclock: { mode: simulated, step_s: 0.001 }\n"
+        "store: { plugin: sqlite, params: { path: s.db } }\n"
+        "links:\n  earth_moon: { plugin: inproc }\n"
+        "roles:\n  robot:\n    kind: robot\n    components:\n"
+        "      plant: { plugin: simbody, params: { scene: " RHR_SOURCE_DIR
+        "/models/scenes/moon.yaml } }\n"
+        "      perception: { plugin: colour_blobs }\n      learner: { plugin: seds_gmm }\n"
+        "    serves: { rcp: earth_moon }\n"
+        "  operator:\n    kind: operator\n    connects: { rcp: earth_moon }\n    components:\n"
+        "      console:\n        plugin: scripted_operator\n        params:\n          script:\n"
+        "            - CONNECT operator\n            - \"@sleep 1\"\n            - DISCONNECT\n");
+  ASSERT_EQ(rhr("run look.yaml --report r.json --report-html r.html"), 0) << slurp(dir_ / "stderr");
+  const std::string j = slurp(dir_ / "r.json");
+  // moon.yaml's antenna stands in front of the robot: the first capture shows it.
+  EXPECT_NE(
+      j.find("\"snapshots\": [{\"robot\": \"robot\", \"t_s\": 0, \"objects\": [\"antenna\"]}"),
+      std::string::npos)
+      << j;
+  EXPECT_NE(j.find("\"antenna\": [1.6, -0.25, "), std::string::npos) << "objects_end";
+  const std::string h = slurp(dir_ / "r.html");
+  EXPECT_NE(h.find("<img alt=\"robot camera at 0.0 s\" width=\"320\""), std::string::npos) << h;
+  EXPECT_NE(h.find("src=\"data:image/jpeg;base64,/9j/"), std::string::npos) << "a JPEG";
+  EXPECT_NE(h.find("<h2>Skill reach v1 of antenna</h2>"), std::string::npos);
+  EXPECT_NE(h.find("aria-label=\"Skill model and policy\""), std::string::npos);
+  // Six ellipses (the skill's six Gaussians) in its one x-y panel.
+  std::size_t ellipses = 0;
+  for (std::size_t at = h.find("<ellipse"); at != std::string::npos;
+       at = h.find("<ellipse", at + 1))
+    ++ellipses;
+  EXPECT_EQ(ellipses, 6u);
+}
+
+}  // namespace
