@@ -60,7 +60,7 @@ options:
 )";
 
 const char* const kRunHelp = R"(usage: rhr run GRAPH [--role ROLE] [--until SECONDS] [--report FILE]
-               [--report-html FILE] [--path DIRS]
+               [--report-html FILE] [--set PATH=VALUE]... [--path DIRS]
 
 Validates GRAPH, then creates, configures and starts its components and runs them on the
 graph's clock. Without --until the run ends when every operator console is finished (or
@@ -74,10 +74,14 @@ on SIGINT/SIGTERM).
                    every line on every link (README.md, "Run reports")
   --report-html FILE  the same report as a page: a sequence diagram of the messages
                    between the roles with their delays, each robot's path, the commands
+  --set PATH=VALUE put VALUE (read as YAML) at PATH of the graph before it is checked,
+                   so one file serves several deployments: keys from the top, joined
+                   by dots, e.g. --set store.params.url=postgresql://... or
+                   --set links.earth_moon.delay.one_way_s=600 (repeatable, in order)
   --path DIRS      extra plugin directories (colon-separated), searched first
 )";
 
-const char* const kValidateHelp = R"(usage: rhr validate GRAPH [--path DIRS]
+const char* const kValidateHelp = R"(usage: rhr validate GRAPH [--set PATH=VALUE]... [--path DIRS]
 
 Checks GRAPH: its structure, the plugins it names, their kinds and every parameter, then
 what the parameters name (scene and model files, addresses, users files) as each plugin
@@ -100,13 +104,14 @@ struct Args {
   std::string command;
   std::vector<std::string> positional;
   std::map<std::string, std::string> options;
+  std::vector<rhr::core::GraphOverride> sets;  ///< every --set PATH=VALUE, in order
   bool help = false;
 };
 
 std::optional<Args> parse(int argc, char** argv, std::string& error) {
   Args a;
-  static const std::vector<std::string> with_value = {"--role",      "--until",  "--path",
-                                                      "--log-level", "--report", "--report-html"};
+  static const std::vector<std::string> with_value = {
+      "--role", "--until", "--path", "--log-level", "--report", "--report-html", "--set"};
   for (int i = 1; i < argc; ++i) {
     std::string s = argv[i];
     if (s == "--help" || s == "-h") {
@@ -128,6 +133,16 @@ std::optional<Args> parse(int argc, char** argv, std::string& error) {
       if (std::find(with_value.begin(), with_value.end(), key) == with_value.end()) {
         error = "unknown option " + key;
         return std::nullopt;
+      }
+      if (key == "--set") {
+        const auto eq = value.find('=');
+        if (eq == std::string::npos || eq == 0) {
+          error = "--set needs PATH=VALUE (e.g. --set store.params.url=postgresql://...), got '" +
+                  value + "'";
+          return std::nullopt;
+        }
+        a.sets.push_back({value.substr(0, eq), value.substr(eq + 1)});
+        continue;
       }
       a.options[key] = value;
     } else if (a.command.empty()) {
@@ -174,7 +189,7 @@ void report_graph_error(const GraphError& e) {
 // components' own checks run for `role` (every role when empty), as `rhr run` would start.
 std::pair<rhr::core::Graph, std::unique_ptr<rhr::core::PluginLoader>> load_checked(
     const Args& a, const std::string& file, const std::string& role = "") {
-  rhr::core::Graph g = rhr::core::parse_graph(file);
+  rhr::core::Graph g = rhr::core::parse_graph(file, a.sets);
   auto loader = std::make_unique<rhr::core::PluginLoader>(catalog_for(a, g.plugin_paths));
   rhr::core::check_components(g, *loader);
   rhr::core::check_roles(g);

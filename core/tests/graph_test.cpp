@@ -262,6 +262,55 @@ TEST(GraphParse, StoreIsAStoreSlot) {
   EXPECT_EQ(g.store->where.line, 10);
 }
 
+// `rhr run GRAPH --set PATH=VALUE`: one file, several deployments (issue 14 §4).
+TEST(GraphOverrides, SetValuesAddKeysAndReplaceWholeNodes) {
+  const std::string text =
+      std::string(kMinimal) + "store: { plugin: sqlite, params: { path: x.db } }\n";
+  const Graph g =
+      rhr::core::parse_graph_text(text, "g.yaml",
+                                  {{"store.plugin", "postgres"},
+                                   {"store.params", "{ url: 'postgresql://u@127.0.0.1:5432/rhr' }"},
+                                   {"seed", "42"},
+                                   {"clock.step_s", "0.002"},
+                                   {"report.subtasks", "[{ name: a, from: GOTO }]"}});
+  ASSERT_TRUE(g.store.has_value());
+  EXPECT_EQ(g.store->plugin, "postgres");
+  ASSERT_EQ(g.store->raw_params.size(), 1u) << "the whole params mapping was replaced";
+  EXPECT_EQ(g.store->raw_params[0].name, "url");
+  EXPECT_EQ(g.store->raw_params[0].text, "postgresql://u@127.0.0.1:5432/rhr");
+  EXPECT_EQ(g.seed, 42u);
+  EXPECT_DOUBLE_EQ(g.step_s, 0.002) << "'clock' was added as a mapping";
+  ASSERT_EQ(g.report.subtasks.size(), 1u);
+  EXPECT_EQ(g.report.subtasks[0].to, "GOTO");
+  // Later overrides see earlier ones.
+  const Graph h = rhr::core::parse_graph_text(
+      text, "g.yaml", {{"store.params.path", "a.db"}, {"store.params.path", "b.db"}});
+  ASSERT_EQ(h.store->raw_params.size(), 1u);
+  EXPECT_EQ(h.store->raw_params[0].text, "b.db");
+}
+
+TEST(GraphOverrides, ABadSetIsRefusedNamingTheSet) {
+  const auto refused = [](const std::vector<rhr::core::GraphOverride>& sets) {
+    try {
+      rhr::core::parse_graph_text(kMinimal, "g.yaml", sets);
+    } catch (const GraphError& e) {
+      return dump(e.diagnostics());
+    }
+    ADD_FAILURE() << "accepted";
+    return std::string();
+  };
+  EXPECT_TRUE(contains(refused({{"rhr.x", "1"}}),
+                       "g.yaml (--set rhr.x): rhr.x: 'rhr' is not a mapping, so it has no 'x'"))
+      << refused({{"rhr.x", "1"}});
+  EXPECT_TRUE(contains(refused({{"a..b", "1"}}), "keys separated by dots"));
+  EXPECT_TRUE(contains(refused({{"name", "[1"}}), "the value is not valid YAML"));
+  const std::string unknown = refused({{"clock.speed", "2"}});
+  EXPECT_TRUE(contains(unknown, "g.yaml (--set clock.speed): clock.speed: unknown key 'speed'"))
+      << unknown;
+  EXPECT_TRUE(
+      contains(refused({{"seed", "-3"}}), "g.yaml (--set seed): seed: expected a non-negative"));
+}
+
 TEST(GraphParse, ExampleHelloGraphParses) {
   const fs::path hello =
       fs::path(__FILE__).parent_path().parent_path().parent_path() / "config/examples/hello.yaml";

@@ -146,7 +146,17 @@ class Parser {
 
   void error(const YAML::Node& n, const std::string& path, const std::string& msg) {
     diags.push_back({at(n), path, msg});
+    // A value from --set has no place in the file: the --set that put it there is named.
+    for (const auto& o : overridden) {
+      const bool under = path == o || path.rfind(o + ".", 0) == 0 || path.rfind(o + "[", 0) == 0;
+      // A mapping --set added on its way has no place either.
+      const bool added = diags.back().where.line == 0 && o.rfind(path + ".", 0) == 0;
+      if (under || added) {
+        diags.back().where = {file_.string() + " (--set " + o + ")", 0, 0};
+      }
+    }
   }
+  std::vector<std::string> overridden;  ///< the paths --set gave values
   void error(const SourceLocation& where, const std::string& path, const std::string& msg) {
     diags.push_back({where, path, msg});
   }
@@ -850,9 +860,59 @@ std::size_t find_binary(const std::string& text) {
   return std::string::npos;
 }
 
+// Puts each override into the document; a path through something that is not a mapping,
+// or a value that is not YAML, is an error named by its --set.
+void apply_overrides(YAML::Node& root, const std::vector<GraphOverride>& overrides,
+                     const fs::path& file) {
+  std::vector<Diagnostic> diags;
+  for (const GraphOverride& o : overrides) {
+    const SourceLocation where{file.string() + " (--set " + o.path + ")", 0, 0};
+    std::vector<std::string> keys;
+    for (std::size_t start = 0;;) {
+      const std::size_t dot = o.path.find('.', start);
+      keys.push_back(o.path.substr(start, dot == std::string::npos ? dot : dot - start));
+      if (dot == std::string::npos) break;
+      start = dot + 1;
+    }
+    if (std::any_of(keys.begin(), keys.end(), [](const std::string& k) { return k.empty(); })) {
+      diags.push_back(
+          {where, o.path, "a --set path names keys separated by dots, as store.params.url"});
+      continue;
+    }
+    YAML::Node value;
+    try {
+      value = YAML::Load(o.value);
+    } catch (const YAML::Exception& e) {
+      diags.push_back({where, o.path, "the value is not valid YAML: " + e.msg});
+      continue;
+    }
+    if (!root.IsMap()) break;  // the parse reports that
+    YAML::Node at(root);
+    std::string walked;
+    bool ok = true;
+    for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
+      walked += (walked.empty() ? "" : ".") + keys[i];
+      YAML::Node next = at[keys[i]];
+      if (!next.IsDefined() || next.IsNull()) {
+        at[keys[i]] = YAML::Node(YAML::NodeType::Map);
+        next.reset(at[keys[i]]);
+      } else if (!next.IsMap()) {
+        diags.push_back({where, o.path,
+                         "'" + walked + "' is not a mapping, so it has no '" + keys[i + 1] + "'"});
+        ok = false;
+        break;
+      }
+      at.reset(next);  // follow the key (assignment would replace the node's content)
+    }
+    if (ok) at[keys.back()] = value;
+  }
+  if (!diags.empty()) throw GraphError(std::move(diags));
+}
+
 }  // namespace
 
-Graph parse_graph_text(const std::string& text, const fs::path& file) {
+Graph parse_graph_text(const std::string& text, const fs::path& file,
+                       const std::vector<GraphOverride>& overrides) {
   SourceLocation whole{file.string(), 0, 0};
   if (text.size() > kMaxGraphBytes) {
     throw GraphError({{whole, "",
@@ -896,13 +956,15 @@ Graph parse_graph_text(const std::string& text, const fs::path& file) {
     throw GraphError(
         {{{file.string(), e.mark.line + 1, e.mark.column + 1}, "", "not valid YAML: " + e.msg}});
   }
+  apply_overrides(root, overrides, file);
   Parser p(file);
+  for (const auto& o : overrides) p.overridden.push_back(o.path);
   Graph g = p.parse(root);
   if (!p.diags.empty()) throw GraphError(std::move(p.diags));
   return g;
 }
 
-Graph parse_graph(const fs::path& file) {
+Graph parse_graph(const fs::path& file, const std::vector<GraphOverride>& overrides) {
   SourceLocation whole{file.string(), 0, 0};
   std::error_code ec;
   if (!fs::exists(file, ec)) throw GraphError({{whole, "", "no such file"}});
@@ -922,7 +984,7 @@ Graph parse_graph(const fs::path& file) {
     const std::string what = e.what(), prefix = file.string() + ": ";
     throw GraphError({{whole, "", what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what}});
   }
-  return parse_graph_text(text, file);
+  return parse_graph_text(text, file, overrides);
 }
 
 }  // namespace rhr::core

@@ -168,11 +168,23 @@ struct Graph {
 /// Largest graph file accepted.
 inline constexpr std::uintmax_t kMaxGraphBytes = 4u << 20;
 
-/// Reads and checks the structure of a graph file (keys, types, names, references).
-/// Throws GraphError with every problem found.
-Graph parse_graph(const std::filesystem::path& file);
+/// A value put into a graph before it is checked (`rhr run GRAPH --set PATH=VALUE`), so
+/// that one file serves several deployments: `store.params.url=postgresql://...`,
+/// `links.earth_moon.plugin=tcp`, `roles.robot.components.plant.params.scene=...`. `path`
+/// names mapping keys from the top, separated by dots (missing ones are added); `value` is
+/// read as YAML (`{ one_way_s: 600 }` is a mapping, `1.3` a number).
+struct GraphOverride {
+  std::string path;
+  std::string value;
+};
+
+/// Reads and checks the structure of a graph file (keys, types, names, references), with
+/// `overrides` applied in order. Throws GraphError with every problem found.
+Graph parse_graph(const std::filesystem::path& file,
+                  const std::vector<GraphOverride>& overrides = {});
 /// Same, from text; `file` names it in messages and sets base_dir.
-Graph parse_graph_text(const std::string& text, const std::filesystem::path& file);
+Graph parse_graph_text(const std::string& text, const std::filesystem::path& file,
+                       const std::vector<GraphOverride>& overrides = {});
 
 /// A slot a role kind has: the kind of component that fills it, and whether the role
 /// needs it filled.
