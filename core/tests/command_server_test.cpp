@@ -2052,4 +2052,25 @@ TEST_F(CommandServerGraphTest, AReproductionNeedsToKnowWhereTheObjectIs) {
   EXPECT_TRUE(arm.requests.empty());
 }
 
+// The SDK's default Store::import_contents, which this store keeps, does not know a store's
+// document rule: it takes the strict one and refuses a malformed document before it writes.
+TEST(StoreDefaultImport, AMalformedDocumentIsRefusedBeforeAnythingIsWritten) {
+  MemoryStore store;
+  rhr::sdk::StoreContents contents;
+  contents.objects.push_back({"spoon", "spoon", {}});
+  rhr::sdk::SkillRecord v;
+  v.object_id = "spoon";
+  v.task = "stir";
+  v.version = 1;
+  v.document = "feed v1";
+  contents.versions.push_back(v);
+  try {
+    store.import_contents(contents);
+    ADD_FAILURE() << "a malformed document was imported";
+  } catch (const rhr::sdk::StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("stir"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(store.get_object("spoon").has_value()) << "the refused import wrote its object";
+}
+
 }  // namespace

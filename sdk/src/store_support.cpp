@@ -365,8 +365,10 @@ void check_contents(const std::string& where, const DocumentPolicy& policy,
 
 void Store::import_contents(const StoreContents& contents) {
   const std::string where = "store " + quoted(context().name.empty() ? "store" : context().name);
-  // The store's own restore_skill() applies its document policy.
-  check_contents(where, DocumentPolicy{kMaxSkillDocumentBytes, false}, contents);
+  // The default does not know the store's document rule, so it takes the strict one: every
+  // document must be a skill document, refused before anything is written (a store that
+  // keeps any document overrides this).
+  check_contents(where, DocumentPolicy{kMaxSkillDocumentBytes, true}, contents);
   std::set<std::string> objects;
   for (const auto& o : contents.objects) objects.insert(o.id);
   std::map<std::pair<std::string, std::string>, const SkillRecord*> first;

@@ -231,7 +231,9 @@ class Store : public Component {
   /// acknowledgement's version is neither in `contents` nor in the store. Subscribers hear
   /// of each version as of a restore.
   ///
-  /// The default makes those checks through the calls above, then writes record by
+  /// The default makes those checks through the calls above, with the strict document
+  /// policy (every document a valid skill document, at most kMaxSkillDocumentBytes: a
+  /// store that keeps documents it does not validate overrides it), then writes record by
   /// record: it is not atomic against a failure while writing (storage, a concurrent
   /// writer). Stores with transactions override it.
   virtual void import_contents(const StoreContents& contents);
