@@ -23,80 +23,16 @@
 #include <thread>
 #include <vector>
 
+#include "rhr_test/child_process.hpp"
 #include "rhr_test/temp_dir.hpp"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string read_file(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
-
-// A child process with its output in a file.
-struct Child {
-  pid_t pid = -1;
-  std::filesystem::path log;
-  Child(const std::vector<std::string>& argv, const std::filesystem::path& log_file,
-        const std::filesystem::path& stdin_file = {})
-      : log(log_file) {
-    pid = ::fork();
-    if (pid == 0) {
-      const int out = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      ::dup2(out, 1);
-      ::dup2(out, 2);
-      if (!stdin_file.empty()) {
-        const int in = ::open(stdin_file.c_str(), O_RDONLY);
-        ::dup2(in, 0);
-      }
-      std::vector<char*> args;
-      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-      args.push_back(nullptr);
-      ::execv(args[0], args.data());
-      ::_exit(127);
-    }
-  }
-  // The exit code, or -1 after `timeout` (the child is then killed).
-  int wait(std::chrono::seconds timeout = std::chrono::seconds(60)) {
-    const auto until = Clock::now() + timeout;
-    int status = 0;
-    while (Clock::now() < until) {
-      if (::waitpid(pid, &status, WNOHANG) == pid) {
-        pid = -1;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    ::kill(pid, SIGKILL);
-    ::waitpid(pid, &status, 0);
-    pid = -1;
-    return -1;
-  }
-  bool alive() const {
-    return pid > 0 && ::kill(pid, 0) == 0 && ::waitpid(pid, nullptr, WNOHANG) == 0;
-  }
-  ~Child() {
-    if (pid > 0) {
-      ::kill(pid, SIGTERM);
-      wait(std::chrono::seconds(10));
-    }
-  }
-};
+using rhr_test::Child;
+using rhr_test::free_port;
+using rhr_test::read_file;
 
 // A raw loopback client: whatever bytes, lines back. `source` is the address it connects
 // from: Linux routes all of 127.0.0.0/8 to the loopback, so 127.0.0.2 is another host as
