@@ -22,6 +22,7 @@ add_library(rhr_core SHARED
   src/roles/command_server_motion.cpp
   src/roles/command_server_query.cpp
   src/roles/command_server_skills.cpp
+  src/roles/command_server_teaching.cpp
   src/roles/users.cpp
   src/roles/body_tracker.cpp
   src/roles/command_log.cpp

@@ -101,6 +101,22 @@ if(TARGET rhr_simbody AND TARGET rhr_colour_blobs)
   gtest_discover_tests(rhr_robot_perception_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
 
+# Skill transfer (issue 14 §2): a robot, a teacher and a scripted operator in one graph on
+# simbody, a real SQLite store file; the teacher serves the robot's requests.
+if(TARGET rhr_simbody AND TARGET rhr_colour_blobs AND TARGET rhr_dls_arm AND TARGET rhr_seds_gmm)
+  add_executable(rhr_teaching_tests teaching/teaching_test.cpp)
+  target_link_libraries(rhr_teaching_tests PRIVATE rhr_core GTest::gtest_main)
+  target_include_directories(rhr_teaching_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(rhr_teaching_tests PRIVATE
+    RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+  add_dependencies(rhr_teaching_tests rhr_simbody rhr_colour_blobs rhr_sqlite rhr_inproc
+                   rhr_scripted_operator rhr_scripted_teacher rhr_seds_gmm rhr_dls_arm
+                   rhr_robot_vision)
+  rhr_project_target(rhr_teaching_tests)
+  gtest_discover_tests(rhr_teaching_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()
+
 # `rhr perceive` on the shipped scenes, and its bad usage.
 if(TARGET rhr_simbody AND TARGET rhr_colour_blobs)
   add_executable(rhr_perceive_cli_tests cli/perceive_cli_test.cpp)

@@ -120,7 +120,10 @@ class Formatter {
     lit("GOTO ").coordinate(m.x, "GOTO x").lit(" ").coordinate(m.y, "GOTO y");
   }
   void operator()(const GrabObject& m) { lit("GRAB ").object(m.object, "GRAB object"); }
-  void operator()(const UseObject& m) { lit("USE ").object(m.object, "USE object"); }
+  void operator()(const UseObject& m) {
+    lit("USE ").object(m.object, "USE object");
+    if (!m.task.empty()) lit(" ").name(m.task, "USE task");
+  }
   void operator()(const DropObject& m) { lit("DROP ").object(m.object, "DROP object"); }
   void operator()(const SelectStrategy& m) {
     if (m.strategies.empty()) invalid("SELECT STRATEGY needs at least one strategy");
@@ -145,6 +148,15 @@ class Formatter {
   }
   void operator()(const NotifySkillRequired& m) {
     lit("NOTIFY SKILL REQUIRED FOR ").id(m.command_id).lit(" ").object(m.object, "NOTIFY object");
+    if (!m.task.empty()) lit(" ").name(m.task, "NOTIFY task");
+  }
+  void operator()(const NotifySkillRefused& m) {
+    lit("NOTIFY SKILL REFUSED ").name(m.skill, "NOTIFY skill").lit(" ");
+    object(m.object, "NOTIFY object").lit(" ").text(m.reason, "NOTIFY reason");
+  }
+  void operator()(const RejectSkill& m) {
+    lit("REJECT SKILL ").name(m.skill, "REJECT skill").lit(" ");
+    object(m.object, "REJECT object").lit(" ").text(m.reason, "REJECT reason");
   }
   void operator()(const NotifySkillReady& m) {
     lit("NOTIFY SKILL READY ").name(m.skill, "NOTIFY skill").lit(" ");

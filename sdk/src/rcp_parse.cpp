@@ -14,8 +14,14 @@ namespace rhr::sdk::rcp {
 namespace detail {
 namespace {
 
-// Parses `OBJECT(<id>)` (blanks allowed around the parentheses), then the end of line.
-std::variant<std::string, ParseError> object_ref(Cursor& c, const char* usage) {
+template <class T>
+bool failed(const std::variant<T, ParseError>& v) {
+  return v.index() == 1;
+}
+
+// Parses `OBJECT(<id>)` (blanks allowed around the parentheses), then the end of line
+// unless `more` (what follows is the caller's).
+std::variant<std::string, ParseError> object_ref(Cursor& c, const char* usage, bool more = false) {
   if (!c.eat_keyword_prefix("OBJECT")) return error(code::kSyntax, c.column(), usage);
   if (!c.eat('(')) {
     return error(code::kSyntax, c.column(), "expected '(' after OBJECT; " + std::string(usage));
@@ -30,8 +36,36 @@ std::variant<std::string, ParseError> object_ref(Cursor& c, const char* usage) {
     return error(code::kSyntax, c.column(),
                  "expected ')' after the object id; " + std::string(usage));
   }
-  if (!c.at_end()) return error(code::kSyntax, c.column(), usage);
+  if (!more && !c.at_end()) return error(code::kSyntax, c.column(), usage);
   return std::string(id);
+}
+
+// An optional task name after `OBJECT(<id>)`, then the end of line; empty when none.
+std::variant<std::string, ParseError> optional_task(Cursor& c, const char* usage) {
+  if (c.at_end()) return std::string();
+  const std::size_t col = c.column();
+  const std::string_view task = c.word();
+  if (!c.at_end()) return error(code::kSyntax, c.column(), usage);
+  if (!is_name(task)) {
+    return error(code::kBadArgument, col, "task " + quoted(task) + " is not a name " + kNameRule);
+  }
+  return std::string(task);
+}
+
+// `<skill> OBJECT(<id>) <reason>`, as in NOTIFY SKILL REFUSED and REJECT SKILL.
+template <class T>
+ParseResult parse_skill_reason(Cursor& c, const char* usage) {
+  const std::size_t scol = c.column();
+  const std::string_view skill = c.word();
+  if (skill.empty()) return error(code::kSyntax, scol, usage);
+  if (!is_name(skill)) {
+    return error(code::kBadArgument, scol, "skill " + quoted(skill) + " is not a name " + kNameRule);
+  }
+  auto obj = object_ref(c, usage, true);
+  if (failed(obj)) return std::get<ParseError>(obj);
+  const std::string_view reason = c.rest();
+  if (reason.empty()) return error(code::kSyntax, c.column(), usage);
+  return Command{T{std::string(skill), std::move(std::get<0>(obj)), std::string(reason)}};
 }
 
 // `[a, b, ...]` (brackets required when `brackets`, else optional); an empty list only
@@ -70,11 +104,6 @@ std::variant<std::vector<std::string>, ParseError> name_list(Cursor& c, bool bra
   }
   if (!c.at_end()) return error(code::kSyntax, c.column(), usage);
   return out;
-}
-
-template <class T>
-bool failed(const std::variant<T, ParseError>& v) {
-  return v.index() == 1;
 }
 
 ParseResult parse_connect(Cursor& c) {
@@ -289,8 +318,12 @@ std::variant<std::uint64_t, ParseError> strategy_for(Cursor& c, const char* usag
 
 ParseResult parse_use(Cursor& c) {
   if (!iequals(c.peek_word(), "STRATEGY")) {
-    return parse_object_command<UseObject>(
-        c, "usage: USE OBJECT(<id>) | USE STRATEGY FOR <cmd_id> <strategy>");
+    const char* u = "usage: USE OBJECT(<id>) [<task>] | USE STRATEGY FOR <cmd_id> <strategy>";
+    auto obj = object_ref(c, u, true);
+    if (failed(obj)) return std::get<ParseError>(obj);
+    auto task = optional_task(c, u);
+    if (failed(task)) return std::get<ParseError>(task);
+    return Command{UseObject{std::move(std::get<0>(obj)), std::move(std::get<0>(task))}};
   }
   const char* usage = "usage: USE STRATEGY FOR <cmd_id> <strategy>";
   auto id = strategy_for(c, usage);
@@ -356,8 +389,8 @@ ParseResult parse_ko(Cursor& c) {
 
 ParseResult parse_notify(Cursor& c) {
   const char* usage =
-      "usage: NOTIFY SKILL REQUIRED FOR <cmd_id> OBJECT(<id>) | NOTIFY SKILL READY <skill> "
-      "OBJECT(<id>) | NOTIFY STATE <name> <value> | NOTIFY SENSOR <label> [<value> ...] | "
+      "usage: NOTIFY SKILL REQUIRED FOR <cmd_id> OBJECT(<id>) [<task>] | NOTIFY SKILL READY "
+      "<skill> OBJECT(<id>) | NOTIFY SKILL REFUSED <skill> OBJECT(<id>) <reason> | NOTIFY STATE <name> <value> | NOTIFY SENSOR <label> [<value> ...] | "
       "NOTIFY MESSAGE <text>";
   const std::size_t col = c.column();
   const std::string_view what = c.word();
@@ -365,13 +398,20 @@ ParseResult parse_notify(Cursor& c) {
     const std::size_t kcol = c.column();
     const std::string_view k = c.word();
     if (iequals(k, "REQUIRED")) {
-      const char* u = "usage: NOTIFY SKILL REQUIRED FOR <cmd_id> OBJECT(<id>)";
+      const char* u = "usage: NOTIFY SKILL REQUIRED FOR <cmd_id> OBJECT(<id>) [<task>]";
       if (!iequals(c.word(), "FOR")) return error(code::kSyntax, kcol, u);
       auto id = command_id(c, u);
       if (failed(id)) return std::get<ParseError>(id);
-      auto obj = object_ref(c, u);
+      auto obj = object_ref(c, u, true);
       if (failed(obj)) return std::get<ParseError>(obj);
-      return Command{NotifySkillRequired{std::get<0>(id), std::move(std::get<0>(obj))}};
+      auto task = optional_task(c, u);
+      if (failed(task)) return std::get<ParseError>(task);
+      return Command{NotifySkillRequired{std::get<0>(id), std::move(std::get<0>(obj)),
+                                         std::move(std::get<0>(task))}};
+    }
+    if (iequals(k, "REFUSED")) {
+      return parse_skill_reason<NotifySkillRefused>(
+          c, "usage: NOTIFY SKILL REFUSED <skill> OBJECT(<id>) <reason>");
     }
     if (iequals(k, "READY")) {
       const char* u = "usage: NOTIFY SKILL READY <skill> OBJECT(<id>)";
@@ -448,6 +488,11 @@ ParseResult parse_command(std::string_view line) {
       return parse_name_text<ParamData>(c, "usage: PARAM <name> <value>", "parameter");
     case Verb::Notify:
       return parse_notify(c);
+    case Verb::Reject: {
+      const char* u = "usage: REJECT SKILL <skill> OBJECT(<id>) <reason>";
+      if (!iequals(c.word(), "SKILL")) return error(code::kSyntax, c.column(), u);
+      return parse_skill_reason<RejectSkill>(c, u);
+    }
   }
   return error(code::kSyntax, col, "unknown command " + quoted(first));
 }
@@ -505,6 +550,7 @@ Verb verb_of(const Command& command) {
         if constexpr (std::is_same_v<T, Ko>) return Verb::Ko;
         if constexpr (std::is_same_v<T, SensorData>) return Verb::Sensor;
         if constexpr (std::is_same_v<T, ParamData>) return Verb::Param;
+        if constexpr (std::is_same_v<T, RejectSkill>) return Verb::Reject;
         return Verb::Notify;
       },
       command);

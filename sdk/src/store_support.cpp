@@ -232,6 +232,20 @@ std::string acknowledgement_reason(const Acknowledgement& a) {
                    finite_reason(self + ": time_s", a.time_s)});
 }
 
+std::string request_reason(const SkillRequest& r) {
+  const std::string self = "request for " + skill_name(r.object_id, r.task) + " by " + quoted(r.robot);
+  if (r.robot.empty() || r.object_id.empty() || r.task.empty()) {
+    return self + ": needs a robot, an object id and a task";
+  }
+  if (r.rejected_version < 0) {
+    return self + ": rejected_version " + std::to_string(r.rejected_version) + " is negative";
+  }
+  return first_of({text_reason(self + ": robot", r.robot, kMaxStoreNameBytes),
+                   text_reason(self + ": object id", r.object_id, kMaxStoreNameBytes),
+                   text_reason(self + ": task", r.task, kMaxStoreNameBytes),
+                   text_reason(self + ": reason", r.reason, kMaxStoreTextBytes)});
+}
+
 void refuse(const std::string& where, const std::string& reason) {
   if (!reason.empty()) throw StoreError(where + ": " + reason);
 }
@@ -264,6 +278,20 @@ void check_restore(const std::string& where, const DocumentPolicy& policy,
 
 void check_acknowledgement(const std::string& where, const Acknowledgement& ack) {
   refuse(where, acknowledgement_reason(ack));
+}
+
+void check_request(const std::string& where, const SkillRequest& request) {
+  refuse(where, request_reason(request));
+}
+
+StoreError unknown_object_error(const std::string& where, const SkillRequest& request) {
+  return StoreError(where + ": cannot file a request for " + quoted(request.task) +
+                    " of unknown object " + quoted(request.object_id) + " (put_object it first)");
+}
+
+StoreError closed_request_error(const std::string& where, std::int64_t request_id, bool known) {
+  return StoreError(where + ": cannot serve request " + std::to_string(request_id) + ": " +
+                    (known ? "it is closed (served already)" : "no such request"));
 }
 
 void check_restore_above(const std::string& where, const SkillRecord& record, std::int64_t latest) {

@@ -86,7 +86,8 @@ const std::vector<Example>& examples() {
       {"GOTO OBJECT(cup)", GotoObject{"cup"}},
       {"GOTO 2 -1.5", GotoPoint{2, -1.5}},
       {"GRAB OBJECT(cup)", GrabObject{"cup"}},
-      {"USE OBJECT(door_handle)", UseObject{"door_handle"}},
+      {"USE OBJECT(door_handle)", UseObject{"door_handle", ""}},
+      {"USE OBJECT(spoon) reach-grasp-spoon", UseObject{"spoon", "reach-grasp-spoon"}},
       {"DROP OBJECT(cup)", DropObject{"cup"}},
       {"SELECT STRATEGY FOR 7 [pour_left, pour_right]",
        SelectStrategy{7, {"pour_left", "pour_right"}}},
@@ -101,7 +102,14 @@ const std::vector<Example>& examples() {
       {"SENSOR encoders 0.523599 0.000000", SensorData{"encoders", {"0.523599", "0.000000"}}},
       {"SENSOR imu", SensorData{"imu", {}}},
       {"PARAM walk.step_length 0.04", ParamData{"walk.step_length", "0.04"}},
-      {"NOTIFY SKILL REQUIRED FOR 12 OBJECT(door_handle)", NotifySkillRequired{12, "door_handle"}},
+      {"NOTIFY SKILL REQUIRED FOR 12 OBJECT(door_handle)",
+       NotifySkillRequired{12, "door_handle", ""}},
+      {"NOTIFY SKILL REQUIRED FOR 12 OBJECT(spoon) reach-grasp-spoon",
+       NotifySkillRequired{12, "spoon", "reach-grasp-spoon"}},
+      {"NOTIFY SKILL REFUSED pour OBJECT(cup) not certified stable: component 1",
+       NotifySkillRefused{"pour", "cup", "not certified stable: component 1"}},
+      {"REJECT SKILL pour OBJECT(cup) spilled over the rim",
+       RejectSkill{"pour", "cup", "spilled over the rim"}},
       {"NOTIFY SKILL READY open_door OBJECT(door_handle)",
        NotifySkillReady{"open_door", "door_handle"}},
       {"NOTIFY STATE CONTROL alice", NotifyState{"CONTROL", "alice"}},
@@ -509,7 +517,7 @@ class Generator {
       case 14:
         return GrabObject{name()};
       case 15:
-        return UseObject{name()};
+        return UseObject{name(), pick(2) ? std::string() : name()};
       case 16:
         return DropObject{name()};
       case 17:
@@ -528,15 +536,19 @@ class Generator {
       case 22:
         return ParamData{name(), text()};
       case 23:
-        return NotifySkillRequired{id(), name()};
+        return NotifySkillRequired{id(), name(), pick(2) ? std::string() : name()};
       case 24:
         return NotifySkillReady{name(), name()};
       case 25:
         return NotifyState{name(), text()};
       case 26:
         return NotifySensor{name(), words()};
-      default:
+      case 27:
         return NotifyMessage{text()};
+      case 28:
+        return NotifySkillRefused{name(), name(), text()};
+      default:
+        return RejectSkill{name(), name(), text()};
     }
   }
 

@@ -70,7 +70,7 @@ done
 # The memory store's instances share nothing: its suite says which cases it did not run
 # and why, and CTest shows it Skipped, not Passed.
 grep -q 'contract.store.memory_store .*Skipped' "$work/memory_store.ctest.log"
-"$work/prefix/bin/rhr" plugins | grep -E '^memory_store +store +1\.0\.0 +1\.2 +ok'
+"$work/prefix/bin/rhr" plugins | grep -E '^memory_store +store +1\.0\.0 +1\.3 +ok'
 "$work/prefix/bin/rhr" plugins | grep -E '^colour_centroids +perception +1\.0\.0 +2\.0 +ok'
 "$work/prefix/bin/rhr" plugins | grep -E '^local_socket +transport +1\.0\.0 +1\.1 +ok'
 "$work/prefix/bin/rhr" plugins | grep -E '^linear_attractor +learner +1\.0\.0 +1\.0 +ok'

@@ -85,7 +85,7 @@ const std::vector<Slot>& slots_of(RoleKind kind) {
                                           {K::Manipulation, false},
                                           {K::Learner, false}};
   static const std::vector<Slot> teacher = {
-      {K::Plant, true}, {K::Demonstrator, true}, {K::Learner, true}};
+      {K::Plant, true}, {K::Demonstrator, true}, {K::Learner, true}, {K::Manipulation, false}};
   static const std::vector<Slot> op = {{K::Console, true}};
   switch (kind) {
     case RoleKind::Robot:

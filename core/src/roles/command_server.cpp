@@ -7,6 +7,7 @@
 #include <cstdlib>
 
 #include "command_server_detail.hpp"
+#include "command_server_teaching.hpp"
 
 namespace rhr::core {
 
@@ -31,7 +32,8 @@ std::string cs::number(double v) {
 CommandServer::CommandServer(sdk::Plant& plant, sdk::Locomotion* locomotion,
                              CommandServerOptions options)
     : CommandServer(plant,
-                    CommandServerComponents{locomotion, nullptr, nullptr, {}, nullptr, nullptr},
+                    CommandServerComponents{locomotion, nullptr, nullptr, {}, nullptr, nullptr,
+                                            sdk::Version{}, "robot"},
                     std::move(options)) {}
 
 CommandServer::CommandServer(sdk::Plant& plant, CommandServerComponents components,
@@ -43,7 +45,8 @@ CommandServer::CommandServer(sdk::Plant& plant, CommandServerComponents componen
       store_(components.store),
       named_(std::move(components.named)),
       world_(components.world),
-      options_(std::move(options)) {
+      options_(std::move(options)),
+      teaching_(std::make_unique<Teaching>(store_, components.store_version, components.robot)) {
   if (options_.users) {
     verifier_ = std::make_unique<Verifier>(*options_.users, options_.serving.pending_logins,
                                            options_.serving.logins_per_source);
@@ -252,7 +255,8 @@ struct CommandServer::Dispatch {
   void operator()(const rcp::QueryParam& p) { server.query_param(s, id, p.name); }
   void operator()(const rcp::Set& st) { server.set(s, id, st); }
   void operator()(const rcp::Direct& d) { server.direct(s, id, d.command); }
-  void operator()(const rcp::UseObject& u) { server.use_object(s, id, u.object); }
+  void operator()(const rcp::UseObject& u) { server.use_object(s, id, u); }
+  void operator()(const rcp::RejectSkill& r) { server.reject_skill(s, id, r); }
   void operator()(const rcp::UseStrategy& u) { server.use_strategy(s, id, u); }
   void operator()(const rcp::GotoObject&) { server.goal(s, id, command); }
   void operator()(const rcp::GotoPoint&) { server.goal(s, id, command); }
@@ -270,6 +274,7 @@ struct CommandServer::Dispatch {
   void operator()(const rcp::NotifyState&) { robot_line(); }
   void operator()(const rcp::NotifySensor&) { robot_line(); }
   void operator()(const rcp::NotifyMessage&) { robot_line(); }
+  void operator()(const rcp::NotifySkillRefused&) { robot_line(); }
 
   void robot_line() {
     server.ko(s, id, rcp::code::kUnavailable,
@@ -324,6 +329,7 @@ void CommandServer::tick(double t_s) {
   }
 
   tick_motion(dt);
+  tick_store(t_s);
 }
 
 void CommandServer::tick_sessions(double t_s) {
@@ -388,10 +394,12 @@ std::optional<std::pair<int, std::string>> CommandServer::unserved(rcp::Verb ver
       if (!manipulation_) return needs("manipulation");
       return std::nullopt;
     case rcp::Verb::Use:
+    case rcp::Verb::Reject:
       if (!store_) {
         return std::make_pair(rcp::code::kNoStore,
-                              "USE needs a store of skills (store: in the graph), which this "
-                              "graph does not have");
+                              name +
+                                  " needs a store of skills (store: in the graph), which this "
+                                  "graph does not have");
       }
       return std::nullopt;
     default:

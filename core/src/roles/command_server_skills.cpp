@@ -16,7 +16,8 @@ namespace rhr::core {
 
 using namespace cs;
 
-void CommandServer::use_object(Session& s, std::uint64_t id, const std::string& object) {
+void CommandServer::use_object(Session& s, std::uint64_t id, const rcp::UseObject& use) {
+  const std::string& object = use.object;
   if (!may_move(s, id, "USE")) return;
   std::size_t waiting = 0;
   for (const auto& c : choices_) waiting += c.session == s.id ? 1 : 0;
@@ -41,16 +42,41 @@ void CommandServer::use_object(Session& s, std::uint64_t id, const std::string& 
   for (auto& r : listed) {
     if (skills.size() >= kMaxStrategies) break;
     if (!rcp::is_name(r.task) || (!skills.empty() && skills.back().task == r.task)) continue;
+    if (!use.task.empty() && r.task != use.task) continue;
     r.document.clear();  // downloaded again once chosen
     select.strategies.push_back(r.task);
     skills.push_back(std::move(r));
   }
   ok(s, id, rcp::Progress::Queued);
   if (skills.empty()) {
-    send_to(s, rcp::NotifySkillRequired{id, object});
+    // Asks the store's teachers (store 1.3) for the task the operator named, or the
+    // object's catalogued one.
+    const std::string task = store_has_requests() ? task_to_request(use) : "";
+    const std::string what = use.task.empty() ? "no skill for " + object_ref(object)
+                                              : "no skill " + use.task + " for " + object_ref(object);
+    if (task.empty()) {
+      send_to(s, rcp::NotifySkillRequired{id, object, ""});
+      ko(s, id, rcp::code::kSkillRequired,
+         what + " in the store; teach one, then send USE " + object_ref(object) + " again");
+      return;
+    }
+    sdk::SkillRequest request;
+    request.object_id = object;
+    request.task = task;
+    request.robot = teaching_->robot;
+    const auto [filed, why] = file_request(request);
+    if (filed == 0) {
+      send_to(s, rcp::NotifySkillRequired{id, object, ""});
+      ko(s, id, rcp::code::kSkillRequired,
+         what + " in the store, and the store cannot take a request for one (" + why +
+             "); teach one, then send USE " + object_ref(object) + " again");
+      return;
+    }
+    send_to(s, rcp::NotifySkillRequired{id, object, task});
     ko(s, id, rcp::code::kSkillRequired,
-       "no skill for " + object_ref(object) + " in the store; teach one, then send USE " +
-           object_ref(object) + " again");
+       what + " in the store; asked the store's teachers for " + task + " (request " +
+           std::to_string(filed) + "): send USE " + object_ref(object) +
+           " again after NOTIFY SKILL READY " + task);
     return;
   }
   send_to(s, select);
@@ -152,6 +178,7 @@ void CommandServer::use_strategy(Session& s, std::uint64_t id, const rcp::UseStr
   }
   // The USE command was answered QUEUED already: it now waits in the motion queue.
   queue_.push_back(std::move(r));
+  teaching_->reproduced[{choice.object, chosen.task}] = chosen.version;
 }
 
 void CommandServer::direct(Session& s, std::uint64_t id, const std::string& text) {

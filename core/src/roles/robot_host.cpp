@@ -113,6 +113,8 @@ void RobotHost::start(const std::map<std::string, std::unique_ptr<Link>>& links)
   parts.manipulation = slots().manipulation;
   parts.learner = slots().learner;
   parts.store = services().store;
+  parts.store_version = services().store_version;
+  parts.robot = name();
   parts.named = components();
   parts.world = world_model();
   server_ = std::make_unique<CommandServer>(*slots().plant, std::move(parts), std::move(so));

@@ -50,6 +50,8 @@ struct HostServices {
   Executor* executor = nullptr;
   /// The graph's store, or null; owned by the runtime, outlives the hosts.
   sdk::Store* store = nullptr;
+  /// The store's interface version: 1.3 keeps skill requests (teaching).
+  sdk::Version store_version;
   /// The delay stage a link has now (it may have been changed while running).
   std::function<DelaySpec(const std::string&)> delay_of;
   /// Changes a link's delay stage at both ends this process holds (a console's delay

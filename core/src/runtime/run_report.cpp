@@ -92,6 +92,20 @@ std::string RunReport::to_json() const {
   }
   j += std::string(messages.empty() ? "" : "\n ") +
        "], \"messages_dropped\": " + std::to_string(messages_dropped);
+  if (!teachings.empty()) {
+    j += ",\n \"teachings\": [";
+    first = true;
+    for (const TeachingRecord& t : teachings) {
+      j += std::string(first ? "" : ",") + "\n  {\"role\": " + quoted(t.role) +
+           ", \"request\": " + std::to_string(t.request) + ", \"object\": " + quoted(t.object) +
+           ", \"task\": " + quoted(t.task) + ", \"reason\": " + quoted(t.reason) +
+           ", \"demonstrations\": " + std::to_string(t.demonstrations) +
+           ", \"version\": " + std::to_string(t.version) + ", \"outcome\": " + quoted(t.outcome) +
+           ", \"start_s\": " + num(t.start_s, 9) + ", \"end_s\": " + time_or_null(t.end_s) + "}";
+      first = false;
+    }
+    j += "\n ]";
+  }
   if (!error.empty()) j += ",\n \"error\": " + quoted(error);
   return j + "}\n";
 }

@@ -115,6 +115,7 @@ Runtime::Impl::Impl(const Graph& graph, const PluginLoader& loader, RunOptions o
   services.clock = clock_.get();
   services.executor = executor_.get();
   services.store = store_ ? store_.as<sdk::Store>() : nullptr;
+  if (store_) services.store_version = store_.info().interface_version;
   services.delay_of = [this](const std::string& link) { return delay_of(link); };
   services.set_link_delay = [this](const std::string& link, const DelaySpec& d) {
     set_link_delay(link, d);

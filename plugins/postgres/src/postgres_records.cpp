@@ -155,23 +155,111 @@ std::int64_t PostgresStore::upload_skill(const std::string& object_id, const std
   SkillRecord record{object_id, task, 0, document, provenance, 0};
   std::lock_guard<std::mutex> lock(mutex_);
   const std::int64_t version = write([&] {
-    require_object(object_id, task);
-    // The upsert locks the head row until commit: concurrent uploads of this skill wait
-    // here and each gets the next number.
-    record.version =
-        db_.run(
-               "INSERT INTO skill_heads (object_id, task, latest) VALUES ($1, $2, 1) "
-               "ON CONFLICT (object_id, task) DO UPDATE SET latest = skill_heads.latest + 1 "
-               "RETURNING latest",
-               Args().text(object_id).text(task), "assigning a version")
-            .integer(0, 0);
-    record.created_s = sdk::store_time_s();
-    insert_version(record);
+    write_upload(record);
     log_event(record);
     return record.version;
   });
   wrote_ = true;
   log().debug("{}: stored {}/{} version {}", where_, object_id, task, version);
+  return version;
+}
+
+void PostgresStore::write_upload(SkillRecord& record) {
+  require_object(record.object_id, record.task);
+  // The upsert locks the head row until commit: concurrent uploads of this skill wait
+  // here and each gets the next number.
+  record.version =
+      db_.run(
+             "INSERT INTO skill_heads (object_id, task, latest) VALUES ($1, $2, 1) "
+             "ON CONFLICT (object_id, task) DO UPDATE SET latest = skill_heads.latest + 1 "
+             "RETURNING latest",
+             Args().text(record.object_id).text(record.task), "assigning a version")
+          .integer(0, 0);
+  record.created_s = sdk::store_time_s();
+  insert_version(record);
+}
+
+std::int64_t PostgresStore::request_skill(const sdk::SkillRequest& request) {
+  sdk::check_request(where_, request);
+  std::lock_guard<std::mutex> lock(mutex_);
+  const std::int64_t id = write([&]() -> std::int64_t {
+    // The object's row lock orders two robots filing the same request at once.
+    const Result object = db_.run("SELECT 1 FROM objects WHERE id = $1 FOR UPDATE",
+                                  Args().text(request.object_id), "checking the object");
+    if (object.rows() == 0) throw sdk::unknown_object_error(where_, request);
+    const Result open = db_.run(
+        "SELECT id FROM skill_requests WHERE object_id = $1 AND task = $2 AND served_version = 0 "
+        "AND rejected_version = $3 ORDER BY id LIMIT 1",
+        Args().text(request.object_id).text(request.task).text(request.rejected_version),
+        "looking for an open request");
+    if (open.rows() > 0) return open.integer(0, 0);
+    return db_
+        .run("INSERT INTO skill_requests (object_id, task, robot, reason, rejected_version, "
+             "created_s) VALUES ($1, $2, $3, $4, $5, $6) RETURNING id",
+             Args()
+                 .text(request.object_id)
+                 .text(request.task)
+                 .text(request.robot)
+                 .text(request.reason)
+                 .text(request.rejected_version)
+                 .text(sdk::store_time_s()),
+             "filing a request")
+        .integer(0, 0);
+  });
+  log().debug("{}: request {} for {}/{} by {}", where_, id, request.object_id, request.task,
+              request.robot);
+  return id;
+}
+
+std::vector<sdk::SkillRequest> PostgresStore::skill_requests(bool open_only) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  db_.ensure();
+  const Result r = db_.run(std::string("SELECT id, object_id, task, robot, reason, "
+                                       "rejected_version, created_s, served_version, served_by "
+                                       "FROM skill_requests") +
+                               (open_only ? " WHERE served_version = 0" : "") + " ORDER BY id",
+                           Args(), "listing requests");
+  std::vector<sdk::SkillRequest> out;
+  for (int i = 0; i < r.rows(); ++i) {
+    sdk::SkillRequest q;
+    q.id = r.integer(i, 0);
+    q.object_id = r.text(i, 1);
+    q.task = r.text(i, 2);
+    q.robot = r.text(i, 3);
+    q.reason = r.text(i, 4);
+    q.rejected_version = r.integer(i, 5);
+    q.created_s = r.real(i, 6);
+    q.served_version = r.integer(i, 7);
+    q.served_by = r.text(i, 8);
+    q.open = q.served_version == 0;
+    out.push_back(std::move(q));
+  }
+  return out;
+}
+
+std::int64_t PostgresStore::serve_request(std::int64_t request_id, const std::string& document,
+                                          const Provenance& provenance) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  // One transaction: a refused upload leaves the request open and no version used up.
+  const std::int64_t version = write([&] {
+    const Result q =
+        db_.run("SELECT object_id, task, served_version FROM skill_requests WHERE id = $1 "
+                "FOR UPDATE",
+                Args().text(request_id), "reading a request");
+    if (q.rows() == 0) throw sdk::closed_request_error(where_, request_id, false);
+    if (q.integer(0, 2) != 0) throw sdk::closed_request_error(where_, request_id, true);
+    SkillRecord record{q.text(0, 0), q.text(0, 1), 0, document, provenance, 0};
+    sdk::check_skill(where_, documents_, record.object_id, record.task, document);
+    sdk::check_provenance(where_, record.object_id, record.task, provenance);
+    write_upload(record);
+    db_.run("UPDATE skill_requests SET served_version = $1, served_by = $2 WHERE id = $3",
+            Args().text(record.version).text(provenance.taught_by).text(request_id),
+            "closing a request");
+    log_event(record);
+    return record.version;
+  });
+  wrote_ = true;
+  log().debug("{}: request {} served with version {}", where_, request_id, version);
   return version;
 }
 

@@ -73,6 +73,20 @@ CREATE TABLE behaviour_steps (
   PRIMARY KEY (behaviour, position));
 INSERT INTO rhr_meta (key, value) VALUES ('format', 'rhr-store');
 )sql",
+    // 1 -> 2: robots' requests for skills (rhr.store 1.3); open while served_version is 0.
+    R"sql(
+CREATE TABLE skill_requests (
+  id BIGSERIAL PRIMARY KEY,
+  object_id TEXT NOT NULL REFERENCES objects(id) ON DELETE CASCADE,
+  task TEXT NOT NULL,
+  robot TEXT NOT NULL,
+  reason TEXT NOT NULL,
+  rejected_version BIGINT NOT NULL,
+  created_s DOUBLE PRECISION NOT NULL,
+  served_version BIGINT NOT NULL DEFAULT 0,
+  served_by TEXT NOT NULL DEFAULT '');
+CREATE INDEX skill_requests_by_skill ON skill_requests (object_id, task, served_version);
+)sql",
 };
 
 /// The schema version this build writes and the newest it opens.

@@ -67,7 +67,15 @@ class PostgresStore : public sdk::Store {
   void import_contents(const sdk::StoreContents& contents) override;
   sdk::StoreDamage find_damage() const override;
 
+  std::int64_t request_skill(const sdk::SkillRequest& request) override;
+  std::vector<sdk::SkillRequest> skill_requests(bool open_only) const override;
+  std::int64_t serve_request(std::int64_t request_id, const std::string& document,
+                             const sdk::Provenance& provenance) override;
+
  private:
+  // In a write: assigns the next version of the record's skill and stores it (log_event
+  // follows).
+  void write_upload(sdk::SkillRecord& record);
   // Runs `body` in a transaction, again when the server reports a deadlock or a
   // serialisation failure (nothing of the failed attempt is kept).
   template <class F>

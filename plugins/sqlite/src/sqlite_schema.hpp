@@ -75,6 +75,20 @@ CREATE UNIQUE INDEX acknowledgements_once
   ON acknowledgements (object_id, task, version, robot);
 CREATE INDEX object_attributes_by_value ON object_attributes (key, value);
 )sql",
+    // 2 -> 3: robots' requests for skills (rhr.store 1.3); open while served_version is 0.
+    R"sql(
+CREATE TABLE skill_requests (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  object_id TEXT NOT NULL REFERENCES objects(id) ON DELETE CASCADE,
+  task TEXT NOT NULL,
+  robot TEXT NOT NULL,
+  reason TEXT NOT NULL,
+  rejected_version INTEGER NOT NULL,
+  created_s REAL NOT NULL,
+  served_version INTEGER NOT NULL DEFAULT 0,
+  served_by TEXT NOT NULL DEFAULT '');
+CREATE INDEX skill_requests_by_skill ON skill_requests (object_id, task, served_version);
+)sql",
 };
 
 /// The schema version this build writes and the newest it opens.

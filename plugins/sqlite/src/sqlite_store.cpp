@@ -174,22 +174,111 @@ class SqliteStore : public sdk::Store {
     std::lock_guard<std::mutex> lock(mutex_);
     ready();
     Transaction txn(db_, true);
-    require_object(object_id, task);
-    {
-      Query head(db_,
-                 "INSERT INTO skill_heads (object_id, task, latest) VALUES (?1, ?2, 1) "
-                 "ON CONFLICT (object_id, task) DO UPDATE SET latest = latest + 1 "
-                 "RETURNING latest",
-                 "assigning a version");
-      head.bind(1, object_id).bind(2, task);
-      if (!head.step()) throw StoreError(where_ + ": no version assigned");
-      record.version = head.integer(0);
-      head.run();
-    }
-    insert_version(record);
+    write_upload(record);
     txn.commit();
     wrote_ = true;
     log().debug("{}: stored {}/{} version {}", where_, object_id, task, record.version);
+    return record.version;
+  }
+
+  std::int64_t request_skill(const sdk::SkillRequest& request) override {
+    sdk::check_request(where_, request);
+    std::lock_guard<std::mutex> lock(mutex_);
+    ready();
+    Transaction txn(db_, true);
+    {
+      Query q(db_,
+              "SELECT id FROM skill_requests WHERE object_id = ?1 AND task = ?2 AND "
+              "served_version = 0 AND rejected_version = ?3 ORDER BY id LIMIT 1",
+              "looking for an open request");
+      q.bind(1, request.object_id).bind(2, request.task).bind(3, request.rejected_version);
+      if (q.step()) return q.integer(0);
+    }
+    {
+      Query q(db_, "SELECT 1 FROM objects WHERE id = ?1", "checking the object");
+      q.bind(1, request.object_id);
+      if (!q.step()) throw sdk::unknown_object_error(where_, request);
+    }
+    std::int64_t id = 0;
+    {
+      Query q(db_,
+              "INSERT INTO skill_requests (object_id, task, robot, reason, rejected_version, "
+              "created_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6) RETURNING id",
+              "filing a request");
+      q.bind(1, request.object_id)
+          .bind(2, request.task)
+          .bind(3, request.robot)
+          .bind(4, request.reason)
+          .bind(5, request.rejected_version)
+          .bind(6, sdk::store_time_s());
+      if (!q.step()) throw StoreError(where_ + ": no request id assigned");
+      id = q.integer(0);
+      q.run();
+    }
+    txn.commit();
+    log().debug("{}: request {} for {}/{} by {}", where_, id, request.object_id, request.task,
+                request.robot);
+    return id;
+  }
+
+  std::vector<sdk::SkillRequest> skill_requests(bool open_only) const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ready();
+    std::vector<sdk::SkillRequest> out;
+    Query q(db_,
+            std::string("SELECT id, object_id, task, robot, reason, rejected_version, created_s, "
+                        "served_version, served_by FROM skill_requests") +
+                (open_only ? " WHERE served_version = 0" : "") + " ORDER BY id",
+            "listing requests");
+    while (q.step()) {
+      sdk::SkillRequest r;
+      r.id = q.integer(0);
+      r.object_id = q.text(1);
+      r.task = q.text(2);
+      r.robot = q.text(3);
+      r.reason = q.text(4);
+      r.rejected_version = q.integer(5);
+      r.created_s = q.real(6);
+      r.served_version = q.integer(7);
+      r.served_by = q.text(8);
+      r.open = r.served_version == 0;
+      out.push_back(std::move(r));
+    }
+    return out;
+  }
+
+  std::int64_t serve_request(std::int64_t request_id, const std::string& document,
+                             const Provenance& provenance) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ready();
+    // One transaction: a refused upload leaves the request open and no version used up.
+    Transaction txn(db_, true);
+    SkillRecord record;
+    {
+      Query q(db_, "SELECT object_id, task, served_version FROM skill_requests WHERE id = ?1",
+              "reading a request");
+      q.bind(1, request_id);
+      if (!q.step()) throw sdk::closed_request_error(where_, request_id, false);
+      if (q.integer(2) != 0) throw sdk::closed_request_error(where_, request_id, true);
+      record.object_id = q.text(0);
+      record.task = q.text(1);
+    }
+    sdk::check_skill(where_, documents_, record.object_id, record.task, document);
+    sdk::check_provenance(where_, record.object_id, record.task, provenance);
+    record.document = document;
+    record.provenance = provenance;
+    record.created_s = sdk::store_time_s();
+    write_upload(record);
+    Query(db_, "UPDATE skill_requests SET served_version = ?1, served_by = ?2 WHERE id = ?3",
+          "closing a request")
+        .bind(1, record.version)
+        .bind(2, provenance.taught_by)
+        .bind(3, request_id)
+        .run();
+    txn.commit();
+    wrote_ = true;
+    log().debug("{}: request {} served by {}/{} version {}", where_, request_id, record.object_id,
+                record.task, record.version);
     return record.version;
   }
 
@@ -497,6 +586,23 @@ class SqliteStore : public sdk::Store {
           .bind(3, value)
           .run();
     }
+  }
+
+  // Assigns the next version of the record's skill and stores it.
+  void write_upload(SkillRecord& record) {
+    require_object(record.object_id, record.task);
+    {
+      Query head(db_,
+                 "INSERT INTO skill_heads (object_id, task, latest) VALUES (?1, ?2, 1) "
+                 "ON CONFLICT (object_id, task) DO UPDATE SET latest = latest + 1 "
+                 "RETURNING latest",
+                 "assigning a version");
+      head.bind(1, record.object_id).bind(2, record.task);
+      if (!head.step()) throw StoreError(where_ + ": no version assigned");
+      record.version = head.integer(0);
+      head.run();
+    }
+    insert_version(record);
   }
 
   void write_restored(const SkillRecord& record) {

@@ -1,6 +1,6 @@
 // The store contract (store.hpp): objects, versioned skills, behaviours, the event log,
 // notifications and acknowledgements (1.0); removal, version lists and restores (1.1);
-// imports and damage (1.2); and the behaviour store.hpp states for every store (list
+// imports and damage (1.2); skill requests (1.3); and the behaviour store.hpp states for every store (list
 // order, receipts, the first sequence, the clock of created_s, threads, documents). A
 // store may be persistent and shared, so every test works on ids of its own and measures
 // the event log from where it found it. Every document uploaded is a real skill document,
@@ -1243,6 +1243,184 @@ TEST_P(StoreContract, AHealthyStoreShowsNoDamage) {
   EXPECT_TRUE(damage.faults.empty()) << damage.faults.front();
 }
 
+
+// ---- 1.3: skill requests ---------------------------------------------------------------
+
+sdk::SkillRequest request_for(const std::string& object_id, const std::string& task,
+                              const std::string& robot, const std::string& reason = "",
+                              std::int64_t rejected = 0) {
+  sdk::SkillRequest r;
+  r.object_id = object_id;
+  r.task = task;
+  r.robot = robot;
+  r.reason = reason;
+  r.rejected_version = rejected;
+  return r;
+}
+
+// The requests of objects whose id starts with `prefix`, by id.
+std::vector<sdk::SkillRequest> requests_of(const Store& store, const std::string& prefix,
+                                           bool open_only) {
+  std::vector<sdk::SkillRequest> out;
+  for (const auto& r : store.skill_requests(open_only)) {
+    if (r.object_id.rfind(prefix, 0) == 0) out.push_back(r);
+  }
+  return out;
+}
+
+TEST_P(StoreContract, ARequestStaysOpenUntilARequestServesIt) {
+  RHR_REQUIRE_STORE(1, 3, "skill requests");
+  Store& store = *subject_;
+  const ObjectRecord spoon = object("spoon");
+  store.put_object(spoon);
+  const std::int64_t base = last_sequence(store);
+  const double before = wall_s();
+  const std::int64_t first = store.request_skill(request_for(spoon.id, "feed", "robot_a"));
+  EXPECT_GT(first, 0);
+  EXPECT_EQ(store.request_skill(request_for(spoon.id, "feed", "robot_b")), first)
+      << "an open request of the same skill is the one a second robot waits for";
+  const std::int64_t refine =
+      store.request_skill(request_for(spoon.id, "feed", "robot_b", kHostile, 1));
+  EXPECT_GT(refine, first) << "a rejection of version 1 is a request of its own, filed later";
+  EXPECT_TRUE(events_of(store, base, prefix_).empty()) << "filing a request is no event";
+
+  auto open = requests_of(store, prefix_, true);
+  ASSERT_EQ(open.size(), 2u);
+  EXPECT_EQ(open[0].id, first);
+  EXPECT_EQ(open[0].robot, "robot_a");
+  EXPECT_EQ(open[0].task, "feed");
+  EXPECT_EQ(open[0].reason, "");
+  EXPECT_EQ(open[0].rejected_version, 0);
+  EXPECT_TRUE(open[0].open);
+  EXPECT_EQ(open[0].served_version, 0);
+  EXPECT_GE(open[0].created_s, before - 1);
+  EXPECT_LE(open[0].created_s, wall_s() + 1);
+  EXPECT_EQ(open[1].id, refine);
+  EXPECT_EQ(open[1].reason, kHostile) << "the reason is kept verbatim";
+  EXPECT_EQ(open[1].rejected_version, 1);
+
+  const Provenance by = provenance("teacher; " + kHostile);
+  EXPECT_EQ(store.serve_request(first, skill_document("served"), by), 1);
+  const auto got = store.download_skill(spoon.id, "feed", std::nullopt);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->version, 1);
+  EXPECT_EQ(got->document, skill_document("served"));
+  expect_same_provenance(got->provenance, by);
+  const auto events = events_of(store, base, prefix_);
+  ASSERT_EQ(events.size(), 1u) << "serving uploads a version, with its event";
+  EXPECT_EQ(events[0].version, 1);
+
+  open = requests_of(store, prefix_, true);
+  ASSERT_EQ(open.size(), 1u);
+  EXPECT_EQ(open[0].id, refine);
+  const auto all = requests_of(store, prefix_, false);
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[0].id, first);
+  EXPECT_FALSE(all[0].open);
+  EXPECT_EQ(all[0].served_version, 1);
+  EXPECT_EQ(all[0].served_by, by.taught_by);
+
+  // A served request is served once; a new one of the same skill may be filed again.
+  EXPECT_TRUE(has(refusal([&] { store.serve_request(first, skill_document("again"), by); }),
+                  "closed"));
+  const std::int64_t ghost = std::max(refine, all.back().id) + 1000000;
+  EXPECT_TRUE(has(refusal([&] { store.serve_request(ghost, skill_document("ghost"), by); }),
+                  "no such request"));
+  EXPECT_EQ(store.skill_versions(spoon.id, "feed"), (std::vector<std::int64_t>{1}));
+  EXPECT_EQ(store.serve_request(refine, skill_document("v2"), by), 2);
+  EXPECT_TRUE(requests_of(store, prefix_, true).empty());
+  const std::int64_t again = store.request_skill(request_for(spoon.id, "feed", "robot_a"));
+  EXPECT_GT(again, refine) << "a closed request is not reopened";
+}
+
+TEST_P(StoreContract, ARefusedServeWritesNothingAndLeavesTheRequestOpen) {
+  RHR_REQUIRE_STORE(1, 3, "skill requests");
+  Store& store = *subject_;
+  const ObjectRecord spoon = object("spoon");
+  store.put_object(spoon);
+  const std::int64_t base = last_sequence(store);
+  const std::int64_t id = store.request_skill(request_for(spoon.id, "feed", "robot_a"));
+  Provenance bad = provenance("teacher");
+  bad.taught_by = std::string("teach\0er", 8);
+  EXPECT_TRUE(has(refusal([&] { store.serve_request(id, skill_document("doc"), bad); }), "NUL"));
+  auto open = requests_of(store, prefix_, true);
+  ASSERT_EQ(open.size(), 1u);
+  EXPECT_EQ(open[0].id, id);
+  EXPECT_TRUE(store.skill_versions(spoon.id, "feed").empty());
+  EXPECT_TRUE(events_of(store, base, prefix_).empty());
+  EXPECT_EQ(store.serve_request(id, skill_document("doc"), provenance("teacher")), 1)
+      << "no version was used up by the refusal";
+
+  // A store that validates documents refuses a malformed one the same way.
+  auto validating = with_validation(true);
+  if (!validating) return;
+  const ObjectRecord cup = object("cup");
+  validating->put_object(cup);
+  const std::int64_t cup_base = last_sequence(*validating);
+  const std::int64_t cup_id = validating->request_skill(request_for(cup.id, "pour", "robot_a"));
+  refusal([&] { validating->serve_request(cup_id, "format: rhr-skill\n", provenance("t")); });
+  open = requests_of(*validating, prefix_ + "_cup", true);
+  ASSERT_EQ(open.size(), 1u);
+  EXPECT_TRUE(validating->skill_versions(cup.id, "pour").empty());
+  EXPECT_TRUE(events_of(*validating, cup_base, prefix_ + "_cup").empty());
+}
+
+TEST_P(StoreContract, ARequestForAnUnknownObjectOrWithBadNamesIsRefused) {
+  RHR_REQUIRE_STORE(1, 3, "skill requests");
+  Store& store = *subject_;
+  const ObjectRecord spoon = object("spoon");
+  store.put_object(spoon);
+  EXPECT_TRUE(has(refusal([&] { store.request_skill(request_for(id("ghost"), "feed", "r")); }),
+                  "unknown object"));
+  refusal([&] { store.request_skill(request_for(spoon.id, "feed", "")); });
+  refusal([&] { store.request_skill(request_for(spoon.id, "", "robot_a")); });
+  EXPECT_TRUE(has(refusal([&] {
+                    store.request_skill(request_for(spoon.id, std::string("fe\0ed", 5), "r"));
+                  }),
+                  "NUL"));
+  refusal([&] { store.request_skill(request_for(spoon.id, "feed", "r", "why", -1)); });
+  EXPECT_TRUE(requests_of(store, prefix_, false).empty()) << "nothing of a refusal is kept";
+}
+
+TEST_P(StoreContract, RemovingAnObjectRemovesItsRequests) {
+  RHR_REQUIRE_STORE(1, 3, "skill requests");
+  Store& store = *subject_;
+  const ObjectRecord spoon = object("spoon"), cup = object("cup");
+  store.put_object(spoon);
+  store.put_object(cup);
+  store.request_skill(request_for(spoon.id, "feed", "robot_a"));
+  const std::int64_t kept = store.request_skill(request_for(cup.id, "pour", "robot_a"));
+  ASSERT_TRUE(store.remove_object(spoon.id));
+  const auto left = requests_of(store, prefix_, false);
+  ASSERT_EQ(left.size(), 1u);
+  EXPECT_EQ(left[0].id, kept);
+}
+
+TEST_P(StoreContract, ATeacherOnAnotherInstanceSeesAndServesARobotsRequest) {
+  RHR_REQUIRE_STORE(1, 3, "skill requests");
+  Store& robot = *subject_;
+  std::shared_ptr<Store> teacher = fresh();
+  ASSERT_NE(teacher, nullptr);
+  const ObjectRecord spoon = object("spoon");
+  robot.put_object(spoon);
+  if (!teacher->get_object(spoon.id)) RHR_NOT_RUN(unshared());
+  auto heard = std::make_shared<std::vector<StoreEvent>>();
+  const std::string watched = spoon.id;
+  const int sub = robot.subscribe([heard, watched](const StoreEvent& e) {
+    if (e.object_id == watched) heard->push_back(e);
+  });
+  const std::int64_t id = robot.request_skill(request_for(spoon.id, "feed", "robot_a"));
+  const auto seen = requests_of(*teacher, prefix_, true);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].id, id);
+  EXPECT_EQ(teacher->serve_request(id, skill_document("taught"), provenance("teacher")), 1);
+  poll_until(
+      robot, [&] { return !heard->empty(); }, 5000ms);
+  ASSERT_EQ(heard->size(), 1u) << "the robot hears of the version that served its request";
+  EXPECT_EQ((*heard)[0].version, 1);
+  EXPECT_TRUE(requests_of(robot, prefix_, true).empty());
+  robot.unsubscribe(sub);
+}
 }  // namespace
 
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(StoreContract);

@@ -1,4 +1,4 @@
-// A knowledge store held in memory, behind one mutex: every call of rhr.store 1.2. The
+// A knowledge store held in memory, behind one mutex: every call of rhr.store 1.3. The
 // checks every store makes before it writes, and the bookkeeping of subscriptions, come
 // from rhr/sdk/store_support.hpp, so this store refuses what the others refuse, with the
 // same messages.
@@ -59,7 +59,57 @@ class MemoryStore : public sdk::Store {
       acks_.erase(it->first);
       it = skills_.erase(it);
     }
+    requests_.erase(std::remove_if(requests_.begin(), requests_.end(),
+                                   [&](const sdk::SkillRequest& r) { return r.object_id == id; }),
+                    requests_.end());
     return objects_.erase(id) != 0;
+  }
+
+  std::int64_t request_skill(const sdk::SkillRequest& request) override {
+    sdk::check_request(kWhere, request);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!objects_.count(request.object_id)) throw sdk::unknown_object_error(kWhere, request);
+    for (const auto& r : requests_) {  // the same skill asked again: the same request
+      if (r.open && r.object_id == request.object_id && r.task == request.task &&
+          r.rejected_version == request.rejected_version) {
+        return r.id;
+      }
+    }
+    sdk::SkillRequest kept = request;
+    kept.id = ++last_request_;  // ids from 1, never reused
+    kept.created_s = sdk::store_time_s();
+    kept.open = true;
+    kept.served_version = 0;
+    kept.served_by.clear();
+    requests_.push_back(kept);
+    return kept.id;
+  }
+
+  std::vector<sdk::SkillRequest> skill_requests(bool open_only) const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<sdk::SkillRequest> out;
+    for (const auto& r : requests_) {
+      if (r.open || !open_only) out.push_back(r);
+    }
+    return out;
+  }
+
+  std::int64_t serve_request(std::int64_t request_id, const std::string& document,
+                             const sdk::Provenance& p) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto r = std::find_if(requests_.begin(), requests_.end(),
+                          [&](const sdk::SkillRequest& q) { return q.id == request_id; });
+    if (r == requests_.end() || !r->open) {
+      throw sdk::closed_request_error(kWhere, request_id, r != requests_.end());
+    }
+    sdk::check_skill(kWhere, documents_, r->object_id, r->task, document);
+    sdk::check_provenance(kWhere, r->object_id, r->task, p);
+    const std::int64_t version = ++heads_[{r->object_id, r->task}];
+    keep({r->object_id, r->task, version, document, p, sdk::store_time_s()});
+    r->open = false;
+    r->served_version = version;
+    r->served_by = p.taught_by;
+    return version;
   }
 
   std::int64_t upload_skill(const std::string& object_id, const std::string& task,
@@ -244,6 +294,8 @@ class MemoryStore : public sdk::Store {
   std::map<std::string, sdk::Behaviour> behaviours_;
   std::map<Key, std::map<std::pair<std::int64_t, std::string>, sdk::Acknowledgement>> acks_;
   std::vector<sdk::StoreEvent> events_;
+  std::vector<sdk::SkillRequest> requests_;  // by id; removed with their object
+  std::int64_t last_request_ = 0;
   sdk::StoreSubscribers subscribers_;
 };
 

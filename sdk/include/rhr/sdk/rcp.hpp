@@ -166,10 +166,15 @@ struct GrabObject {
   std::string object;
   friend bool operator==(const GrabObject& a, const GrabObject& b) { return a.object == b.object; }
 };
-/// `USE OBJECT(<id>)` — the robot picks a learned skill for the object, or asks for one.
+/// `USE OBJECT(<id>) [<task>]` — the robot picks a learned skill for the object, or asks
+/// for one. With a task (rhr), only that task's skill is offered, and it is the one a
+/// teacher is asked for when the store has none.
 struct UseObject {
   std::string object;
-  friend bool operator==(const UseObject& a, const UseObject& b) { return a.object == b.object; }
+  std::string task;  ///< empty: any of the object's skills (and its catalogued task)
+  friend bool operator==(const UseObject& a, const UseObject& b) {
+    return a.object == b.object && a.task == b.task;
+  }
 };
 /// `DROP OBJECT(<id>)`.
 struct DropObject {
@@ -244,13 +249,15 @@ struct ParamData {
 
 // ---- notifications (unsolicited; every line starts with NOTIFY) ------------------------
 
-/// `NOTIFY SKILL REQUIRED FOR <cmd_id> OBJECT(<id>)` — no learned skill serves a USE
-/// OBJECT command; a teacher has to show one.
+/// `NOTIFY SKILL REQUIRED FOR <cmd_id> OBJECT(<id>) [<task>]` — no learned skill serves a
+/// USE OBJECT command; a teacher has to show one. The task (rhr) is the one the robot
+/// asked the store's teachers for.
 struct NotifySkillRequired {
   std::uint64_t command_id = 0;
   std::string object;
+  std::string task;  ///< empty: no request filed (no task known)
   friend bool operator==(const NotifySkillRequired& a, const NotifySkillRequired& b) {
-    return a.command_id == b.command_id && a.object == b.object;
+    return a.command_id == b.command_id && a.object == b.object && a.task == b.task;
   }
 };
 /// `NOTIFY SKILL READY <skill> OBJECT(<id>)` — a skill for the object is now in the store.
@@ -286,12 +293,39 @@ struct NotifyMessage {
   }
 };
 
+/// `NOTIFY SKILL REFUSED <skill> OBJECT(<id>) <reason>` (rhr) — a new version of a skill
+/// reached the robot from the store and failed the robot's own check (malformed, not
+/// certified stable); the robot keeps what it had. The reason is the rest of the line.
+struct NotifySkillRefused {
+  std::string skill;
+  std::string object;
+  std::string reason;
+  friend bool operator==(const NotifySkillRefused& a, const NotifySkillRefused& b) {
+    return a.skill == b.skill && a.object == b.object && a.reason == b.reason;
+  }
+};
+
+// ---- rhr's extensions, operator to robot -----------------------------------------------
+
+/// `REJECT SKILL <skill> OBJECT(<id>) <reason>` (rhr) — the operator rejects the skill's
+/// reproduction (seed §5.3, refinement by the operator): the robot asks the store's
+/// teachers for a better version, with the reason. The reason is the rest of the line.
+struct RejectSkill {
+  std::string skill;
+  std::string object;
+  std::string reason;
+  friend bool operator==(const RejectSkill& a, const RejectSkill& b) {
+    return a.skill == b.skill && a.object == b.object && a.reason == b.reason;
+  }
+};
+
 /// One RCP line, whichever end sends it.
 using Command =
     std::variant<Connect, Disconnect, ControlBegin, ControlEnd, Move, Stop, Direct, QueryParam, Set,
                  QuerySensor, QueryPosition, Position, GotoObject, GotoPoint, GrabObject, UseObject,
                  DropObject, SelectStrategy, UseStrategy, Ok, Ko, SensorData, ParamData,
-                 NotifySkillRequired, NotifySkillReady, NotifyState, NotifySensor, NotifyMessage>;
+                 NotifySkillRequired, NotifySkillReady, NotifyState, NotifySensor, NotifyMessage,
+                 NotifySkillRefused, RejectSkill>;
 
 /// The first keyword of a line.
 enum class Verb {
@@ -314,6 +348,7 @@ enum class Verb {
   Sensor,
   Param,
   Notify,
+  Reject,  ///< rhr: REJECT SKILL
 };
 
 /// Who sends a kind of line. Either end numbers the commands it receives.

@@ -71,6 +71,24 @@ struct Acknowledgement {
   double time_s = 0;
 };
 
+/// (1.3) A robot's request for a skill it lacks (seed §5.2): filed when a USE OBJECT found
+/// none, or when an operator rejected a reproduction (refinement, seed §5.3). A teacher in
+/// any process sees it through Store::skill_requests() and serves it with
+/// Store::serve_request(); it stays open until then.
+struct SkillRequest {
+  std::int64_t id = 0;  ///< assigned by request_skill(): 1, 2, ... in filing order
+  std::string object_id;
+  std::string task;   ///< the task the operator asks for, e.g. "reach-grasp-spoon"
+  std::string robot;  ///< who asked
+  /// Why: empty for a first request; an operator's reason for rejecting a reproduction.
+  std::string reason;
+  std::int64_t rejected_version = 0;  ///< the version the reason is about; 0: none
+  double created_s = 0;               ///< store_time_s() when filed
+  bool open = true;                   ///< until serve_request()
+  std::int64_t served_version = 0;    ///< the version that served it; 0 while open
+  std::string served_by;              ///< the provenance's taught_by of that version
+};
+
 /// Everything a store holds that an export carries, as Store::import_contents() takes it.
 struct StoreContents {
   std::vector<ObjectRecord> objects;
@@ -137,13 +155,14 @@ class StoreError : public std::runtime_error {
 ///
 /// Interface 1.1 added remove_object(), skill_versions() and restore_skill(), with
 /// defaults that refuse or fall back on the 1.0 calls; 1.2 added import_contents() and
-/// find_damage(). A caller holding a component built against an older minor version
+/// find_damage(); 1.3 added skill requests (request_skill(), skill_requests(),
+/// serve_request()), whose defaults refuse or list none. A caller holding a component built against an older minor version
 /// (ComponentInfo::interface_version) must not call what came later: its vtable has no
 /// such entries.
 class Store : public Component {
  public:
   static constexpr Kind kind = Kind::Store;
-  static constexpr Version interface_version{1, 2};
+  static constexpr Version interface_version{1, 3};
   static constexpr const char* interface_name = "rhr.store";
   ~Store() override;
 
@@ -239,6 +258,36 @@ class Store : public Component {
   /// (1.2) What the store holds that its objects no longer reach (StoreDamage), for an
   /// export to report instead of silently leaving out. The default finds nothing.
   virtual StoreDamage find_damage() const { return {}; }
+
+  /// (1.3) Files an open request for a skill and returns its id. When an open request of
+  /// the same object, task and rejected_version is already there, returns that one's id
+  /// and writes nothing (a robot that asks again waits for the same teaching). id,
+  /// created_s, open and served_* of `request` are ignored. Refused with StoreError,
+  /// writing nothing, when the object is unknown or a name or text is not one a store
+  /// keeps (check_request(), store_support.hpp). Filing is no event. Removing the object
+  /// removes its requests. The default refuses; a store built against 1.3 or later
+  /// overrides it (the suite checks).
+  virtual std::int64_t request_skill(const SkillRequest& request) {
+    throw StoreError("this store keeps no skill requests ('" + request.object_id + "/" +
+                     request.task + "')");
+  }
+  /// (1.3) The requests, by id: only the open ones when `open_only`. The default has none.
+  virtual std::vector<SkillRequest> skill_requests(bool open_only) const {
+    (void)open_only;
+    return {};
+  }
+  /// (1.3) Serves an open request in one transaction: uploads `document` as the next
+  /// version of the request's skill (as upload_skill(), with its event) and closes the
+  /// request with that version and provenance.taught_by. Returns the version. Refused
+  /// with StoreError, writing nothing (no version used up, the request left open), when
+  /// the request is unknown or closed or the upload is refused. The default refuses.
+  virtual std::int64_t serve_request(std::int64_t request_id, const std::string& document,
+                                     const Provenance& provenance) {
+    (void)document;
+    (void)provenance;
+    throw StoreError("this store keeps no skill requests (request " +
+                     std::to_string(request_id) + ")");
+  }
 };
 
 }  // namespace rhr::sdk

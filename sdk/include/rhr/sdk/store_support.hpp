@@ -88,6 +88,18 @@ void check_restore(const std::string& where, const DocumentPolicy& policy,
 /// not a name a store can keep, or whose time is not finite.
 void check_acknowledgement(const std::string& where, const Acknowledgement& ack);
 
+/// Refuses a skill request (Store::request_skill) without an object id, a task or a robot,
+/// with one of them not a name a store can keep, or whose reason is not text a store can
+/// keep, or whose rejected_version is negative.
+void check_request(const std::string& where, const SkillRequest& request);
+
+/// The error for a request filed for an object the store does not have.
+StoreError unknown_object_error(const std::string& where, const SkillRequest& request);
+
+/// The error for serving a request the store does not have open (`open` false: it is
+/// there, closed).
+StoreError closed_request_error(const std::string& where, std::int64_t request_id, bool known);
+
 /// One record of a StoreContents: its part and its index there.
 struct ContentsItem {
   enum class Part { Object, Version, Acknowledgement, Behaviour };

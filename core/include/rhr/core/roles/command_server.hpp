@@ -65,6 +65,12 @@ struct CommandServerComponents {
   const WorldModel* world = nullptr;
   /// Turns the skill USE chose into the policy manipulation reproduces; null: USE ends 502.
   const sdk::Learner* learner = nullptr;
+  /// The store's interface version: from 1.3 a USE without a skill files a request for
+  /// the store's teachers, and REJECT SKILL files one for a better version. 0.0: taken as
+  /// the SDK's own.
+  sdk::Version store_version;
+  /// The robot role's name: who asks for skills and acknowledges them.
+  std::string robot = "robot";
 };
 
 class CommandServer {
@@ -224,7 +230,20 @@ class CommandServer {
   void tick_walker(double dt);
   // The arm's motion at the front of the queue.
   void tick_arm(double dt);
-  void use_object(Session& s, std::uint64_t id, const std::string& object);
+  void use_object(Session& s, std::uint64_t id, const sdk::rcp::UseObject& use);
+  // Skill transfer (command_server_teaching.cpp): requests for the store's teachers, the
+  // store's news of new versions (checked, acknowledged, told to every session) and the
+  // operator's rejections.
+  struct Teaching;
+  bool store_has_requests() const;
+  // The task to ask a teacher for: the USE command's, else the object's catalogued `task`.
+  std::string task_to_request(const sdk::rcp::UseObject& use) const;
+  // Files a request; its id, or the reason it could not be filed.
+  std::pair<std::int64_t, std::string> file_request(const sdk::SkillRequest& request);
+  void reject_skill(Session& s, std::uint64_t id, const sdk::rcp::RejectSkill& reject);
+  void tick_store(double t_s);
+  void on_new_version(const sdk::StoreEvent& event);
+  void tell_connected(const sdk::rcp::Command& line);
   void use_strategy(Session& s, std::uint64_t id, const sdk::rcp::UseStrategy& u);
   void direct(Session& s, std::uint64_t id, const std::string& text);
   std::string holder_name() const;
@@ -251,6 +270,7 @@ class CommandServer {
   std::vector<Choice> choices_;  // USE OBJECT commands waiting for a strategy
   std::unique_ptr<Verifier> verifier_;
   std::unique_ptr<LoginGuard> guard_;
+  std::unique_ptr<Teaching> teaching_;
 };
 
 }  // namespace rhr::core

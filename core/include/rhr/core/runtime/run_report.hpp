@@ -68,6 +68,19 @@ struct MessageRecord {
   double arrived_s = 0;
 };
 
+/// One skill request a teacher role took up (seed §5.2), and how its teaching ended.
+struct TeachingRecord {
+  std::string role;  ///< the teacher role
+  std::int64_t request = 0;
+  std::string object, task;
+  std::string reason;        ///< the operator's, for a refinement; "" for a first request
+  int demonstrations = 0;    ///< recorded for this request
+  std::int64_t version = 0;  ///< the version uploaded; 0 when the teaching failed
+  std::string outcome;       ///< "uploaded v2", or why it failed (nothing was uploaded)
+  double start_s = 0;
+  double end_s = -1;  ///< -1: still teaching when the run ended
+};
+
 /// The most messages a report keeps; later ones are counted in `messages_dropped`.
 inline constexpr std::size_t kMaxMessages = 50000;
 
@@ -79,6 +92,7 @@ struct RunReport {
   std::vector<CommandRecord> commands;        ///< in the order they were sent, per role
   std::vector<MessageRecord> messages;        ///< every line on every link, by sent_s
   std::uint64_t messages_dropped = 0;         ///< beyond kMaxMessages
+  std::vector<TeachingRecord> teachings;      ///< by teacher role, in the order taken up
   std::string error;                          ///< why the run ended early, or ""
 
   /// The report as one JSON object (documented in README.md, "rhr run --report").
