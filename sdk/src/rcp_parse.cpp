@@ -59,7 +59,8 @@ ParseResult parse_skill_reason(Cursor& c, const char* usage) {
   const std::string_view skill = c.word();
   if (skill.empty()) return error(code::kSyntax, scol, usage);
   if (!is_name(skill)) {
-    return error(code::kBadArgument, scol, "skill " + quoted(skill) + " is not a name " + kNameRule);
+    return error(code::kBadArgument, scol,
+                 "skill " + quoted(skill) + " is not a name " + kNameRule);
   }
   auto obj = object_ref(c, usage, true);
   if (failed(obj)) return std::get<ParseError>(obj);
@@ -390,7 +391,8 @@ ParseResult parse_ko(Cursor& c) {
 ParseResult parse_notify(Cursor& c) {
   const char* usage =
       "usage: NOTIFY SKILL REQUIRED FOR <cmd_id> OBJECT(<id>) [<task>] | NOTIFY SKILL READY "
-      "<skill> OBJECT(<id>) | NOTIFY SKILL REFUSED <skill> OBJECT(<id>) <reason> | NOTIFY STATE <name> <value> | NOTIFY SENSOR <label> [<value> ...] | "
+      "<skill> OBJECT(<id>) | NOTIFY SKILL REFUSED <skill> OBJECT(<id>) <reason> | NOTIFY STATE "
+      "<name> <value> | NOTIFY SENSOR <label> [<value> ...] | "
       "NOTIFY MESSAGE <text>";
   const std::size_t col = c.column();
   const std::string_view what = c.word();

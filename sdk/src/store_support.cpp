@@ -233,7 +233,8 @@ std::string acknowledgement_reason(const Acknowledgement& a) {
 }
 
 std::string request_reason(const SkillRequest& r) {
-  const std::string self = "request for " + skill_name(r.object_id, r.task) + " by " + quoted(r.robot);
+  const std::string self =
+      "request for " + skill_name(r.object_id, r.task) + " by " + quoted(r.robot);
   if (r.robot.empty() || r.object_id.empty() || r.task.empty()) {
     return self + ": needs a robot, an object id and a task";
   }

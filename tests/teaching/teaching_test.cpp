@@ -71,7 +71,7 @@ void fill_store(const std::string& file) {
 struct Roles {
   bool robot_perceives = true;
   bool teacher = true;
-  int demonstrations = 2;
+  int demonstrations = 3;
 };
 
 // The graph: a robot serving RCP, a teacher at its own table, an operator with `script`.
@@ -104,8 +104,8 @@ rhr::core::Graph make_graph(const rhr_test::TempDir& dir, const std::string& sto
         "      demonstrator:\n        plugin: scripted_teacher\n"
         "        params: { task: " +
         kTask + ", demonstrations: " + std::to_string(roles.demonstrations) +
-        ", goal_m: [0.15, -0.06, 0.05], duration_s: 1.2 }\n"
-        "      learner: { plugin: seds_gmm, params: { k: 2, seed: 1 } }\n"
+        ", goal_m: [0.15, -0.06, 0.05], approach_m: 0.08, duration_s: 1.2 }\n"
+        "      learner: { plugin: seds_gmm, params: { k: 3, seed: 1 } }\n"
         "      manipulation: { plugin: dls_arm }\n";
   }
   text +=
@@ -148,17 +148,14 @@ TEST(Teaching, ARequestIsTaughtUsedRejectedAndTaughtAgainAsVersion2) {
   const std::string transcript = (dir.path() / "session.txt").string();
   fill_store(store);
   const std::string reason = "the hand stops short of the handle";
-  const auto g = make_graph(dir, store, transcript,
-                            {"CONNECT operator", "CONTROL BEGIN", "MOVE HEAD DOWN 45 DEGREES",
-                             "USE OBJECT(spoon) " + kTask,
-                             "@within 120 @wait NOTIFY SKILL READY " + kTask,
-                             "@within 60 USE OBJECT(spoon)",
-                             "REJECT SKILL " + kTask + " OBJECT(spoon) " + reason,
-                             "@within 120 @wait NOTIFY SKILL READY " + kTask,
-                             "@within 60 USE OBJECT(spoon)",
-                             "REJECT SKILL " + kTask + " OBJECT(spoon) still short", "CONTROL END",
-                             "DISCONNECT"},
-                            {});
+  const auto g = make_graph(
+      dir, store, transcript,
+      {"CONNECT operator", "CONTROL BEGIN", "MOVE HEAD DOWN 45 DEGREES",
+       "USE OBJECT(spoon) " + kTask, "@within 120 @wait NOTIFY SKILL READY " + kTask,
+       "@within 60 USE OBJECT(spoon)", "REJECT SKILL " + kTask + " OBJECT(spoon) " + reason,
+       "@within 120 @wait NOTIFY SKILL READY " + kTask, "@within 60 USE OBJECT(spoon)",
+       "REJECT SKILL " + kTask + " OBJECT(spoon) still short", "CONTROL END", "DISCONNECT"},
+      {});
   rhr::core::RunReport report;
   {
     rhr::core::RunOptions options;
@@ -195,9 +192,9 @@ TEST(Teaching, ARequestIsTaughtUsedRejectedAndTaughtAgainAsVersion2) {
   const auto v2 = s.download_skill("spoon", kTask, 2);
   ASSERT_TRUE(v1 && v2);
   EXPECT_EQ(v1->provenance.taught_by, "teacher");
-  EXPECT_EQ(v1->provenance.demonstrations, 2);
+  EXPECT_EQ(v1->provenance.demonstrations, 3);
   EXPECT_EQ(v1->provenance.figures.count("reason"), 0u);
-  EXPECT_EQ(v2->provenance.demonstrations, 4) << "the refinement adds demonstrations";
+  EXPECT_EQ(v2->provenance.demonstrations, 6) << "the refinement adds demonstrations";
   EXPECT_EQ(v2->provenance.figures.at("reason"), reason);
   EXPECT_EQ(v2->provenance.figures.at("refines_version"), "1");
   EXPECT_LT(std::stod(v2->provenance.figures.at("reproduction_error_m")), 0.02);
@@ -224,9 +221,10 @@ TEST(Teaching, ARequestIsTaughtUsedRejectedAndTaughtAgainAsVersion2) {
   EXPECT_EQ(report.teachings[1].reason, reason);
   EXPECT_GT(report.teachings[0].end_s, report.teachings[0].start_s);
   EXPECT_TRUE(has(report.to_json(), "\"teachings\": ["));
-  std::printf("teaching run: %.1f s simulated in %.1f s of wall time; teachings %.2f-%.2f s, %.2f-%.2f s\n",
-              report.sim_time_s, report.wall_time_s, report.teachings[0].start_s,
-              report.teachings[0].end_s, report.teachings[1].start_s, report.teachings[1].end_s);
+  std::printf(
+      "teaching run: %.1f s simulated in %.1f s of wall time; teachings %.2f-%.2f s, %.2f-%.2f s\n",
+      report.sim_time_s, report.wall_time_s, report.teachings[0].start_s, report.teachings[0].end_s,
+      report.teachings[1].start_s, report.teachings[1].end_s);
 }
 
 // An uncertified document: ẋ = +(x − 0): the field runs away from its target.
@@ -251,11 +249,11 @@ TEST(Teaching, ASkillTheRobotsCheckRefusesIsToldWithItsReasonAndNotAcknowledged)
   roles.robot_perceives = false;
   roles.teacher = false;
   // No task on the line: the spoon's catalogue names it.
-  const auto g = make_graph(dir, store, transcript,
-                            {"CONNECT operator", "CONTROL BEGIN", "USE OBJECT(spoon)",
-                             "@within 30 @wait NOTIFY SKILL REFUSED", "USE OBJECT(spoon)",
-                             "CONTROL END", "DISCONNECT"},
-                            roles);
+  const auto g = make_graph(
+      dir, store, transcript,
+      {"CONNECT operator", "CONTROL BEGIN", "USE OBJECT(spoon)",
+       "@within 30 @wait NOTIFY SKILL REFUSED", "USE OBJECT(spoon)", "CONTROL END", "DISCONNECT"},
+      roles);
   {
     rhr::core::Runtime rt(g, loader(), {});
     rt.start();
@@ -274,13 +272,13 @@ TEST(Teaching, ASkillTheRobotsCheckRefusesIsToldWithItsReasonAndNotAcknowledged)
   }
   const std::string t = read_all(transcript);
   EXPECT_TRUE(has(t, "< NOTIFY SKILL REQUIRED FOR 3 OBJECT(spoon) " + kTask)) << t;
-  EXPECT_TRUE(has(t, "< NOTIFY SKILL REFUSED " + kTask +
-                         " OBJECT(spoon) v1 is not certified stable: "))
+  EXPECT_TRUE(
+      has(t, "< NOTIFY SKILL REFUSED " + kTask + " OBJECT(spoon) v1 is not certified stable: "))
       << t;
-  EXPECT_FALSE(has(t, "NOTIFY SKILL READY")) << t;
+  EXPECT_FALSE(has(t, "< NOTIFY SKILL READY")) << t;
   // Offered (it is the store's newest), chosen, and refused again by the robot's check.
-  EXPECT_TRUE(has(t, "< KO COMMAND 4 554 skill " + kTask +
-                         " v1 of OBJECT(spoon) is not certified stable"))
+  EXPECT_TRUE(
+      has(t, "< KO COMMAND 4 554 skill " + kTask + " v1 of OBJECT(spoon) is not certified stable"))
       << t;
   StoreFile f(store);
   EXPECT_TRUE(f.store()->acknowledgements("spoon", kTask).empty())

@@ -31,10 +31,11 @@ std::string cs::number(double v) {
 
 CommandServer::CommandServer(sdk::Plant& plant, sdk::Locomotion* locomotion,
                              CommandServerOptions options)
-    : CommandServer(plant,
-                    CommandServerComponents{locomotion, nullptr, nullptr, {}, nullptr, nullptr,
-                                            sdk::Version{}, "robot"},
-                    std::move(options)) {}
+    : CommandServer(
+          plant,
+          CommandServerComponents{
+              locomotion, nullptr, nullptr, {}, nullptr, nullptr, sdk::Version{}, "robot"},
+          std::move(options)) {}
 
 CommandServer::CommandServer(sdk::Plant& plant, CommandServerComponents components,
                              CommandServerOptions options)

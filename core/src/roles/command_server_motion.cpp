@@ -93,15 +93,17 @@ CommandServer::HeadJoints CommandServer::find_head_joints(const sdk::Plant& plan
       const Eigen::VectorXd q0 = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.dof()));
       const sdk::Jacobian j = model.jacobian(q0, frame);
       double best_pan = 0.7, best_tilt = 0.7;  // an axis within ~45° of the direction
+      // Root first: of joints with equally good axes the one nearest the camera wins (the
+      // head's tilt, not a waist's pitch on the way).
       for (std::size_t k : model.chain(frame)) {
         // The angular rows of a revolute joint's column are its axis in the root frame.
         const Eigen::Vector3d axis = j.col(static_cast<Eigen::Index>(k)).tail<3>();
-        if (std::abs(axis.z()) > best_pan) {
+        if (std::abs(axis.z()) >= best_pan) {
           best_pan = std::abs(axis.z());
           head.pan = k;
           head.pan_sign = axis.z() > 0 ? 1 : -1;  // about +z turns the face left
         }
-        if (std::abs(axis.y()) > best_tilt) {
+        if (std::abs(axis.y()) >= best_tilt) {
           best_tilt = std::abs(axis.y());
           head.tilt = k;
           head.tilt_sign = axis.y() < 0 ? 1 : -1;  // about -y raises the optical axis

@@ -7,6 +7,7 @@
 #include <cstdlib>
 
 #include "command_server_detail.hpp"
+#include "command_server_teaching.hpp"
 
 #include "rhr/sdk/manipulation.hpp"
 #include "rhr/sdk/skill_io.hpp"
@@ -52,8 +53,9 @@ void CommandServer::use_object(Session& s, std::uint64_t id, const rcp::UseObjec
     // Asks the store's teachers (store 1.3) for the task the operator named, or the
     // object's catalogued one.
     const std::string task = store_has_requests() ? task_to_request(use) : "";
-    const std::string what = use.task.empty() ? "no skill for " + object_ref(object)
-                                              : "no skill " + use.task + " for " + object_ref(object);
+    const std::string what = use.task.empty()
+                                 ? "no skill for " + object_ref(object)
+                                 : "no skill " + use.task + " for " + object_ref(object);
     if (task.empty()) {
       send_to(s, rcp::NotifySkillRequired{id, object, ""});
       ko(s, id, rcp::code::kSkillRequired,

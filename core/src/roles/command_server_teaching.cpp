@@ -57,8 +57,9 @@ std::string CommandServer::task_to_request(const rcp::UseObject& use) const {
     auto it = record->attributes.find(kTaskAttribute);
     return it != record->attributes.end() && rcp::is_name(it->second) ? it->second : "";
   } catch (const std::exception& e) {
-    skills_log(teaching_->robot)->warn("{}: cannot read {} from the store: {}", teaching_->robot,
-                         object_ref(use.object), e.what());
+    skills_log(teaching_->robot)
+        ->warn("{}: cannot read {} from the store: {}", teaching_->robot, object_ref(use.object),
+               e.what());
     return "";
   }
 }
@@ -66,15 +67,17 @@ std::string CommandServer::task_to_request(const rcp::UseObject& use) const {
 std::pair<std::int64_t, std::string> CommandServer::file_request(const sdk::SkillRequest& request) {
   try {
     const std::int64_t id = store_->request_skill(request);
-    skills_log(teaching_->robot)->info("{}: request {} for {} of {}{}", teaching_->robot, id, request.task,
-                         object_ref(request.object_id),
-                         request.reason.empty() ? "" : " (rejected v" +
-                                                          std::to_string(request.rejected_version) +
-                                                          ": " + request.reason + ")");
+    skills_log(teaching_->robot)
+        ->info("{}: request {} for {} of {}{}", teaching_->robot, id, request.task,
+               object_ref(request.object_id),
+               request.reason.empty() ? ""
+                                      : " (rejected v" + std::to_string(request.rejected_version) +
+                                            ": " + request.reason + ")");
     return {id, ""};
   } catch (const std::exception& e) {
-    skills_log(teaching_->robot)->warn("{}: the store refuses a request for {} of {}: {}", teaching_->robot,
-                         request.task, object_ref(request.object_id), e.what());
+    skills_log(teaching_->robot)
+        ->warn("{}: the store refuses a request for {} of {}: {}", teaching_->robot, request.task,
+               object_ref(request.object_id), e.what());
     return {0, e.what()};
   }
 }
@@ -114,7 +117,8 @@ void CommandServer::reject_skill(Session& s, std::uint64_t id, const rcp::Reject
   request.rejected_version = version;
   const auto [filed, why] = file_request(request);
   if (filed == 0) {
-    ko(s, id, rcp::code::kStoreFailed, "the store cannot take the rejection of " + what + ": " + why);
+    ko(s, id, rcp::code::kStoreFailed,
+       "the store cannot take the rejection of " + what + ": " + why);
     return;
   }
   ok(s, id, rcp::Progress::Completed);
@@ -138,7 +142,8 @@ void CommandServer::tick_store(double t_s) {
     try {
       t.subscription = store_->subscribe([news](const sdk::StoreEvent& e) { news->push_back(e); });
     } catch (const std::exception& e) {
-      skills_log(teaching_->robot)->warn("{}: cannot subscribe to the store's news: {}", t.robot, e.what());
+      skills_log(teaching_->robot)
+          ->warn("{}: cannot subscribe to the store's news: {}", t.robot, e.what());
       return;
     }
   }
@@ -162,10 +167,9 @@ void CommandServer::on_new_version(const sdk::StoreEvent& event) {
   if (!rcp::is_name(event.task) || !rcp::is_name(event.object_id)) return;
   auto refuse = [&](const std::string& why) {
     skills_log(teaching_->robot)->warn("{}: refused {}: {}", t.robot, what, why);
-    tell_connected(rcp::NotifySkillRefused{event.task, event.object_id,
-                                           rcp::sanitize("v" + std::to_string(event.version) +
-                                                             " " + why,
-                                                         512)});
+    tell_connected(rcp::NotifySkillRefused{
+        event.task, event.object_id,
+        rcp::sanitize("v" + std::to_string(event.version) + " " + why, 512)});
   };
   std::optional<sdk::SkillRecord> record;
   try {
@@ -191,7 +195,8 @@ void CommandServer::on_new_version(const sdk::StoreEvent& event) {
   } catch (const std::exception& e) {
     skills_log(teaching_->robot)->warn("{}: cannot acknowledge {}: {}", t.robot, what, e.what());
   }
-  skills_log(teaching_->robot)->info("{}: {} downloaded, certified and acknowledged", t.robot, what);
+  skills_log(teaching_->robot)
+      ->info("{}: {} downloaded, certified and acknowledged", t.robot, what);
   tell_connected(rcp::NotifySkillReady{event.task, event.object_id});
 }
 

@@ -26,7 +26,8 @@ struct CommandServer::Teaching {
   std::string robot;
   int subscription = 0;  // 0: not subscribed (yet)
   // Filled by the store's callback during poll_notifications(), emptied by tick_store().
-  std::shared_ptr<std::deque<sdk::StoreEvent>> news = std::make_shared<std::deque<sdk::StoreEvent>>();
+  std::shared_ptr<std::deque<sdk::StoreEvent>> news =
+      std::make_shared<std::deque<sdk::StoreEvent>>();
   std::map<std::pair<std::string, std::string>, std::int64_t> reproduced;
 };
 

@@ -52,9 +52,10 @@ void TeacherHost::start(const std::map<std::string, std::unique_ptr<Link>>& link
     return;
   }
   if (v.major != sdk::Store::interface_version.major || v.minor < 3) {
-    log().warn("the store is built against rhr.store {}, which keeps no skill requests (1.3): "
-               "nothing to serve",
-               v.str());
+    log().warn(
+        "the store is built against rhr.store {}, which keeps no skill requests (1.3): "
+        "nothing to serve",
+        v.str());
     return;
   }
   // What the demonstrator shows and with which link, as its parameters say.
@@ -74,9 +75,16 @@ void TeacherHost::start(const std::map<std::string, std::unique_ptr<Link>>& link
   }
   if (!(plant_->capabilities() & sdk::Plant::kPassiveMode) ||
       !(plant_->capabilities() & sdk::Plant::kExternalWrench)) {
-    log().warn("the plant cannot be guided by hand (passive joints and external wrenches): "
-               "nothing to serve");
+    log().warn(
+        "the plant cannot be guided by hand (passive joints and external wrenches): "
+        "nothing to serve");
     return;
+  }
+  // Where the lab's scene sets its objects up, in the robot's base frame, before anything
+  // moves them (a reproduction may push the spoon; the demonstrator's goal stays).
+  const sdk::GroundTruth gt = plant_->ground_truth();
+  for (const auto& [id, pose] : gt.objects) {
+    lab_objects_[id] = (gt.base.inverse() * pose).translation();
   }
   log().info("serving skill requests for {} ({} demonstrations a request, link {}){}",
              demonstrated_task_.empty() ? std::string("any task") : demonstrated_task_,
@@ -101,8 +109,10 @@ void TeacherHost::tick(const sdk::TickContext& tc) {
       if (t >= next_poll_s_) look_for_requests(t);
       return;
     case Phase::Returning:
-      if (t - phase_start_s_ < kReturnS) return;
-      if (after_return_ == Phase::Demonstrating) {
+      if (!retrace(t)) return;
+      if (after_return_ == Phase::Idle) {
+        phase_ = Phase::Idle;
+      } else if (after_return_ == Phase::Demonstrating) {
         begin_demonstration(t);
       } else {
         sdk::ManipulationRequest r;
@@ -118,6 +128,7 @@ void TeacherHost::tick(const sdk::TickContext& tc) {
           fail(t, std::string("the reproduction cannot start: ") + e.what());
           return;
         }
+        recorder_.emplace(next_trajectory_id_++);
         phase_ = Phase::Reproducing;
         phase_start_s_ = t;
       }
@@ -133,6 +144,7 @@ void TeacherHost::tick(const sdk::TickContext& tc) {
     }
     case Phase::Reproducing: {
       sdk::Manipulation& arm = *slots().manipulation;
+      recorder_->sample(*plant_);
       if (arm.status() == sdk::MotionStatus::Running) {
         plant_->command(
             arm.update(plant_->joint_state(), plant_->sensors(), tc.dt_s, plant_->joint_names()));
@@ -165,11 +177,10 @@ bool TeacherHost::can_serve(const sdk::SkillRequest& r, Eigen::Isometry3d* targe
   if (!demonstrated_task_.empty() && r.task != demonstrated_task_) return false;
   // The lab knows where its objects stand (its calibration); a skill is shown in the
   // object's frame, placed there without turning, as the robot's perception places it.
-  const sdk::GroundTruth gt = plant_->ground_truth();
-  auto it = gt.objects.find(r.object_id);
-  if (it == gt.objects.end()) return false;
+  auto it = lab_objects_.find(r.object_id);
+  if (it == lab_objects_.end()) return false;
   *target = Eigen::Isometry3d::Identity();
-  target->translation() = (gt.base.inverse() * it->second).translation();
+  target->translation() = it->second;
   return true;
 }
 
@@ -180,13 +191,6 @@ void TeacherHost::begin_lesson(const sdk::SkillRequest& request, const Eigen::Is
   next_demo_ = 0;
   round_.clear();
   reproduction_error_m_ = -1;
-  if (rest_.size() == 0) {
-    const Eigen::VectorXd q = plant_->joint_state().position;
-    rest_.resize(static_cast<Eigen::Index>(arm_.size()));
-    for (std::size_t i = 0; i < arm_.size(); ++i) {
-      rest_[static_cast<Eigen::Index>(i)] = q[static_cast<Eigen::Index>(arm_[i])];
-    }
-  }
   Lesson l;
   l.request = request.id;
   l.object = request.object_id;
@@ -202,23 +206,58 @@ void TeacherHost::begin_lesson(const sdk::SkillRequest& request, const Eigen::Is
   hold_rest(t_s, Phase::Demonstrating);
 }
 
-void TeacherHost::set_arm(sdk::JointMode mode) {
+void TeacherHost::set_arm(sdk::JointMode mode, const Eigen::VectorXd* q) {
   sdk::JointCommand c;
   for (std::size_t i = 0; i < arm_.size(); ++i) {
-    c.add(arm_[i], mode, mode == sdk::JointMode::Position ? rest_[static_cast<Eigen::Index>(i)] : 0);
+    const auto j = static_cast<Eigen::Index>(arm_[i]);
+    c.add(arm_[i], mode, q ? (*q)[j] : 0);
   }
   plant_->command(c);
 }
 
 void TeacherHost::hold_rest(double t_s, Phase then) {
-  set_arm(sdk::JointMode::Position);
   phase_ = Phase::Returning;
   after_return_ = then;
   phase_start_s_ = t_s;
+  // The way back is the way the hand came: the last motion's recording, backwards (a
+  // straight way back in joint space would drag the hand through the table).
+  if (!last_path_) {
+    const Eigen::VectorXd q = plant_->joint_state().position;
+    set_arm(sdk::JointMode::Position, &q);
+  }
+}
+
+bool TeacherHost::retrace(double t_s) {
+  const double since = t_s - phase_start_s_;
+  if (!last_path_) return since >= kReturnS;
+  const sdk::JointTrajectory& p = *last_path_;
+  const Eigen::Index n = p.time_s.size();
+  if (n == 0) {
+    last_path_.reset();
+    return false;
+  }
+  const double length = (p.time_s[n - 1] - p.time_s[0]) / kRetraceSpeed;
+  // Backwards along the recording, then held at its start for at least kReturnS, until
+  // every joint of the arm is there (at most kSettleLimitS more).
+  const double at = std::max(p.time_s[0], p.time_s[n - 1] - since * kRetraceSpeed);
+  const Eigen::Index k =
+      std::lower_bound(p.time_s.data(), p.time_s.data() + n, at) - p.time_s.data();
+  const Eigen::VectorXd q = p.q.col(std::min(k, n - 1));
+  set_arm(sdk::JointMode::Position, &q);
+  if (since < length + kReturnS) return false;
+  if (since < length + kReturnS + kSettleLimitS) {
+    const Eigen::VectorXd now = plant_->joint_state().position;
+    for (std::size_t j : arm_) {
+      const auto i = static_cast<Eigen::Index>(j);
+      if (std::abs(now[i] - q[i]) > kSettledRad) return false;
+    }
+  }
+  last_path_.reset();
+  return true;
 }
 
 void TeacherHost::begin_demonstration(double t_s) {
-  set_arm(sdk::JointMode::Passive);
+  set_arm(sdk::JointMode::Passive, nullptr);
   try {
     slots().demonstrator->begin(next_demo_, plant_->joint_state());
   } catch (const std::exception& e) {
@@ -232,10 +271,11 @@ void TeacherHost::begin_demonstration(double t_s) {
 
 void TeacherHost::end_demonstration(double t_s) {
   round_.push_back(recorder_->trajectory());
+  last_path_ = round_.back();
   recorder_.reset();
   const Eigen::Vector3d end = target_.inverse() * hand_in_base();
-  log().info("demonstration {}/{} of {}: {:.2f} s, the hand ended {} m from the object", ++next_demo_,
-             slots().demonstrator->demonstration_count(), skill_of(request_),
+  log().info("demonstration {}/{} of {}: {:.2f} s, the hand ended {} m from the object",
+             ++next_demo_, slots().demonstrator->demonstration_count(), skill_of(request_),
              t_s - phase_start_s_, metres(end.norm()));
   lessons_.back().demonstrations = next_demo_;
   if (next_demo_ < slots().demonstrator->demonstration_count()) {
@@ -274,6 +314,8 @@ void TeacherHost::learn(double t_s) {
 
 void TeacherHost::end_reproduction(double t_s) {
   sdk::Manipulation& arm = *slots().manipulation;
+  last_path_ = recorder_->trajectory();
+  recorder_.reset();
   const sdk::MotionStatus status = arm.status();
   const Eigen::Vector3d goal = target_ * Eigen::Vector3d(skill_.target.head<3>());
   reproduction_error_m_ = (hand_in_base() - goal).norm();
@@ -286,8 +328,8 @@ void TeacherHost::end_reproduction(double t_s) {
                   " m from the goal (encoders), more than " + metres(kSuccessM));
     return;
   }
-  log().info("reproduced {} on the lab robot: the hand ended {} m from the goal", skill_of(request_),
-             metres(reproduction_error_m_));
+  log().info("reproduced {} on the lab robot: the hand ended {} m from the goal",
+             skill_of(request_), metres(reproduction_error_m_));
   upload(t_s);
 }
 
@@ -326,24 +368,23 @@ void TeacherHost::upload(double t_s) {
   lessons_.back().version = version;
   lessons_.back().outcome = "uploaded v" + std::to_string(version);
   lessons_.back().end_s = t_s;
-  set_arm(sdk::JointMode::Position);
-  phase_ = Phase::Idle;
   next_poll_s_ = t_s;
+  hold_rest(t_s, Phase::Idle);
 }
 
 void TeacherHost::fail(double t_s, const std::string& why) {
-  log().error("teaching {} failed: {}; nothing uploaded, the request stays open", skill_of(request_),
-              why);
+  log().error("teaching {} failed: {}; nothing uploaded, the request stays open",
+              skill_of(request_), why);
   failed_.insert(request_.id);
   round_.clear();
+  if (recorder_) last_path_ = recorder_->trajectory();
   recorder_.reset();
   if (!lessons_.empty()) {
     lessons_.back().outcome = why;
     lessons_.back().end_s = t_s;
   }
-  if (rest_.size() != 0) set_arm(sdk::JointMode::Position);
-  phase_ = Phase::Idle;
   next_poll_s_ = t_s + kPollPeriodS;
+  hold_rest(t_s, Phase::Idle);
 }
 
 Eigen::Vector3d TeacherHost::hand_in_base() const {

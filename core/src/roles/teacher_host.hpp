@@ -15,9 +15,9 @@
 #include <utility>
 #include <vector>
 
-#include "role_host.hpp"
 #include "rhr/sdk/kinematics.hpp"
 #include "rhr/sdk/task_space.hpp"
+#include "role_host.hpp"
 
 namespace rhr::core {
 
@@ -25,9 +25,14 @@ class TeacherHost final : public RoleHost {
  public:
   /// How often an idle teacher looks for open requests, s of clock time.
   static constexpr double kPollPeriodS = 0.2;
-  /// How long the arm is held back at its rest posture before a demonstration or the
-  /// reproduction, s.
+  /// How long the arm is held where its way back ends before the next motion, s.
   static constexpr double kReturnS = 0.4;
+  /// The way back runs at this share of the recorded speed, so that the servos keep up.
+  static constexpr double kRetraceSpeed = 0.5;
+  /// Back when every joint of the arm is this near where the way back ends, rad ...
+  static constexpr double kSettledRad = 0.02;
+  /// ... or after this much longer, s.
+  static constexpr double kSettleLimitS = 3;
   /// The local reproduction succeeds when the hand ends this near the skill's goal, m.
   static constexpr double kSuccessM = 0.02;
   /// The local reproduction's time limit, s.
@@ -49,7 +54,7 @@ class TeacherHost final : public RoleHost {
   struct Lesson {
     std::int64_t request = 0;
     std::string object, task, reason;
-    int demonstrations = 0;  ///< recorded for this request
+    int demonstrations = 0;    ///< recorded for this request
     std::int64_t version = 0;  ///< uploaded; 0: failed
     std::string outcome;       ///< "uploaded v2", or why it failed
     double start_s = 0, end_s = -1;
@@ -69,20 +74,24 @@ class TeacherHost final : public RoleHost {
   void end_reproduction(double t_s);
   void upload(double t_s);
   void fail(double t_s, const std::string& why);
-  void set_arm(sdk::JointMode mode);
+  // Commands the arm's joints: Position to `q` (plant-ordered), or Passive (q null).
+  void set_arm(sdk::JointMode mode, const Eigen::VectorXd* q);
+  // Takes the arm back along the last motion's recording; true once back and settled.
+  bool retrace(double t_s);
   Eigen::Vector3d hand_in_base() const;
 
   sdk::Plant* plant_ = nullptr;
   std::optional<sdk::RobotModel> model_;
   std::string link_ = "r_hand_tip";
-  std::string demonstrated_task_;  // the demonstrator's `task` parameter; "": any
-  std::vector<std::size_t> arm_;   // the joints on the chain to link_
-  Eigen::VectorXd rest_;           // the arm's posture before the first lesson
+  std::string demonstrated_task_;                  // the demonstrator's `task` parameter; "": any
+  std::vector<std::size_t> arm_;                   // the joints on the chain to link_
+  std::optional<sdk::JointTrajectory> last_path_;  // the last motion, to go back along
   Phase phase_ = Phase::Idle;
   Phase after_return_ = Phase::Demonstrating;
   double phase_start_s_ = 0;
   double next_poll_s_ = 0;
   std::set<std::int64_t> failed_;  // requests this host could not serve; left open
+  std::map<std::string, Eigen::Vector3d> lab_objects_;  // base frame, as set up at start
   // The lesson in progress.
   sdk::SkillRequest request_;
   Eigen::Isometry3d target_ = Eigen::Isometry3d::Identity();

@@ -194,16 +194,17 @@ std::int64_t PostgresStore::request_skill(const sdk::SkillRequest& request) {
         "looking for an open request");
     if (open.rows() > 0) return open.integer(0, 0);
     return db_
-        .run("INSERT INTO skill_requests (object_id, task, robot, reason, rejected_version, "
-             "created_s) VALUES ($1, $2, $3, $4, $5, $6) RETURNING id",
-             Args()
-                 .text(request.object_id)
-                 .text(request.task)
-                 .text(request.robot)
-                 .text(request.reason)
-                 .text(request.rejected_version)
-                 .text(sdk::store_time_s()),
-             "filing a request")
+        .run(
+            "INSERT INTO skill_requests (object_id, task, robot, reason, rejected_version, "
+            "created_s) VALUES ($1, $2, $3, $4, $5, $6) RETURNING id",
+            Args()
+                .text(request.object_id)
+                .text(request.task)
+                .text(request.robot)
+                .text(request.reason)
+                .text(request.rejected_version)
+                .text(sdk::store_time_s()),
+            "filing a request")
         .integer(0, 0);
   });
   log().debug("{}: request {} for {}/{} by {}", where_, id, request.object_id, request.task,
@@ -242,10 +243,10 @@ std::int64_t PostgresStore::serve_request(std::int64_t request_id, const std::st
   std::lock_guard<std::mutex> lock(mutex_);
   // One transaction: a refused upload leaves the request open and no version used up.
   const std::int64_t version = write([&] {
-    const Result q =
-        db_.run("SELECT object_id, task, served_version FROM skill_requests WHERE id = $1 "
-                "FOR UPDATE",
-                Args().text(request_id), "reading a request");
+    const Result q = db_.run(
+        "SELECT object_id, task, served_version FROM skill_requests WHERE id = $1 "
+        "FOR UPDATE",
+        Args().text(request_id), "reading a request");
     if (q.rows() == 0) throw sdk::closed_request_error(where_, request_id, false);
     if (q.integer(0, 2) != 0) throw sdk::closed_request_error(where_, request_id, true);
     SkillRecord record{q.text(0, 0), q.text(0, 1), 0, document, provenance, 0};

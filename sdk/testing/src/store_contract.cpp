@@ -1,7 +1,7 @@
 // The store contract (store.hpp): objects, versioned skills, behaviours, the event log,
 // notifications and acknowledgements (1.0); removal, version lists and restores (1.1);
-// imports and damage (1.2); skill requests (1.3); and the behaviour store.hpp states for every store (list
-// order, receipts, the first sequence, the clock of created_s, threads, documents). A
+// imports and damage (1.2); skill requests (1.3); and the behaviour store.hpp states for every
+// store (list order, receipts, the first sequence, the clock of created_s, threads, documents). A
 // store may be persistent and shared, so every test works on ids of its own and measures
 // the event log from where it found it. Every document uploaded is a real skill document,
 // so a store that validates them runs the whole suite.
@@ -1243,7 +1243,6 @@ TEST_P(StoreContract, AHealthyStoreShowsNoDamage) {
   EXPECT_TRUE(damage.faults.empty()) << damage.faults.front();
 }
 
-
 // ---- 1.3: skill requests ---------------------------------------------------------------
 
 sdk::SkillRequest request_for(const std::string& object_id, const std::string& task,
@@ -1321,8 +1320,8 @@ TEST_P(StoreContract, ARequestStaysOpenUntilARequestServesIt) {
   EXPECT_EQ(all[0].served_by, by.taught_by);
 
   // A served request is served once; a new one of the same skill may be filed again.
-  EXPECT_TRUE(has(refusal([&] { store.serve_request(first, skill_document("again"), by); }),
-                  "closed"));
+  EXPECT_TRUE(
+      has(refusal([&] { store.serve_request(first, skill_document("again"), by); }), "closed"));
   const std::int64_t ghost = std::max(refine, all.back().id) + 1000000;
   EXPECT_TRUE(has(refusal([&] { store.serve_request(ghost, skill_document("ghost"), by); }),
                   "no such request"));
@@ -1374,10 +1373,9 @@ TEST_P(StoreContract, ARequestForAnUnknownObjectOrWithBadNamesIsRefused) {
                   "unknown object"));
   refusal([&] { store.request_skill(request_for(spoon.id, "feed", "")); });
   refusal([&] { store.request_skill(request_for(spoon.id, "", "robot_a")); });
-  EXPECT_TRUE(has(refusal([&] {
-                    store.request_skill(request_for(spoon.id, std::string("fe\0ed", 5), "r"));
-                  }),
-                  "NUL"));
+  EXPECT_TRUE(has(
+      refusal([&] { store.request_skill(request_for(spoon.id, std::string("fe\0ed", 5), "r")); }),
+      "NUL"));
   refusal([&] { store.request_skill(request_for(spoon.id, "feed", "r", "why", -1)); });
   EXPECT_TRUE(requests_of(store, prefix_, false).empty()) << "nothing of a refusal is kept";
 }

@@ -156,9 +156,9 @@ class StoreError : public std::runtime_error {
 /// Interface 1.1 added remove_object(), skill_versions() and restore_skill(), with
 /// defaults that refuse or fall back on the 1.0 calls; 1.2 added import_contents() and
 /// find_damage(); 1.3 added skill requests (request_skill(), skill_requests(),
-/// serve_request()), whose defaults refuse or list none. A caller holding a component built against an older minor version
-/// (ComponentInfo::interface_version) must not call what came later: its vtable has no
-/// such entries.
+/// serve_request()), whose defaults refuse or list none. A caller holding a component built against
+/// an older minor version (ComponentInfo::interface_version) must not call what came later: its
+/// vtable has no such entries.
 class Store : public Component {
  public:
   static constexpr Kind kind = Kind::Store;
@@ -285,8 +285,8 @@ class Store : public Component {
                                      const Provenance& provenance) {
     (void)document;
     (void)provenance;
-    throw StoreError("this store keeps no skill requests (request " +
-                     std::to_string(request_id) + ")");
+    throw StoreError("this store keeps no skill requests (request " + std::to_string(request_id) +
+                     ")");
   }
 };
 
