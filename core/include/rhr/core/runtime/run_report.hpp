@@ -119,6 +119,19 @@ struct ReportFigure {
   std::string svg;  ///< one <svg> element, made by rhr (not from run text)
 };
 
+/// One skill request a teacher role took up (seed §5.2), and how its teaching ended.
+struct TeachingRecord {
+  std::string role;  ///< the teacher role
+  std::int64_t request = 0;
+  std::string object, task;
+  std::string reason;        ///< the operator's, for a refinement; "" for a first request
+  int demonstrations = 0;    ///< recorded for this request
+  std::int64_t version = 0;  ///< the version uploaded; 0 when the teaching failed
+  std::string outcome;       ///< "uploaded v2", or why it failed (nothing was uploaded)
+  double start_s = 0;
+  double end_s = -1;  ///< -1: still teaching when the run ended
+};
+
 /// The most messages a report keeps; later ones are counted in `messages_dropped`.
 inline constexpr std::size_t kMaxMessages = 50000;
 
@@ -134,6 +147,7 @@ struct RunReport {
   std::vector<KeepOutCircle> keep_out;        ///< the graph's `report.map`, for the picture
   std::vector<Snapshot> snapshots;            ///< every robot's, by time
   std::vector<ReportFigure> figures;          ///< the skills learned or used, ...
+  std::vector<TeachingRecord> teachings;      ///< by teacher role, in the order taken up
   std::string error;                          ///< why the run ended early, or ""
 
   /// The report as one JSON object (documented in README.md, "rhr run --report").
