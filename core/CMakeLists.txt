@@ -20,6 +20,7 @@ add_library(rhr_core SHARED
   src/roles/command_server.cpp
   src/roles/command_server_sessions.cpp
   src/roles/command_server_motion.cpp
+  src/roles/command_server_executive.cpp
   src/roles/command_server_query.cpp
   src/roles/command_server_skills.cpp
   src/roles/users.cpp

@@ -112,3 +112,18 @@ if(TARGET rhr_simbody AND TARGET rhr_colour_blobs)
   rhr_project_target(rhr_perceive_cli_tests)
   gtest_discover_tests(rhr_perceive_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
+
+# The robot's executive on the Moon (issue 14 §1, subtasks I and II of the mission):
+# config/examples/moon-exec.yaml through the runtime, judged in the plant's ground truth.
+if(TARGET rhr_simbody AND TARGET rhr_colour_blobs)
+  add_executable(rhr_moon_executive_tests executive/moon_executive_test.cpp)
+  target_link_libraries(rhr_moon_executive_tests PRIVATE rhr_core GTest::gtest_main yaml-cpp)
+  target_include_directories(rhr_moon_executive_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(rhr_moon_executive_tests PRIVATE
+    RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+  add_dependencies(rhr_moon_executive_tests rhr_simbody rhr_colour_blobs rhr_sqlite rhr_inproc
+                   rhr_scripted_operator rhr_robot_vision rhr_lipm_walk rhr_dls_arm)
+  rhr_project_target(rhr_moon_executive_tests)
+  gtest_discover_tests(rhr_moon_executive_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endif()

@@ -1784,10 +1784,16 @@ TEST_F(CommandServerGraphTest, MotionsRunThroughLocomotionAndManipulation) {
   parts.locomotion = &legs;
   make(std::move(parts));
   double t = 0;
+  // The executive's progress lines (DROP's) are left out here.
   const auto tick = [&] {
     const std::size_t before = replies_.size();
     server_->tick(t += 0.01);
-    return Lines(replies_.begin() + static_cast<std::ptrdiff_t>(before), replies_.end());
+    Lines out;
+    for (auto it = replies_.begin() + static_cast<std::ptrdiff_t>(before); it != replies_.end();
+         ++it) {
+      if (it->rfind("NOTIFY STATE PROGRESS", 0) != 0) out.push_back(*it);
+    }
+    return out;
   };
   ASSERT_EQ(send("CONNECT operator"), (Lines{"OK COMMAND 1 COMPLETED"}));
   EXPECT_EQ(send("GRAB OBJECT(cup)"), (Lines{"KO COMMAND 2 531 send CONTROL BEGIN before GRAB"}));
@@ -1826,6 +1832,7 @@ TEST_F(CommandServerGraphTest, MotionsRunThroughLocomotionAndManipulation) {
   // DROP releases the hand through manipulation.
   EXPECT_EQ(send("DROP OBJECT(cup)"), (Lines{"OK COMMAND 10 QUEUED"}));
   EXPECT_EQ(tick(), (Lines{"OK COMMAND 10 STARTED"}));
+  tick();
   tick();
   EXPECT_EQ(tick(), (Lines{"OK COMMAND 10 COMPLETED"}));
   ASSERT_EQ(arm.requests.size(), 1u);
@@ -1869,8 +1876,9 @@ TEST_F(CommandServerGraphTest, MotionsRunThroughLocomotionAndManipulation) {
   EXPECT_EQ(send("DROP OBJECT(cup)"), (Lines{"OK COMMAND 16 QUEUED"}));
   tick();
   tick();
-  EXPECT_EQ(tick(), (Lines{"KO COMMAND 16 551 manipulation: grasp missed: the right grip "
-                           "sensor felt 0.0 N"}));
+  tick();
+  EXPECT_EQ(tick(), (Lines{"KO COMMAND 16 551 DROP OBJECT(cup): manipulation: grasp missed: the "
+                           "right grip sensor felt 0.0 N"}));
   EXPECT_TRUE(arm.requests.back().release_in_place);
 }
 
@@ -1926,32 +1934,67 @@ TEST_F(CommandServerGraphTest, ObjectsPerceptionSawAreListedAndReached) {
             (Lines{"KO COMMAND 3 501 unknown sensor label 'sonar' (encoders, contacts, grips, "
                    "imu, objects)"}));
   ASSERT_EQ(send("CONTROL BEGIN"), (Lines{"OK COMMAND 4 COMPLETED"}));
-  EXPECT_EQ(send("GOTO OBJECT(kettle)"),
-            (Lines{"KO COMMAND 5 550 GOTO OBJECT(kettle): the robot has not seen it (QUERY "
-                   "SENSOR [objects] lists what it has seen)"}));
-  EXPECT_EQ(send("GOTO OBJECT(cup)"), (Lines{"OK COMMAND 6 QUEUED"}));
-  EXPECT_EQ(send("GRAB OBJECT(cup)"), (Lines{"OK COMMAND 7 QUEUED"}));
-  for (int i = 0; i < 12; ++i) server_->tick(0.01 * (i + 1));
+  double t = 0;
+  Lines seen;
+  const auto run = [&](double seconds) {
+    const std::size_t before = replies_.size();
+    for (const double end = t + seconds; t < end - 1e-9;) server_->tick(t += 0.01);
+    seen.assign(replies_.begin() + static_cast<std::ptrdiff_t>(before), replies_.end());
+  };
+  const auto got = [&](const std::string& line) {
+    return std::find(seen.begin(), seen.end(), line) != seen.end();
+  };
+  // GOTO OBJECT walks to the stand-off before the cup: 0.22 m ahead of the base and 0.07 m
+  // to its right, heading so that the robot walks straight at it.
+  EXPECT_EQ(send("GOTO OBJECT(cup)"), (Lines{"OK COMMAND 5 QUEUED"}));
+  run(0.05);
+  EXPECT_TRUE(got("OK COMMAND 5 STARTED")) << ::testing::PrintToString(seen);
   ASSERT_EQ(legs.requests.size(), 1u);
-  EXPECT_EQ(legs.requests[0].type, rhr::sdk::LocomotionRequest::GoTo);
-  // 0.2 m short of the cup, on the line from the robot (at the odometry's origin).
-  const Eigen::Vector2d to(1.0, 1.45);
-  const Eigen::Vector2d goal = to - 0.2 * to.normalized();
-  EXPECT_NEAR(legs.requests[0].x, goal.x(), 1e-9);
-  EXPECT_NEAR(legs.requests[0].y, goal.y(), 1e-9);
+  const auto& go = legs.requests[0];
+  EXPECT_EQ(go.type, rhr::sdk::LocomotionRequest::GoTo);
+  ASSERT_TRUE(go.heading_rad.has_value());
+  const double h = *go.heading_rad;
+  const Eigen::Vector2d d = Eigen::Vector2d(1.0, 1.45) - Eigen::Vector2d(go.x, go.y);
+  EXPECT_NEAR(std::cos(h) * d.x() + std::sin(h) * d.y(), 0.22, 1e-9);
+  EXPECT_NEAR(-std::sin(h) * d.x() + std::cos(h) * d.y(), -0.07, 1e-9);
+  // From the origin towards the goal is the heading: the robot walks straight.
+  EXPECT_NEAR(std::atan2(go.y, go.x), h, 1e-9);
+  // This robot's odometry never moves: after the first walk and two corrections the cup
+  // is still where it was, and the GOTO says so.
+  run(5);
+  EXPECT_EQ(legs.requests.size(), 3u);
+  bool said = false;
+  for (const auto& l : seen) {
+    said |= l.rfind("KO COMMAND 5 551 GOTO OBJECT(cup): not reachable: after 3 walks OBJECT(cup) "
+                    "is still ",
+                    0) == 0;
+  }
+  EXPECT_TRUE(said) << ::testing::PrintToString(seen);
+  EXPECT_TRUE(got("NOTIFY STATE PROGRESS 5 GOTO OBJECT(cup) phase=looking"))
+      << ::testing::PrintToString(seen);
+
+  // GRAB of a cup at the hand's work spot grasps it there, in the base frame, the hand's
+  // orientation free.
+  rhr::sdk::Detection near = cup;
+  near.position_base = Eigen::Vector3d(0.14, -0.07, 0.1);
+  world.update({near}, rhr::sdk::Pose2D{0, 0, 0, 1});
+  EXPECT_EQ(send("GRAB OBJECT(cup)"), (Lines{"OK COMMAND 6 QUEUED"}));
+  run(1.0);
+  EXPECT_EQ(legs.requests.size(), 3u) << "no step was needed";
   ASSERT_EQ(arm.requests.size(), 1u);
   EXPECT_EQ(arm.requests[0].type, rhr::sdk::ManipulationRequest::Grasp);
-  // Manipulation 2.0: the grasp is in the cup's frame, placed where perception saw it.
   EXPECT_EQ(arm.requests[0].object, "cup");
-  EXPECT_EQ(arm.requests[0].frame, "cup");
+  EXPECT_EQ(arm.requests[0].frame, rhr::sdk::kBaseFrame);
   EXPECT_TRUE(arm.requests[0].position_only);
-  EXPECT_LT((arm.requests[0].frame_pose.translation() - Eigen::Vector3d(1.0, 1.45, 0.1)).norm(),
+  EXPECT_LT((arm.requests[0].target.translation() - Eigen::Vector3d(0.14, -0.07, 0.1)).norm(),
             1e-9);
-  // The cup's frame is re-read at every tick of the grasp.
-  ASSERT_FALSE(arm.frames.empty());
-  EXPECT_EQ(arm.frames.back().first, "cup");
-  EXPECT_LT((arm.frames.back().second.translation() - Eigen::Vector3d(1.0, 1.45, 0.1)).norm(),
-            1e-9);
+  EXPECT_TRUE(got("OK COMMAND 6 COMPLETED")) << ::testing::PrintToString(seen);
+  // An object never seen: GRAB says so at once.
+  EXPECT_EQ(send("GRAB OBJECT(kettle)"), (Lines{"OK COMMAND 7 QUEUED"}));
+  run(0.05);
+  EXPECT_TRUE(got("KO COMMAND 7 551 GRAB OBJECT(kettle): not seen: perception has not seen "
+                  "OBJECT(kettle) (QUERY SENSOR [objects] lists what it has seen)"))
+      << ::testing::PrintToString(seen);
 }
 
 TEST_F(CommandServerGraphTest, ObjectsNeedPerception) {

@@ -122,6 +122,9 @@ class Formatter {
   void operator()(const GrabObject& m) { lit("GRAB ").object(m.object, "GRAB object"); }
   void operator()(const UseObject& m) { lit("USE ").object(m.object, "USE object"); }
   void operator()(const DropObject& m) { lit("DROP ").object(m.object, "DROP object"); }
+  void operator()(const RunBehaviour& m) {
+    lit("RUN BEHAVIOUR ").name(m.name, "RUN BEHAVIOUR name");
+  }
   void operator()(const SelectStrategy& m) {
     if (m.strategies.empty()) invalid("SELECT STRATEGY needs at least one strategy");
     lit("SELECT STRATEGY FOR ").id(m.command_id).lit(" ").list(m.strategies, "strategy");

@@ -164,7 +164,7 @@ std::optional<std::uint64_t> parse_id(std::string_view t);
 
 // ---- verbs -----------------------------------------------------------------------------
 
-inline constexpr std::array<std::pair<std::string_view, Verb>, 19> kVerbs = {{
+inline constexpr std::array<std::pair<std::string_view, Verb>, 20> kVerbs = {{
     {"CONNECT", Verb::Connect},
     {"DISCONNECT", Verb::Disconnect},
     {"CONTROL", Verb::Control},
@@ -184,6 +184,7 @@ inline constexpr std::array<std::pair<std::string_view, Verb>, 19> kVerbs = {{
     {"SENSOR", Verb::Sensor},
     {"PARAM", Verb::Param},
     {"NOTIFY", Verb::Notify},
+    {"RUN", Verb::Run},
 }};
 
 /// The verb a word names, in any letter case.

@@ -287,6 +287,19 @@ std::variant<std::uint64_t, ParseError> strategy_for(Cursor& c, const char* usag
   return command_id(c, usage);
 }
 
+ParseResult parse_run(Cursor& c) {
+  const char* usage = "usage: RUN BEHAVIOUR <name>";
+  if (!iequals(c.word(), "BEHAVIOUR")) return error(code::kSyntax, c.column(), usage);
+  const std::size_t col = c.column();
+  const std::string_view name = c.word();
+  if (name.empty() || !c.at_end()) return error(code::kSyntax, c.column(), usage);
+  if (!is_name(name)) {
+    return error(code::kBadArgument, col,
+                 "behaviour " + quoted(name) + " is not a name " + kNameRule);
+  }
+  return Command{RunBehaviour{std::string(name)}};
+}
+
 ParseResult parse_use(Cursor& c) {
   if (!iequals(c.peek_word(), "STRATEGY")) {
     return parse_object_command<UseObject>(
@@ -448,6 +461,8 @@ ParseResult parse_command(std::string_view line) {
       return parse_name_text<ParamData>(c, "usage: PARAM <name> <value>", "parameter");
     case Verb::Notify:
       return parse_notify(c);
+    case Verb::Run:
+      return parse_run(c);
   }
   return error(code::kSyntax, col, "unknown command " + quoted(first));
 }
@@ -505,6 +520,7 @@ Verb verb_of(const Command& command) {
         if constexpr (std::is_same_v<T, Ko>) return Verb::Ko;
         if constexpr (std::is_same_v<T, SensorData>) return Verb::Sensor;
         if constexpr (std::is_same_v<T, ParamData>) return Verb::Param;
+        if constexpr (std::is_same_v<T, RunBehaviour>) return Verb::Run;
         return Verb::Notify;
       },
       command);

@@ -107,6 +107,7 @@ const std::vector<Example>& examples() {
       {"NOTIFY STATE CONTROL alice", NotifyState{"CONTROL", "alice"}},
       {"NOTIFY SENSOR contacts left_sole=0", NotifySensor{"contacts", {"left_sole=0"}}},
       {"NOTIFY MESSAGE battery at 20 %", NotifyMessage{"battery at 20 %"}},
+      {"RUN BEHAVIOUR fetch_antenna", RunBehaviour{"fetch_antenna"}},
   };
   return all;
 }
@@ -128,6 +129,9 @@ TEST(Rcp, EveryAlternativeHasAnExample) {
 TEST(Rcp, VerbsAndOrigins) {
   EXPECT_EQ(verb_of(Command{UseStrategy{1, "s"}}), Verb::Use);
   EXPECT_EQ(verb_of(Command{QuerySensor{}}), Verb::Query);
+  EXPECT_EQ(verb_of(Command{RunBehaviour{"b"}}), Verb::Run);
+  EXPECT_EQ(origin_of(Command{RunBehaviour{"b"}}), Origin::Operator);
+  EXPECT_EQ(verb_of("run behaviour x"), Verb::Run);
   EXPECT_EQ(to_string(Verb::Grab), "GRAB");
   EXPECT_EQ(verb_of("  grab whatever"), Verb::Grab);
   EXPECT_EQ(verb_of("xyzzy"), std::nullopt);
@@ -236,6 +240,10 @@ TEST(Rcp, BadInputIsRefusedWithCodeAndColumn) {
       {"GRAB", 500, 5, "usage: GRAB OBJECT(<id>)"},
       {"GRAB cup", 500, 6, "usage: GRAB"},
       {"DROP OBJECT[cup]", 500, 12, "expected '('"},
+      {"RUN BEHAVIOUR", 500, 14, "usage: RUN BEHAVIOUR <name>"},
+      {"RUN fetch", 500, 10, "usage: RUN BEHAVIOUR"},
+      {"RUN BEHAVIOUR a b", 500, 17, "usage: RUN BEHAVIOUR"},
+      {"RUN BEHAVIOUR a*b", 501, 15, "behaviour 'a*b' is not a name"},
       {"USE OBJECT", 500, 11, "expected '('"},
       {"USE STRATEGY FOR x s", 501, 18, "command id 'x'"},
       {"USE STRATEGY FOR 99999999999999999999 s", 501, 18, "below 2^64"},
@@ -535,6 +543,8 @@ class Generator {
         return NotifyState{name(), text()};
       case 26:
         return NotifySensor{name(), words()};
+      case 28:
+        return RunBehaviour{name()};
       default:
         return NotifyMessage{text()};
     }

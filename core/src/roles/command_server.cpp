@@ -258,6 +258,7 @@ struct CommandServer::Dispatch {
   void operator()(const rcp::GotoPoint&) { server.goal(s, id, command); }
   void operator()(const rcp::GrabObject&) { server.goal(s, id, command); }
   void operator()(const rcp::DropObject&) { server.goal(s, id, command); }
+  void operator()(const rcp::RunBehaviour& b) { server.run_behaviour(s, id, b.name); }
   // Lines the robot sends: handle() refuses them before they get here.
   void operator()(const rcp::Position&) { robot_line(); }
   void operator()(const rcp::SelectStrategy&) { robot_line(); }
@@ -386,6 +387,13 @@ std::optional<std::pair<int, std::string>> CommandServer::unserved(rcp::Verb ver
     case rcp::Verb::Grab:
     case rcp::Verb::Drop:
       if (!manipulation_) return needs("manipulation");
+      return std::nullopt;
+    case rcp::Verb::Run:
+      if (!store_) {
+        return std::make_pair(rcp::code::kNoStore,
+                              "RUN BEHAVIOUR needs a store of behaviours (store: in the graph), "
+                              "which this graph does not have");
+      }
       return std::nullopt;
     case rcp::Verb::Use:
       if (!store_) {

@@ -17,7 +17,6 @@ namespace {
 
 using rhr::sdk::kPi;
 constexpr double kHeadTolerance = 0.5 * kPi / 180.0;  // a head move is done within 0.5°
-constexpr double kGotoStandoffM = 0.2;                // GOTO OBJECT stops this short of the object
 
 }  // namespace
 
@@ -173,56 +172,7 @@ void CommandServer::goal(Session& s, std::uint64_t id, const rcp::Command& comma
     walk(s, id, req);
     return;
   }
-  if (std::holds_alternative<rcp::DropObject>(command)) {
-    Running r;
-    r.arm = sdk::ManipulationRequest{};
-    r.arm->type = sdk::ManipulationRequest::Release;
-    r.arm->release_in_place = true;
-    enqueue(s, id, std::move(r));
-    return;
-  }
-  // An object is found by perception; without it the server cannot know where it is.
-  if (!world_) {
-    ko(s, id, rcp::code::kUnavailable,
-       name +
-           " OBJECT needs a perception component to locate the object, which this robot's "
-           "command server does not have");
-    return;
-  }
-  const auto* go = std::get_if<rcp::GotoObject>(&command);
-  const std::string object = go ? go->object : std::get<rcp::GrabObject>(command).object;
-  const SeenObject* seen = world_->find(object);
-  if (!seen) {
-    ko(s, id, rcp::code::kNoSuchItem,
-       name + " OBJECT(" + object +
-           "): the robot has not seen it (QUERY SENSOR [objects] lists what it has seen)");
-    return;
-  }
-  sdk::Pose2D odometry;
-  if (locomotion_) odometry = locomotion_->odometry();
-  if (go) {
-    // To kGotoStandoffM short of the object, on the line from where the robot stands.
-    const Eigen::Vector2d from(odometry.x, odometry.y), to = seen->position.head<2>();
-    const double distance = (to - from).norm();
-    const Eigen::Vector2d goal =
-        distance > kGotoStandoffM ? to - kGotoStandoffM * (to - from) / distance : from;
-    sdk::LocomotionRequest req;
-    req.type = sdk::LocomotionRequest::GoTo;
-    req.x = goal.x();
-    req.y = goal.y();
-    walk(s, id, req);
-    return;
-  }
-  // The grasp is in the object's frame, which follows perception's estimate while the arm
-  // moves (frame_of); perception gives no orientation, so the hand's is free.
-  Running r;
-  r.arm = sdk::ManipulationRequest{};
-  r.arm->type = sdk::ManipulationRequest::Grasp;
-  r.arm->object = object;
-  r.arm->frame = object;
-  r.arm->frame_pose.translation() = WorldModel::to_base(seen->position, odometry);
-  r.arm->position_only = true;
-  enqueue(s, id, std::move(r));
+  object_task(s, id, command);
 }
 
 void CommandServer::walk(Session& s, std::uint64_t id, const sdk::LocomotionRequest& request) {
@@ -309,6 +259,11 @@ bool CommandServer::tick_legs(Running& r, Session* owner, double dt) {
 void CommandServer::tick_control(double t_s) {
   const double dt = last_control_s_ < 0 ? 0 : std::max(0.0, t_s - last_control_s_);
   last_control_s_ = t_s;
+  if (!queue_.empty() && queue_.front().action) {
+    Running& r = queue_.front();
+    if (tick_action(r, find(r.session), t_s, dt)) queue_.pop_front();
+    return;
+  }
   tick_walker(dt);
   tick_arm(dt);
 }
@@ -321,6 +276,7 @@ void CommandServer::tick_arm(double dt) {
 
 void CommandServer::tick_walker(double dt) {
   if (!locomotion_) return;
+  if (!queue_.empty() && queue_.front().action) return;  // the task drives the walker
   if (!queue_.empty() && queue_.front().legs) {
     Running& r = queue_.front();
     if (tick_legs(r, find(r.session), dt)) queue_.pop_front();
@@ -346,6 +302,10 @@ void CommandServer::tick_motion(double dt) {
   Running& r = queue_.front();
   Session* owner = find(r.session);
   if (r.legs) return;  // tick_walker's
+  if (r.action) {
+    if (last_control_s_ < 0 && tick_action(r, owner, last_tick_s_, dt)) queue_.pop_front();
+    return;
+  }
   if (r.arm) {
     if (last_control_s_ < 0) tick_arm(dt);  // else tick_control's
     return;

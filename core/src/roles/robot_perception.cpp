@@ -19,10 +19,30 @@ RobotPerception::RobotPerception(sdk::Plant& plant, sdk::Perception& perception,
                                   plant_.sensors().encoders);
     log_.info("perception on cameras {} (left) and {} (right)", pair_->left.name,
               pair_->right.name);
+    set_base_offset();
   } catch (const std::exception& e) {
     pair_.reset();
     log_.warn("perception has nothing to look at: {}", e.what());
   }
+}
+
+void RobotPerception::set_base_offset() {
+  // Locomotion's odometry is the middle of the soles; positions seen from the base are
+  // placed from the base's own pose, the soles' middle in the base frame taken back.
+  if (!locomotion_ || !model_->has_link("l_sole") || !model_->has_link("r_sole")) return;
+  const auto names = plant_.joint_names();
+  const auto encoders = plant_.sensors().encoders;
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model_->dof()));
+  for (std::size_t i = 0; i < names.size() && i < static_cast<std::size_t>(encoders.size()); ++i) {
+    if (const auto k = model_->joint_index(names[i])) {
+      q[static_cast<Eigen::Index>(*k)] = encoders[static_cast<Eigen::Index>(i)];
+    }
+  }
+  const Eigen::Vector3d middle =
+      0.5 * (model_->link_pose(q, "l_sole").translation() + model_->link_pose(q, "r_sole").translation());
+  world_.set_base_offset(-middle.head<2>());
+  log_.info("the base stands ({:.3f}, {:.3f}) m from the middle of the soles", -middle.x(),
+            -middle.y());
 }
 
 void RobotPerception::refresh_catalogue(double t_s) {

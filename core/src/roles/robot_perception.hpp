@@ -38,6 +38,7 @@ class RobotPerception final : public RobotVision {
 
  private:
   void refresh_catalogue(double t_s);
+  void set_base_offset();
 
   sdk::Plant& plant_;
   sdk::Perception& perception_;

@@ -4,8 +4,17 @@
 
 namespace rhr::core {
 
+sdk::Pose2D WorldModel::base_pose(const sdk::Pose2D& odometry) const {
+  const double c = std::cos(odometry.theta), s = std::sin(odometry.theta);
+  sdk::Pose2D base = odometry;
+  base.x += c * base_offset_.x() - s * base_offset_.y();
+  base.y += s * base_offset_.x() + c * base_offset_.y();
+  return base;
+}
+
 void WorldModel::update(const std::vector<sdk::Detection>& detections,
-                        const sdk::Pose2D& odometry) {
+                        const sdk::Pose2D& odometry_pose) {
+  const sdk::Pose2D odometry = base_pose(odometry_pose);
   const double c = std::cos(odometry.theta), s = std::sin(odometry.theta);
   Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
   r(0, 0) = c;

@@ -176,6 +176,12 @@ struct DropObject {
   std::string object;
   friend bool operator==(const DropObject& a, const DropObject& b) { return a.object == b.object; }
 };
+/// `RUN BEHAVIOUR <name>` — runs the store's behaviour of that name (its object and task
+/// steps, in order) as one command; each step is reported as it starts and ends.
+struct RunBehaviour {
+  std::string name;
+  friend bool operator==(const RunBehaviour& a, const RunBehaviour& b) { return a.name == b.name; }
+};
 /// `USE STRATEGY FOR <cmd_id> <strategy>` — the operator's answer to SELECT STRATEGY.
 struct UseStrategy {
   std::uint64_t command_id = 0;
@@ -291,7 +297,8 @@ using Command =
     std::variant<Connect, Disconnect, ControlBegin, ControlEnd, Move, Stop, Direct, QueryParam, Set,
                  QuerySensor, QueryPosition, Position, GotoObject, GotoPoint, GrabObject, UseObject,
                  DropObject, SelectStrategy, UseStrategy, Ok, Ko, SensorData, ParamData,
-                 NotifySkillRequired, NotifySkillReady, NotifyState, NotifySensor, NotifyMessage>;
+                 NotifySkillRequired, NotifySkillReady, NotifyState, NotifySensor, NotifyMessage,
+                 RunBehaviour>;
 
 /// The first keyword of a line.
 enum class Verb {
@@ -314,6 +321,7 @@ enum class Verb {
   Sensor,
   Param,
   Notify,
+  Run,
 };
 
 /// Who sends a kind of line. Either end numbers the commands it receives.

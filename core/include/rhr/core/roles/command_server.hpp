@@ -149,6 +149,7 @@ class CommandServer {
     std::string source;            // address without the port; "" unknown
     double last_line_s = -1;       // when the last line came (idle timeout, liveness)
   };
+  class Action;  // GOTO, GRAB and DROP OBJECT and RUN BEHAVIOUR: command_server_executive.cpp
   struct Running {
     SessionId session = 0;
     std::uint64_t id = 0;
@@ -160,6 +161,8 @@ class CommandServer {
     std::optional<sdk::LocomotionRequest> legs;
     /// Set for a motion of an arm: the request manipulation works on.
     std::optional<sdk::ManipulationRequest> arm;
+    /// Set for a task of the executive, which drives the legs, the arm and the head itself.
+    std::shared_ptr<Action> action;
   };
   // A USE OBJECT waiting for the operator's USE STRATEGY FOR <id> <s>.
   struct Choice {
@@ -224,6 +227,11 @@ class CommandServer {
   void tick_walker(double dt);
   // The arm's motion at the front of the queue.
   void tick_arm(double dt);
+  // The executive (command_server_executive.cpp): queues a task of object steps.
+  void object_task(Session& s, std::uint64_t id, const sdk::rcp::Command& command);
+  void run_behaviour(Session& s, std::uint64_t id, const std::string& name);
+  // Advances the task at the front of the queue one tick; true when it has ended (replied).
+  bool tick_action(Running& r, Session* owner, double t_s, double dt);
   void use_object(Session& s, std::uint64_t id, const std::string& object);
   void use_strategy(Session& s, std::uint64_t id, const sdk::rcp::UseStrategy& u);
   void direct(Session& s, std::uint64_t id, const std::string& text);
@@ -249,6 +257,11 @@ class CommandServer {
   double last_control_s_ = -1;   // tick_control's previous time; -1: never called
   std::deque<Running> queue_;    // motions, executed one after another
   std::vector<Choice> choices_;  // USE OBJECT commands waiting for a strategy
+  // What the executive remembers between commands: the place the last GOTO OBJECT went
+  // to (a DROP puts the held object on it) and what the hand holds.
+  std::string place_;
+  std::string held_;
+  double held_hang_m_ = 0;  // how far the held object's bottom hangs below the hand
   std::unique_ptr<Verifier> verifier_;
   std::unique_ptr<LoginGuard> guard_;
 };

@@ -30,8 +30,8 @@ struct SeenObject {
 class WorldModel {
  public:
   /// Records the catalogued objects among `detections` (those with an object id) as seen
-  /// at their capture time from a base at `odometry` (the odometry frame's pose of the
-  /// base); an object seen again replaces what was known of it.
+  /// at their capture time by a robot whose locomotion reports `odometry` (the base is at
+  /// base_pose(odometry)); an object seen again replaces what was known of it.
   void update(const std::vector<sdk::Detection>& detections, const sdk::Pose2D& odometry);
 
   /// Every object seen, by id.
@@ -45,9 +45,23 @@ class WorldModel {
   /// A position in the odometry frame, as seen from a base at `odometry` (base frame).
   static Eigen::Vector3d to_base(const Eigen::Vector3d& odom, const sdk::Pose2D& odometry);
 
+  /// Where the base's origin is in the frame of the odometry pose (locomotion's odometry
+  /// is the middle of the feet, which on the HOAP-3 stands 2 cm behind the base), m. Set by
+  /// the robot's perception from its model; zero until then.
+  void set_base_offset(const Eigen::Vector2d& base_in_odometry) { base_offset_ = base_in_odometry; }
+  const Eigen::Vector2d& base_offset() const { return base_offset_; }
+  /// The base's pose in the odometry frame when locomotion reports `odometry`.
+  sdk::Pose2D base_pose(const sdk::Pose2D& odometry) const;
+  /// A position in the odometry frame in the base frame of a robot whose locomotion
+  /// reports `odometry` (to_base with the base offset).
+  Eigen::Vector3d in_base(const Eigen::Vector3d& odom, const sdk::Pose2D& odometry) const {
+    return to_base(odom, base_pose(odometry));
+  }
+
  private:
   std::map<std::string, SeenObject> objects_;
   std::size_t frames_ = 0;
+  Eigen::Vector2d base_offset_ = Eigen::Vector2d::Zero();
 };
 
 }  // namespace rhr::core

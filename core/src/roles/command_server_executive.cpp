@@ -1,0 +1,608 @@
+// The robot's executive (seed §5.1–5.2, issue 14 §1): GOTO, GRAB and DROP OBJECT and RUN
+// BEHAVIOUR as tasks that drive the walker, the arm and the head together from what
+// perception sees. A task is a list of object steps (one for a single command); each step
+// runs through phases (search, walk, look, grasp, place), re-reads the world model as it
+// goes and reports its progress as `NOTIFY STATE PROGRESS` lines (docs/rcp.md).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "command_server_detail.hpp"
+#include "rhr/core/roles/command_server.hpp"
+#include "rhr/sdk/kinematics.hpp"
+
+namespace rhr::core {
+
+using namespace cs;
+
+namespace {
+
+using rhr::sdk::kPi;
+
+// Where GOTO OBJECT puts the object, in the base frame of the robot at the stand-off: far
+// enough ahead that the toes keep clear of what the object stands on (a rock of up to
+// 0.3 m), in front of the right hand. GRAB then steps in to the hand's work spot.
+constexpr double kStandoffM = 0.22;
+constexpr double kHandY = -0.07;
+constexpr double kWorkX = 0.14;
+constexpr double kArriveM = 0.035;  // the object within this of its spot: there
+constexpr double kReplanM = 0.03;   // a goal seen to move by more is walked to anew
+constexpr double kReplanRad = 3.0 * kPi / 180.0;
+constexpr double kReplanPeriodS = 0.5;
+constexpr double kFarM = 0.8;     // farther than this, the heading follows the object
+constexpr double kLookS = 0.6;    // standing still, looking, before judging where it is
+constexpr int kCorrections = 2;   // corrective walks after the first
+constexpr double kSearchTurnRad = kPi / 3;  // the cameras' horizontal field of view
+constexpr int kSearchTurns = 6;
+constexpr double kProgressPeriodS = 1.0;
+constexpr double kGraspBelowTopM = 0.02;  // a grasp closes this far below the object's top
+constexpr double kPlaceClearanceM = 0.01;
+constexpr double kPlaceMarginM = 0.01;
+constexpr double kHeadRateRadS = 1.5;
+// The head's pan and tilt axes in the base frame (HOAP-3: neck and tilt joint).
+const Eigen::Vector3d kHeadPivot(-0.02, 0, 0.228);
+
+std::string fixed(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+Eigen::Vector2d rotate(double theta, const Eigen::Vector2d& v) {
+  const double c = std::cos(theta), s = std::sin(theta);
+  return {c * v.x() - s * v.y(), s * v.x() + c * v.y()};
+}
+
+// A store record's `size`: "x y z" or one number, m; zero when absent or unreadable.
+Eigen::Vector3d size_of(const std::optional<sdk::ObjectRecord>& record) {
+  if (!record) return Eigen::Vector3d::Zero();
+  const auto it = record->attributes.find("size");
+  if (it == record->attributes.end()) return Eigen::Vector3d::Zero();
+  std::istringstream in(it->second);
+  double a = 0, b = 0, c = 0;
+  if (!(in >> a)) return Eigen::Vector3d::Zero();
+  if (!(in >> b >> c)) b = c = a;
+  const Eigen::Vector3d out(a, b, c);
+  return out.allFinite() && out.minCoeff() >= 0 ? out : Eigen::Vector3d::Zero();
+}
+
+}  // namespace
+
+class CommandServer::Action {
+ public:
+  enum class Task { Goto, Grab, Drop };
+  struct Step {
+    Task task;
+    std::string object;
+  };
+  enum class Phase { Begin, Search, Walk, Look, Grasp, Place, Release, Done };
+
+  std::vector<Step> steps;
+  std::string behaviour;  // empty: one command
+  std::size_t current = 0;
+
+  // The step in progress.
+  Phase phase = Phase::Begin;
+  double phase_s = 0;
+  bool legs = false;  // the walker works on a request of this step
+  bool arm = false;   // the arm does
+  int turns = 0;
+  int corrections = 0;
+  Eigen::Vector2d goal = Eigen::Vector2d::Zero();  // odometry frame, the feet's middle
+  double heading = 0;
+  bool planned = false;
+  double plan_s = -1;
+  double plan_seen_s = -1;
+  double start_left_m = 0;
+  double look_until_s = 0;
+  double last_report_s = -std::numeric_limits<double>::infinity();
+  Phase reported = Phase::Done;
+  std::optional<double> head_pan, head_tilt;  // commanded
+
+  const Step& step() const { return steps[current]; }
+  std::string what() const {
+    const char* verb = step().task == Task::Goto ? "GOTO" : step().task == Task::Grab ? "GRAB" : "DROP";
+    return std::string(verb) + " " + object_ref(step().object);
+  }
+  void enter(Phase p, double t_s) {
+    phase = p;
+    phase_s = t_s;
+  }
+  static const char* name(Phase p) {
+    switch (p) {
+      case Phase::Begin:
+        return "locating";
+      case Phase::Search:
+        return "searching";
+      case Phase::Walk:
+        return "walking";
+      case Phase::Look:
+        return "looking";
+      case Phase::Grasp:
+        return "grasping";
+      case Phase::Place:
+        return "placing";
+      case Phase::Release:
+        return "releasing";
+      case Phase::Done:
+        return "done";
+    }
+    return "?";
+  }
+};
+
+void CommandServer::object_task(Session& s, std::uint64_t id, const rcp::Command& command) {
+  using Task = Action::Task;
+  auto action = std::make_shared<Action>();
+  if (const auto* g = std::get_if<rcp::GotoObject>(&command)) {
+    action->steps.push_back({Task::Goto, g->object});
+  } else if (const auto* grab = std::get_if<rcp::GrabObject>(&command)) {
+    action->steps.push_back({Task::Grab, grab->object});
+  } else {
+    action->steps.push_back({Task::Drop, std::get<rcp::DropObject>(command).object});
+  }
+  const Action::Step& step = action->steps.front();
+  // An object is found by perception; without it the server cannot know where it is. A
+  // DROP needs it only to find a place, and releases in place without one.
+  if (!world_ && step.task != Task::Drop) {
+    const std::string name = step.task == Task::Goto ? "GOTO" : "GRAB";
+    ko(s, id, rcp::code::kUnavailable,
+       name +
+           " OBJECT needs a perception component to locate the object, which this robot's "
+           "command server does not have");
+    return;
+  }
+  Running r;
+  r.action = std::move(action);
+  enqueue(s, id, std::move(r));
+}
+
+void CommandServer::run_behaviour(Session& s, std::uint64_t id, const std::string& name) {
+  using Task = Action::Task;
+  if (!may_move(s, id, "RUN BEHAVIOUR")) return;
+  std::optional<sdk::Behaviour> b;
+  try {
+    b = store_->get_behaviour(name);
+  } catch (const std::exception& e) {
+    ko(s, id, rcp::code::kStoreFailed,
+       "the store cannot read behaviour '" + name + "': " + e.what());
+    return;
+  }
+  if (!b) {
+    ko(s, id, rcp::code::kNoSuchItem, "the store has no behaviour '" + name + "'");
+    return;
+  }
+  if (b->steps.empty()) {
+    ko(s, id, rcp::code::kBadArgument, "behaviour '" + name + "' has no steps");
+    return;
+  }
+  auto action = std::make_shared<Action>();
+  action->behaviour = name;
+  for (std::size_t i = 0; i < b->steps.size(); ++i) {
+    const auto& st = b->steps[i];
+    std::string task = st.task;
+    std::transform(task.begin(), task.end(), task.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    const std::string where = "behaviour '" + name + "' step " + std::to_string(i + 1) + " (" +
+                              st.task + " " + object_ref(st.object_id) + ")";
+    if (!rcp::is_name(st.object_id)) {
+      ko(s, id, rcp::code::kBadArgument, where + ": the object id is not a name");
+      return;
+    }
+    Task t;
+    if (task == "goto") {
+      t = Task::Goto;
+    } else if (task == "grab") {
+      t = Task::Grab;
+    } else if (task == "drop") {
+      t = Task::Drop;
+    } else {
+      ko(s, id, rcp::code::kUnavailable,
+         where + ": the executive runs the tasks goto, grab and drop, not '" + st.task + "'");
+      return;
+    }
+    if ((t == Task::Goto && !locomotion_) || (t != Task::Goto && !manipulation_)) {
+      ko(s, id, rcp::code::kUnavailable,
+         where + ": needs a " + (t == Task::Goto ? "locomotion" : "manipulation") +
+             " component, which this graph does not have");
+      return;
+    }
+    if (t != Task::Drop && !world_) {
+      ko(s, id, rcp::code::kUnavailable,
+         where + ": needs a perception component to locate the object");
+      return;
+    }
+    action->steps.push_back({t, st.object_id});
+  }
+  Running r;
+  r.action = std::move(action);
+  enqueue(s, id, std::move(r));
+}
+
+bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double dt) {
+  using Task = Action::Task;
+  using Phase = Action::Phase;
+  Action& a = *r.action;
+  const auto notify = [&](const std::string& name, const std::string& value) {
+    for (auto& [sid, s] : sessions_) {
+      if (s.connected) send_to(s, rcp::NotifyState{name, value});
+    }
+  };
+  const auto behaviour_step = [&](const std::string& state) {
+    if (a.behaviour.empty()) return;
+    notify("BEHAVIOUR", std::to_string(r.id) + " " + a.behaviour + " step=" +
+                            std::to_string(a.current + 1) + "/" + std::to_string(a.steps.size()) +
+                            " " + a.what() + " " + state);
+  };
+  // Ends the task: stops what the step still runs and replies; true.
+  const auto fail = [&](int code, const std::string& why) {
+    if (a.legs && locomotion_ && locomotion_->status() == sdk::MotionStatus::Running) {
+      locomotion_->request(sdk::LocomotionRequest::stop());
+    }
+    if (a.arm && manipulation_ && manipulation_->status() == sdk::MotionStatus::Running) {
+      manipulation_->request(sdk::ManipulationRequest::stop());
+    }
+    behaviour_step("failed " + std::to_string(code) + " " + why);
+    const std::string prefix =
+        a.behaviour.empty() ? a.what() + ": "
+                            : "behaviour '" + a.behaviour + "' step " +
+                                  std::to_string(a.current + 1) + " (" + a.what() + "): ";
+    if (owner) ko(*owner, r.id, code, prefix + why);
+    return true;
+  };
+  const sdk::Pose2D odometry = locomotion_ ? locomotion_->odometry() : sdk::Pose2D{};
+  const Eigen::Vector2d offset = world_ ? world_->base_offset() : Eigen::Vector2d::Zero();
+  const sdk::Pose2D base = world_ ? world_->base_pose(odometry) : odometry;
+  const Action::Step& step = a.step();
+  const SeenObject* seen = world_ ? world_->find(step.object) : nullptr;
+  const auto record = [&](const std::string& object) -> std::optional<sdk::ObjectRecord> {
+    if (!store_) return std::nullopt;
+    try {
+      return store_->get_object(object);
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+  };
+
+  try {
+    if (!r.started) {
+      r.started = true;
+      if (owner) ok(*owner, r.id, rcp::Progress::Started);
+      a.enter(Phase::Begin, t_s);
+      behaviour_step("started");
+    }
+
+    // The components this step works with, at the control rate.
+    if (locomotion_ && (a.legs || locomotion_->status() == sdk::MotionStatus::Running)) {
+      plant_.command(
+          locomotion_->update(plant_.joint_state(), plant_.sensors(), dt, plant_.joint_names()));
+    }
+    if (manipulation_ && a.arm) {
+      plant_.command(
+          manipulation_->update(plant_.joint_state(), plant_.sensors(), dt, plant_.joint_names()));
+    }
+
+    // The head looks at the object (or ahead, while it searches), so that perception keeps
+    // it in view as the robot comes near and looks down on it.
+    if (!head_) head_ = find_head_joints(plant_);
+    {
+      double pan = 0, tilt = -0.15;
+      if (seen && a.phase != Phase::Search) {
+        const Eigen::Vector3d p = world_->in_base(seen->position, odometry) - kHeadPivot;
+        pan = std::atan2(p.y(), p.x());
+        tilt = std::atan2(p.z(), std::hypot(p.x(), p.y()));
+      }
+      sdk::JointCommand head;
+      const auto state = plant_.joint_state();
+      const auto aim = [&](const std::optional<std::size_t>& joint, double sign, double angle,
+                           std::optional<double>& commanded) {
+        if (!joint) return;
+        const auto limits = plant_.joint_limits()[*joint];
+        const double target = std::clamp(sign * angle, limits.lower, limits.upper);
+        if (!commanded) commanded = state.position[static_cast<Eigen::Index>(*joint)];
+        const double most = kHeadRateRadS * dt;
+        *commanded += std::clamp(target - *commanded, -most, most);
+        head.add(*joint, sdk::JointMode::Position, *commanded);
+      };
+      aim(head_->pan, head_->pan_sign, pan, a.head_pan);
+      aim(head_->tilt, head_->tilt_sign, tilt, a.head_tilt);
+      if (head.size()) plant_.command(head);
+    }
+
+    // Where the step wants the object in the base frame, and the walk that puts it there.
+    const Eigen::Vector2d spot(step.task == Task::Grab ? kWorkX : kStandoffM, kHandY);
+    const auto plan = [&](bool keep_heading) {
+      const Eigen::Vector2d p = seen->position.head<2>();
+      const Eigen::Vector2d from(base.x, base.y);
+      const Eigen::Vector2d d = p - from;
+      if (keep_heading && d.norm() <= kFarM) {
+        if (!a.planned) a.heading = base.theta;
+      } else {
+        // Walking straight at a heading that ends with the object on the spot: the spot's
+        // side offset seen from afar turns the heading off the bearing by asin(y / n).
+        const double n = d.norm();
+        const double off = n > spot.norm() ? std::asin(std::clamp(spot.y() / n, -1.0, 1.0)) : 0;
+        a.heading = wrap(std::atan2(d.y(), d.x()) - off);
+      }
+      const Eigen::Vector2d base_goal = p - rotate(a.heading, spot);
+      a.goal = base_goal - rotate(a.heading, offset);
+      a.planned = true;
+      a.plan_s = t_s;
+      a.plan_seen_s = seen->seen_s;
+    };
+    const auto walk = [&]() {
+      sdk::LocomotionRequest req;
+      req.type = sdk::LocomotionRequest::GoTo;
+      req.x = a.goal.x();
+      req.y = a.goal.y();
+      req.heading_rad = a.heading;
+      locomotion_->request(req);
+      a.legs = true;
+      a.start_left_m =
+          std::max(a.start_left_m, std::hypot(a.goal.x() - odometry.x, a.goal.y() - odometry.y));
+      a.enter(Phase::Walk, t_s);
+    };
+    const auto in_base = [&](const SeenObject& o) { return world_->in_base(o.position, odometry); };
+    const auto locomotion_failed = [&]() {
+      const sdk::LocomotionFailure f = locomotion_->failure();
+      std::string why = "locomotion could not complete it";
+      if (f.reason != sdk::LocomotionFailure::None) {
+        why = std::string("locomotion: ") + sdk::to_string(f.reason) +
+              (f.detail.empty() ? "" : ": " + f.detail);
+      }
+      return fail(rcp::code::kMotionFailed,
+                  "not reachable: the stand-off (" + fixed(a.goal.x(), 3) + ", " +
+                      fixed(a.goal.y(), 3) + ") before " + object_ref(step.object) + ": " + why);
+    };
+    const auto manipulation_failed = [&]() {
+      const sdk::ManipulationFailure f = manipulation_->failure();
+      std::string why = "manipulation could not complete it";
+      if (f.reason != sdk::ManipulationFailure::None) {
+        why = std::string("manipulation: ") + sdk::to_string(f.reason) +
+              (f.detail.empty() ? "" : ": " + f.detail);
+      }
+      return fail(rcp::code::kMotionFailed, why);
+    };
+    const auto step_done = [&]() {
+      a.legs = a.arm = false;
+      behaviour_step("completed");
+      if (a.current + 1 < a.steps.size()) {
+        ++a.current;
+        const double keep_report = a.last_report_s;
+        const auto pan = a.head_pan, tilt = a.head_tilt;
+        a.enter(Phase::Begin, t_s);
+        a.turns = a.corrections = 0;
+        a.planned = false;
+        a.start_left_m = 0;
+        a.last_report_s = keep_report;
+        a.head_pan = pan;
+        a.head_tilt = tilt;
+        behaviour_step("started");
+        return false;
+      }
+      a.enter(Phase::Done, t_s);
+      return true;
+    };
+
+    switch (a.phase) {
+      case Phase::Begin: {
+        if (step.task == Task::Drop) {
+          if (!manipulation_) return fail(rcp::code::kUnavailable, "no manipulation component");
+          const SeenObject* place = world_ && !place_.empty() ? world_->find(place_) : nullptr;
+          sdk::ManipulationRequest req;
+          req.type = sdk::ManipulationRequest::Release;
+          req.release_in_place = true;
+          if (place && held_ == step.object) {
+            // On the place the robot went to: above its top by the held object's hang,
+            // as near the hand's work spot as keeps the object on the place.
+            const Eigen::Vector3d p = in_base(*place);
+            const Eigen::Vector3d place_size = size_of(record(place_));
+            const Eigen::Vector3d held_size = size_of(record(held_));
+            const double room = std::max(0.0, 0.5 * std::min(place_size.x(), place_size.y()) -
+                                                  0.5 * std::max(held_size.x(), held_size.y()) -
+                                                  kPlaceMarginM);
+            Eigen::Vector2d d = Eigen::Vector2d(kWorkX, kHandY) - p.head<2>();
+            if (d.norm() > room) d *= room / d.norm();
+            const Eigen::Vector2d xy = p.head<2>() + d;
+            const double z = p.z() + 0.5 * place_size.z() + held_hang_m_ + kPlaceClearanceM;
+            req.release_in_place = false;
+            req.frame = sdk::kBaseFrame;
+            req.target = Eigen::Isometry3d::Identity();
+            req.target.translation() = Eigen::Vector3d(xy.x(), xy.y(), z);
+            req.position_only = true;
+            req.tolerance_m = 0.01;
+            a.enter(Phase::Place, t_s);
+          } else {
+            a.enter(Phase::Release, t_s);
+          }
+          manipulation_->request(req);
+          a.arm = true;
+          break;
+        }
+        if (!seen) {
+          if (step.task == Task::Grab || !locomotion_) {
+            return fail(rcp::code::kMotionFailed,
+                        "not seen: perception has not seen " + object_ref(step.object) +
+                            " (QUERY SENSOR [objects] lists what it has seen)");
+          }
+          sdk::LocomotionRequest turn;
+          turn.type = sdk::LocomotionRequest::Turn;
+          turn.angle_rad = kSearchTurnRad;
+          locomotion_->request(turn);
+          a.legs = true;
+          a.enter(Phase::Search, t_s);
+          break;
+        }
+        if (step.task == Task::Grab || !locomotion_) {
+          // Already before it (a GOTO came first) or no legs: look, then step in if needed.
+          a.enter(Phase::Look, t_s);
+          a.look_until_s = t_s + kLookS;
+          break;
+        }
+        plan(false);
+        walk();
+        break;
+      }
+      case Phase::Search: {
+        if (seen) {  // the walker replans from the step of the turn in progress
+          plan(false);
+          walk();
+          break;
+        }
+        const auto status = locomotion_->status();
+        if (status == sdk::MotionStatus::Running) break;
+        if (status == sdk::MotionStatus::Failed) return locomotion_failed();
+        // Each turn ends with a look: perception needs a few frames of the new view.
+        if (a.look_until_s < a.phase_s) a.look_until_s = t_s + kLookS;
+        if (t_s < a.look_until_s) break;
+        if (++a.turns >= kSearchTurns) {
+          return fail(rcp::code::kMotionFailed,
+                      "not seen: " + object_ref(step.object) + " is nowhere in view; the robot " +
+                          "turned all around at (" + fixed(base.x, 2) + ", " + fixed(base.y, 2) +
+                          ") looking for it");
+        }
+        sdk::LocomotionRequest turn;
+        turn.type = sdk::LocomotionRequest::Turn;
+        turn.angle_rad = kSearchTurnRad;
+        locomotion_->request(turn);
+        a.enter(Phase::Search, t_s);
+        break;
+      }
+      case Phase::Walk: {
+        const auto status = locomotion_->status();
+        if (status == sdk::MotionStatus::Failed) return locomotion_failed();
+        if (status == sdk::MotionStatus::Stopped) {
+          return fail(rcp::code::kBusy, "locomotion stopped");
+        }
+        if (status == sdk::MotionStatus::Completed) {
+          a.enter(Phase::Look, t_s);
+          a.look_until_s = t_s + kLookS;
+          break;
+        }
+        // Seen again on the way: a goal that moved is walked to anew (the walker replans
+        // from the step in progress).
+        if (seen && seen->seen_s > a.plan_seen_s && t_s - a.plan_s >= kReplanPeriodS) {
+          const Eigen::Vector2d old_goal = a.goal;
+          const double old_heading = a.heading;
+          plan(true);
+          if ((a.goal - old_goal).norm() > kReplanM ||
+              std::abs(wrap(a.heading - old_heading)) > kReplanRad) {
+            walk();
+          } else {
+            a.goal = old_goal;
+            a.heading = old_heading;
+          }
+        }
+        break;
+      }
+      case Phase::Look: {
+        if (t_s < a.look_until_s) break;
+        if (!seen) {
+          return fail(rcp::code::kMotionFailed,
+                      "not seen: " + object_ref(step.object) + " went out of sight");
+        }
+        const Eigen::Vector3d p = in_base(*seen);
+        const double error = (p.head<2>() - spot).norm();
+        if (error > kArriveM && locomotion_) {
+          if (a.corrections >= kCorrections) {
+            return fail(rcp::code::kMotionFailed,
+                        "not reachable: after " + std::to_string(a.corrections + 1) +
+                            " walks " + object_ref(step.object) + " is still " +
+                            fixed(error, 3) + " m from where the robot needs it (at (" +
+                            fixed(p.x(), 3) + ", " + fixed(p.y(), 3) + ") in the base frame)");
+          }
+          ++a.corrections;
+          plan(error < kFarM);
+          walk();
+          break;
+        }
+        if (step.task == Task::Goto) {
+          // A place (an object whose record says `role: place`) is where the next DROP
+          // puts what the hand holds.
+          const auto rec = record(step.object);
+          bool is_place = false;
+          if (rec) {
+            const auto role = rec->attributes.find("role");
+            is_place = role != rec->attributes.end() && role->second == "place";
+          }
+          place_ = is_place ? step.object : "";
+          if (step_done()) {
+            if (owner) ok(*owner, r.id, rcp::Progress::Completed);
+            return true;
+          }
+          break;
+        }
+        // GRAB: close the hand a little below the object's top (a cup's rim, the antenna's
+        // ball); perception gives no orientation, so the hand's is free.
+        if (!manipulation_) return fail(rcp::code::kUnavailable, "no manipulation component");
+        const Eigen::Vector3d size = size_of(record(step.object));
+        const double below_top = size.z() > 0 ? 0.5 * size.z() - std::min(kGraspBelowTopM, 0.5 * size.z()) : 0;
+        sdk::ManipulationRequest req;
+        req.type = sdk::ManipulationRequest::Grasp;
+        req.object = step.object;
+        req.frame = sdk::kBaseFrame;
+        req.target = Eigen::Isometry3d::Identity();
+        req.target.translation() = p + Eigen::Vector3d(0, 0, below_top);
+        req.position_only = true;
+        req.tolerance_m = 0.01;
+        manipulation_->request(req);
+        a.arm = true;
+        held_hang_m_ = size.z() > 0 ? size.z() - std::min(kGraspBelowTopM, 0.5 * size.z()) : 0;
+        a.enter(Phase::Grasp, t_s);
+        break;
+      }
+      case Phase::Grasp:
+      case Phase::Place:
+      case Phase::Release: {
+        const auto status = manipulation_->status();
+        if (status == sdk::MotionStatus::Running) break;
+        if (status == sdk::MotionStatus::Failed) {
+          if (a.phase == Phase::Grasp) held_.clear();
+          return manipulation_failed();
+        }
+        if (status == sdk::MotionStatus::Stopped) return fail(rcp::code::kBusy, "manipulation stopped");
+        if (a.phase == Phase::Grasp) {
+          held_ = step.object;
+        } else {
+          held_.clear();
+          place_.clear();
+        }
+        if (step_done()) {
+          if (owner) ok(*owner, r.id, rcp::Progress::Completed);
+          return true;
+        }
+        break;
+      }
+      case Phase::Done:
+        return true;
+    }
+  } catch (const std::exception& e) {
+    return fail(rcp::code::kMotionFailed, e.what());
+  }
+
+  // Progress, at each change of phase and once a second of clock time.
+  if (a.phase != a.reported || t_s - a.last_report_s >= kProgressPeriodS) {
+    a.reported = a.phase;
+    a.last_report_s = t_s;
+    std::string text = std::to_string(r.id) + " " + a.what() + " phase=" + Action::name(a.phase);
+    if (a.phase == Phase::Walk && a.start_left_m > 0) {
+      const double left = std::hypot(a.goal.x() - odometry.x, a.goal.y() - odometry.y);
+      const double done = std::clamp(1.0 - left / a.start_left_m, 0.0, 1.0);
+      text += " done=" + fixed(100 * done, 0) + "% left=" + fixed(left, 2) + "m";
+    } else if (a.phase == Phase::Search) {
+      text += " turned=" + fixed(a.turns * kSearchTurnRad * 180 / kPi, 0) + "deg";
+    }
+    if (!a.behaviour.empty()) {
+      text += " behaviour=" + a.behaviour + " step=" + std::to_string(a.current + 1) + "/" +
+              std::to_string(a.steps.size());
+    }
+    notify("PROGRESS", text);
+  }
+  return false;
+}
+
+}  // namespace rhr::core
