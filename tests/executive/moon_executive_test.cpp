@@ -99,7 +99,7 @@ std::vector<std::string> lines_of(const std::string& file) {
   return out;
 }
 
-struct Run {
+struct MissionRun {
   std::vector<std::string> transcript;
   std::string all;
   rhr::sdk::GroundTruth truth;
@@ -121,9 +121,8 @@ struct Run {
 };
 
 // Runs the example graph with its store, scene and script replaced.
-Run run_mission(const std::string& name, const std::vector<std::string>& script,
-                const std::string& scene = kScene, double until_s = 1500,
-                std::vector<std::string> extra_params = {}) {
+MissionRun run_mission(const std::string& name, const std::vector<std::string>& script,
+                       const std::string& scene = kScene, bool stop_on_failure = true) {
   const auto loader = make_loader();
   rhr_test::TempDir dir("rhr_moon_exec_" + name);
   const std::string store = (dir.path() / "moon.sqlite").string();
@@ -141,18 +140,17 @@ Run run_mission(const std::string& name, const std::vector<std::string>& script,
   };
   replace("../../var/moon-exec.sqlite", store);
   replace("../../models/scenes/moon.yaml", scene);
+  if (!stop_on_failure) replace("stop_on_failure: true", "stop_on_failure: false");
   // The operator's script is the graph's last entry.
   graph = graph.substr(0, graph.find("          script:"));
   graph += "          transcript: " + transcript + "\n";
-  for (const auto& p : extra_params) graph += "          " + p + "\n";
   graph += "          script:\n";
   for (const auto& l : script) graph += "            - \"" + l + "\"\n";
 
-  Run out;
+  MissionRun out;
   rhr::core::Graph g = rhr::core::parse_graph_text(graph, kGraph);
   rhr::core::check_components(g, loader);
-  rhr::core::RunOptions options;
-  options.until_s = until_s;
+  rhr::core::RunOptions options;  // until the script ends
   {
     rhr::core::Runtime rt(g, loader, options);
     rt.start();
@@ -178,14 +176,14 @@ Run run_mission(const std::string& name, const std::vector<std::string>& script,
 struct Relative {
   double distance = 0, bearing = 0;
 };
-Relative relative(const Run& r, const std::string& object) {
+Relative relative(const MissionRun& r, const std::string& object) {
   const Eigen::Vector3d d = r.object(object) - r.truth.base.translation();
   const double bearing = std::atan2(d.y(), d.x()) - r.yaw();
   return {std::hypot(d.x(), d.y()), std::atan2(std::sin(bearing), std::cos(bearing))};
 }
 
 // What every mission run must show of subtask I: the antenna stands on the site.
-void expect_antenna_on_site(const Run& r) {
+void expect_antenna_on_site(const MissionRun& r) {
   const Eigen::Vector3d antenna = r.object("antenna");
   const Eigen::Vector3d site(10.5, 0.0, 0.16);  // the site's top (moon.yaml: 0.30 x 0.30 x 0.16)
   EXPECT_LT(std::abs(antenna.x() - site.x()), 0.15 - 0.03) << r.all;
@@ -197,7 +195,7 @@ void expect_antenna_on_site(const Run& r) {
 }
 
 // Subtask II: within grasping distance of the cup, facing it.
-void expect_before_cup(const Run& r) {
+void expect_before_cup(const MissionRun& r) {
   const Relative c = relative(r, "cup");
   EXPECT_GT(c.distance, 0.12) << r.all;
   EXPECT_LT(c.distance, 0.30) << "the cup is " << c.distance << " m away\n" << r.all;
@@ -210,7 +208,7 @@ const std::vector<std::string> kMission = {
     "GRAB OBJECT(antenna)",     "GOTO OBJECT(antenna_site)", "DROP OBJECT(antenna)",
     "GOTO OBJECT(cup)",         "CONTROL END",          "DISCONNECT"};
 
-void expect_mission(const Run& r) {
+void expect_mission(const MissionRun& r) {
   for (int id = 3; id <= 7; ++id) {
     EXPECT_TRUE(r.has("< OK COMMAND " + std::to_string(id) + " COMPLETED"))
         << "command " << id << "\n"
@@ -223,7 +221,7 @@ void expect_mission(const Run& r) {
 }
 
 TEST(MoonExecutive, SubtasksOneAndTwoPutTheAntennaOnTheSiteAndEndBeforeTheCup) {
-  const Run r = run_mission("mission", kMission);
+  const MissionRun r = run_mission("mission", kMission);
   expect_mission(r);
   // Progress came while the robot walked, with the distance left.
   EXPECT_TRUE(r.has("NOTIFY STATE PROGRESS 3 GOTO OBJECT(antenna) phase=walking done=")) << r.all;
@@ -247,7 +245,7 @@ TEST_P(MovedObjects, TheMissionStillSucceeds) {
   rhr_test::TempDir dir(std::string("rhr_moon_scene_") + o.name);
   const std::string scene = (dir.path() / "moon.yaml").string();
   write_moved_scene(scene, o.antenna_dx, o.antenna_dy, o.table_dx, o.table_dy);
-  const Run r = run_mission(std::string("moved_") + o.name, kMission, scene);
+  const MissionRun r = run_mission(std::string("moved_") + o.name, kMission, scene);
   expect_mission(r);
 }
 
@@ -255,14 +253,15 @@ INSTANTIATE_TEST_SUITE_P(ByHalfAMetre, MovedObjects,
                          ::testing::Values(Offsets{"a", 0.40, 0.30, -0.40, -0.30},
                                            Offsets{"b", -0.30, -0.40, 0.45, -0.20},
                                            Offsets{"c", 0.0, 0.50, -0.50, 0.0}),
-                         [](const auto& info) { return std::string(info.param.name); });
+                         [](const ::testing::TestParamInfo<Offsets>& p) { return std::string(p.param.name); });
 
 // STOP pre-empts a GOTO OBJECT at once: its KO comes in the same instant as the STOP's OK,
 // no progress follows, and the robot stands within a step of where it was.
 TEST(MoonExecutive, StopPreemptsAGotoWithinOneTick) {
-  const Run r = run_mission("stop", {"CONNECT operator", "CONTROL BEGIN",
+  const MissionRun r = run_mission("stop", {"CONNECT operator", "CONTROL BEGIN",
                                      "@within 6 GOTO OBJECT(antenna)", "STOP",
-                                     "@sleep 4", "QUERY POSITION", "DISCONNECT"});
+                                     "@sleep 4", "QUERY POSITION", "DISCONNECT"},
+                                 kScene, false);
   const double stop_ok = r.time_of("< OK COMMAND 4 COMPLETED");
   const double goto_ko = r.time_of("< KO COMMAND 3 450 stopped by command 4");
   ASSERT_GT(stop_ok, 0) << r.all;
@@ -284,9 +283,10 @@ TEST(MoonExecutive, StopPreemptsAGotoWithinOneTick) {
 // An object perception cannot find: GOTO looks all around, then answers 551 with the
 // reason; GRAB answers at once; an object the store does not know is not seen either.
 TEST(MoonExecutive, AnObjectNotSeenIsRefusedWithTheReason) {
-  const Run r = run_mission("not_seen", {"CONNECT operator", "CONTROL BEGIN",
+  const MissionRun r = run_mission("not_seen", {"CONNECT operator", "CONTROL BEGIN",
                                          "GRAB OBJECT(flag)", "GOTO OBJECT(flag)",
-                                         "DISCONNECT"});
+                                         "DISCONNECT"},
+                                     kScene, false);
   EXPECT_TRUE(r.has("< KO COMMAND 3 551 GRAB OBJECT(flag): not seen: perception has not seen "
                     "OBJECT(flag)"))
       << r.all;
@@ -300,9 +300,10 @@ TEST(MoonExecutive, AnObjectNotSeenIsRefusedWithTheReason) {
 
 // A behaviour of the store runs as one command, each step reported as it starts and ends.
 TEST(MoonExecutive, ABehaviourRunsItsStepsAsOneCommand) {
-  const Run r = run_mission("behaviour", {"CONNECT operator", "CONTROL BEGIN",
+  const MissionRun r = run_mission("behaviour", {"CONNECT operator", "CONTROL BEGIN",
                                           "RUN BEHAVIOUR juggle", "RUN BEHAVIOUR nothing",
-                                          "RUN BEHAVIOUR fetch_antenna", "DISCONNECT"});
+                                          "RUN BEHAVIOUR fetch_antenna", "DISCONNECT"},
+                                      kScene, false);
   EXPECT_TRUE(r.has("< KO COMMAND 3 502 behaviour 'juggle' step 1 (juggle OBJECT(antenna)): the "
                     "executive runs the tasks goto, grab and drop, not 'juggle'"))
       << r.all;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
 
@@ -28,19 +29,30 @@ constexpr double kStandoffM = 0.22;
 constexpr double kHandY = -0.07;
 constexpr double kWorkX = 0.14;
 constexpr double kArriveM = 0.035;  // the object within this of its spot: there
-constexpr double kReplanM = 0.03;   // a goal seen to move by more is walked to anew
-constexpr double kReplanRad = 3.0 * kPi / 180.0;
-constexpr double kReplanPeriodS = 0.5;
-constexpr double kFarM = 0.8;     // farther than this, the heading follows the object
-constexpr double kLookS = 0.6;    // standing still, looking, before judging where it is
-constexpr int kCorrections = 2;   // corrective walks after the first
+// A goal seen to move by more than kReplanM + kReplanShare × the distance left (or to turn
+// by kReplanRad) is walked to anew, at most every kReplanPeriodS: each new request starts
+// the walker's plan again, and perception's error grows with the distance (2 cm at 1.6 m).
+constexpr double kReplanM = 0.05;
+constexpr double kReplanShare = 0.1;
+constexpr double kReplanRad = 5.0 * kPi / 180.0;
+constexpr double kReplanPeriodS = 3.0;
+constexpr double kReplanNearM = 0.3;  // nearer than this, the look at the stand-off corrects
+constexpr double kFarM = 0.8;  // farther than this, the heading follows the object
+constexpr double kLookS = 0.8;    // standing still at the approach, looking
+// GOTO from afar walks first to an approach point this far before the object, where the
+// whole of it is in the cameras' view, and measures it there.
+constexpr double kApproachM = 0.6;
+constexpr double kApproachSlackM = 0.15;
 constexpr double kSearchTurnRad = kPi / 3;  // the cameras' horizontal field of view
 constexpr int kSearchTurns = 6;
 constexpr double kProgressPeriodS = 1.0;
 constexpr double kGraspBelowTopM = 0.02;  // a grasp closes this far below the object's top
 constexpr double kPlaceClearanceM = 0.01;
 constexpr double kPlaceMarginM = 0.01;
-constexpr double kHeadRateRadS = 1.5;
+constexpr double kHeadRateRadS = 1.0;
+// The head starts to turn once the walker has run this many updates: a head servo's first
+// jolt is felt by the IMU, whose first reading the walker takes as the torso's attitude.
+constexpr std::uint64_t kHeadAfterWalkerUpdates = 200;
 // The head's pan and tilt axes in the base frame (HOAP-3: neck and tilt joint).
 const Eigen::Vector3d kHeadPivot(-0.02, 0, 0.228);
 
@@ -91,14 +103,19 @@ class CommandServer::Action {
   bool legs = false;  // the walker works on a request of this step
   bool arm = false;   // the arm does
   int turns = 0;
-  int corrections = 0;
   Eigen::Vector2d goal = Eigen::Vector2d::Zero();  // odometry frame, the feet's middle
+  Eigen::Vector2d spot = Eigen::Vector2d::Zero();  // where the walk puts the object, base frame
+  bool final_leg = false;  // the walk to the stand-off (or the work spot): no replanning
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();  // of the positions seen during a look
+  int count = 0;
+  double last_seen_s = -1;
   double heading = 0;
   bool planned = false;
   double plan_s = -1;
   double plan_seen_s = -1;
   double start_left_m = 0;
   double look_until_s = 0;
+  Eigen::Vector2d seen_at = Eigen::Vector2d::Constant(std::nan(""));  // base frame, at the last look
   double last_report_s = -std::numeric_limits<double>::infinity();
   Phase reported = Phase::Done;
   std::optional<double> head_pan, head_tilt;  // commanded
@@ -280,6 +297,7 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
     if (locomotion_ && (a.legs || locomotion_->status() == sdk::MotionStatus::Running)) {
       plant_.command(
           locomotion_->update(plant_.joint_state(), plant_.sensors(), dt, plant_.joint_names()));
+      ++walker_updates_;
     }
     if (manipulation_ && a.arm) {
       plant_.command(
@@ -289,7 +307,7 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
     // The head looks at the object (or ahead, while it searches), so that perception keeps
     // it in view as the robot comes near and looks down on it.
     if (!head_) head_ = find_head_joints(plant_);
-    {
+    if (!locomotion_ || walker_updates_ >= kHeadAfterWalkerUpdates) {
       double pan = 0, tilt = -0.15;
       if (seen && a.phase != Phase::Search) {
         const Eigen::Vector3d p = world_->in_base(seen->position, odometry) - kHeadPivot;
@@ -313,10 +331,17 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
       if (head.size()) plant_.command(head);
     }
 
-    // Where the step wants the object in the base frame, and the walk that puts it there.
-    const Eigen::Vector2d spot(step.task == Task::Grab ? kWorkX : kStandoffM, kHandY);
-    const auto plan = [&](bool keep_heading) {
-      const Eigen::Vector2d p = seen->position.head<2>();
+    // Where the object is: as measured at the last approach (the whole object in view, from
+    // kApproachM), else as perception last saw it. Seen from nearer, a tall object's image
+    // runs off the cameras' and its estimate with it.
+    const auto where = [&](const std::string& object) -> std::optional<Eigen::Vector3d> {
+      if (const auto it = anchors_.find(object); it != anchors_.end()) return it->second;
+      if (const SeenObject* o = world_ ? world_->find(object) : nullptr) return o->position;
+      return std::nullopt;
+    };
+    // The walk that puts the object at `spot` in the base frame.
+    const auto plan = [&](const Eigen::Vector2d& spot, const Eigen::Vector3d& at, bool keep_heading) {
+      const Eigen::Vector2d p = at.head<2>();
       const Eigen::Vector2d from(base.x, base.y);
       const Eigen::Vector2d d = p - from;
       if (keep_heading && d.norm() <= kFarM) {
@@ -330,11 +355,12 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
       }
       const Eigen::Vector2d base_goal = p - rotate(a.heading, spot);
       a.goal = base_goal - rotate(a.heading, offset);
+      a.spot = spot;
       a.planned = true;
       a.plan_s = t_s;
-      a.plan_seen_s = seen->seen_s;
+      a.plan_seen_s = seen ? seen->seen_s : -1;
     };
-    const auto walk = [&]() {
+    const auto walk = [&](bool final_leg) {
       sdk::LocomotionRequest req;
       req.type = sdk::LocomotionRequest::GoTo;
       req.x = a.goal.x();
@@ -342,11 +368,29 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
       req.heading_rad = a.heading;
       locomotion_->request(req);
       a.legs = true;
+      a.final_leg = final_leg;
       a.start_left_m =
           std::max(a.start_left_m, std::hypot(a.goal.x() - odometry.x, a.goal.y() - odometry.y));
       a.enter(Phase::Walk, t_s);
     };
-    const auto in_base = [&](const SeenObject& o) { return world_->in_base(o.position, odometry); };
+    const auto look = [&]() {
+      a.sum.setZero();
+      a.count = 0;
+      a.last_seen_s = -1;
+      a.look_until_s = t_s + kLookS;
+      a.enter(Phase::Look, t_s);
+    };
+    // GOTO: from afar, first to where the whole object is in view; near, look from here.
+    const auto go_for = [&]() {
+      const Eigen::Vector2d d = seen->position.head<2>() - Eigen::Vector2d(base.x, base.y);
+      if (d.norm() > kApproachM + kApproachSlackM) {
+        plan({kApproachM, kHandY}, seen->position, false);
+        walk(false);
+      } else {
+        look();
+      }
+    };
+    const auto in_base = [&](const Eigen::Vector3d& p) { return world_->in_base(p, odometry); };
     const auto locomotion_failed = [&]() {
       const sdk::LocomotionFailure f = locomotion_->failure();
       std::string why = "locomotion could not complete it";
@@ -375,7 +419,7 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         const double keep_report = a.last_report_s;
         const auto pan = a.head_pan, tilt = a.head_tilt;
         a.enter(Phase::Begin, t_s);
-        a.turns = a.corrections = 0;
+        a.turns = 0;
         a.planned = false;
         a.start_left_m = 0;
         a.last_report_s = keep_report;
@@ -387,16 +431,58 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
       a.enter(Phase::Done, t_s);
       return true;
     };
+    // GRAB: close the hand a little below the object's top (a cup's rim, the antenna's
+    // ball); perception gives no orientation, so the hand's is free.
+    const auto grasp = [&](const Eigen::Vector3d& at) {
+      if (!manipulation_) return fail(rcp::code::kUnavailable, "no manipulation component");
+      const Eigen::Vector3d size = size_of(record(step.object));
+      const double below = std::min(kGraspBelowTopM, 0.5 * size.z());
+      sdk::ManipulationRequest req;
+      req.type = sdk::ManipulationRequest::Grasp;
+      req.object = step.object;
+      req.frame = sdk::kBaseFrame;
+      req.target = Eigen::Isometry3d::Identity();
+      req.target.translation() = in_base(at) + Eigen::Vector3d(0, 0, 0.5 * size.z() - below);
+      req.position_only = true;
+      req.tolerance_m = 0.01;
+      manipulation_->request(req);
+      a.arm = true;
+      held_hang_m_ = size.z() - below;
+      a.enter(Phase::Grasp, t_s);
+      return false;
+    };
+    // GOTO or GRAB at its spot.
+    const auto arrived = [&]() {
+      if (step.task == Task::Grab) {
+        const auto at = where(step.object);
+        if (!at) return fail(rcp::code::kMotionFailed, "not seen: " + object_ref(step.object) + " went out of sight");
+        return grasp(*at);
+      }
+      // A place (an object whose record says `role: place`) is where the next DROP puts
+      // what the hand holds.
+      const auto rec = record(step.object);
+      bool is_place = false;
+      if (rec) {
+        const auto role = rec->attributes.find("role");
+        is_place = role != rec->attributes.end() && role->second == "place";
+      }
+      place_ = is_place ? step.object : "";
+      if (step_done()) {
+        if (owner) ok(*owner, r.id, rcp::Progress::Completed);
+        return true;
+      }
+      return false;
+    };
 
     switch (a.phase) {
       case Phase::Begin: {
         if (step.task == Task::Drop) {
           if (!manipulation_) return fail(rcp::code::kUnavailable, "no manipulation component");
-          const SeenObject* place = world_ && !place_.empty() ? world_->find(place_) : nullptr;
+          const auto place = place_.empty() ? std::nullopt : where(place_);
           sdk::ManipulationRequest req;
           req.type = sdk::ManipulationRequest::Release;
           req.release_in_place = true;
-          if (place && held_ == step.object) {
+          if (place && world_ && held_ == step.object) {
             // On the place the robot went to: above its top by the held object's hang,
             // as near the hand's work spot as keeps the object on the place.
             const Eigen::Vector3d p = in_base(*place);
@@ -423,12 +509,25 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
           a.arm = true;
           break;
         }
-        if (!seen) {
-          if (step.task == Task::Grab || !locomotion_) {
+        if (step.task == Task::Grab) {
+          const auto at = where(step.object);
+          if (!at) {
             return fail(rcp::code::kMotionFailed,
                         "not seen: perception has not seen " + object_ref(step.object) +
                             " (QUERY SENSOR [objects] lists what it has seen)");
           }
+          // Not at the hand's work spot: step in (or back) first.
+          const Eigen::Vector3d p = in_base(*at);
+          if (locomotion_ && (p.head<2>() - Eigen::Vector2d(kWorkX, kHandY)).norm() > kArriveM) {
+            plan({kWorkX, kHandY}, *at, true);
+            walk(true);
+            break;
+          }
+          if (arrived()) return true;
+          break;
+        }
+        anchors_.erase(step.object);  // measured again on the way
+        if (!seen) {
           sdk::LocomotionRequest turn;
           turn.type = sdk::LocomotionRequest::Turn;
           turn.angle_rad = kSearchTurnRad;
@@ -437,20 +536,12 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
           a.enter(Phase::Search, t_s);
           break;
         }
-        if (step.task == Task::Grab || !locomotion_) {
-          // Already before it (a GOTO came first) or no legs: look, then step in if needed.
-          a.enter(Phase::Look, t_s);
-          a.look_until_s = t_s + kLookS;
-          break;
-        }
-        plan(false);
-        walk();
+        go_for();
         break;
       }
       case Phase::Search: {
         if (seen) {  // the walker replans from the step of the turn in progress
-          plan(false);
-          walk();
+          go_for();
           break;
         }
         const auto status = locomotion_->status();
@@ -479,19 +570,24 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
           return fail(rcp::code::kBusy, "locomotion stopped");
         }
         if (status == sdk::MotionStatus::Completed) {
-          a.enter(Phase::Look, t_s);
-          a.look_until_s = t_s + kLookS;
+          if (!a.final_leg) {
+            look();
+            break;
+          }
+          if (arrived()) return true;
           break;
         }
-        // Seen again on the way: a goal that moved is walked to anew (the walker replans
-        // from the step in progress).
-        if (seen && seen->seen_s > a.plan_seen_s && t_s - a.plan_s >= kReplanPeriodS) {
+        // Seen again on the way to the approach: a goal that moved is walked to anew (the
+        // walker replans from the step in progress).
+        const double left = std::hypot(a.goal.x() - odometry.x, a.goal.y() - odometry.y);
+        if (!a.final_leg && seen && seen->seen_s > a.plan_seen_s &&
+            t_s - a.plan_s >= kReplanPeriodS && left > kReplanNearM) {
           const Eigen::Vector2d old_goal = a.goal;
           const double old_heading = a.heading;
-          plan(true);
-          if ((a.goal - old_goal).norm() > kReplanM ||
+          plan(a.spot, seen->position, true);
+          if ((a.goal - old_goal).norm() > kReplanM + kReplanShare * left ||
               std::abs(wrap(a.heading - old_heading)) > kReplanRad) {
-            walk();
+            walk(false);
           } else {
             a.goal = old_goal;
             a.heading = old_heading;
@@ -500,59 +596,22 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         break;
       }
       case Phase::Look: {
+        // Standing at the approach, the head on the object: the mean of the frames.
+        if (seen && seen->seen_s > a.last_seen_s && seen->seen_s >= a.phase_s) {
+          a.sum += seen->position;
+          ++a.count;
+          a.last_seen_s = seen->seen_s;
+        }
         if (t_s < a.look_until_s) break;
-        if (!seen) {
+        if (a.count == 0 && !seen) {
           return fail(rcp::code::kMotionFailed,
                       "not seen: " + object_ref(step.object) + " went out of sight");
         }
-        const Eigen::Vector3d p = in_base(*seen);
-        const double error = (p.head<2>() - spot).norm();
-        if (error > kArriveM && locomotion_) {
-          if (a.corrections >= kCorrections) {
-            return fail(rcp::code::kMotionFailed,
-                        "not reachable: after " + std::to_string(a.corrections + 1) +
-                            " walks " + object_ref(step.object) + " is still " +
-                            fixed(error, 3) + " m from where the robot needs it (at (" +
-                            fixed(p.x(), 3) + ", " + fixed(p.y(), 3) + ") in the base frame)");
-          }
-          ++a.corrections;
-          plan(error < kFarM);
-          walk();
-          break;
-        }
-        if (step.task == Task::Goto) {
-          // A place (an object whose record says `role: place`) is where the next DROP
-          // puts what the hand holds.
-          const auto rec = record(step.object);
-          bool is_place = false;
-          if (rec) {
-            const auto role = rec->attributes.find("role");
-            is_place = role != rec->attributes.end() && role->second == "place";
-          }
-          place_ = is_place ? step.object : "";
-          if (step_done()) {
-            if (owner) ok(*owner, r.id, rcp::Progress::Completed);
-            return true;
-          }
-          break;
-        }
-        // GRAB: close the hand a little below the object's top (a cup's rim, the antenna's
-        // ball); perception gives no orientation, so the hand's is free.
-        if (!manipulation_) return fail(rcp::code::kUnavailable, "no manipulation component");
-        const Eigen::Vector3d size = size_of(record(step.object));
-        const double below_top = size.z() > 0 ? 0.5 * size.z() - std::min(kGraspBelowTopM, 0.5 * size.z()) : 0;
-        sdk::ManipulationRequest req;
-        req.type = sdk::ManipulationRequest::Grasp;
-        req.object = step.object;
-        req.frame = sdk::kBaseFrame;
-        req.target = Eigen::Isometry3d::Identity();
-        req.target.translation() = p + Eigen::Vector3d(0, 0, below_top);
-        req.position_only = true;
-        req.tolerance_m = 0.01;
-        manipulation_->request(req);
-        a.arm = true;
-        held_hang_m_ = size.z() > 0 ? size.z() - std::min(kGraspBelowTopM, 0.5 * size.z()) : 0;
-        a.enter(Phase::Grasp, t_s);
+        const Eigen::Vector3d at = a.count > 0 ? Eigen::Vector3d(a.sum / a.count) : seen->position;
+        anchors_[step.object] = at;
+        a.seen_at = in_base(at).head<2>();
+        plan({kStandoffM, kHandY}, at, true);
+        walk(true);
         break;
       }
       case Phase::Grasp:
@@ -567,6 +626,7 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         if (status == sdk::MotionStatus::Stopped) return fail(rcp::code::kBusy, "manipulation stopped");
         if (a.phase == Phase::Grasp) {
           held_ = step.object;
+          anchors_.erase(step.object);  // it goes with the hand now
         } else {
           held_.clear();
           place_.clear();
@@ -595,6 +655,10 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
       text += " done=" + fixed(100 * done, 0) + "% left=" + fixed(left, 2) + "m";
     } else if (a.phase == Phase::Search) {
       text += " turned=" + fixed(a.turns * kSearchTurnRad * 180 / kPi, 0) + "deg";
+    }
+    // Where the object was at the last look, in the base frame: the console sees how near.
+    if (a.seen_at.allFinite()) {
+      text += " seen_at=" + fixed(a.seen_at.x(), 3) + "," + fixed(a.seen_at.y(), 3);
     }
     if (!a.behaviour.empty()) {
       text += " behaviour=" + a.behaviour + " step=" + std::to_string(a.current + 1) + "/" +

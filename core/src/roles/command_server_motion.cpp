@@ -92,7 +92,10 @@ CommandServer::HeadJoints CommandServer::find_head_joints(const sdk::Plant& plan
       const Eigen::VectorXd q0 = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.dof()));
       const sdk::Jacobian j = model.jacobian(q0, frame);
       double best_pan = 0.7, best_tilt = 0.7;  // an axis within ~45° of the direction
-      for (std::size_t k : model.chain(frame)) {
+      // From the camera down: the head's own joints, not a waist of the same axis.
+      const std::vector<std::size_t> chain = model.chain(frame);
+      for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+        const std::size_t k = *it;
         // The angular rows of a revolute joint's column are its axis in the root frame.
         const Eigen::Vector3d axis = j.col(static_cast<Eigen::Index>(k)).tail<3>();
         if (std::abs(axis.z()) > best_pan) {

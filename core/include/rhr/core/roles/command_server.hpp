@@ -262,6 +262,9 @@ class CommandServer {
   std::string place_;
   std::string held_;
   double held_hang_m_ = 0;  // how far the held object's bottom hangs below the hand
+  std::uint64_t walker_updates_ = 0;  // by the executive's tasks
+  // Where GOTO OBJECT measured each object from its approach point, odometry frame.
+  std::map<std::string, Eigen::Vector3d> anchors_;
   std::unique_ptr<Verifier> verifier_;
   std::unique_ptr<LoginGuard> guard_;
 };
