@@ -1944,49 +1944,55 @@ TEST_F(CommandServerGraphTest, ObjectsPerceptionSawAreListedAndReached) {
   const auto got = [&](const std::string& line) {
     return std::find(seen.begin(), seen.end(), line) != seen.end();
   };
-  // GOTO OBJECT walks to the stand-off before the cup: 0.22 m ahead of the base and 0.07 m
-  // to its right, heading so that the robot walks straight at it.
+  // GOTO OBJECT walks first to an approach point, the cup 0.6 m ahead of the base and 0.07 m
+  // to its right (where the whole of it is in view), heading so that the robot walks
+  // straight at it; it looks there, then walks on to the stand-off, 0.22 m before the cup.
+  const auto cup_in = [](const rhr::sdk::LocomotionRequest& go, const Eigen::Vector2d& at) {
+    const double h = *go.heading_rad;
+    const Eigen::Vector2d d = at - Eigen::Vector2d(go.x, go.y);
+    return Eigen::Vector2d(std::cos(h) * d.x() + std::sin(h) * d.y(),
+                           -std::sin(h) * d.x() + std::cos(h) * d.y());
+  };
   EXPECT_EQ(send("GOTO OBJECT(cup)"), (Lines{"OK COMMAND 5 QUEUED"}));
   run(0.05);
   EXPECT_TRUE(got("OK COMMAND 5 STARTED")) << ::testing::PrintToString(seen);
   ASSERT_EQ(legs.requests.size(), 1u);
-  const auto& go = legs.requests[0];
-  EXPECT_EQ(go.type, rhr::sdk::LocomotionRequest::GoTo);
-  ASSERT_TRUE(go.heading_rad.has_value());
-  const double h = *go.heading_rad;
-  const Eigen::Vector2d d = Eigen::Vector2d(1.0, 1.45) - Eigen::Vector2d(go.x, go.y);
-  EXPECT_NEAR(std::cos(h) * d.x() + std::sin(h) * d.y(), 0.22, 1e-9);
-  EXPECT_NEAR(-std::sin(h) * d.x() + std::cos(h) * d.y(), -0.07, 1e-9);
+  const auto approach = legs.requests[0];
+  EXPECT_EQ(approach.type, rhr::sdk::LocomotionRequest::GoTo);
+  ASSERT_TRUE(approach.heading_rad.has_value());
+  EXPECT_LT((cup_in(approach, {1.0, 1.45}) - Eigen::Vector2d(0.6, -0.07)).norm(), 1e-9);
   // From the origin towards the goal is the heading: the robot walks straight.
-  EXPECT_NEAR(std::atan2(go.y, go.x), h, 1e-9);
-  // This robot's odometry never moves: after the first walk and two corrections the cup
-  // is still where it was, and the GOTO says so.
-  run(5);
-  EXPECT_EQ(legs.requests.size(), 3u);
-  bool said = false;
-  for (const auto& l : seen) {
-    said |= l.rfind("KO COMMAND 5 551 GOTO OBJECT(cup): not reachable: after 3 walks OBJECT(cup) "
-                    "is still ",
-                    0) == 0;
-  }
-  EXPECT_TRUE(said) << ::testing::PrintToString(seen);
-  EXPECT_TRUE(got("NOTIFY STATE PROGRESS 5 GOTO OBJECT(cup) phase=looking"))
-      << ::testing::PrintToString(seen);
+  EXPECT_NEAR(std::atan2(approach.y, approach.x), *approach.heading_rad, 1e-9);
+  run(2);
+  ASSERT_EQ(legs.requests.size(), 2u);
+  const auto standoff = legs.requests[1];
+  ASSERT_TRUE(standoff.heading_rad.has_value());
+  EXPECT_NEAR(*standoff.heading_rad, *approach.heading_rad, 1e-12);
+  EXPECT_LT((cup_in(standoff, {1.0, 1.45}) - Eigen::Vector2d(0.22, -0.07)).norm(), 1e-9);
+  EXPECT_TRUE(got("OK COMMAND 5 COMPLETED")) << ::testing::PrintToString(seen);
+  EXPECT_NE(std::find_if(replies_.begin(), replies_.end(),
+                         [](const std::string& l) {
+                           return l.rfind("NOTIFY STATE PROGRESS 5 GOTO OBJECT(cup) phase=looking",
+                                          0) == 0;
+                         }),
+            replies_.end());
 
-  // GRAB of a cup at the hand's work spot grasps it there, in the base frame, the hand's
-  // orientation free.
+  // GRAB steps in to the hand's work spot (this robot's odometry never moves, so it walks)
+  // and grasps the cup where the approach measured it, in the base frame, the hand's
+  // orientation free; a sighting from nearer does not move it.
   rhr::sdk::Detection near = cup;
   near.position_base = Eigen::Vector3d(0.14, -0.07, 0.1);
   world.update({near}, rhr::sdk::Pose2D{0, 0, 0, 1});
   EXPECT_EQ(send("GRAB OBJECT(cup)"), (Lines{"OK COMMAND 6 QUEUED"}));
   run(1.0);
-  EXPECT_EQ(legs.requests.size(), 3u) << "no step was needed";
+  ASSERT_EQ(legs.requests.size(), 3u);
+  EXPECT_LT((cup_in(legs.requests[2], {1.0, 1.45}) - Eigen::Vector2d(0.14, -0.07)).norm(), 1e-9);
   ASSERT_EQ(arm.requests.size(), 1u);
   EXPECT_EQ(arm.requests[0].type, rhr::sdk::ManipulationRequest::Grasp);
   EXPECT_EQ(arm.requests[0].object, "cup");
   EXPECT_EQ(arm.requests[0].frame, rhr::sdk::kBaseFrame);
   EXPECT_TRUE(arm.requests[0].position_only);
-  EXPECT_LT((arm.requests[0].target.translation() - Eigen::Vector3d(0.14, -0.07, 0.1)).norm(),
+  EXPECT_LT((arm.requests[0].target.translation() - Eigen::Vector3d(1.0, 1.45, 0.1)).norm(),
             1e-9);
   EXPECT_TRUE(got("OK COMMAND 6 COMPLETED")) << ::testing::PrintToString(seen);
   // An object never seen: GRAB says so at once.

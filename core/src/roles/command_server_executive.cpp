@@ -43,6 +43,18 @@ constexpr double kLookS = 0.8;    // standing still at the approach, looking
 // whole of it is in the cameras' view, and measures it there.
 constexpr double kApproachM = 0.6;
 constexpr double kApproachSlackM = 0.15;
+constexpr double kLegM = 3.0;
+constexpr int kRetreatSteps = 2;  // backwards after a grasp or a placing
+// What an object was taken from or put on is walked round at its radius plus this much
+// (the robot's half width and a margin); a detour leg ends kDetourMarginM beyond that.
+constexpr double kBodyClearanceM = 0.18;
+constexpr double kSupportRadiusM = 0.15;  // a rock under a picked object, unknown in size
+constexpr double kDetourMarginM = 0.08;
+constexpr int kMaxDetours = 3;
+constexpr std::size_t kMaxObstacles = 16;
+constexpr double kRetreatStepM = 0.1;
+constexpr int kMaxLegs = 20;
+constexpr int kRetries = 4;  // shorter legs after a keep-out refused one
 constexpr double kSearchTurnRad = kPi / 3;  // the cameras' horizontal field of view
 constexpr int kSearchTurns = 6;
 constexpr double kProgressPeriodS = 1.0;
@@ -91,7 +103,7 @@ class CommandServer::Action {
     Task task;
     std::string object;
   };
-  enum class Phase { Begin, Search, Walk, Look, Grasp, Place, Release, Done };
+  enum class Phase { Begin, Search, Walk, Look, Grasp, Place, Release, Retreat, Done };
 
   std::vector<Step> steps;
   std::string behaviour;  // empty: one command
@@ -106,6 +118,13 @@ class CommandServer::Action {
   Eigen::Vector2d goal = Eigen::Vector2d::Zero();  // odometry frame, the feet's middle
   Eigen::Vector2d spot = Eigen::Vector2d::Zero();  // where the walk puts the object, base frame
   bool final_leg = false;  // the walk to the stand-off (or the work spot): no replanning
+  bool leg = false;        // a leg towards a far object
+  bool detour = false;     // a leg round an obstacle
+  int detours = 0;
+  double leg_scale = 1;
+  int retries = 0;
+  int legs_walked = 0;
+  Eigen::Vector3d target_at = Eigen::Vector3d::Zero();  // the estimate the walk is for
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();  // of the positions seen during a look
   int count = 0;
   double last_seen_s = -1;
@@ -145,6 +164,8 @@ class CommandServer::Action {
         return "placing";
       case Phase::Release:
         return "releasing";
+      case Phase::Retreat:
+        return "backing";
       case Phase::Done:
         return "done";
     }
@@ -380,15 +401,56 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
       a.look_until_s = t_s + kLookS;
       a.enter(Phase::Look, t_s);
     };
-    // GOTO: from afar, first to where the whole object is in view; near, look from here.
-    const auto go_for = [&]() {
-      const Eigen::Vector2d d = seen->position.head<2>() - Eigen::Vector2d(base.x, base.y);
-      if (d.norm() > kApproachM + kApproachSlackM) {
-        plan({kApproachM, kHandY}, seen->position, false);
-        walk(false);
-      } else {
+    // GOTO: from afar, first to where the whole object is in view, in legs of at most
+    // kLegM with a look at the end of each (perception's error grows as the distance
+    // squared: the antenna site 10 m away is seen 2 m short); near, look from here.
+    const auto go_for = [&](const Eigen::Vector3d& at) {
+      a.target_at = at;
+      const Eigen::Vector2d from(base.x, base.y);
+      const Eigen::Vector2d d = at.head<2>() - from;
+      const double n = d.norm();
+      if (n <= kApproachM + kApproachSlackM) {
         look();
+        return;
       }
+      const double leg = kLegM * a.leg_scale;
+      // Round what the robot took an object from or put one on: its feet would meet it.
+      const Eigen::Vector2d end = at.head<2>() - d / n * kApproachM;
+      for (const auto& [where_at, radius] : obstacles_) {
+        if (a.detours >= kMaxDetours) break;
+        const Eigen::Vector2d seg = end - from;
+        const double u = std::clamp((where_at - from).dot(seg) / std::max(seg.squaredNorm(), 1e-9),
+                                    0.0, 1.0);
+        const Eigen::Vector2d closest = from + u * seg;
+        if (u <= 0 || u >= 1 || (closest - where_at).norm() >= radius) continue;
+        Eigen::Vector2d side(-seg.y(), seg.x());
+        side.normalize();
+        if ((closest - where_at).dot(side) < 0) side = -side;
+        const Eigen::Vector2d w = where_at + side * (radius + kDetourMarginM);
+        a.heading = std::atan2(w.y() - from.y(), w.x() - from.x());
+        a.goal = w - rotate(a.heading, offset);
+        a.planned = true;
+        a.plan_s = t_s;
+        a.plan_seen_s = seen ? seen->seen_s : -1;
+        a.leg = a.detour = true;
+        ++a.detours;
+        walk(false);
+        return;
+      }
+      a.detour = false;
+      if (n - kApproachM > leg) {
+        a.heading = std::atan2(d.y(), d.x());
+        a.goal = from + d / n * leg - rotate(a.heading, offset);
+        a.spot = Eigen::Vector2d::Zero();
+        a.planned = true;
+        a.plan_s = t_s;
+        a.plan_seen_s = seen ? seen->seen_s : -1;
+        a.leg = true;
+      } else {
+        plan({kApproachM * std::min(1.0, a.leg_scale + 0.25), kHandY}, at, false);
+        a.leg = false;
+      }
+      walk(false);
     };
     const auto in_base = [&](const Eigen::Vector3d& p) { return world_->in_base(p, odometry); };
     const auto locomotion_failed = [&]() {
@@ -419,7 +481,8 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         const double keep_report = a.last_report_s;
         const auto pan = a.head_pan, tilt = a.head_tilt;
         a.enter(Phase::Begin, t_s);
-        a.turns = 0;
+        a.turns = a.retries = a.legs_walked = a.detours = 0;
+        a.leg_scale = 1;
         a.planned = false;
         a.start_left_m = 0;
         a.last_report_s = keep_report;
@@ -536,12 +599,12 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
           a.enter(Phase::Search, t_s);
           break;
         }
-        go_for();
+        go_for(seen->position);
         break;
       }
       case Phase::Search: {
         if (seen) {  // the walker replans from the step of the turn in progress
-          go_for();
+          go_for(seen->position);
           break;
         }
         const auto status = locomotion_->status();
@@ -565,11 +628,23 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
       }
       case Phase::Walk: {
         const auto status = locomotion_->status();
+        if (status == sdk::MotionStatus::Failed && !a.final_leg && a.retries < kRetries &&
+            locomotion_->failure().reason == sdk::LocomotionFailure::Unreachable) {
+          // A leg or an approach point in a keep-out area: a shorter one.
+          ++a.retries;
+          a.leg_scale *= 0.6;
+          go_for(a.target_at);
+          break;
+        }
         if (status == sdk::MotionStatus::Failed) return locomotion_failed();
         if (status == sdk::MotionStatus::Stopped) {
           return fail(rcp::code::kBusy, "locomotion stopped");
         }
         if (status == sdk::MotionStatus::Completed) {
+          if (a.detour) {
+            go_for(a.target_at);
+            break;
+          }
           if (!a.final_leg) {
             look();
             break;
@@ -580,7 +655,7 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         // Seen again on the way to the approach: a goal that moved is walked to anew (the
         // walker replans from the step in progress).
         const double left = std::hypot(a.goal.x() - odometry.x, a.goal.y() - odometry.y);
-        if (!a.final_leg && seen && seen->seen_s > a.plan_seen_s &&
+        if (!a.final_leg && !a.leg && seen && seen->seen_s > a.plan_seen_s &&
             t_s - a.plan_s >= kReplanPeriodS && left > kReplanNearM) {
           const Eigen::Vector2d old_goal = a.goal;
           const double old_heading = a.heading;
@@ -608,6 +683,16 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
                       "not seen: " + object_ref(step.object) + " went out of sight");
         }
         const Eigen::Vector3d at = a.count > 0 ? Eigen::Vector3d(a.sum / a.count) : seen->position;
+        const double n = (at.head<2>() - Eigen::Vector2d(base.x, base.y)).norm();
+        if (n > kApproachM + kApproachSlackM) {  // still far: another leg
+          if (++a.legs_walked > kMaxLegs) {
+            return fail(rcp::code::kMotionFailed,
+                        "not reachable: after " + std::to_string(kMaxLegs) + " legs " +
+                            object_ref(step.object) + " is still " + fixed(n, 2) + " m away");
+          }
+          go_for(at);
+          break;
+        }
         anchors_[step.object] = at;
         a.seen_at = in_base(at).head<2>();
         plan({kStandoffM, kHandY}, at, true);
@@ -626,11 +711,44 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         if (status == sdk::MotionStatus::Stopped) return fail(rcp::code::kBusy, "manipulation stopped");
         if (a.phase == Phase::Grasp) {
           held_ = step.object;
+          if (const auto at = where(step.object)) {
+            obstacles_.emplace_back(at->head<2>(), kSupportRadiusM + kBodyClearanceM);
+          }
           anchors_.erase(step.object);  // it goes with the hand now
         } else {
+          if (a.phase == Phase::Place) {
+            if (const auto at = where(place_)) {
+              const Eigen::Vector3d size = size_of(record(place_));
+              obstacles_.emplace_back(at->head<2>(), 0.5 * size.head<2>().norm() + kBodyClearanceM);
+            }
+          }
           held_.clear();
           place_.clear();
         }
+        while (obstacles_.size() > kMaxObstacles) obstacles_.erase(obstacles_.begin());
+        // Back off what the object stood on (or now stands on): the next walk may start
+        // towards it or turn beside it, and its feet would meet the rock.
+        if (locomotion_ && a.phase != Phase::Release) {
+          sdk::LocomotionRequest back;
+          back.type = sdk::LocomotionRequest::Walk;
+          back.steps = -kRetreatSteps;
+          back.step_length_m = kRetreatStepM;
+          locomotion_->request(back);
+          a.legs = true;
+          a.enter(Phase::Retreat, t_s);
+          break;
+        }
+        if (step_done()) {
+          if (owner) ok(*owner, r.id, rcp::Progress::Completed);
+          return true;
+        }
+        break;
+      }
+      case Phase::Retreat: {
+        const auto status = locomotion_->status();
+        if (status == sdk::MotionStatus::Running) break;
+        if (status == sdk::MotionStatus::Failed) return locomotion_failed();
+        if (status == sdk::MotionStatus::Stopped) return fail(rcp::code::kBusy, "locomotion stopped");
         if (step_done()) {
           if (owner) ok(*owner, r.id, rcp::Progress::Completed);
           return true;

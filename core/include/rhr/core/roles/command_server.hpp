@@ -265,6 +265,9 @@ class CommandServer {
   std::uint64_t walker_updates_ = 0;  // by the executive's tasks
   // Where GOTO OBJECT measured each object from its approach point, odometry frame.
   std::map<std::string, Eigen::Vector3d> anchors_;
+  // What the robot took objects from or put them on (centre, radius to keep, odometry
+  // frame): walked round by GOTO OBJECT, as the walker's map knows only the craters.
+  std::vector<std::pair<Eigen::Vector2d, double>> obstacles_;
   std::unique_ptr<Verifier> verifier_;
   std::unique_ptr<LoginGuard> guard_;
 };
