@@ -125,6 +125,9 @@ class Formatter {
     if (!m.task.empty()) lit(" ").name(m.task, "USE task");
   }
   void operator()(const DropObject& m) { lit("DROP ").object(m.object, "DROP object"); }
+  void operator()(const RunBehaviour& m) {
+    lit("RUN BEHAVIOUR ").name(m.name, "RUN BEHAVIOUR name");
+  }
   void operator()(const SelectStrategy& m) {
     if (m.strategies.empty()) invalid("SELECT STRATEGY needs at least one strategy");
     lit("SELECT STRATEGY FOR ").id(m.command_id).lit(" ").list(m.strategies, "strategy");

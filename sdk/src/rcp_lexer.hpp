@@ -164,7 +164,7 @@ std::optional<std::uint64_t> parse_id(std::string_view t);
 
 // ---- verbs -----------------------------------------------------------------------------
 
-inline constexpr std::array<std::pair<std::string_view, Verb>, 20> kVerbs = {{
+inline constexpr std::array<std::pair<std::string_view, Verb>, 21> kVerbs = {{
     {"CONNECT", Verb::Connect},
     {"DISCONNECT", Verb::Disconnect},
     {"CONTROL", Verb::Control},
@@ -185,6 +185,7 @@ inline constexpr std::array<std::pair<std::string_view, Verb>, 20> kVerbs = {{
     {"PARAM", Verb::Param},
     {"NOTIFY", Verb::Notify},
     {"REJECT", Verb::Reject},
+    {"RUN", Verb::Run},
 }};
 
 /// The verb a word names, in any letter case.

@@ -181,6 +181,12 @@ struct DropObject {
   std::string object;
   friend bool operator==(const DropObject& a, const DropObject& b) { return a.object == b.object; }
 };
+/// `RUN BEHAVIOUR <name>` — runs the store's behaviour of that name (its object and task
+/// steps, in order) as one command; each step is reported as it starts and ends.
+struct RunBehaviour {
+  std::string name;
+  friend bool operator==(const RunBehaviour& a, const RunBehaviour& b) { return a.name == b.name; }
+};
 /// `USE STRATEGY FOR <cmd_id> <strategy>` — the operator's answer to SELECT STRATEGY.
 struct UseStrategy {
   std::uint64_t command_id = 0;
@@ -325,7 +331,8 @@ using Command =
                  QuerySensor, QueryPosition, Position, GotoObject, GotoPoint, GrabObject, UseObject,
                  DropObject, SelectStrategy, UseStrategy, Ok, Ko, SensorData, ParamData,
                  NotifySkillRequired, NotifySkillReady, NotifyState, NotifySensor, NotifyMessage,
-                 NotifySkillRefused, RejectSkill>;
+                 NotifySkillRefused, RejectSkill,
+                 RunBehaviour>;
 
 /// The first keyword of a line.
 enum class Verb {
@@ -349,6 +356,7 @@ enum class Verb {
   Param,
   Notify,
   Reject,  ///< rhr: REJECT SKILL
+  Run,
 };
 
 /// Who sends a kind of line. Either end numbers the commands it receives.
