@@ -28,7 +28,7 @@ if(RHR_BUILD_TESTS)
   rhr_add_contract_test(rhr_simbody COMPONENT simbody KIND plant)
   rhr_add_static_plugin_test(rhr_simbody_tests
     TESTS tests/physics_test.cpp tests/scene_test.cpp tests/camera_test.cpp tests/validate_test.cpp
-    tests/broad_phase_test.cpp
+    tests/broad_phase_test.cpp tests/speed_test.cpp
     SOURCES src/simbody_plant.cpp VERSION 1.0.0 LABELS sanitize
     DEFINITIONS RHR_TEST_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   target_link_libraries(rhr_simbody_tests PRIVATE rhr_simbody_world)

@@ -27,6 +27,23 @@ void AabbTree::build(const std::vector<Eigen::Vector3d>& centres, const std::vec
   build_node(0, static_cast<int>(n));
 }
 
+void AabbTree::build_boxes(const std::vector<Eigen::AlignedBox3d>& boxes,
+                           const std::vector<Eigen::Vector3d>& centres, double margin) {
+  const std::size_t n = boxes.size();
+  centres_ = centres;
+  order_.resize(n);
+  boxes_.resize(n);
+  const Eigen::Vector3d widen = Eigen::Vector3d::Constant(margin);
+  for (std::size_t i = 0; i < n; ++i) {
+    boxes_[i] = Eigen::AlignedBox3d(boxes[i].min() - widen, boxes[i].max() + widen);
+    order_[i] = static_cast<int>(i);
+  }
+  nodes_.clear();
+  if (n == 0) return;
+  nodes_.reserve(2 * n);
+  build_node(0, static_cast<int>(n));
+}
+
 int AabbTree::build_node(int begin, int end) {
   const int index = static_cast<int>(nodes_.size());
   nodes_.emplace_back();

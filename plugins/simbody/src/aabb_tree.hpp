@@ -19,6 +19,10 @@ class AabbTree {
   /// (to absorb rounding: a sphere the exact test accepts is always listed).
   void build(const std::vector<Eigen::Vector3d>& centres, const std::vector<double>& radii,
              double margin);
+  /// Builds the tree over boxes i = 0..n-1 given as they are (a solid's own tight bounds);
+  /// `centres` (one per box, inside it) steer the splits. Each box is widened by `margin`.
+  void build_boxes(const std::vector<Eigen::AlignedBox3d>& boxes,
+                   const std::vector<Eigen::Vector3d>& centres, double margin);
   /// Appends to `out` the index of every sphere whose box overlaps the box around the ball
   /// (p, r), in no particular order.
   void query(const Eigen::Vector3d& p, double r, std::vector<int>& out) const;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <spdlog/spdlog.h>
@@ -35,6 +36,15 @@ class SimbodyPlant : public sdk::Plant {
         sdk::ParamSpec::real("max_step_s", 0.001)
             .range(1e-5, 0.01)
             .describe("longest integration step; a longer tick is split into equal steps"),
+        sdk::ParamSpec::real("rest_speed", 1e-5)
+            .range(0, 1e-2)
+            .describe("a plant whose every joint and body has moved slower than this (rad/s, "
+                      "m/s) for rest_after_s, with constant commands and no wrench, rests: "
+                      "a step only advances the time until a command or wrench changes; 0: "
+                      "never rest"),
+        sdk::ParamSpec::real("rest_after_s", 0.2)
+            .range(0.001, 100)
+            .describe("how long the plant must be still before it rests"),
         sdk::ParamSpec::real("contact_stiffness", 1e5)
             .range(1e2, 1e7)
             .describe("N/m per robot contact point (sole corners, link box corners)"),
@@ -158,6 +168,7 @@ class SimbodyPlant : public sdk::Plant {
     Scene scene = std::move(s.scene);
     const Eigen::VectorXd q0 = s.q0;
     world_ = std::make_unique<World>(description_, model_path.string(), std::move(scene), o, q0);
+    images_.clear();
     renderer_ = std::make_unique<Renderer>(world_->scene());
 
     const double fov = params.get_double("camera_fov_deg") * 3.14159265358979323846 / 180;
@@ -227,6 +238,11 @@ class SimbodyPlant : public sdk::Plant {
   cv::Mat render(const std::string& camera) const override {
     for (const auto& cam : cameras_) {
       if (cam.name != camera) continue;
+      // Nothing has moved since this camera's last image (a resting plant): the same image.
+      auto& cached = images_[camera];
+      if (!cached.image.empty() && cached.revision == world_->revision()) {
+        return cached.image.clone();
+      }
       const int skip = world_->frame_body(cam.frame);  // the head carrying the camera
       items_.clear();
       for (const auto& d : world_->drawables()) {
@@ -235,6 +251,8 @@ class SimbodyPlant : public sdk::Plant {
       }
       cv::Mat image;
       renderer_->render(items_, cam, world_->frame_pose(cam.frame), image);
+      cached.image = image.clone();
+      cached.revision = world_->revision();
       return image;
     }
     throw std::out_of_range("no camera '" + camera + "' on this plant");
@@ -339,6 +357,8 @@ class SimbodyPlant : public sdk::Plant {
     o.gripper_joints = params.get_strings("gripper_joints");
     o.grip_frames = params.get_strings("grip_frames");
     o.camera_frames = params.get_strings("cameras");
+    o.rest_speed = params.get_double("rest_speed");
+    o.rest_after_s = params.get_double("rest_after_s");
     return o;
   }
 
@@ -348,6 +368,11 @@ class SimbodyPlant : public sdk::Plant {
   std::unique_ptr<World> world_;
   std::unique_ptr<Renderer> renderer_;
   mutable std::vector<Renderer::Item> items_;
+  struct CachedImage {
+    cv::Mat image;
+    unsigned long revision = 0;
+  };
+  mutable std::map<std::string, CachedImage> images_;
   std::vector<sdk::CameraInfo> cameras_;
   double max_step_ = 0.001;
   double time_ = 0;

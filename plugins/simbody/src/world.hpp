@@ -52,6 +52,14 @@ struct WorldOptions {
   /// same step to rounding).
   bool exhaustive_contacts = false;
   bool single_island = false;
+  /// Rest (a quiescent plant): once every mobility has moved slower than `rest_speed`
+  /// (rad/s or m/s) and changed its speed by less than `rest_speed` · h per step for
+  /// `rest_after_s` of steps in a row, with no wrench acting, every position servo's set
+  /// point at its target and no hand closing, a step only advances the time: the state,
+  /// the contact forces and the sensors stay as they are. Any command that changes a
+  /// joint's mode or target, and any wrench, wakes it at once. 0: never rest.
+  double rest_speed = 1e-5;
+  double rest_after_s = 0.2;
 };
 
 class World {
@@ -75,6 +83,12 @@ class World {
   /// Advances by h seconds (one implicit step).
   void step(double h);
   double time() const { return time_; }
+  /// Whether the last step was a rest step (see WorldOptions::rest_speed), and how many
+  /// steps have rested since the world was built.
+  bool resting() const { return resting_; }
+  long rest_steps() const { return rest_steps_; }
+  /// Counts the steps that moved anything: equal revisions, equal scenes (camera images).
+  unsigned long revision() const { return revision_; }
   /// Opens Simbody's visualizer (a separate process; needs a display) and shows every
   /// 1/30 s of simulated time from then on.
   void show();
@@ -93,6 +107,9 @@ class World {
   /// matrix, one dense solve), timed over `calls` at the current state: the floor any
   /// Simbody-based implicit step pays, as a benchmark peer.
   double dynamics_floor_seconds(int calls);
+  /// Largest difference between the mass matrix the step builds and Simbody's calcM at the
+  /// current state, relative to calcM's largest entry (a check for tests).
+  double mass_matrix_deviation();
   /// The object a hand holds, or empty.
   std::string held_object(std::size_t hand) const;
   std::size_t hand_count() const { return hands_.size(); }
@@ -126,6 +143,11 @@ class World {
   std::vector<Hand> hands_;
   double time_ = 0;
   double max_penetration_ = 0;
+  // Rest: the number of still steps in a row, whether the last step rested.
+  bool still() const;
+  long still_steps_ = 0, rest_steps_ = 0;
+  bool resting_ = false;
+  unsigned long revision_ = 0;
 };
 
 }  // namespace rhr::plugins::simbody

@@ -326,23 +326,42 @@ World::World(const std::string& urdf_text, const std::string& source, Scene scen
       w.points.push_back(p);
     }
   }
+  // Each body's points in one ball, around their middle.
+  w.group_of_point.assign(w.points.size(), -1);
+  for (std::size_t b = 0; b < w.bodies.size(); ++b) {
+    const auto& mine = points_of_body[b];
+    if (mine.empty()) continue;
+    Impl::PointGroup g;
+    g.body = static_cast<int>(b);
+    Eigen::AlignedBox3d span;
+    for (std::size_t q : mine) span.extend(w.points[q].p);
+    g.centre = span.center();
+    for (std::size_t q : mine) {
+      g.reach = std::max(g.reach, (w.points[q].p - g.centre).norm() + w.points[q].radius);
+      w.group_of_point[q] = static_cast<int>(w.point_groups.size());
+    }
+    w.point_groups.push_back(g);
+  }
+  w.group_clear.assign(w.point_groups.size(), 0);
   // The broad phase: static solids in a tree built once; the solids an object's point may
   // touch (any body's but the hands', which must close around objects) in a tree rebuilt
   // each step. Robot points only meet the world.
   {
+    // Static solids by their tight boxes: a cliff 14 m long has a bounding sphere that
+    // holds the whole corridor, its box only what is near it.
     std::vector<Vector3d> centres;
-    std::vector<double> reach;
+    std::vector<Eigen::AlignedBox3d> boxes;
     for (std::size_t s = 0; s < w.solids.size(); ++s) {
       const auto& solid = w.solids[s];
       if (solid.body < 0) {
         w.static_solids.push_back(static_cast<int>(s));
         centres.push_back(solid.shape.pose.translation());
-        reach.push_back(solid.reach);
+        boxes.push_back(world_bounds(solid.shape, solid.shape.pose));
       } else if (!w.bodies[static_cast<std::size_t>(solid.body)].hand) {
         w.moving_solids.push_back(static_cast<int>(s));
       }
     }
-    w.static_tree.build(centres, reach, kBroadPhaseMargin);
+    w.static_tree.build_boxes(boxes, centres, kBroadPhaseMargin);
     w.moving_centres.resize(w.moving_solids.size());
     w.moving_reach.resize(w.moving_solids.size());
   }

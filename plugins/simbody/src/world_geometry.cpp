@@ -2,6 +2,7 @@
 // and the visualizer's decorations.
 #include "world_internal.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace rhr::plugins::simbody {
@@ -85,6 +86,27 @@ double signed_distance(const Shape& s, const Isometry3d& x, const Vector3d& p, V
   }
   normal = x.linear() * n_local;
   return d;
+}
+
+Eigen::AlignedBox3d world_bounds(const Shape& s, const Isometry3d& x) {
+  Vector3d extent;
+  switch (s.type) {
+    case ShapeType::Box:
+      extent = x.linear().cwiseAbs() * s.half;
+      break;
+    case ShapeType::Sphere:
+      extent.setConstant(s.half.x());
+      break;
+    case ShapeType::Cylinder: {
+      const Vector3d axis = x.linear().col(2);
+      for (int i = 0; i < 3; ++i) {
+        extent[i] = std::abs(axis[i]) * s.half.z() +
+                    s.half.x() * std::sqrt(std::max(0.0, 1 - axis[i] * axis[i]));
+      }
+      break;
+    }
+  }
+  return {x.translation() - extent, x.translation() + extent};
 }
 
 void contact_points(const Shape& s, std::vector<std::pair<Vector3d, double>>& out) {

@@ -60,6 +60,9 @@ Eigen::Matrix3d unit_inertia(const Shape& s);
 /// normal at the nearest surface point.
 double signed_distance(const Shape& s, const Eigen::Isometry3d& x, const Eigen::Vector3d& p,
                        Eigen::Vector3d& normal);
+/// The axis-aligned box around a solid at world pose x (tight: a box's or a cylinder's
+/// own extent along each world axis, not its bounding sphere's).
+Eigen::AlignedBox3d world_bounds(const Shape& s, const Eigen::Isometry3d& x);
 /// Points that stand for a solid in contact: corners, rims, or a sphere's centre; each
 /// with its radius.
 void contact_points(const Shape& s, std::vector<std::pair<Eigen::Vector3d, double>>& out);
@@ -162,6 +165,7 @@ struct World::Impl {
                   imu_acceleration = Eigen::Vector3d::Zero();
   Eigen::Vector3d gravity{0, 0, -9.81};
   int nu = 0;
+  double rest_du = 0;  // the largest change of speed per step that is still (rest_speed · h)
 
   // The broad phase (aabb_tree.hpp): the static solids' tree, built once; the moving solids
   // a point of an object may touch (every body's but the hands'), rebuilt each step.
@@ -170,6 +174,16 @@ struct World::Impl {
   std::vector<Eigen::Vector3d> moving_centres;
   std::vector<double> moving_reach;
   std::vector<int> found, candidates;
+  // The contact points of each body, with a ball (centre in the body frame, radius) that
+  // holds every point's own ball: a body whose ball meets nothing is skipped whole.
+  struct PointGroup {
+    int body = 0;
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    double reach = 0;
+  };
+  std::vector<PointGroup> point_groups;
+  std::vector<int> group_of_point;
+  std::vector<char> group_clear;  // per group, this step: no point of it can touch anything
 
   // The implicit system, one island at a time (see Island).
   std::vector<int> body_of_u;   // mobility -> body
@@ -191,9 +205,15 @@ struct World::Impl {
   Eigen::Matrix<double, 3, Eigen::Dynamic> jac;
   std::vector<int> cols;
   std::vector<Eigen::Vector3d> col_vec, ang_vec;
+  std::vector<double> composite_mass;  // per body, of its subtree (add_mass_matrix)
+  std::vector<Eigen::Vector3d> composite_first, reference;
+  std::vector<Eigen::Matrix3d> composite_second;
 
   // The broad phase, the islands and their solve (world_step.cpp).
   void refresh_moving_tree();
+  /// Marks in `group_clear` the bodies whose points all lie clear of everything: above the
+  /// ground, and outside the broad phase's boxes of the solids they may meet.
+  void clear_groups(bool ground);
   /// Fills `candidates` with the solids point `p` (at `pw`) may touch, ascending, the ground
   /// (-2) first when there is one: every solid the old exhaustive list held that the broad
   /// phase cannot rule out.
@@ -244,41 +264,79 @@ struct World::Impl {
     if (!frozen_u[static_cast<std::size_t>(r)]) rhs[r] += v;
   }
 
-  // The joint-space mass matrix, sum over bodies of J^T diag(m, I) J at each centre of
-  // mass, added to the islands. Exact, and cheaper than Simbody's column-by-column calcM.
+  // The joint-space mass matrix by composite bodies: entry (a, b), a of body i and b of
+  // body i or one of its ancestors, is M v_a(c)·v_b(c) + w_aᵀ I w_b, with M, c and I the
+  // mass, centre of mass and inertia of the subtree at i, and (w, v(c)) the rigid motion
+  // each mobility gives it. Equal to the sum over bodies of Jᵀ diag(m, I) J at each centre
+  // of mass (and to Simbody's calcM) to rounding, at the cost of one pass over each
+  // body's chain instead of over every pair in it.
   void add_mass_matrix() {
-    for (std::size_t b = 0; b < bodies.size(); ++b) {
+    const std::size_t n = bodies.size();
+    composite_mass.resize(n);
+    composite_first.resize(n);
+    composite_second.resize(n);
+    reference.resize(n);
+    // Moments about each tree's root origin (near every body of it: no cancellation).
+    for (std::size_t b = 0; b < n; ++b) {
       const Body& body = bodies[b];
-      const Eigen::Vector3d c = body.x * body.com;
-      const Eigen::Matrix3d ic = body.x.linear() * body.inertia_com * body.x.linear().transpose();
-      cols.clear();
-      col_vec.clear();
-      ang_vec.clear();
-      for (int k = static_cast<int>(b); k >= 0; k = bodies[static_cast<std::size_t>(k)].parent) {
-        const Body& link = bodies[static_cast<std::size_t>(k)];
-        if (link.free) {
-          for (int i = 0; i < 3; ++i) {
-            cols.push_back(link.u0 + i);
-            col_vec.push_back(Eigen::Vector3d::Unit(i).cross(c - link.x.translation()));
-            ang_vec.push_back(Eigen::Vector3d::Unit(i));
-          }
-          for (int i = 0; i < 3; ++i) {
-            cols.push_back(link.u0 + 3 + i);
-            col_vec.push_back(Eigen::Vector3d::Unit(i));
-            ang_vec.push_back(Eigen::Vector3d::Zero());
-          }
-        } else {
-          cols.push_back(link.u0);
-          col_vec.push_back(link.axis_w.cross(c - link.x.translation()));
-          ang_vec.push_back(link.axis_w);
+      reference[b] = body.parent < 0 ? body.x.translation()
+                                     : reference[static_cast<std::size_t>(body.parent)];
+      const Eigen::Vector3d d = body.x * body.com - reference[b];
+      composite_mass[b] = body.mass;
+      composite_first[b] = body.mass * d;
+      composite_second[b] =
+          body.x.linear() * body.inertia_com * body.x.linear().transpose() +
+          body.mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
+    }
+    for (std::size_t b = n; b-- > 0;) {  // children follow their parents
+      const int parent = bodies[b].parent;
+      if (parent < 0) continue;
+      const auto p = static_cast<std::size_t>(parent);
+      composite_mass[p] += composite_mass[b];
+      composite_first[p] += composite_first[b];
+      composite_second[p] += composite_second[b];
+    }
+    struct Column {
+      int u;
+      Eigen::Vector3d w, v;  // angular velocity, velocity at the composite's centre
+    };
+    const auto columns_of = [](const Body& link, const Eigen::Vector3d& c, Column* out) {
+      if (!link.free) {
+        out[0] = {link.u0, link.axis_w, link.axis_w.cross(c - link.x.translation())};
+        return 1;
+      }
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d e = Eigen::Vector3d::Unit(k);
+        out[k] = {link.u0 + k, e, e.cross(c - link.x.translation())};
+        out[3 + k] = {link.u0 + 3 + k, Eigen::Vector3d::Zero(), e};
+      }
+      return 6;
+    };
+    Column mine[6], theirs[6];
+    for (std::size_t b = 0; b < n; ++b) {
+      const double m = composite_mass[b];
+      const Eigen::Vector3d d = composite_first[b] / m;
+      const Eigen::Vector3d c = reference[b] + d;
+      const Eigen::Matrix3d inertia =
+          composite_second[b] - m * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
+      const int count = columns_of(bodies[b], c, mine);
+      Eigen::Vector3d iw[6];
+      for (int a = 0; a < count; ++a) iw[a] = inertia * mine[a].w;
+      for (int a = 0; a < count; ++a) {
+        for (int k = 0; k <= a; ++k) {
+          const double v = m * mine[a].v.dot(mine[k].v) + mine[k].w.dot(iw[a]);
+          add_a(mine[a].u, mine[k].u, v);
+          if (k != a) add_a(mine[k].u, mine[a].u, v);
         }
       }
-      for (std::size_t i = 0; i < cols.size(); ++i) {
-        const Eigen::Vector3d iw = ic * ang_vec[i];
-        for (std::size_t j = 0; j <= i; ++j) {
-          const double v = body.mass * col_vec[i].dot(col_vec[j]) + ang_vec[j].dot(iw);
-          add_a(cols[i], cols[j], v);
-          if (j != i) add_a(cols[j], cols[i], v);
+      for (int k = bodies[b].parent; k >= 0; k = bodies[static_cast<std::size_t>(k)].parent) {
+        const int other = columns_of(bodies[static_cast<std::size_t>(k)], c, theirs);
+        for (int a = 0; a < count; ++a) {
+          for (int o = 0; o < other; ++o) {
+            const double v = m * mine[a].v.dot(theirs[o].v) + theirs[o].w.dot(iw[a]);
+            add_a(mine[a].u, theirs[o].u, v);
+            add_a(theirs[o].u, mine[a].u, v);
+          }
         }
       }
     }

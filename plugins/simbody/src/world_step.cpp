@@ -23,6 +23,37 @@ void World::Impl::refresh_moving_tree() {
   moving_tree.build(moving_centres, moving_reach, kBroadPhaseMargin);
 }
 
+void World::Impl::clear_groups(bool ground) {
+  // Slack on top of the points' own: the ball's bound and each point's position are
+  // rounded differently, and a group is skipped only when no point could touch.
+  constexpr double kSlack = kReachSlack + kBroadPhaseMargin;
+  for (std::size_t g = 0; g < point_groups.size(); ++g) {
+    const PointGroup& group = point_groups[g];
+    const Body& owner = bodies[static_cast<std::size_t>(group.body)];
+    const Eigen::Vector3d c = owner.x * group.centre;
+    const double r = group.reach + kSlack;
+    // The ground is at z = 0 or lower (a crater's floor): nothing below r touches it.
+    bool clear = !ground || c.z() > r;
+    if (clear) {
+      found.clear();
+      static_tree.query(c, r, found);
+      clear = found.empty();
+    }
+    if (clear && !owner.robot && !moving_solids.empty()) {
+      found.clear();
+      moving_tree.query(c, r, found);
+      for (const int e : found) {
+        if (solids[static_cast<std::size_t>(moving_solids[static_cast<std::size_t>(e)])].body !=
+            group.body) {
+          clear = false;
+          break;
+        }
+      }
+    }
+    group_clear[g] = clear ? 1 : 0;
+  }
+}
+
 void World::Impl::contact_candidates(const Point& p, const Vector3d& pw, bool ground,
                                      bool exhaustive) {
   candidates.clear();
@@ -198,6 +229,7 @@ sdk::CommandReport World::command(const sdk::JointCommand& c) {
         break;
     }
     if (clamped != v) report.clamped.push_back(j);
+    if (c.modes[i] != joint.mode || clamped != joint.target) still_steps_ = 0;  // wakes
     // A servo taking over starts from where the joint is, so nothing jumps.
     if (c.modes[i] == sdk::JointMode::Position && joint.mode != sdk::JointMode::Position) {
       joint.ref_q = impl_->state.getQ()[joint.q];
@@ -227,11 +259,46 @@ void World::apply_wrench(const sdk::ExternalWrench& wrench) {
   w.remaining = wrench.duration_s;
   w.once = wrench.duration_s == 0;
   impl_->wrenches.push_back(w);
+  still_steps_ = 0;
+}
+
+bool World::still() const {
+  const Impl& w = *impl_;
+  if (!(options_.rest_speed > 0) || !w.wrenches.empty()) return false;
+  for (int i = 0; i < w.nu; ++i) {
+    if (std::abs(w.u_new[i]) > options_.rest_speed || std::abs(w.du[i]) > w.rest_du) return false;
+  }
+  for (const auto& joint : w.joints) {
+    if (joint.mode == sdk::JointMode::Position && joint.ref_q != joint.target) return false;
+  }
+  for (const auto& hand : hands_) {
+    if (hand.held < 0 && hand.armed &&
+        w.state.getQ()[w.joints[hand.gripper].q] < options_.grasp_close_rad) {
+      return false;  // still looking for an object to hold
+    }
+  }
+  return true;
 }
 
 void World::step(double h) {
   Impl& w = *impl_;
   if (h == 0) return;
+  // At rest nothing moves and nothing acts on it that has changed: only time passes.
+  const auto rest_after = static_cast<long>(std::ceil(options_.rest_after_s / h - 1e-9));
+  resting_ = options_.rest_speed > 0 && still_steps_ >= std::max(1L, rest_after) &&
+             w.wrenches.empty();
+  if (resting_) {
+    for (const auto& joint : w.joints) {
+      if (joint.mode == sdk::JointMode::Position && joint.ref_q != joint.target) resting_ = false;
+    }
+  }
+  if (resting_) {
+    time_ += h;
+    ++rest_steps_;
+    return;
+  }
+  ++revision_;
+  w.rest_du = options_.rest_speed * h;
   const auto& q_now = w.state.getQ();
   const auto& u_now = w.state.getU();
   for (int i = 0; i < w.nu; ++i) w.u[i] = u_now[i];
@@ -327,10 +394,13 @@ void World::step(double h) {
   // exact one, so the contacts are those a test of every solid would find.
   max_penetration_ = 0;
   if (!scene_.objects.empty() && !options_.exhaustive_contacts) w.refresh_moving_tree();
-  for (auto& p : w.points) {
+  if (!options_.exhaustive_contacts) w.clear_groups(scene_.ground.present);
+  for (std::size_t k = 0; k < w.points.size(); ++k) {
+    auto& p = w.points[k];
     p.fn = 0;
     const auto& owner = w.bodies[static_cast<std::size_t>(p.body)];
-    if (held_by[static_cast<std::size_t>(p.body)] >= 0) {
+    if (held_by[static_cast<std::size_t>(p.body)] >= 0 ||
+        (!options_.exhaustive_contacts && w.group_clear[static_cast<std::size_t>(w.group_of_point[k])])) {
       p.active = false;
       continue;
     }
@@ -509,6 +579,24 @@ void World::step(double h) {
       }
     }
   }
+  still_steps_ = still() ? still_steps_ + 1 : 0;
+}
+
+double World::mass_matrix_deviation() {
+  Impl& w = *impl_;
+  std::fill(w.frozen_u.begin(), w.frozen_u.end(), 0);
+  w.form_islands(true);
+  w.add_mass_matrix();
+  SimTK::Matrix m;
+  w.matter.calcM(w.state, m);
+  double worst = 0, scale = 0;
+  for (int r = 0; r < w.nu; ++r) {
+    for (int c = 0; c < w.nu; ++c) {
+      worst = std::max(worst, std::abs(w.islands[0].a(r, c) - m(r, c)));
+      scale = std::max(scale, std::abs(m(r, c)));
+    }
+  }
+  return worst / scale;
 }
 
 double World::dynamics_floor_seconds(int calls) {
