@@ -1,9 +1,11 @@
 #include "colour_blobs.hpp"
 
+#include <cstring>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <set>
 #include <stdexcept>
 
@@ -116,12 +118,14 @@ void ColourBlobsPerception::configure(const sdk::ComponentContext& context,
   recognition_.report_unmatched = params.get_bool("report_unmatched");
   log().info("{} colour classes from {}, {}-bit table ({} KiB)", table_->classes().size(),
              file.string(), table_->bits(), table_->memory_bytes() / 1024);
+  have_last_ = false;
   if (!catalogue_.empty()) set_catalogue(std::vector<sdk::CatalogueObject>(catalogue_));
 }
 
 std::vector<std::string> ColourBlobsPerception::set_catalogue(
     const std::vector<sdk::CatalogueObject>& objects) {
   std::vector<std::string> problems;
+  have_last_ = false;  // the same frame may now show other objects
   catalogue_.clear();
   objects_.clear();
   const auto class_of = [&](const std::string& name) -> int {
@@ -210,9 +214,43 @@ void ColourBlobsPerception::check_frame(const sdk::StereoFrame& f) {
   if (!std::isfinite(f.time_s)) throw std::invalid_argument("time_s: not finite");
 }
 
+namespace {
+
+bool same_pixels(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  const auto row = static_cast<std::size_t>(a.cols) * a.elemSize();
+  for (int r = 0; r < a.rows; ++r) {
+    if (std::memcmp(a.ptr(r), b.ptr(r), row) != 0) return false;
+  }
+  return true;
+}
+
+bool same_camera(const sdk::CameraInfo& a, const sdk::CameraInfo& b) {
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy &&
+         a.cx == b.cx && a.cy == b.cy;
+}
+
+}  // namespace
+
+bool ColourBlobsPerception::same_as_last(const sdk::StereoFrame& f) const {
+  return have_last_ && same_camera(f.left_info, last_.left_info) &&
+         same_camera(f.right_info, last_.right_info) &&
+         f.right_in_left.matrix() == last_.right_in_left.matrix() &&
+         f.left_in_base.matrix() == last_.left_in_base.matrix() &&
+         f.ground.known == last_.ground.known && f.ground.up == last_.ground.up &&
+         f.ground.base_height_m == last_.ground.base_height_m && same_pixels(f.left, last_.left) &&
+         same_pixels(f.right, last_.right);
+}
+
 std::vector<sdk::Detection> ColourBlobsPerception::detect(const sdk::StereoFrame& frame) {
   if (!table_) throw std::logic_error("colour_blobs: detect() before configure()");
   check_frame(frame);
+  if (same_as_last(frame)) {
+    std::vector<sdk::Detection> again = last_detections_;
+    for (auto& d : again) d.time_s = frame.time_s;
+    return again;
+  }
+  have_last_ = false;
   const RectifiedGeometry& geometry = rectifier_.prepare(frame, rectify_);
   cv::Mat left, right;
   rectifier_.images(frame, left, right);
@@ -303,6 +341,11 @@ std::vector<sdk::Detection> ColourBlobsPerception::detect(const sdk::StereoFrame
   detections.reserve(out.size());
   for (auto& [d, index] : out) detections.push_back(std::move(d));
   log().debug("{} detection(s) at t={:.3f}", detections.size(), frame.time_s);
+  last_ = frame;
+  last_.left = frame.left.clone();
+  last_.right = frame.right.clone();
+  last_detections_ = detections;
+  have_last_ = true;
   return detections;
 }
 

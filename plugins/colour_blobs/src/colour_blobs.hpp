@@ -38,6 +38,12 @@ class ColourBlobsPerception : public sdk::Perception {
   std::vector<ObjectModel> objects_;
   Rectifier rectifier_;
   Segmentation left_, right_;
+  // The last frame and what was found in it: a frame equal to it in every pixel and number
+  // (a robot standing still before a still scene) gets the same detections, restamped.
+  bool same_as_last(const sdk::StereoFrame& frame) const;
+  bool have_last_ = false;
+  sdk::StereoFrame last_;
+  std::vector<sdk::Detection> last_detections_;
 };
 
 }  // namespace rhr::plugins::colour_blobs
