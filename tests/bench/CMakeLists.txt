@@ -28,6 +28,20 @@ if(TARGET rhr_simbody AND TARGET rhr_lipm_walk)
   rhr_project_target(rhr_bench_walk)
 endif()
 
+# The Moon robot's speed: the plant standing and at rest, the walk example with and
+# without perception, and a 1200 s wait over a Mars link, through `rhr run`.
+if(TARGET rhr_simbody AND TARGET rhr_lipm_walk AND TARGET rhr_colour_blobs)
+  add_executable(rhr_bench_speed speed_bench.cpp)
+  target_link_libraries(rhr_bench_speed PRIVATE rhr_simbody_world)
+  target_include_directories(rhr_bench_speed PRIVATE ${PROJECT_SOURCE_DIR}/plugins/simbody/tests
+    ${PROJECT_SOURCE_DIR}/tests/support)
+  target_compile_definitions(rhr_bench_speed PRIVATE RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RHR_BENCH_RHR="$<TARGET_FILE:rhr>")
+  add_dependencies(rhr_bench_speed rhr rhr_simbody rhr_lipm_walk rhr_colour_blobs rhr_inproc
+    rhr_scripted_operator)
+  rhr_project_target(rhr_bench_speed)
+endif()
+
 # dls_arm reproducing a seds_gmm skill on the simbody plant: the cost per 1 kHz tick.
 if(TARGET rhr_simbody AND TARGET rhr_dls_arm AND TARGET rhr_seds_gmm)
   add_executable(rhr_bench_manipulation manipulation_bench.cpp)

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -145,11 +146,13 @@ bool survives(const std::string& scene, const Eigen::Vector3d& force) {
 }
 
 // The largest impulse (N·s) survived in `direction`, by bisection of the force to 1/64 of
-// `most_n`.
+// `most_n` (1/16 in CI, CI=true: two fewer walks per figure, each ~8 s of clock).
 double largest_push(const std::string& scene, const Eigen::Vector3d& direction, double most_n) {
+  const char* ci = std::getenv("CI");
+  const int halvings = ci && std::string(ci) == "true" ? 4 : 6;
   double lo = 0, hi = most_n;
   if (survives(scene, hi * direction)) return hi * 0.1;
-  for (int i = 0; i < 6; ++i) {
+  for (int i = 0; i < halvings; ++i) {
     const double mid = (lo + hi) / 2;
     (survives(scene, mid * direction) ? lo : hi) = mid;
   }
