@@ -389,6 +389,116 @@ struct World::Impl {
     }
   }
 
+  // The contacts of one body against the static world (the ground, static solids), summed
+  // before they meet the body's chain: each adds Xᵀ S X to a 6×6 block and Xᵀ k to a
+  // 6-vector, X(p) = [−[p − r]×, I] taking the body's twist about r (its origin) to the
+  // point's velocity; then Sᵀ A S and −Sᵀ g over the chain's columns S, once per body.
+  // The same terms as add_implicit_point's per contact, to rounding.
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  std::vector<Matrix6d> body_a6;
+  std::vector<Vector6d> body_g6, body_twist;
+  std::vector<char> body_touching;
+  std::vector<int> touching_bodies;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> chain_s;
+
+  // The chain's columns of `body` as twists about r (angular; linear at r), into chain_s
+  // and cols.
+  void chain_columns(int body, const Eigen::Vector3d& r) {
+    cols.clear();
+    col_vec.clear();
+    for (int b = body; b >= 0; b = bodies[static_cast<std::size_t>(b)].parent) {
+      const Body& link = bodies[static_cast<std::size_t>(b)];
+      if (link.free) {
+        for (int i = 0; i < 3; ++i) {
+          cols.push_back(link.u0 + i);
+          col_vec.push_back(Eigen::Vector3d::Unit(i));
+        }
+        for (int i = 0; i < 3; ++i) {
+          cols.push_back(link.u0 + 3 + i);
+          col_vec.push_back(Eigen::Vector3d::Zero());
+        }
+      } else {
+        cols.push_back(link.u0);
+        col_vec.push_back(link.axis_w);
+      }
+    }
+    const auto m = static_cast<Eigen::Index>(cols.size());
+    chain_s.resize(6, m);
+    Eigen::Index c = 0;
+    for (int b = body; b >= 0; b = bodies[static_cast<std::size_t>(b)].parent) {
+      const Body& link = bodies[static_cast<std::size_t>(b)];
+      const Eigen::Vector3d arm = r - link.x.translation();
+      const int n = link.free ? 6 : 1;
+      for (int i = 0; i < n; ++i, ++c) {
+        const Eigen::Vector3d w = col_vec[static_cast<std::size_t>(c)];
+        chain_s.col(c).head<3>() = w;
+        chain_s.col(c).tail<3>() =
+            link.free && i >= 3 ? Eigen::Vector3d::Unit(i - 3) : Eigen::Vector3d(w.cross(arm));
+      }
+    }
+  }
+
+  void begin_static_contacts() {
+    const std::size_t n = bodies.size();
+    if (body_a6.size() != n) {
+      body_a6.resize(n);
+      body_g6.resize(n);
+      body_twist.resize(n);
+      body_touching.assign(n, 0);
+    }
+    touching_bodies.clear();
+  }
+
+  void add_static_contact(int body, const Eigen::Vector3d& p_world, const Eigen::Matrix3d& k3,
+                          const Eigen::Matrix3d& c3, double h) {
+    const auto b = static_cast<std::size_t>(body);
+    const Eigen::Vector3d r = bodies[b].x.translation();
+    if (!body_touching[b]) {
+      body_touching[b] = 1;
+      touching_bodies.push_back(body);
+      body_a6[b].setZero();
+      body_g6[b].setZero();
+      chain_columns(body, r);
+      Vector6d twist = Vector6d::Zero();
+      for (Eigen::Index c = 0; c < chain_s.cols(); ++c) {
+        twist += chain_s.col(c) * u[cols[static_cast<std::size_t>(c)]];
+      }
+      body_twist[b] = twist;
+    }
+    const Eigen::Vector3d d = p_world - r;
+    Eigen::Matrix3d px;
+    px << 0, -d.z(), d.y(), d.z(), 0, -d.x(), -d.y(), d.x(), 0;
+    const Eigen::Matrix3d s = h * c3 + h * h * k3;
+    const Eigen::Matrix3d ps = px * s, sp = s * px;
+    Matrix6d& a = body_a6[b];
+    a.topLeftCorner<3, 3>() -= ps * px;
+    a.topRightCorner<3, 3>() += ps;
+    a.bottomLeftCorner<3, 3>() -= sp;
+    a.bottomRightCorner<3, 3>() += s;
+    const Eigen::Vector3d ju =
+        body_twist[b].tail<3>() + body_twist[b].head<3>().cross(d);  // the point's velocity
+    const Eigen::Vector3d k = (h * h) * (k3 * ju);
+    body_g6[b].head<3>() += d.cross(k);
+    body_g6[b].tail<3>() += k;
+  }
+
+  void end_static_contacts() {
+    for (const int body : touching_bodies) {
+      const auto b = static_cast<std::size_t>(body);
+      body_touching[b] = 0;
+      chain_columns(body, bodies[b].x.translation());
+      const Eigen::Matrix<double, 6, Eigen::Dynamic> as = body_a6[b] * chain_s;
+      for (Eigen::Index i = 0; i < chain_s.cols(); ++i) {
+        const int ri = cols[static_cast<std::size_t>(i)];
+        add_rhs(ri, -chain_s.col(i).dot(body_g6[b]));
+        for (Eigen::Index j = 0; j < chain_s.cols(); ++j) {
+          add_a(ri, cols[static_cast<std::size_t>(j)], chain_s.col(i).dot(as.col(j)));
+        }
+      }
+    }
+  }
+
   double ground_distance(const Scene& scene, const Eigen::Vector3d& p,
                          Eigen::Vector3d& normal) const {
     normal = Eigen::Vector3d::UnitZ();

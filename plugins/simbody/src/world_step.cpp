@@ -483,7 +483,17 @@ void World::step(double h) {
   for (std::size_t j = 0; j < w.joints.size(); ++j) {
     w.add_a(w.joints[j].u, w.joints[j].u, w.joint_diag[j]);
   }
-  for (const auto& c : w.implicit) w.add_implicit_point(c.a_body, c.b_body, c.p, c.k3, c.c3, h);
+  // Contacts against the static world summed per body first; those between two bodies
+  // one by one.
+  w.begin_static_contacts();
+  for (const auto& c : w.implicit) {
+    if (c.b_body < 0) {
+      w.add_static_contact(c.a_body, c.p, c.k3, c.c3, h);
+    } else {
+      w.add_implicit_point(c.a_body, c.b_body, c.p, c.k3, c.c3, h);
+    }
+  }
+  w.end_static_contacts();
   w.add_mass_matrix();
   for (int r = 0; r < w.nu; ++r) w.rhs[r] -= h * w.residual[r];
   w.solve_islands();
