@@ -232,7 +232,13 @@ World::World(const std::string& urdf_text, const std::string& source, Scene scen
   w.system.realizeTopology();
   w.state = w.system.getDefaultState();
   w.nu = w.state.getNU();
-  for (auto& b : w.bodies) b.u0 = b.mb.getFirstUIndex(w.state);
+  for (auto& b : w.bodies) {
+    b.u0 = b.mb.getFirstUIndex(w.state);
+    b.q0 = b.mb.getFirstQIndex(w.state);
+    if (b.free && b.mb.getNumQ(w.state) != 7) {
+      throw ModelError(source + ": body '" + b.name + "': a free body without a quaternion");
+    }
+  }
   // Each mobility's body and island group: the robot's tree is one group, each object one.
   w.body_of_u.assign(static_cast<std::size_t>(w.nu), 0);
   w.group_of_u.assign(static_cast<std::size_t>(w.nu), 0);

@@ -89,6 +89,7 @@ struct World::Impl {
     int parent = -1;  // body index of the inboard body; -1 for ground
     bool free = false;
     int u0 = 0;  // first mobility
+    int q0 = 0;  // first coordinate (a free body's: its quaternion, then its position)
     // A pin's axis, in the body frame and in the world.
     Eigen::Vector3d axis_local = Eigen::Vector3d::UnitZ(), axis_w = Eigen::Vector3d::UnitZ();
   };

@@ -509,7 +509,18 @@ void World::step(double h) {
   w.state.updU() = w.u_new;
   w.matter.multiplyByN(w.state, false, w.u_new, w.qdot);
   w.state.updQ() += h * w.qdot;
-  w.matter.normalizeQuaternions(w.state);
+  // Each free body's quaternion back to unit length. Simbody's normalizeQuaternions does
+  // the same, but realizes the positions first, which cache_kinematics does again below.
+  {
+    SimTK::Vector& q = w.state.updQ();
+    for (const auto& body : w.bodies) {
+      if (!body.free) continue;
+      const int k = body.q0;
+      const double norm =
+          std::sqrt(q[k] * q[k] + q[k + 1] * q[k + 1] + q[k + 2] * q[k + 2] + q[k + 3] * q[k + 3]);
+      for (int i = 0; i < 4; ++i) q[k + i] /= norm;
+    }
+  }
   time_ += h;
   w.state.updTime() = time_;
 
