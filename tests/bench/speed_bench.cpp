@@ -75,14 +75,13 @@ struct Run {
 // `rhr run GRAPH [--until S]`, read back from its report; a run that did not complete every
 // command, or fell, says so on stderr.
 Run rhr_run(const std::string& graph, const std::string& report, const std::string& until = "") {
-  const std::string command = "'" RHR_BENCH_RHR "' run '" + graph + "' --report '" + report +
-                              "'" + (until.empty() ? "" : " --until " + until) +
-                              " > /dev/null 2>&1";
+  const std::string command = "'" RHR_BENCH_RHR "' run '" + graph + "' --report '" + report + "'" +
+                              (until.empty() ? "" : " --until " + until) + " > /dev/null 2>&1";
   const int status = std::system(command.c_str());
   const std::string r = read(report);
   Run run{number_after(r, "\"sim_time_s\":"), number_after(r, "\"wall_time_s\":")};
-  const bool fell = r.find("\"fell\": true") != std::string::npos ||
-                    r.find("\"fell\":true") != std::string::npos;
+  const bool fell =
+      r.find("\"fell\": true") != std::string::npos || r.find("\"fell\":true") != std::string::npos;
   const bool failed = r.find("\"result\": \"KO") != std::string::npos ||
                       r.find("\"result\":\"KO") != std::string::npos;
   if (status != 0 || fell || failed || !(run.wall_s > 0)) {

@@ -1,7 +1,7 @@
 #include "colour_blobs.hpp"
 
-#include <cstring>
 #include <spdlog/spdlog.h>
+#include <cstring>
 
 #include <algorithm>
 #include <cmath>

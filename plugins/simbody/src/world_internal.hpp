@@ -280,8 +280,8 @@ struct World::Impl {
     // Moments about each tree's root origin (near every body of it: no cancellation).
     for (std::size_t b = 0; b < n; ++b) {
       const Body& body = bodies[b];
-      reference[b] = body.parent < 0 ? body.x.translation()
-                                     : reference[static_cast<std::size_t>(body.parent)];
+      reference[b] =
+          body.parent < 0 ? body.x.translation() : reference[static_cast<std::size_t>(body.parent)];
       const Eigen::Vector3d d = body.x * body.com - reference[b];
       composite_mass[b] = body.mass;
       composite_first[b] = body.mass * d;
@@ -319,7 +319,8 @@ struct World::Impl {
       const Eigen::Vector3d d = composite_first[b] / m;
       const Eigen::Vector3d c = reference[b] + d;
       const Eigen::Matrix3d inertia =
-          composite_second[b] - m * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
+          composite_second[b] -
+          m * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
       const int count = columns_of(bodies[b], c, mine);
       Eigen::Vector3d iw[6];
       for (int a = 0; a < count; ++a) iw[a] = inertia * mine[a].w;

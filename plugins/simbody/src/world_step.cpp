@@ -285,8 +285,8 @@ void World::step(double h) {
   if (h == 0) return;
   // At rest nothing moves and nothing acts on it that has changed: only time passes.
   const auto rest_after = static_cast<long>(std::ceil(options_.rest_after_s / h - 1e-9));
-  resting_ = options_.rest_speed > 0 && still_steps_ >= std::max(1L, rest_after) &&
-             w.wrenches.empty();
+  resting_ =
+      options_.rest_speed > 0 && still_steps_ >= std::max(1L, rest_after) && w.wrenches.empty();
   if (resting_) {
     for (const auto& joint : w.joints) {
       if (joint.mode == sdk::JointMode::Position && joint.ref_q != joint.target) resting_ = false;
@@ -400,7 +400,8 @@ void World::step(double h) {
     p.fn = 0;
     const auto& owner = w.bodies[static_cast<std::size_t>(p.body)];
     if (held_by[static_cast<std::size_t>(p.body)] >= 0 ||
-        (!options_.exhaustive_contacts && w.group_clear[static_cast<std::size_t>(w.group_of_point[k])])) {
+        (!options_.exhaustive_contacts &&
+         w.group_clear[static_cast<std::size_t>(w.group_of_point[k])])) {
       p.active = false;
       continue;
     }

@@ -100,7 +100,8 @@ TEST(SimbodySpeed, ARestingPlantEndsWhereTheIntegratedOneDoes) {
     JointCommand arms;
     for (const char* j : {"r_shoulder_roll", "l_shoulder_roll"}) {
       const auto& names = w.joint_names();
-      const auto k = static_cast<std::size_t>(std::find(names.begin(), names.end(), j) - names.begin());
+      const auto k =
+          static_cast<std::size_t>(std::find(names.begin(), names.end(), j) - names.begin());
       arms.add(k, rhr::sdk::JointMode::Position, j[0] == 'r' ? -0.2 : 0.2);
     }
     for (int i = 0; i < 60000; ++i) {
@@ -140,8 +141,8 @@ TEST(SimbodySpeed, ARestingPlantWakesForACommandAndForAWrench) {
   for (int i = 0; i < 3000; ++i) w.step(1e-3);
   ASSERT_TRUE(w.resting()) << "standing still for 3 s, the plant should rest";
   const auto names = w.joint_names();
-  const auto k = static_cast<std::size_t>(std::find(names.begin(), names.end(), "r_shoulder_pitch") -
-                                          names.begin());
+  const auto k = static_cast<std::size_t>(
+      std::find(names.begin(), names.end(), "r_shoulder_pitch") - names.begin());
   const double before = w.joint_state().position[static_cast<Eigen::Index>(k)];
   JointCommand raise;
   raise.add(k, rhr::sdk::JointMode::Position, before + 0.3);
