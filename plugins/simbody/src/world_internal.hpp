@@ -60,6 +60,9 @@ Eigen::Matrix3d unit_inertia(const Shape& s);
 /// normal at the nearest surface point.
 double signed_distance(const Shape& s, const Eigen::Isometry3d& x, const Eigen::Vector3d& p,
                        Eigen::Vector3d& normal);
+/// The axis-aligned box around a solid at world pose x (tight: a box's or a cylinder's
+/// own extent along each world axis, not its bounding sphere's).
+Eigen::AlignedBox3d world_bounds(const Shape& s, const Eigen::Isometry3d& x);
 /// Points that stand for a solid in contact: corners, rims, or a sphere's centre; each
 /// with its radius.
 void contact_points(const Shape& s, std::vector<std::pair<Eigen::Vector3d, double>>& out);
@@ -86,6 +89,7 @@ struct World::Impl {
     int parent = -1;  // body index of the inboard body; -1 for ground
     bool free = false;
     int u0 = 0;  // first mobility
+    int q0 = 0;  // first coordinate (a free body's: its quaternion, then its position)
     // A pin's axis, in the body frame and in the world.
     Eigen::Vector3d axis_local = Eigen::Vector3d::UnitZ(), axis_w = Eigen::Vector3d::UnitZ();
   };
@@ -162,6 +166,7 @@ struct World::Impl {
                   imu_acceleration = Eigen::Vector3d::Zero();
   Eigen::Vector3d gravity{0, 0, -9.81};
   int nu = 0;
+  double rest_du = 0;  // the largest change of speed per step that is still (rest_speed · h)
 
   // The broad phase (aabb_tree.hpp): the static solids' tree, built once; the moving solids
   // a point of an object may touch (every body's but the hands'), rebuilt each step.
@@ -170,6 +175,16 @@ struct World::Impl {
   std::vector<Eigen::Vector3d> moving_centres;
   std::vector<double> moving_reach;
   std::vector<int> found, candidates;
+  // The contact points of each body, with a ball (centre in the body frame, radius) that
+  // holds every point's own ball: a body whose ball meets nothing is skipped whole.
+  struct PointGroup {
+    int body = 0;
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    double reach = 0;
+  };
+  std::vector<PointGroup> point_groups;
+  std::vector<int> group_of_point;
+  std::vector<char> group_clear;  // per group, this step: no point of it can touch anything
 
   // The implicit system, one island at a time (see Island).
   std::vector<int> body_of_u;   // mobility -> body
@@ -191,9 +206,15 @@ struct World::Impl {
   Eigen::Matrix<double, 3, Eigen::Dynamic> jac;
   std::vector<int> cols;
   std::vector<Eigen::Vector3d> col_vec, ang_vec;
+  std::vector<double> composite_mass;  // per body, of its subtree (add_mass_matrix)
+  std::vector<Eigen::Vector3d> composite_first, reference;
+  std::vector<Eigen::Matrix3d> composite_second;
 
   // The broad phase, the islands and their solve (world_step.cpp).
   void refresh_moving_tree();
+  /// Marks in `group_clear` the bodies whose points all lie clear of everything: above the
+  /// ground, and outside the broad phase's boxes of the solids they may meet.
+  void clear_groups(bool ground);
   /// Fills `candidates` with the solids point `p` (at `pw`) may touch, ascending, the ground
   /// (-2) first when there is one: every solid the old exhaustive list held that the broad
   /// phase cannot rule out.
@@ -244,41 +265,80 @@ struct World::Impl {
     if (!frozen_u[static_cast<std::size_t>(r)]) rhs[r] += v;
   }
 
-  // The joint-space mass matrix, sum over bodies of J^T diag(m, I) J at each centre of
-  // mass, added to the islands. Exact, and cheaper than Simbody's column-by-column calcM.
+  // The joint-space mass matrix by composite bodies: entry (a, b), a of body i and b of
+  // body i or one of its ancestors, is M v_a(c)·v_b(c) + w_aᵀ I w_b, with M, c and I the
+  // mass, centre of mass and inertia of the subtree at i, and (w, v(c)) the rigid motion
+  // each mobility gives it. Equal to the sum over bodies of Jᵀ diag(m, I) J at each centre
+  // of mass (and to Simbody's calcM) to rounding, at the cost of one pass over each
+  // body's chain instead of over every pair in it.
   void add_mass_matrix() {
-    for (std::size_t b = 0; b < bodies.size(); ++b) {
+    const std::size_t n = bodies.size();
+    composite_mass.resize(n);
+    composite_first.resize(n);
+    composite_second.resize(n);
+    reference.resize(n);
+    // Moments about each tree's root origin (near every body of it: no cancellation).
+    for (std::size_t b = 0; b < n; ++b) {
       const Body& body = bodies[b];
-      const Eigen::Vector3d c = body.x * body.com;
-      const Eigen::Matrix3d ic = body.x.linear() * body.inertia_com * body.x.linear().transpose();
-      cols.clear();
-      col_vec.clear();
-      ang_vec.clear();
-      for (int k = static_cast<int>(b); k >= 0; k = bodies[static_cast<std::size_t>(k)].parent) {
-        const Body& link = bodies[static_cast<std::size_t>(k)];
-        if (link.free) {
-          for (int i = 0; i < 3; ++i) {
-            cols.push_back(link.u0 + i);
-            col_vec.push_back(Eigen::Vector3d::Unit(i).cross(c - link.x.translation()));
-            ang_vec.push_back(Eigen::Vector3d::Unit(i));
-          }
-          for (int i = 0; i < 3; ++i) {
-            cols.push_back(link.u0 + 3 + i);
-            col_vec.push_back(Eigen::Vector3d::Unit(i));
-            ang_vec.push_back(Eigen::Vector3d::Zero());
-          }
-        } else {
-          cols.push_back(link.u0);
-          col_vec.push_back(link.axis_w.cross(c - link.x.translation()));
-          ang_vec.push_back(link.axis_w);
+      reference[b] =
+          body.parent < 0 ? body.x.translation() : reference[static_cast<std::size_t>(body.parent)];
+      const Eigen::Vector3d d = body.x * body.com - reference[b];
+      composite_mass[b] = body.mass;
+      composite_first[b] = body.mass * d;
+      composite_second[b] =
+          body.x.linear() * body.inertia_com * body.x.linear().transpose() +
+          body.mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
+    }
+    for (std::size_t b = n; b-- > 0;) {  // children follow their parents
+      const int parent = bodies[b].parent;
+      if (parent < 0) continue;
+      const auto p = static_cast<std::size_t>(parent);
+      composite_mass[p] += composite_mass[b];
+      composite_first[p] += composite_first[b];
+      composite_second[p] += composite_second[b];
+    }
+    struct Column {
+      int u;
+      Eigen::Vector3d w, v;  // angular velocity, velocity at the composite's centre
+    };
+    const auto columns_of = [](const Body& link, const Eigen::Vector3d& c, Column* out) {
+      if (!link.free) {
+        out[0] = {link.u0, link.axis_w, link.axis_w.cross(c - link.x.translation())};
+        return 1;
+      }
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d e = Eigen::Vector3d::Unit(k);
+        out[k] = {link.u0 + k, e, e.cross(c - link.x.translation())};
+        out[3 + k] = {link.u0 + 3 + k, Eigen::Vector3d::Zero(), e};
+      }
+      return 6;
+    };
+    Column mine[6], theirs[6];
+    for (std::size_t b = 0; b < n; ++b) {
+      const double m = composite_mass[b];
+      const Eigen::Vector3d d = composite_first[b] / m;
+      const Eigen::Vector3d c = reference[b] + d;
+      const Eigen::Matrix3d inertia =
+          composite_second[b] -
+          m * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
+      const int count = columns_of(bodies[b], c, mine);
+      Eigen::Vector3d iw[6];
+      for (int a = 0; a < count; ++a) iw[a] = inertia * mine[a].w;
+      for (int a = 0; a < count; ++a) {
+        for (int k = 0; k <= a; ++k) {
+          const double v = m * mine[a].v.dot(mine[k].v) + mine[k].w.dot(iw[a]);
+          add_a(mine[a].u, mine[k].u, v);
+          if (k != a) add_a(mine[k].u, mine[a].u, v);
         }
       }
-      for (std::size_t i = 0; i < cols.size(); ++i) {
-        const Eigen::Vector3d iw = ic * ang_vec[i];
-        for (std::size_t j = 0; j <= i; ++j) {
-          const double v = body.mass * col_vec[i].dot(col_vec[j]) + ang_vec[j].dot(iw);
-          add_a(cols[i], cols[j], v);
-          if (j != i) add_a(cols[j], cols[i], v);
+      for (int k = bodies[b].parent; k >= 0; k = bodies[static_cast<std::size_t>(k)].parent) {
+        const int other = columns_of(bodies[static_cast<std::size_t>(k)], c, theirs);
+        for (int a = 0; a < count; ++a) {
+          for (int o = 0; o < other; ++o) {
+            const double v = m * mine[a].v.dot(theirs[o].v) + theirs[o].w.dot(iw[a]);
+            add_a(mine[a].u, theirs[o].u, v);
+            add_a(theirs[o].u, mine[a].u, v);
+          }
         }
       }
     }
@@ -327,6 +387,116 @@ struct World::Impl {
       add_rhs(ri, -jac.col(i).dot(kju));
       for (Eigen::Index j = 0; j < m; ++j) {
         add_a(ri, cols[static_cast<std::size_t>(j)], jac.col(i).dot(sj.col(j)));
+      }
+    }
+  }
+
+  // The contacts of one body against the static world (the ground, static solids), summed
+  // before they meet the body's chain: each adds Xᵀ S X to a 6×6 block and Xᵀ k to a
+  // 6-vector, X(p) = [−[p − r]×, I] taking the body's twist about r (its origin) to the
+  // point's velocity; then Sᵀ A S and −Sᵀ g over the chain's columns S, once per body.
+  // The same terms as add_implicit_point's per contact, to rounding.
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  std::vector<Matrix6d> body_a6;
+  std::vector<Vector6d> body_g6, body_twist;
+  std::vector<char> body_touching;
+  std::vector<int> touching_bodies;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> chain_s;
+
+  // The chain's columns of `body` as twists about r (angular; linear at r), into chain_s
+  // and cols.
+  void chain_columns(int body, const Eigen::Vector3d& r) {
+    cols.clear();
+    col_vec.clear();
+    for (int b = body; b >= 0; b = bodies[static_cast<std::size_t>(b)].parent) {
+      const Body& link = bodies[static_cast<std::size_t>(b)];
+      if (link.free) {
+        for (int i = 0; i < 3; ++i) {
+          cols.push_back(link.u0 + i);
+          col_vec.push_back(Eigen::Vector3d::Unit(i));
+        }
+        for (int i = 0; i < 3; ++i) {
+          cols.push_back(link.u0 + 3 + i);
+          col_vec.push_back(Eigen::Vector3d::Zero());
+        }
+      } else {
+        cols.push_back(link.u0);
+        col_vec.push_back(link.axis_w);
+      }
+    }
+    const auto m = static_cast<Eigen::Index>(cols.size());
+    chain_s.resize(6, m);
+    Eigen::Index c = 0;
+    for (int b = body; b >= 0; b = bodies[static_cast<std::size_t>(b)].parent) {
+      const Body& link = bodies[static_cast<std::size_t>(b)];
+      const Eigen::Vector3d arm = r - link.x.translation();
+      const int n = link.free ? 6 : 1;
+      for (int i = 0; i < n; ++i, ++c) {
+        const Eigen::Vector3d w = col_vec[static_cast<std::size_t>(c)];
+        chain_s.col(c).head<3>() = w;
+        chain_s.col(c).tail<3>() =
+            link.free && i >= 3 ? Eigen::Vector3d::Unit(i - 3) : Eigen::Vector3d(w.cross(arm));
+      }
+    }
+  }
+
+  void begin_static_contacts() {
+    const std::size_t n = bodies.size();
+    if (body_a6.size() != n) {
+      body_a6.resize(n);
+      body_g6.resize(n);
+      body_twist.resize(n);
+      body_touching.assign(n, 0);
+    }
+    touching_bodies.clear();
+  }
+
+  void add_static_contact(int body, const Eigen::Vector3d& p_world, const Eigen::Matrix3d& k3,
+                          const Eigen::Matrix3d& c3, double h) {
+    const auto b = static_cast<std::size_t>(body);
+    const Eigen::Vector3d r = bodies[b].x.translation();
+    if (!body_touching[b]) {
+      body_touching[b] = 1;
+      touching_bodies.push_back(body);
+      body_a6[b].setZero();
+      body_g6[b].setZero();
+      chain_columns(body, r);
+      Vector6d twist = Vector6d::Zero();
+      for (Eigen::Index c = 0; c < chain_s.cols(); ++c) {
+        twist += chain_s.col(c) * u[cols[static_cast<std::size_t>(c)]];
+      }
+      body_twist[b] = twist;
+    }
+    const Eigen::Vector3d d = p_world - r;
+    Eigen::Matrix3d px;
+    px << 0, -d.z(), d.y(), d.z(), 0, -d.x(), -d.y(), d.x(), 0;
+    const Eigen::Matrix3d s = h * c3 + h * h * k3;
+    const Eigen::Matrix3d ps = px * s, sp = s * px;
+    Matrix6d& a = body_a6[b];
+    a.topLeftCorner<3, 3>() -= ps * px;
+    a.topRightCorner<3, 3>() += ps;
+    a.bottomLeftCorner<3, 3>() -= sp;
+    a.bottomRightCorner<3, 3>() += s;
+    const Eigen::Vector3d ju =
+        body_twist[b].tail<3>() + body_twist[b].head<3>().cross(d);  // the point's velocity
+    const Eigen::Vector3d k = (h * h) * (k3 * ju);
+    body_g6[b].head<3>() += d.cross(k);
+    body_g6[b].tail<3>() += k;
+  }
+
+  void end_static_contacts() {
+    for (const int body : touching_bodies) {
+      const auto b = static_cast<std::size_t>(body);
+      body_touching[b] = 0;
+      chain_columns(body, bodies[b].x.translation());
+      const Eigen::Matrix<double, 6, Eigen::Dynamic> as = body_a6[b] * chain_s;
+      for (Eigen::Index i = 0; i < chain_s.cols(); ++i) {
+        const int ri = cols[static_cast<std::size_t>(i)];
+        add_rhs(ri, -chain_s.col(i).dot(body_g6[b]));
+        for (Eigen::Index j = 0; j < chain_s.cols(); ++j) {
+          add_a(ri, cols[static_cast<std::size_t>(j)], chain_s.col(i).dot(as.col(j)));
+        }
       }
     }
   }
