@@ -143,3 +143,24 @@ if(TARGET rhr_simbody AND TARGET rhr_colour_blobs)
   rhr_project_target(rhr_moon_executive_tests)
   gtest_discover_tests(rhr_moon_executive_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endif()
+
+# The Moon mission, the main job (issue 14 §3–4): `rhr run config/moon.yaml` from a fresh
+# store, with a Mars delay, and each role in its own process over tcp and PostgreSQL.
+if(TARGET rhr_simbody AND TARGET rhr_colour_blobs AND TARGET rhr_dls_arm AND TARGET rhr_seds_gmm)
+  add_executable(rhr_moon_mission_tests mission/moon_mission_test.cpp)
+  target_link_libraries(rhr_moon_mission_tests PRIVATE GTest::gtest_main Threads::Threads)
+  target_include_directories(rhr_moon_mission_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(rhr_moon_mission_tests PRIVATE
+    RHR_BINARY="$<TARGET_FILE:rhr>"
+    RHR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RHR_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+  add_dependencies(rhr_moon_mission_tests rhr rhr_simbody rhr_colour_blobs rhr_sqlite rhr_inproc
+                   rhr_tcp rhr_scripted_operator rhr_scripted_teacher rhr_seds_gmm rhr_dls_arm
+                   rhr_lipm_walk rhr_robot_vision)
+  if(TARGET rhr_postgres)
+    add_dependencies(rhr_moon_mission_tests rhr_postgres)
+  endif()
+  rhr_project_target(rhr_moon_mission_tests)
+  gtest_discover_tests(rhr_moon_mission_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1500
+                       LABELS mission)
+endif()
