@@ -263,6 +263,39 @@ TEST(CommandServerHead, PanAndTiltComeFromTheModelsCameraChain) {
   EXPECT_NEAR(plant.position(2), 0, 1e-12) << "the elbow is off the camera's chain";
 }
 
+// The HOAP-3's waist pitches about the same axis as its head tilts: MOVE HEAD moves the
+// joint nearest the cameras, not the first on the way (which once bent the waist).
+TEST(CommandServerHead, TheJointNearestTheCamerasTiltsNotAWaistOnTheWay) {
+  const std::string urdf = R"(<robot name="waist_and_neck">
+  <link name="base"/><link name="chest"/><link name="head"/><link name="eye_camera"/>
+  <joint name="waist" type="revolute"><parent link="base"/><child link="chest"/>
+    <axis xyz="0 1 0"/><limit lower="0" upper="0.6" effort="1" velocity="1"/></joint>
+  <joint name="head_tilt" type="revolute"><parent link="chest"/><child link="head"/>
+    <axis xyz="0 -1 0"/><limit lower="-0.8" upper="0.3" effort="1" velocity="1"/></joint>
+  <joint name="eye_mount" type="fixed"><parent link="head"/><child link="eye_camera"/>
+    <origin xyz="0.05 0 0"/></joint>
+</robot>)";
+  TestPlant plant(true);
+  plant.describe({"waist", "head_tilt", "spare"}, urdf);
+  std::vector<std::string> replies;
+  rhr::core::CommandServer server(plant, nullptr);
+  const auto session = server.open([&](const std::string& l) { replies.push_back(l); });
+  double t = 0;
+  for (const char* line : {"CONNECT operator", "CONTROL BEGIN", "MOVE HEAD DOWN 20 DEGREES"}) {
+    server.on_line(session, line, t);
+  }
+  for (int i = 0; i < 2000 && std::find(replies.begin(), replies.end(),
+                                        "OK COMMAND 3 COMPLETED") == replies.end();
+       ++i) {
+    server.tick(t);
+    plant.step(0.001);
+    t += 0.001;
+  }
+  ASSERT_NE(std::find(replies.begin(), replies.end(), "OK COMMAND 3 COMPLETED"), replies.end());
+  EXPECT_NEAR(plant.position(1), -20 * kDeg, 1e-9) << "about -y, down is the negative sense";
+  EXPECT_NEAR(plant.position(0), 0, 1e-12) << "the waist stays";
+}
+
 // A model without a head: MOVE HEAD is refused, naming what is missing.
 TEST(CommandServerHead, AModelWithoutAHeadRefusesMoveHead) {
   TestPlant plant(true);

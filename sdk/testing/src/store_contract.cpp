@@ -1267,7 +1267,7 @@ std::vector<sdk::SkillRequest> requests_of(const Store& store, const std::string
   return out;
 }
 
-TEST_P(StoreContract, ARequestStaysOpenUntilARequestServesIt) {
+TEST_P(StoreContract, ARequestStaysOpenUntilATeacherServesIt) {
   RHR_REQUIRE_STORE(1, 3, "skill requests");
   Store& store = *subject_;
   const ObjectRecord spoon = object("spoon");
