@@ -221,6 +221,7 @@ TEST(Teaching, ARequestIsTaughtUsedRejectedAndTaughtAgainAsVersion2) {
   EXPECT_EQ(report.teachings[1].reason, reason);
   EXPECT_GT(report.teachings[0].end_s, report.teachings[0].start_s);
   EXPECT_TRUE(has(report.to_json(), "\"teachings\": ["));
+  EXPECT_TRUE(has(report.to_html(), "<h2>Teaching</h2>"));
   std::printf(
       "teaching run: %.1f s simulated in %.1f s of wall time; teachings %.2f-%.2f s, %.2f-%.2f s\n",
       report.sim_time_s, report.wall_time_s, report.teachings[0].start_s, report.teachings[0].end_s,

@@ -260,7 +260,22 @@ std::string RunReport::to_html() const {
          fmt("%.3f", c.sent_s) + "</td><td>" + (c.done_s < 0 ? "–" : fmt("%.3f", c.done_s)) +
          "</td><td>" + (c.done_s < 0 ? "–" : fmt("%.3f", c.done_s - c.sent_s)) + "</td></tr>\n";
   }
-  h += "</table>\n</body></html>\n";
+  h += "</table>\n";
+  if (!teachings.empty()) {
+    h += "<h2>Teaching</h2>\n<table><tr><th>teacher</th><th>request</th><th>skill</th>"
+         "<th>reason</th><th>demonstrations</th><th>outcome</th><th>start (s)</th>"
+         "<th>end (s)</th></tr>\n";
+    for (const TeachingRecord& t : teachings) {
+      h += "<tr><td>" + esc(t.role) + "</td><td>" + std::to_string(t.request) + "</td><td>" +
+           esc(t.task + " of " + t.object) + "</td><td>" + esc(t.reason) + "</td><td>" +
+           std::to_string(t.demonstrations) + "</td><td class=\"" + (t.version > 0 ? "ok" : "ko") +
+           "\">" + esc(t.outcome.empty() ? "still teaching" : t.outcome) + "</td><td>" +
+           fmt("%.3f", t.start_s) + "</td><td>" + (t.end_s < 0 ? "–" : fmt("%.3f", t.end_s)) +
+           "</td></tr>\n";
+    }
+    h += "</table>\n";
+  }
+  h += "</body></html>\n";
   return h;
 }
 
