@@ -161,8 +161,9 @@ struct Slot {
 };
 /// The slots of a role kind, in the order `rhr validate` prints them: a robot has a plant
 /// (needed), perception, locomotion, manipulation and a learner; a teacher a plant, a
-/// demonstrator and a learner (all needed; the plant may be that of the robot it teaches);
-/// an operator a console (needed).
+/// demonstrator and a learner (all needed; the plant may be that of the robot it teaches)
+/// and a manipulation (to reproduce what it taught once before uploading it); an operator
+/// a console (needed).
 const std::vector<Slot>& slots_of(RoleKind kind);
 
 /// Checks every component against its plugin: the plugin exists, is of the slot's kind,
