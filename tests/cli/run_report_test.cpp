@@ -67,7 +67,9 @@ class RunReport : public ::testing::Test {
 TEST_F(RunReport, EveryCommandWithItsOutcome) {
   ASSERT_EQ(rhr("run " RHR_SOURCE_DIR "/config/examples/hello.yaml --report report.json"), 0);
   const std::string j = slurp(dir_ / "report.json");
-  EXPECT_NE(j.find("{\"graph\": \"hello\", \"sim_time_s\": 0.28,"), std::string::npos) << j;
+  // 0.32 s: MOVE HEAD UP 10 DEGREES turns the head's tilt joint at its speed (it once hit
+  // the lower limit of the waist, which pitches about the same axis, at once).
+  EXPECT_NE(j.find("{\"graph\": \"hello\", \"sim_time_s\": 0.32,"), std::string::npos) << j;
   EXPECT_GT(number(j, "wall_time_s"), 0);
   // Nine lines, ids counted from 1, in the order sent; each has its final answer.
   const std::regex command(
