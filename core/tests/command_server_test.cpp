@@ -284,8 +284,8 @@ TEST(CommandServerHead, TheJointNearestTheCamerasTiltsNotAWaistOnTheWay) {
   for (const char* line : {"CONNECT operator", "CONTROL BEGIN", "MOVE HEAD DOWN 20 DEGREES"}) {
     server.on_line(session, line, t);
   }
-  for (int i = 0; i < 2000 && std::find(replies.begin(), replies.end(),
-                                        "OK COMMAND 3 COMPLETED") == replies.end();
+  for (int i = 0; i < 2000 && std::find(replies.begin(), replies.end(), "OK COMMAND 3 COMPLETED") ==
+                                  replies.end();
        ++i) {
     server.tick(t);
     plant.step(0.001);
