@@ -119,10 +119,10 @@ void corridor_goto() {
                  done ? "completed" : "not completed", fell ? ", fell" : "", r.c_str());
   }
   // The peer: the plant alone, standing on the Moon, in the same run (what the machine
-  // allows at all).
+  // allows at all), integrated at every step (not at rest).
   double plant_rtf = 0;
   {
-    Walk standing("moon.yaml");
+    Walk standing("moon.yaml", {}, {}, {{"rest_speed", 0.0}});
     const auto t0 = std::chrono::steady_clock::now();
     for (int i = 0; i < 5000; ++i) standing.plant().step(1e-3);
     plant_rtf = 5.0 / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -146,10 +146,10 @@ bool survives(const std::string& scene, const Eigen::Vector3d& force) {
 }
 
 // The largest impulse (N·s) survived in `direction`, by bisection of the force to 1/64 of
-// `most_n` (1/16 in CI, CI=true: two fewer walks per figure, each ~8 s of clock).
+// `most_n` (1/32 in CI, CI=true: one walk fewer per figure, each ~10 s of clock).
 double largest_push(const std::string& scene, const Eigen::Vector3d& direction, double most_n) {
   const char* ci = std::getenv("CI");
-  const int halvings = ci && std::string(ci) == "true" ? 4 : 6;
+  const int halvings = ci && std::string(ci) == "true" ? 5 : 6;
   double lo = 0, hi = most_n;
   if (survives(scene, hi * direction)) return hi * 0.1;
   for (int i = 0; i < halvings; ++i) {

@@ -127,7 +127,8 @@ inline double margin_in_hull(std::vector<Eigen::Vector2d> pts, const Eigen::Vect
 class Walk {
  public:
   explicit Walk(const std::string& scene, std::map<std::string, double> walker_params = {},
-                std::map<std::string, std::string> walker_texts = {})
+                std::map<std::string, std::string> walker_texts = {},
+                std::map<std::string, double> plant_params = {})
       : plant_handle_(loader().create("simbody", rhr::sdk::Kind::Plant)),
         walker_handle_(loader().create("lipm_walk", rhr::sdk::Kind::Locomotion)) {
     plant_ = plant_handle_.as<rhr::sdk::Plant>();
@@ -139,6 +140,7 @@ class Walk {
     rhr::sdk::Params pp;
     pp.apply_defaults(plant_handle_.info().parameters);
     if (!scene.empty()) pp.set("scene", scene_file(scene));
+    for (const auto& [k, v] : plant_params) pp.set(k, v);
     plant_->configure(pc, pp);
     rhr::sdk::ComponentContext wc = pc;
     wc.name = "walk";
