@@ -1,10 +1,12 @@
+add_subdirectory(experiment)
+
 add_executable(rhr rhr/main.cpp rhr/skill_command.cpp rhr/store_command.cpp rhr/store_export.cpp
-                   rhr/figure.cpp rhr/rcp_command.cpp)
+                   rhr/figure.cpp rhr/rcp_command.cpp rhr/experiment_command.cpp)
 # libedit (Debian's libedit-dev) edits and remembers the lines typed into `rhr rcp`.
 find_path(EDIT_INCLUDE_DIR editline/readline.h REQUIRED)
 find_library(EDIT_LIBRARY edit REQUIRED)
 target_include_directories(rhr PRIVATE ${EDIT_INCLUDE_DIR})
-target_link_libraries(rhr PRIVATE rhr_core yaml-cpp spdlog::spdlog ${EDIT_LIBRARY} ${CMAKE_DL_LIBS})
+target_link_libraries(rhr PRIVATE rhr_core rhr_experiment yaml-cpp spdlog::spdlog ${EDIT_LIBRARY} ${CMAKE_DL_LIBS})
 target_compile_definitions(rhr PRIVATE RHR_VERSION="${PROJECT_VERSION}")
 rhr_project_target(rhr)
 install(TARGETS rhr EXPORT rhrTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

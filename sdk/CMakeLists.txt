@@ -19,6 +19,7 @@ add_library(rhr_sdk SHARED
   src/skill_io.cpp
   src/skill_reader.cpp
   src/stability.cpp
+  src/skill_refinement.cpp
 )
 add_library(rhr::sdk ALIAS rhr_sdk)
 set_target_properties(rhr_sdk PROPERTIES OUTPUT_NAME rhr_sdk EXPORT_NAME sdk VERSION ${PROJECT_VERSION}

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "experiment_command.hpp"
 #include "perceive_command.hpp"
 #include "rcp_command.hpp"
 #include "rhr/core/graph/graph.hpp"
@@ -51,6 +52,7 @@ commands:
   store ...        list, show, export, import and remove store contents (`rhr store --help`)
   rcp HOST:PORT    an RCP console on a robot's tcp link (`rhr rcp --help`)
   perceive ...     run perception on a scene's head-camera frames (`rhr perceive --help`)
+  experiment TASK  the seed's teaching experiments in the Simbody lab (`rhr experiment --help`)
   user hash        the users-file hash of a password read from stdin
 
 options:
@@ -415,7 +417,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string word = argv[i];
     if (word == "skill" || word == "store" || word == "rcp" || word == "user" ||
-        word == "perceive") {
+        word == "perceive" || word == "experiment") {
       if (i > 1 && std::string(argv[1]) == "--log-level" && i == 3) {
         spdlog::set_level(spdlog::level::from_str(argv[2]));
       } else if (i != 1) {
@@ -424,6 +426,7 @@ int main(int argc, char** argv) {
       const std::vector<std::string> rest(argv + i + 1, argv + argc);
       if (word == "rcp") return rhr::apps::run_rcp_command(rest);
       if (word == "perceive") return run_perceive(rest);
+      if (word == "experiment") return rhr::apps::run_experiment_command(rest);
       if (word == "user") return rhr::apps::run_user_command(rest);
       return word == "skill" ? rhr::apps::run_skill_command(rest)
                              : rhr::apps::run_store_command(rest);

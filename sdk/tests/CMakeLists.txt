@@ -1,6 +1,6 @@
 include(GoogleTest)
 add_executable(rhr_sdk_tests parameter_test.cpp kinematics_test.cpp skill_io_test.cpp stability_test.cpp
-                             task_space_test.cpp
+                             task_space_test.cpp skill_refinement_test.cpp
                              demonstration_io_test.cpp input_limits_test.cpp scene_objects_test.cpp)
 # yaml-cpp: the nesting scan is checked against yaml-cpp's own trees.
 target_link_libraries(rhr_sdk_tests PRIVATE rhr_sdk GTest::gtest_main yaml-cpp)

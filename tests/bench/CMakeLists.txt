@@ -137,3 +137,14 @@ if(TARGET rhr_simbody AND TARGET rhr_colour_blobs)
                    rhr_peer_opencv_segmentation)
   rhr_project_target(rhr_bench_perception)
 endif()
+
+# One whole teaching experiment (teach + learn + reproduce) beside the plant alone stepping
+# the same simulated time (apps/experiment).
+if(TARGET rhr_experiment AND TARGET rhr_simbody)
+  add_executable(rhr_bench_experiment experiment_bench.cpp)
+  target_link_libraries(rhr_bench_experiment PRIVATE rhr_experiment)
+  target_compile_definitions(rhr_bench_experiment PRIVATE
+    RHR_BENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" RHR_BENCH_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")
+  add_dependencies(rhr_bench_experiment rhr_simbody rhr_scripted_teacher rhr_seds_gmm rhr_dls_arm)
+  rhr_project_target(rhr_bench_experiment)
+endif()

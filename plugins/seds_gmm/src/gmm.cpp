@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <random>
+#include <vector>
 
 namespace rhr::learn {
 
@@ -250,7 +252,15 @@ template <int W, int DT>
 RHR_GMM_INLINE double e_step(const Soa& s, const Params& p, Workspace& ws, bool moments) {
   using V = typename Simd<W>::D;
   const Eigen::Index K = p.k, D = p.d, M = 1 + D + p.t;
-  std::vector<V> scratch(static_cast<std::size_t>(DT > 0 ? 0 : D + M));
+  // The scratch vectors of the dimensions without a fixed-size kernel, aligned by hand: a
+  // std::vector<V> drops V's alignment (GCC ignores attributes on template arguments), and
+  // the aligned stores of the AVX-512 kernel then fault on a heap block 16-byte aligned.
+  const std::size_t lanes = static_cast<std::size_t>(DT > 0 ? 0 : D + M);
+  std::vector<double> scratch_buffer(lanes * W + W);
+  void* scratch_at = scratch_buffer.data();
+  std::size_t room = scratch_buffer.size() * sizeof(double);
+  V* const scratch_data =
+      lanes ? static_cast<V*>(std::align(sizeof(V), lanes * sizeof(V), scratch_at, room)) : nullptr;
   double* lp = ws.lp.data();
   if (moments) std::fill(ws.acc.begin(), ws.acc.end(), 0.0);
   V lane;
@@ -261,7 +271,7 @@ RHR_GMM_INLINE double e_step(const Soa& s, const Params& p, Workspace& ws, bool 
     const Eigen::Index nb = std::min(kBlock, s.stride - b0);
     for (Eigen::Index k = 0; k < K; ++k) {
       log_density<W, DT>(s, b0, nb, p.linv.data() + k * p.t, p.mu.data() + k * D,
-                         p.c[static_cast<std::size_t>(k)], lp + k * kBlock, scratch.data());
+                         p.c[static_cast<std::size_t>(k)], lp + k * kBlock, scratch_data);
     }
     // log-sum-exp across components. The log of each point's total is taken 16 vectors
     // at a time through their product (totals lie in [1, K], so it cannot overflow).
@@ -301,7 +311,7 @@ RHR_GMM_INLINE double e_step(const Soa& s, const Params& p, Workspace& ws, bool 
     if (moments) {
       for (Eigen::Index k = 0; k < K; ++k) {
         accumulate_moments<W, DT>(s, b0, nb, lp + k * kBlock, p.mu.data() + k * D,
-                                  ws.acc.data() + k * M, scratch.data());
+                                  ws.acc.data() + k * M, scratch_data);
       }
     }
   }

@@ -14,6 +14,23 @@ constexpr double kLog2Pi = 1.8378770664093454835606594728112;
 // duration): large enough that reproductions arrive within a few motion durations even
 // where the demonstrations slow to a stop, small enough not to bias the fit.
 constexpr double kMargin = 0.05;
+// The smallest variance of a state covariance, in scaled units (a standard deviation of 1 %
+// of the motion's size). Demonstrations that hardly vary in some direction (the axis of an
+// axis-angle orientation is a unit vector, so it does not vary along itself; a wrist that
+// turns about one steady axis) leave Σ_k nearly singular. Whoever reads the model recomputes
+// A_k = Σ_ẋx Σ_x⁻¹ from the stored mixture (GMR, certify()), and the rounding of that solve
+// grows with cond(Σ_k): at cond ~1e9 the recomputed field's zero moved 1e-6 of the task's
+// size off the target, which certify() rightly refuses. The floor bounds cond(Σ_k) by ~1e4
+// times the data's spread; A_k, and with it the stability, is untouched: only the
+// responsibilities h_k(x) get a little wider in those directions.
+constexpr double kVarianceFloor = 1e-4;
+
+Eigen::MatrixXd floored(const Eigen::MatrixXd& sigma) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (sigma + sigma.transpose()));
+  const Eigen::VectorXd lam = es.eigenvalues().cwiseMax(kVarianceFloor);
+  const Eigen::MatrixXd out = es.eigenvectors() * lam.asDiagonal() * es.eigenvectors().transpose();
+  return 0.5 * (out + out.transpose());
+}
 
 // Lower-triangular matrices packed row by row; `log_diag` stores the diagonal as logs so
 // the factor stays a valid Cholesky factor for any parameter value.
@@ -398,7 +415,7 @@ SedsModel fit_seds(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xd,
   m.iterations = r.iterations;
   for (Eigen::Index c = 0; c < K; ++c) {
     const auto cc = static_cast<std::size_t>(c);
-    m.sigma.push_back(u.L[cc] * u.L[cc].transpose() * sx * sx);
+    m.sigma.push_back(floored(u.L[cc] * u.L[cc].transpose()) * sx * sx);
     m.A.push_back(u.A[cc] * (sv / sx));
     Eigen::MatrixXd noise;
     if (lay.with_noise) {
