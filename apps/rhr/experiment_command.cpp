@@ -226,6 +226,8 @@ int run_experiment_command(const std::vector<std::string>& args) {
         } else {
           controllers = {experiment::controller_from_name(v)};
         }
+      } else if (a == "--orientation-scale") {
+        o.orientation_scale_m = std::stod(v);
       } else if (a == "--plot") {
         plot = v;
       } else if (a == "--path") {
@@ -255,6 +257,19 @@ int run_experiment_command(const std::vector<std::string>& args) {
         std::fflush(stdout);
       };
       Run run{c, experiment::run_experiment(loader, o)};
+      if (!json) {
+        std::string ends;
+        for (std::size_t d = 0; d < run.result.taught.demonstrations.size(); ++d) {
+          const auto& last = run.result.taught.demonstrations[d].back().position;
+          char b[96];
+          std::snprintf(b, sizeof b, "%s(%.3f %.3f %.3f) %.3f", d ? ", " : "", last.x(), last.y(),
+                        last.z(), run.result.taught.end_errors_m[d]);
+          ends += b;
+        }
+        std::printf("taught: %zu demonstrations ending at (target frame, m; distance from the "
+                    "teacher's goal): %s\n",
+                    run.result.taught.demonstrations.size(), ends.c_str());
+      }
       if (json) {
         std::printf("%s\n", experiment::summary_json(run.result, o.task, c).c_str());
       } else {

@@ -40,14 +40,17 @@ constexpr const char* kGripper = "r_gripper";
 constexpr const char* kGripSensor = "r_grip_sensor";
 constexpr double kGripperOpen = 0.45;  // dls_arm's default open hand
 
-// The teaspoon: a handle and a bowl, in the spoon's frame (its origin under the handle's
-// middle, on the table).
-constexpr double kHandleLength = 0.05, kHandleWidth = 0.010, kHandleThick = 0.006;
-constexpr double kBowlLength = 0.025, kBowlWidth = 0.020, kBowlThick = 0.008;
-constexpr double kBowlAt = 0.035;
-constexpr double kSpoonMass = 0.02;
-// Where the hand closes on the spoon, in its frame: over the handle, 4 mm above its top.
-const Eigen::Vector3d kGraspPoint(0.01, 0, kHandleThick + 0.004);
+// The spoon: a handle and a bowl, in the spoon's frame (its origin under the handle's
+// middle, at its underside). It lies on a rest of two posts under its ends, 2.5 cm above the
+// table, so that the fingers can close round the handle (on the table top itself they meet
+// the table 1.6 cm above the handle: outside the plant's grasp margin).
+constexpr double kHandleLength = 0.08, kHandleWidth = 0.010, kHandleThick = 0.006;
+constexpr double kBowlLength = 0.03, kBowlWidth = 0.022, kBowlThick = 0.008;
+constexpr double kBowlAt = 0.05;
+constexpr double kSpoonMass = 0.03;
+constexpr double kRestHeight = 0.025;
+// Where the hand closes on the spoon, in its frame: over the handle, 2 mm above its top.
+const Eigen::Vector3d kGraspPoint(0.005, 0, kHandleThick + 0.002);
 
 // The spoon's centre of mass in its frame (the parts' volumes, uniform density).
 Eigen::Vector3d spoon_centre() {
@@ -141,7 +144,7 @@ Perturbation draw_perturbation(std::uint64_t seed, int index, double max_shift_m
   } else {
     p.shift_m = max_shift_m * Eigen::Vector2d(sx, sy);
     p.turn_rad = max_turn_rad * turn;
-    if (p.kind == Perturbation::MovedDuring) p.at_s = 0.55 + 0.25 * when;  // 0.3 .. 0.8 s
+    if (p.kind == Perturbation::MovedDuring) p.at_s = 0.35 + 0.15 * when;  // 0.2 .. 0.5 s
   }
   return p;
 }
@@ -155,8 +158,21 @@ std::string LabLayout::scene_yaml() const {
        "robot: { at: [0, 0], yaw_deg: 0 }\n"
        "static:\n"
        "  - { id: table, shape: box, size: [0.22, 0.44, 0.02], at: [0.17, 0, "
-    << num(table_top_m - 0.01) << "], colour: [120, 80, 50] }\n"
-    << "objects:\n"
+    << num(table_top_m - 0.01) << "], colour: [120, 80, 50] }\n";
+  // The spoon's rest: a post under the handle's end and one under the bowl.
+  const Eigen::Vector2d along(std::cos(spoon_yaw_rad), std::sin(spoon_yaw_rad));
+  const struct {
+    const char* id;
+    double at, length;
+  } posts[] = {{"spoon_rest_rear", -0.035, 0.012}, {"spoon_rest_front", 0.055, 0.024}};
+  for (const auto& post : posts) {
+    const Eigen::Vector2d c = spoon_xy + post.at * along;
+    y << "  - { id: " << post.id << ", shape: box, size: [" << num(post.length) << ", 0.03, "
+      << num(kRestHeight) << "], at: [" << num(c.x()) << ", " << num(c.y()) << ", "
+      << num(table_top_m + kRestHeight / 2) << "], rpy_deg: [0, 0, "
+      << num(spoon_yaw_rad * 180 / kPi) << "], colour: [90, 90, 100] }\n";
+  }
+  y << "objects:\n"
        "  - id: spoon\n    mass: "
     << num(kSpoonMass)
     << "\n    shape: composite\n    colour: [200, 200, 210]\n    parts:\n"
@@ -165,10 +181,12 @@ std::string LabLayout::scene_yaml() const {
     << "], at: [0, 0, " << num(kHandleThick / 2) << "] }\n      - { shape: box, size: ["
     << num(kBowlLength) << ", " << num(kBowlWidth) << ", " << num(kBowlThick) << "], at: ["
     << num(kBowlAt) << ", 0, " << num(kBowlThick / 2) << "] }\n    at: [" << num(spoon_xy.x())
-    << ", " << num(spoon_xy.y()) << ", " << num(table_top_m) << "]\n    rpy_deg: [0, 0, "
+    << ", " << num(spoon_xy.y()) << ", " << num(table_top_m + kRestHeight)
+    << "]\n    rpy_deg: [0, 0, "
     << num(spoon_yaw_rad * 180 / kPi) << "]\n"
-    << "    attributes: { colour: silver, shape: spoon }\n"
-       "  - id: cup\n    mass: 0.08\n    shape: composite\n    colour: [220, 40, 40]\n"
+    << "    attributes: { colour: silver, shape: spoon }\n";
+  if (!with_cup) return y.str();
+  y << "  - id: cup\n    mass: 0.08\n    shape: composite\n    colour: [220, 40, 40]\n"
        "    parts:\n";
   const double outer = cup_inner_radius_m + cup_wall_m;
   const double base = 0.005;
@@ -325,20 +343,40 @@ std::string grasp_spoon(Rig& rig) {
 // reproduction's first turns of the hand are erratic).
 const Eigen::Vector3d kReadyWorld(0.08, -0.15, 0.37);
 
-std::string get_ready(Rig& rig) {
+std::string get_ready(Rig& rig, const Eigen::Vector3d& offset) {
   rig.drive_gripper(kGripperOpen);
-  sdk::ManipulationRequest ready;
-  ready.type = sdk::ManipulationRequest::Reach;
-  ready.position_only = true;
-  ready.target.translation() = rig.base().inverse() * kReadyWorld;
-  ready.tolerance_m = 0.01;
-  ready.duration_s = 1.0;
-  if (rig.run(ready, 5) != sdk::MotionStatus::Completed) {
-    return std::string("the hand did not get ready: ") + rig.arm().failure().detail;
+  // Up in front of the body first, behind the table's edge, then forward over it.
+  for (const Eigen::Vector3d& at : {Eigen::Vector3d(0.04, -0.15, 0.34), Eigen::Vector3d(kReadyWorld + offset)}) {
+    sdk::ManipulationRequest ready;
+    ready.type = sdk::ManipulationRequest::Reach;
+    ready.position_only = true;
+    ready.target.translation() = rig.base().inverse() * at;
+    ready.tolerance_m = 0.01;
+    ready.duration_s = 0.8;
+    if (rig.run(ready, 5) != sdk::MotionStatus::Completed) {
+      return std::string("the hand did not get ready: ") + rig.arm().failure().detail;
+    }
   }
   for (int i = 0; i < 200; ++i) rig.tick();
   return "";
 }
+
+// A policy learned in scaled coordinates y = S x, run in x: ẋ = S⁻¹ f(S x). A Lyapunov
+// function V(y) = |y − y*|² of the learned field is V = (x − x*)ᵀ S² (x − x*) in x, so the
+// certificate of the stored model carries over.
+class ScaledPolicy : public sdk::Policy {
+ public:
+  ScaledPolicy(std::shared_ptr<const sdk::Policy> inner, Eigen::VectorXd scale)
+      : inner_(std::move(inner)), scale_(std::move(scale)) {}
+  std::size_t dimension() const override { return inner_->dimension(); }
+  Eigen::VectorXd velocity(const Eigen::VectorXd& x) const override {
+    return inner_->velocity(x.cwiseProduct(scale_)).cwiseQuotient(scale_);
+  }
+
+ private:
+  std::shared_ptr<const sdk::Policy> inner_;
+  Eigen::VectorXd scale_;
+};
 
 PathSample sample_of(double t, const Eigen::Isometry3d& target_world,
                      const Eigen::Isometry3d& hand_world) {
@@ -356,6 +394,7 @@ TeachingLab::TeachingLab(const core::PluginLoader& loader, ExperimentOptions opt
     : options_(std::move(options)), impl_(std::make_unique<Impl>(loader)) {
   if (options_.trials < 0) throw std::invalid_argument("trials must be >= 0");
   if (options_.demonstrations < 1) throw std::invalid_argument("demonstrations must be >= 1");
+  options_.layout.with_cup = options_.task == Task::SpoonInCup;
   impl_->learner_handle = loader.create("seds_gmm", sdk::Kind::Learner);
   impl_->learner = impl_->learner_handle.as<sdk::Learner>();
   sdk::ComponentContext lc;
@@ -425,6 +464,9 @@ Taught TeachingLab::teach() {
       tp.set("task", std::string(task_name(o.task)));
       tp.set("demonstrations", std::int64_t{o.demonstrations});
       tp.set("goal_m", std::vector<double>{goal.x(), goal.y(), goal.z()});
+      // A firm hand: at the default 300 N/m the arm's weight, which the teacher carries as
+      // one constant force, leaves the hand 1.2 cm above the goal.
+      tp.set("stiffness_n_m", 1200.0);
       tp.apply_defaults(th.info().parameters);
       teacher->configure(tc, tp);
     }
@@ -432,7 +474,7 @@ Taught TeachingLab::teach() {
       const std::string why = grasp_spoon(rig);
       if (!why.empty()) throw std::runtime_error("teaching demonstration " + std::to_string(d) + ": " + why);
     } else {
-      const std::string why = get_ready(rig);
+      const std::string why = get_ready(rig, Eigen::Vector3d::Zero());
       if (!why.empty()) throw std::runtime_error("teaching demonstration " + std::to_string(d) + ": " + why);
     }
     // The teacher takes the arm: its five joints passive, the hand kept as it is.
@@ -467,7 +509,14 @@ Taught TeachingLab::teach() {
   for (const auto part : parts) {
     auto set = sdk::to_task_space(model, kHand, trajectories, target_in_base, part, rv);
     set.frame = target_id;
+    const bool scaled = part == sdk::TaskSpaceParts::Both && o.orientation_scale_m != 1.0;
+    if (scaled) {
+      // The coupled state in common units: the rotation vector in metres (see the option).
+      for (auto& d : set.demos) d.position.bottomRows(3) *= o.orientation_scale_m;
+      for (std::size_t i = 3; i < 6; ++i) set.state_names[i] += "_m";
+    }
     sdk::SkillModel m = impl_->learner->learn(set, {});
+    if (scaled) m.metadata["orientation_scale_m_per_rad"] = num(o.orientation_scale_m);
     const auto cert = sdk::certify(m);
     if (!cert.certified) {
       throw std::runtime_error(std::string("the learned ") + std::to_string(m.dimension()) +
@@ -491,6 +540,7 @@ TrialResult TeachingLab::trial(int index, const std::vector<sdk::SkillModel>& mo
   }
   // The scene: the target moved and turned when the perturbation says so.
   LabLayout layout = nominal;
+  layout.with_cup = o.task == Task::SpoonInCup;
   if (p.kind == Perturbation::MovedBefore || p.kind == Perturbation::MovedDuring) {
     if (o.task == Task::SpoonInCup) {
       layout.cup_xy += p.shift_m;
@@ -519,7 +569,7 @@ TrialResult TeachingLab::trial(int index, const std::vector<sdk::SkillModel>& mo
     const std::string why = grasp_spoon(rig);
     if (!why.empty()) return finish(false, why);
   } else {
-    const std::string why = get_ready(rig);
+    const std::string why = get_ready(rig, Eigen::Vector3d::Zero());
     if (!why.empty()) return finish(false, why);
   }
 
@@ -540,12 +590,22 @@ TrialResult TeachingLab::trial(int index, const std::vector<sdk::SkillModel>& mo
   req.frame = target_id;
   req.frame_pose = told;
   req.orientation = sdk::OrientationCoordinates::RotationVector;
-  req.tolerance_m = 0.006;
-  req.tolerance_rad = 0.35;
-  req.timeout_s = 10;
+  req.tolerance_m = 0.004;
+  // The motion ends on the position: the five-joint arm turns the hand only as far as the
+  // position leaves it room (dls_arm README), and ground truth judges the task.
+  req.tolerance_rad = kPi;
+  req.timeout_s = 6;
   if (coupled) {
-    req.policy = impl_->learner->policy(models[0]);
+    std::shared_ptr<const sdk::Policy> inner = impl_->learner->policy(models[0]);
     req.attractor = models[0].target;
+    const auto scale = models[0].metadata.find("orientation_scale_m_per_rad");
+    if (scale != models[0].metadata.end()) {
+      Eigen::VectorXd s = Eigen::VectorXd::Ones(6);
+      s.tail<3>().setConstant(std::stod(scale->second));
+      inner = std::make_shared<ScaledPolicy>(inner, s);
+      req.attractor = req.attractor.cwiseQuotient(s);
+    }
+    req.policy = inner;
   } else {
     req.policy = impl_->learner->policy(models[0]);
     req.orientation_policy = impl_->learner->policy(models[1]);
@@ -573,17 +633,25 @@ TrialResult TeachingLab::trial(int index, const std::vector<sdk::SkillModel>& mo
     rig.tick();
   }
   r.duration_s = rig.plant().time_s() - t0;
-  if (rig.arm().status() != sdk::MotionStatus::Completed) {
+  if (rig.arm().status() == sdk::MotionStatus::Completed) {
+    r.arm_status = "completed";
+  } else {
     r.arm_status = std::string("failed: ") + sdk::to_string(rig.arm().failure().reason) + ": " +
                    rig.arm().failure().detail;
-    return finish(false, "the reproduction " + r.arm_status);
+    // A motion that timed out has stopped where it got to: the hand closes (or opens) there
+    // all the same and ground truth says whether that was enough; any other failure ends
+    // the trial.
+    if (rig.arm().failure().reason != sdk::ManipulationFailure::Timeout) {
+      return finish(false, "the reproduction " + r.arm_status);
+    }
   }
-  r.arm_status = "completed";
 
   if (o.task == Task::ReachGraspSpoon) {
     // Close the hand where the reproduction ended, then lift 5 cm.
     const double spoon_z0 = rig.object("spoon").translation().z();
     const double miss = (rig.object("spoon") * kGraspPoint - rig.hand_world().translation()).norm();
+    const Eigen::Isometry3d spoon_at_end = rig.object("spoon");
+    const Eigen::Vector3d hand_at_end = rig.hand_world().translation();
     rig.drive_gripper(0.0);
     for (int i = 0; i < 600; ++i) rig.tick();
     sdk::ManipulationRequest lift;
@@ -598,14 +666,23 @@ TrialResult TeachingLab::trial(int index, const std::vector<sdk::SkillModel>& mo
     const bool held = rig.gripping();
     const bool ok = held && rise >= 0.03;
     r.score = ok ? 1.0 : 0.5 * std::exp(-std::pow(miss / 0.02, 2));
-    return finish(ok, std::string(held ? "held" : "not held") + ", lifted " + num(rise) + " m");
+    const Eigen::Vector3d tip_in_spoon = spoon_at_end.inverse() * hand_at_end;
+    return finish(ok, std::string(held ? "held" : "not held") + ", lifted " + num(rise) +
+                          " m; the hand closed at " + num(miss) +
+                          " m from the grasp point, at (" + num(tip_in_spoon.x()) + ", " +
+                          num(tip_in_spoon.y()) + ", " + num(tip_in_spoon.z()) +
+                          ") in the spoon's frame");
   }
 
   // Spoon in cup: open the hand where the reproduction ended, let the spoon settle.
-  sdk::ManipulationRequest release;
-  release.type = sdk::ManipulationRequest::Release;
-  release.release_in_place = true;
-  rig.run(release, 3);
+  if (rig.arm().holding("right")) {
+    sdk::ManipulationRequest release;
+    release.type = sdk::ManipulationRequest::Release;
+    release.release_in_place = true;
+    rig.run(release, 3);
+  } else {
+    rig.drive_gripper(kGripperOpen);  // the spoon was lost on the way: open all the same
+  }
   for (int i = 0; i < 1000; ++i) rig.tick();
   const Eigen::Isometry3d cup = rig.object("cup");
   const Eigen::Vector3d centre = cup.inverse() * (rig.object("spoon") * spoon_centre());

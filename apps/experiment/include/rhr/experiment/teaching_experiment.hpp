@@ -61,14 +61,15 @@ Perturbation draw_perturbation(std::uint64_t seed, int index, double max_shift_m
                                double hold_s = 0.5);
 
 /// Where the lab's objects stand and how big they are. The default is the teaching table of
-/// models/scenes/arm_table.yaml with a teaspoon and a wide, open cup (an open composite,
-/// so that something can be put into it).
+/// models/scenes/arm_table.yaml with a spoon on a rest and a wide, open cup (an open
+/// composite, so that something can be put into it).
 struct LabLayout {
-  Eigen::Vector2d spoon_xy = Eigen::Vector2d(0.13, -0.13);  ///< world, on the table
+  Eigen::Vector2d spoon_xy = Eigen::Vector2d(0.11, -0.16);  ///< world, on its rest
   double spoon_yaw_rad = 0;
-  Eigen::Vector2d cup_xy = Eigen::Vector2d(0.15, -0.045);
+  bool with_cup = true;  ///< reach-grasp-spoon leaves the cup out
+  Eigen::Vector2d cup_xy = Eigen::Vector2d(0.17, -0.03);
   double cup_yaw_rad = 0;
-  double cup_inner_radius_m = 0.045;
+  double cup_inner_radius_m = 0.055;
   double cup_wall_m = 0.005;
   double cup_height_m = 0.05;
   double table_top_m = 0.30;
@@ -117,6 +118,10 @@ struct ExperimentOptions {
   std::uint64_t seed = 1;
   int demonstrations = 5;
   int components = 3;  ///< Gaussians per model
+  /// The coupled model learns the rotation vector in metres, times this (m per rad), so
+  /// that SEDS's one scale for the whole state does not make the position a tenth of the
+  /// orientation; 1: radians as they are.
+  double orientation_scale_m = 0.1;
   LabLayout layout;
   /// Where relative model paths (the robot's URDF) resolve; empty: the data search path.
   std::filesystem::path models_dir;
