@@ -11,6 +11,7 @@
 
 #include "figure.hpp"
 #include "rhr/core/plugin/loader.hpp"
+#include "rhr/experiment/self_exploration.hpp"
 #include "rhr/experiment/teaching_experiment.hpp"
 
 namespace rhr::apps {
@@ -21,6 +22,9 @@ const char* const kHelp = R"(usage:
   rhr experiment spoon-in-cup|reach-grasp-spoon [--trials N] [--seed S]
                  [--controller coupled|decoupled|both] [--demonstrations N] [--k K]
                  [--plot DIR] [--json] [--path DIRS]
+  rhr experiment spoon-in-cup|reach-grasp-spoon --refine [--cup-at X,Y] [--spoon-at X,Y]
+                 [--trials N] [--refine-iterations I] [--refine-rollouts M] [--seed S]
+                 [--controller coupled|decoupled] [--json]
 
 Runs the seed's teaching experiment (§6.2.2) in the Simbody lab: scripted_teacher guides
 the lab robot's passive arm through the demonstrations, seds_gmm learns a certified skill
@@ -36,6 +40,14 @@ degrees before the start, or moved once during the motion, or the hand held back
                   over time, coupled against decoupled (with --controller both)
 --json            one JSON line per trial, then one summary line per controller
 --path DIRS       plugin directories searched before the standard path
+--scenes DIR      write (and keep) the trials' scene files there
+
+--refine          refinement by self-exploration (seed §5.3): the skill taught in the lab is
+                  tried in the robot's own world, where the cup (--cup-at, world x,y) or the
+                  spoon (--spoon-at) stands elsewhere: N trials of the taught skill, then
+                  PoWER (sdk::refine_by_exploration) over the skill's translation and means
+                  for I iterations of M tries (default 6 x 8), then N trials of the refined
+                  skill under the same perturbations
 )";
 
 class UsageError : public std::runtime_error {
@@ -115,7 +127,8 @@ void write_plots(const std::filesystem::path& dir, experiment::Task task,
   const Eigen::Vector3d goal = first.taught.models.front().target.head<3>();
   // Figure 6.9: the demonstrations in the target's frame.
   {
-    Panels p(t + ": demonstrations in the " + std::string(task == experiment::Task::SpoonInCup ? "cup" : "spoon") +
+    Panels p(t + ": demonstrations in the " +
+                 std::string(task == experiment::Task::SpoonInCup ? "cup" : "spoon") +
                  "'s frame (m)",
              lo, hi);
     for (const auto& d : first.taught.demonstrations) p.path(d, {60, 60, 60}, 1.5, 0.8);
@@ -136,8 +149,9 @@ void write_plots(const std::filesystem::path& dir, experiment::Task task,
         p.path(tr.path, kKindColour[k], tr.success ? 1.6 : 0.7, tr.success ? 0.9 : 0.6);
       }
       p.attractor(goal);
-      p.fig.save(dir / (t + "-" + c + "-" +
-                        experiment::perturbation_name(static_cast<Perturbation::Kind>(k)) + ".svg"));
+      p.fig.save(dir /
+                 (t + "-" + c + "-" +
+                  experiment::perturbation_name(static_cast<Perturbation::Kind>(k)) + ".svg"));
     }
   }
   // Figure 6.11: the orientation (rotation vector in the target's frame) over time.
@@ -155,8 +169,9 @@ void write_plots(const std::filesystem::path& dir, experiment::Task task,
     for (const auto& tr : r.result.trials) span(tr.path);
     // Time is drawn at one unit per `ts` seconds so that the panel is about square.
     const double ts = std::max(1e-6, tmax / std::max(1e-6, rmax - rmin));
-    Figure fig(900, 600, t + ", " + c + ": orientation over time (rotation vector, rad; x: time " +
-                             "in units of " + std::to_string(ts).substr(0, 5) + " s)");
+    Figure fig(900, 600,
+               t + ", " + c + ": orientation over time (rotation vector, rad; x: time " +
+                   "in units of " + std::to_string(ts).substr(0, 5) + " s)");
     fig.set_view(0, rmin - 0.05, tmax / ts, rmax + 0.05);
     const Colour comp[3] = {{210, 40, 40}, {30, 150, 60}, {40, 110, 210}};
     for (int i = 0; i < 3; ++i) {
@@ -180,7 +195,8 @@ void write_plots(const std::filesystem::path& dir, experiment::Task task,
     Panels p(t + ": coupled (red) against decoupled (blue), the same perturbations", lo, hi);
     const Colour cc[2] = {{210, 40, 40}, {40, 110, 210}};
     for (std::size_t i = 0; i < 2; ++i) {
-      for (const auto& tr : runs[i].result.trials) p.path(tr.path, cc[i], tr.success ? 1.3 : 0.6, 0.7);
+      for (const auto& tr : runs[i].result.trials)
+        p.path(tr.path, cc[i], tr.success ? 1.3 : 0.6, 0.7);
     }
     p.attractor(goal);
     p.fig.save(dir / (t + "-coupled-vs-decoupled.svg"));
@@ -198,12 +214,18 @@ int run_experiment_command(const std::vector<std::string>& args) {
     experiment::ExperimentOptions o;
     o.task = experiment::task_from_name(args[0]);
     std::vector<experiment::Controller> controllers{experiment::Controller::Coupled};
-    bool json = false;
+    bool json = false, refine = false;
     std::string plot, paths;
+    experiment::LabLayout world;
+    experiment::RefinementExperimentOptions ro;
     for (std::size_t i = 1; i < args.size(); ++i) {
       const std::string& a = args[i];
       if (a == "--json") {
         json = true;
+        continue;
+      }
+      if (a == "--refine") {
+        refine = true;
         continue;
       }
       if (a == "--help") {
@@ -226,8 +248,20 @@ int run_experiment_command(const std::vector<std::string>& args) {
         } else {
           controllers = {experiment::controller_from_name(v)};
         }
+      } else if (a == "--cup-at" || a == "--spoon-at") {
+        const auto comma = v.find(',');
+        if (comma == std::string::npos) throw UsageError(a + " needs X,Y (world, m)");
+        const Eigen::Vector2d xy(std::stod(v.substr(0, comma)), std::stod(v.substr(comma + 1)));
+        if (!xy.allFinite()) throw UsageError(a + ": not finite");
+        (a == "--cup-at" ? world.cup_xy : world.spoon_xy) = xy;
+      } else if (a == "--refine-iterations") {
+        ro.search.iterations = static_cast<int>(parse_int(v, a, 1, 1000));
+      } else if (a == "--refine-rollouts") {
+        ro.search.rollouts = static_cast<int>(parse_int(v, a, 1, 1000));
       } else if (a == "--orientation-scale") {
         o.orientation_scale_m = std::stod(v);
+      } else if (a == "--scenes") {
+        o.work_dir = v;
       } else if (a == "--plot") {
         plot = v;
       } else if (a == "--path") {
@@ -242,6 +276,43 @@ int run_experiment_command(const std::vector<std::string>& args) {
     const auto standard = core::SearchPath::standard({});
     path.dirs.insert(path.dirs.end(), standard.dirs.begin(), standard.dirs.end());
     core::PluginLoader loader(core::PluginCatalog::discover(path));
+
+    if (refine) {
+      o.controller = controllers.front();
+      ro.world = world;
+      ro.evaluation_trials = std::max(1, o.trials);
+      experiment::TeachingLab lab(loader, o);
+      const auto taught = lab.teach();
+      const auto r = experiment::refine_in_world(lab, taught, ro);
+      const auto rate = [](int k, std::size_t n) { return n ? static_cast<double>(k) / n : 0.0; };
+      const auto& meta = r.refinement.model.metadata;
+      if (json) {
+        for (const auto& t : r.tries) {
+          std::printf("{\"refine_try\":%d,\"reward\":%.4f,\"success\":%s}\n", t.trial - 1000,
+                      t.score, t.success ? "true" : "false");
+        }
+        std::printf(
+            "{\"refine\":true,\"task\":\"%s\",\"controller\":\"%s\",\"cup_world\":[%g,%g],"
+            "\"spoon_world\":[%g,%g],\"trials\":%d,\"success_rate_before\":%g,"
+            "\"success_rate_after\":%g,\"exploration_tries\":%zu,\"translation\":\"%s\","
+            "\"mean_rewards\":\"%s\",\"wall_time_s\":%.1f}\n",
+            experiment::task_name(o.task), experiment::controller_name(o.controller),
+            world.cup_xy.x(), world.cup_xy.y(), world.spoon_xy.x(), world.spoon_xy.y(),
+            ro.evaluation_trials, rate(r.successes_before, r.before.size()),
+            rate(r.successes_after, r.after.size()), r.tries.size(),
+            meta.at("refinement_translation").c_str(), meta.at("refinement_mean_rewards").c_str(),
+            r.wall_time_s);
+      } else {
+        std::printf("taught skill in the robot's world: %d of %zu trials succeeded\n",
+                    r.successes_before, r.before.size());
+        std::printf("exploration: %zu tries, mean reward per iteration %s, translation %s\n",
+                    r.tries.size(), meta.at("refinement_mean_rewards").c_str(),
+                    meta.at("refinement_translation").c_str());
+        std::printf("refined skill: %d of %zu trials succeeded (%.1f s wall)\n", r.successes_after,
+                    r.after.size(), r.wall_time_s);
+      }
+      return 0;
+    }
 
     std::vector<Run> runs;
     for (const auto c : controllers) {
@@ -266,20 +337,22 @@ int run_experiment_command(const std::vector<std::string>& args) {
                         last.z(), run.result.taught.end_errors_m[d]);
           ends += b;
         }
-        std::printf("taught: %zu demonstrations ending at (target frame, m; distance from the "
-                    "teacher's goal): %s\n",
-                    run.result.taught.demonstrations.size(), ends.c_str());
+        std::printf(
+            "taught: %zu demonstrations ending at (target frame, m; distance from the "
+            "teacher's goal): %s\n",
+            run.result.taught.demonstrations.size(), ends.c_str());
       }
       if (json) {
         std::printf("%s\n", experiment::summary_json(run.result, o.task, c).c_str());
       } else {
-        std::printf("%s, %s: %d of %zu trials succeeded (%.1f %%) in %.1f s wall, %.1f s simulated\n",
-                    experiment::task_name(o.task), experiment::controller_name(c),
-                    run.result.successes, run.result.trials.size(),
-                    run.result.trials.empty()
-                        ? 0.0
-                        : 100.0 * run.result.successes / static_cast<double>(run.result.trials.size()),
-                    run.result.wall_time_s, run.result.sim_time_s);
+        std::printf(
+            "%s, %s: %d of %zu trials succeeded (%.1f %%) in %.1f s wall, %.1f s simulated\n",
+            experiment::task_name(o.task), experiment::controller_name(c), run.result.successes,
+            run.result.trials.size(),
+            run.result.trials.empty()
+                ? 0.0
+                : 100.0 * run.result.successes / static_cast<double>(run.result.trials.size()),
+            run.result.wall_time_s, run.result.sim_time_s);
       }
       std::fflush(stdout);
       runs.push_back(std::move(run));

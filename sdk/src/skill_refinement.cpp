@@ -59,8 +59,9 @@ SkillModel offset_skill(const SkillModel& model, const SkillOffsets& offsets) {
       shift += offsets.means[i];
     }
     // The component's gain A = Σ_ẋx Σ_xx⁻¹ (as certify() reads it), kept.
-    const Eigen::MatrixXd gain =
-        Eigen::LLT<Eigen::MatrixXd>(cov.topLeftCorner(d, d)).solve(cov.topRightCorner(d, d)).transpose();
+    const Eigen::MatrixXd gain = Eigen::LLT<Eigen::MatrixXd>(cov.topLeftCorner(d, d))
+                                     .solve(cov.topRightCorner(d, d))
+                                     .transpose();
     out.means[i].head(d) = model.means[i].head(d) + shift;
     out.means[i].tail(d) = gain * (out.means[i].head(d) - out.target);
   }
@@ -72,7 +73,8 @@ RefinementResult refine_by_exploration(const SkillModel& model, const RewardFunc
   const auto d = static_cast<Eigen::Index>(model.dimension());
   const std::size_t k = model.components();
   if (o.iterations < 1 || o.rollouts < 1 || o.elite < 1) {
-    throw std::invalid_argument("refine_by_exploration: iterations, rollouts and elite must be > 0");
+    throw std::invalid_argument(
+        "refine_by_exploration: iterations, rollouts and elite must be > 0");
   }
   if (o.translation_std.size() != d || !o.translation_std.allFinite() ||
       (o.translation_std.array() < 0).any()) {
@@ -98,9 +100,11 @@ RefinementResult refine_by_exploration(const SkillModel& model, const RewardFunc
       roll.iteration = it;
       roll.index = index;
       roll.offsets = current;
-      for (Eigen::Index j = 0; j < d; ++j) roll.offsets.translation[j] += o.translation_std[j] * normal(rng);
+      for (Eigen::Index j = 0; j < d; ++j)
+        roll.offsets.translation[j] += o.translation_std[j] * normal(rng);
       for (auto& m : roll.offsets.means) {
-        for (Eigen::Index j = 0; j < d; ++j) m[j] += o.mean_share * o.translation_std[j] * normal(rng);
+        for (Eigen::Index j = 0; j < d; ++j)
+          m[j] += o.mean_share * o.translation_std[j] * normal(rng);
       }
       const SkillModel candidate = offset_skill(model, roll.offsets);
       roll.reward = reward(candidate, index);
@@ -140,9 +144,9 @@ RefinementResult refine_by_exploration(const SkillModel& model, const RewardFunc
   res.offsets = current;
   res.model = offset_skill(model, current);
   auto& meta = res.model.metadata;
-  const auto parent = model.metadata.count("version")  ? model.metadata.at("version")
-                      : model.metadata.count("name") ? model.metadata.at("name")
-                                                     : std::string("unnamed");
+  const auto parent = model.metadata.count("version") ? model.metadata.at("version")
+                      : model.metadata.count("name")  ? model.metadata.at("name")
+                                                      : std::string("unnamed");
   meta["refined_from"] = parent;
   meta["refinement"] = "self-exploration (PoWER) over the translation and the component means";
   meta["refinement_tries"] = std::to_string(res.rollouts.size());

@@ -28,7 +28,8 @@ rhr::sdk::SkillModel two_component_model() {
     cov.topLeftCorner(2, 2) = sxx;
     cov.bottomLeftCorner(2, 2) = a[k] * sxx;
     cov.topRightCorner(2, 2) = (a[k] * sxx).transpose();
-    cov.bottomRightCorner(2, 2) = a[k] * sxx * a[k].transpose() + 0.001 * Eigen::Matrix2d::Identity();
+    cov.bottomRightCorner(2, 2) =
+        a[k] * sxx * a[k].transpose() + 0.001 * Eigen::Matrix2d::Identity();
     Eigen::VectorXd mean(4);
     mean << mu[k], a[k] * (mu[k] - m.target);
     m.means.push_back(mean);

@@ -63,7 +63,8 @@ int main(int argc, char** argv) {
                    peer);
   rhr::bench::emit(name, "wall_time_per_trial", result.wall_time_s / trials, "s",
                    "simbody plant alone, same sim time", peer / trials);
-  rhr::bench::emit(name, "success_rate", static_cast<double>(result.successes) / trials, "1", "", 0);
+  rhr::bench::emit(name, "success_rate", static_cast<double>(result.successes) / trials, "1", "",
+                   0);
   rhr::bench::emit(name, "sim_time", result.sim_time_s, "s", "", 0);
   return 0;
 }

@@ -12,11 +12,13 @@ RefinementExperimentResult refine_in_world(TeachingLab& lab, const Taught& taugh
   if (o.evaluation_trials < 1) throw std::invalid_argument("refine_in_world: no evaluation trials");
   const std::uint64_t seed = lab.options().seed;
   RefinementExperimentResult out;
-  const auto evaluate = [&](const std::vector<sdk::SkillModel>& models, std::vector<TrialResult>& into) {
+  const auto evaluate = [&](const std::vector<sdk::SkillModel>& models,
+                            std::vector<TrialResult>& into) {
     int ok = 0;
     for (int i = 0; i < o.evaluation_trials; ++i) {
       // The evaluation's perturbations: one stream, the same before and after.
-      into.push_back(lab.trial(i, models, draw_perturbation(seed + 7919, i), o.world));
+      into.push_back(lab.trial(
+          i, models, draw_perturbation(seed + 7919, i, o.max_shift_m, o.max_turn_rad), o.world));
       ok += into.back().success ? 1 : 0;
     }
     return ok;
@@ -39,8 +41,9 @@ RefinementExperimentResult refine_in_world(TeachingLab& lab, const Taught& taugh
   };
   const sdk::RewardFunction reward = [&](const sdk::SkillModel& candidate, int index) {
     // The exploration's own perturbations (a stream apart from the evaluation's).
-    TrialResult t = lab.trial(1000 + index, with(candidate), draw_perturbation(seed + 104729, index),
-                              o.world);
+    TrialResult t =
+        lab.trial(1000 + index, with(candidate),
+                  draw_perturbation(seed + 104729, index, o.max_shift_m, o.max_turn_rad), o.world);
     const double r = t.score;
     out.tries.push_back(std::move(t));
     return r;

@@ -182,8 +182,7 @@ std::string LabLayout::scene_yaml() const {
     << num(kBowlLength) << ", " << num(kBowlWidth) << ", " << num(kBowlThick) << "], at: ["
     << num(kBowlAt) << ", 0, " << num(kBowlThick / 2) << "] }\n    at: [" << num(spoon_xy.x())
     << ", " << num(spoon_xy.y()) << ", " << num(table_top_m + kRestHeight)
-    << "]\n    rpy_deg: [0, 0, "
-    << num(spoon_yaw_rad * 180 / kPi) << "]\n"
+    << "]\n    rpy_deg: [0, 0, " << num(spoon_yaw_rad * 180 / kPi) << "]\n"
     << "    attributes: { colour: silver, shape: spoon }\n";
   if (!with_cup) return y.str();
   y << "  - id: cup\n    mass: 0.08\n    shape: composite\n    colour: [220, 40, 40]\n"
@@ -283,8 +282,8 @@ class Rig {
   // Runs the arm's request to its end (or max_s); returns the status.
   sdk::MotionStatus run(const sdk::ManipulationRequest& r, double max_s) {
     arm_->request(r);
-    for (int i = 0; i < static_cast<int>(max_s / kDt) && arm_->status() == sdk::MotionStatus::Running;
-         ++i) {
+    for (int i = 0;
+         i < static_cast<int>(max_s / kDt) && arm_->status() == sdk::MotionStatus::Running; ++i) {
       tick();
     }
     return arm_->status();
@@ -292,7 +291,8 @@ class Rig {
 
   void go_passive() {
     sdk::JointCommand passive;
-    for (const char* j : kArmJoints) passive.add(plant_->joint_index(j), sdk::JointMode::Passive, 0);
+    for (const char* j : kArmJoints)
+      passive.add(plant_->joint_index(j), sdk::JointMode::Passive, 0);
     plant_->command(passive);
     passive_ = true;
   }
@@ -346,7 +346,8 @@ const Eigen::Vector3d kReadyWorld(0.08, -0.15, 0.37);
 std::string get_ready(Rig& rig, const Eigen::Vector3d& offset) {
   rig.drive_gripper(kGripperOpen);
   // Up in front of the body first, behind the table's edge, then forward over it.
-  for (const Eigen::Vector3d& at : {Eigen::Vector3d(0.04, -0.15, 0.34), Eigen::Vector3d(kReadyWorld + offset)}) {
+  for (const Eigen::Vector3d& at :
+       {Eigen::Vector3d(0.04, -0.15, 0.34), Eigen::Vector3d(kReadyWorld + offset)}) {
     sdk::ManipulationRequest ready;
     ready.type = sdk::ManipulationRequest::Reach;
     ready.position_only = true;
@@ -408,9 +409,9 @@ TeachingLab::TeachingLab(const core::PluginLoader& loader, ExperimentOptions opt
   impl_->learner->configure(lc, lp);
   if (options_.work_dir.empty()) {
     static std::atomic<int> counter{0};
-    impl_->work_dir = std::filesystem::temp_directory_path() /
-                      ("rhr-experiment-" + std::to_string(::getpid()) + "-" +
-                       std::to_string(counter++));
+    impl_->work_dir =
+        std::filesystem::temp_directory_path() /
+        ("rhr-experiment-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
     impl_->own_work_dir = true;
   } else {
     impl_->work_dir = options_.work_dir;
@@ -472,10 +473,12 @@ Taught TeachingLab::teach() {
     }
     if (o.task == Task::SpoonInCup) {
       const std::string why = grasp_spoon(rig);
-      if (!why.empty()) throw std::runtime_error("teaching demonstration " + std::to_string(d) + ": " + why);
+      if (!why.empty())
+        throw std::runtime_error("teaching demonstration " + std::to_string(d) + ": " + why);
     } else {
       const std::string why = get_ready(rig, Eigen::Vector3d::Zero());
-      if (!why.empty()) throw std::runtime_error("teaching demonstration " + std::to_string(d) + ": " + why);
+      if (!why.empty())
+        throw std::runtime_error("teaching demonstration " + std::to_string(d) + ": " + why);
     }
     // The teacher takes the arm: its five joints passive, the hand kept as it is.
     rig.go_passive();
@@ -532,6 +535,28 @@ Taught TeachingLab::teach() {
 
 TrialResult TeachingLab::trial(int index, const std::vector<sdk::SkillModel>& models,
                                const Perturbation& p, const LabLayout& nominal) {
+  if (models.empty() || models.size() > 2) {
+    throw std::invalid_argument("a trial needs one coupled model or two decoupled ones");
+  }
+  try {
+    return run_trial(index, models, p, nominal);
+  } catch (const std::invalid_argument&) {
+    throw;
+  } catch (const std::exception& e) {
+    // The simulation itself failed (the plant threw while stepping): a failed trial, named.
+    TrialResult r;
+    r.trial = index;
+    r.perturbation = p;
+    r.outcome = std::string("the simulation failed: ") + e.what();
+    for (char& c : r.outcome)
+      if (c == '\n') c = ' ';
+    r.arm_status = "not finished";
+    return r;
+  }
+}
+
+TrialResult TeachingLab::run_trial(int index, const std::vector<sdk::SkillModel>& models,
+                                   const Perturbation& p, const LabLayout& nominal) {
   const ExperimentOptions& o = options_;
   const std::string target_id = target_of(o.task);
   const bool coupled = models.size() == 1;
@@ -580,7 +605,8 @@ TrialResult TeachingLab::trial(int index, const std::vector<sdk::SkillModel>& mo
     // Where the target stood when taught, relative to where it stands now.
     const Eigen::Isometry3d world_nominal =
         o.task == Task::SpoonInCup
-            ? planar_pose(nominal.cup_xy, rig.object(target_id).translation().z(), nominal.cup_yaw_rad)
+            ? planar_pose(nominal.cup_xy, rig.object(target_id).translation().z(),
+                          nominal.cup_yaw_rad)
             : planar_pose(nominal.spoon_xy, rig.object(target_id).translation().z(),
                           nominal.spoon_yaw_rad);
     told = rig.base().inverse() * world_nominal;
@@ -657,7 +683,8 @@ TrialResult TeachingLab::trial(int index, const std::vector<sdk::SkillModel>& mo
     sdk::ManipulationRequest lift;
     lift.type = sdk::ManipulationRequest::Reach;
     lift.position_only = true;
-    lift.target.translation() = rig.arm().hand_pose("right").translation() + Eigen::Vector3d(0, 0, 0.05);
+    lift.target.translation() =
+        rig.arm().hand_pose("right").translation() + Eigen::Vector3d(0, 0, 0.05);
     lift.tolerance_m = 0.01;
     lift.duration_s = 0.8;
     rig.run(lift, 4);
@@ -668,10 +695,9 @@ TrialResult TeachingLab::trial(int index, const std::vector<sdk::SkillModel>& mo
     r.score = ok ? 1.0 : 0.5 * std::exp(-std::pow(miss / 0.02, 2));
     const Eigen::Vector3d tip_in_spoon = spoon_at_end.inverse() * hand_at_end;
     return finish(ok, std::string(held ? "held" : "not held") + ", lifted " + num(rise) +
-                          " m; the hand closed at " + num(miss) +
-                          " m from the grasp point, at (" + num(tip_in_spoon.x()) + ", " +
-                          num(tip_in_spoon.y()) + ", " + num(tip_in_spoon.z()) +
-                          ") in the spoon's frame");
+                          " m; the hand closed at " + num(miss) + " m from the grasp point, at (" +
+                          num(tip_in_spoon.x()) + ", " + num(tip_in_spoon.y()) + ", " +
+                          num(tip_in_spoon.z()) + ") in the spoon's frame");
   }
 
   // Spoon in cup: open the hand where the reproduction ended, let the spoon settle.
@@ -688,18 +714,19 @@ TrialResult TeachingLab::trial(int index, const std::vector<sdk::SkillModel>& mo
   const Eigen::Vector3d centre = cup.inverse() * (rig.object("spoon") * spoon_centre());
   const double off_axis = std::hypot(centre.x(), centre.y());
   const double tilt = std::acos(std::clamp(cup.linear()(2, 2), -1.0, 1.0));
-  const bool inside = off_axis < layout.cup_inner_radius_m && centre.z() < layout.cup_height_m &&
-                      centre.z() > 0;
+  const bool inside =
+      off_axis < layout.cup_inner_radius_m && centre.z() < layout.cup_height_m && centre.z() > 0;
   const bool upright = tilt < 20 * kPi / 180;
   const bool ok = inside && upright && !rig.gripping();
   r.score = ok ? 1.0 : 0.5 * std::exp(-std::pow(off_axis / layout.cup_inner_radius_m, 2));
   return finish(ok, std::string(inside ? "inside" : "outside") + " the cup (" + num(off_axis) +
                         " m from its axis, " + num(centre.z()) + " m above its floor), cup " +
-                        (upright ? "upright" : "knocked over") + " (" +
-                        num(tilt * 180 / kPi) + " deg)");
+                        (upright ? "upright" : "knocked over") + " (" + num(tilt * 180 / kPi) +
+                        " deg)");
 }
 
-ExperimentResult run_experiment(const core::PluginLoader& loader, const ExperimentOptions& options) {
+ExperimentResult run_experiment(const core::PluginLoader& loader,
+                                const ExperimentOptions& options) {
   const auto w0 = std::chrono::steady_clock::now();
   TeachingLab lab(loader, options);
   ExperimentResult out;
@@ -745,9 +772,9 @@ std::string summary_json(const ExperimentResult& r, Task task, Controller contro
   const auto n = r.trials.size();
   j << "{\"summary\":true,\"task\":\"" << task_name(task) << "\",\"controller\":\""
     << controller_name(controller) << "\",\"trials\":" << n << ",\"successes\":" << r.successes
-    << ",\"success_rate\":" << num(n ? static_cast<double>(r.successes) / static_cast<double>(n) : 0)
-    << ",\"wall_time_s\":" << num(r.wall_time_s) << ",\"sim_time_s\":" << num(r.sim_time_s)
-    << "}";
+    << ",\"success_rate\":"
+    << num(n ? static_cast<double>(r.successes) / static_cast<double>(n) : 0)
+    << ",\"wall_time_s\":" << num(r.wall_time_s) << ",\"sim_time_s\":" << num(r.sim_time_s) << "}";
   return j.str();
 }
 

@@ -284,3 +284,25 @@ TEST(ScriptedTeacher, ADecoupledPoseSkillReachesItsMovedAndTurnedTarget) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(ScriptedTeacher, CoupledPoseSkillsOfTheTaughtDemonstrationsAreCertified) {
+  // The seed's coupled state [x, s, phi] (7-D) and the rotation-vector one (6-D). The axis of
+  // an axis-angle orientation is a unit vector that hardly turns here, so the demonstrations
+  // leave the state covariances nearly singular; certify() recomputes each gain from the
+  // stored mixture, and before seds_gmm floored those covariances its rounding moved the
+  // 7-D field's zero 9.8e-7 off the target against a tolerance of 8.0e-7.
+  for (const auto coords : {rhr::sdk::OrientationCoordinates::AxisAngle,
+                            rhr::sdk::OrientationCoordinates::RotationVector}) {
+    for (const std::int64_t k : {2, 3}) {
+      const auto skill = learn(in_target_frame(rhr::sdk::TaskSpaceParts::Both, coords), k);
+      const auto c = rhr::sdk::certify(skill);
+      SCOPED_TRACE(std::to_string(skill.dimension()) + "-D, k = " + std::to_string(k));
+      ASSERT_TRUE(c.certified) << c.reason;
+      for (double off : c.attractor_offsets) EXPECT_LT(off, 0.01 * c.attractor_tolerance);
+    }
+  }
+}
+
+}  // namespace

@@ -61,7 +61,7 @@ struct RefinementRollout {
 };
 
 struct RefinementResult {
-  SkillModel model;  ///< the refined skill, with provenance in its metadata
+  SkillModel model;      ///< the refined skill, with provenance in its metadata
   SkillOffsets offsets;  ///< where the parameters ended, from the original model
   std::vector<RefinementRollout> rollouts;
   /// Mean reward of each iteration's tries.

@@ -13,8 +13,13 @@
 namespace rhr::experiment {
 
 struct RefinementExperimentOptions {
-  LabLayout world;        ///< the robot's own world
+  LabLayout world;             ///< the robot's own world
   int evaluation_trials = 30;  ///< before and after, the same perturbations
+  /// Each trial's perturbation is drawn as in the experiment but smaller: the target moved
+  /// by up to this much and turned by up to max_turn_rad around where it stands, or the
+  /// hand held back.
+  double max_shift_m = 0.01;
+  double max_turn_rad = 5 * 3.14159265358979323846 / 180;
   sdk::RefinementOptions search;  ///< translation_std empty: 1.5 cm in x and y, 0.5 cm in z
 };
 

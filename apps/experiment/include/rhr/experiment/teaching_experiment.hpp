@@ -91,13 +91,13 @@ struct TrialResult {
   /// A reward in [0, 1] for refinement: 1 for a success, else less the farther it missed
   /// (the spoon from the cup's axis, the hand from the grasp point), 0 when the arm failed.
   double score = 0;
-  std::string outcome;  ///< what ground truth showed, or why the trial failed
+  std::string outcome;     ///< what ground truth showed, or why the trial failed
   std::string arm_status;  ///< the reproduction's end: completed, failed: reason
   Eigen::Vector3d object_final_world = Eigen::Vector3d::Zero();  ///< the spoon
   Eigen::Vector3d target_final_world = Eigen::Vector3d::Zero();  ///< the target frame's origin
   Eigen::Vector3d hand_final_world = Eigen::Vector3d::Zero();
-  double duration_s = 0;  ///< simulated time of the reproduction
-  double sim_time_s = 0;  ///< simulated time of the whole trial
+  double duration_s = 0;         ///< simulated time of the reproduction
+  double sim_time_s = 0;         ///< simulated time of the whole trial
   std::vector<PathSample> path;  ///< the reproduction in the target's final frame, 100 Hz
 };
 
@@ -127,7 +127,7 @@ struct ExperimentOptions {
   std::filesystem::path models_dir;
   /// Where the trials' scene files are written; empty: a fresh temporary directory.
   std::filesystem::path work_dir;
-  bool record_paths = false;  ///< keep each trial's path (for plots)
+  bool record_paths = false;                         ///< keep each trial's path (for plots)
   std::function<void(const TrialResult&)> on_trial;  ///< after each trial
 };
 
@@ -151,7 +151,8 @@ class TeachingLab {
   /// The demonstrations and the learned, certified models. Throws std::runtime_error when a
   /// model is not certified (with certify()'s reason).
   Taught teach();
-  /// One trial of `models` (as teach() returns them) under `perturbation`, in `layout`.
+  /// One trial of `models` (as teach() returns them) under `perturbation`, in `layout`. A
+  /// simulation that throws while the trial runs makes a failed trial saying so.
   TrialResult trial(int index, const std::vector<sdk::SkillModel>& models,
                     const Perturbation& perturbation, const LabLayout& layout);
   TrialResult trial(int index, const std::vector<sdk::SkillModel>& models,
@@ -160,6 +161,8 @@ class TeachingLab {
   }
 
  private:
+  TrialResult run_trial(int index, const std::vector<sdk::SkillModel>& models,
+                        const Perturbation& perturbation, const LabLayout& layout);
   struct Impl;
   ExperimentOptions options_;
   std::unique_ptr<Impl> impl_;
