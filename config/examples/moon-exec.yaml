@@ -27,7 +27,8 @@ roles:
       locomotion:
         plugin: lipm_walk
         params: { map: ../../models/scenes/moon-map.yaml, step_length_m: 0.1 }
-      manipulation: { plugin: dls_arm }
+      # Lift what it grasps by 8 cm: the antenna's foot clears the site's edge as it walks in.
+      manipulation: { plugin: dls_arm, params: { lift_m: 0.08 } }
     serves: { rcp: earth_moon }
 
   operator:

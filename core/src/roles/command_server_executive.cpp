@@ -28,6 +28,7 @@ using rhr::sdk::kPi;
 constexpr double kStandoffM = 0.22;
 constexpr double kHandY = -0.07;
 constexpr double kWorkX = 0.14;
+constexpr double kToeClearanceM = 0.1;  // the toes 3.3 cm ahead of the base, and a margin
 constexpr double kArriveM = 0.035;  // the object within this of its spot: there
 // A goal seen to move by more than kReplanM + kReplanShare × the distance left (or to turn
 // by kReplanRad) is walked to anew, at most every kReplanPeriodS: each new request starts
@@ -37,6 +38,9 @@ constexpr double kReplanShare = 0.1;
 constexpr double kReplanRad = 5.0 * kPi / 180.0;
 constexpr double kReplanPeriodS = 3.0;
 constexpr double kReplanNearM = 0.3;  // nearer than this, the look at the stand-off corrects
+// Off: a plan replaced mid-stride round a crater's corner felled the robot carrying the
+// antenna (twice, by the third crater); the looks at the end of each leg re-detect.
+constexpr bool kReplanWhileWalking = false;
 constexpr double kFarM = 0.8;  // farther than this, the heading follows the object
 constexpr double kLookS = 0.8;    // standing still at the approach, looking
 // GOTO from afar walks first to an approach point this far before the object, where the
@@ -59,7 +63,7 @@ constexpr double kSearchTurnRad = kPi / 3;  // the cameras' horizontal field of 
 constexpr int kSearchTurns = 6;
 constexpr double kProgressPeriodS = 1.0;
 constexpr double kGraspBelowTopM = 0.02;  // a grasp closes this far below the object's top
-constexpr double kPlaceClearanceM = 0.01;
+constexpr double kPlaceClearanceM = 0.03;
 constexpr double kPlaceMarginM = 0.01;
 constexpr double kHeadRateRadS = 1.0;
 // The head starts to turn once the walker has run this many updates: a head servo's first
@@ -92,6 +96,28 @@ Eigen::Vector3d size_of(const std::optional<sdk::ObjectRecord>& record) {
   if (!(in >> b >> c)) b = c = a;
   const Eigen::Vector3d out(a, b, c);
   return out.allFinite() && out.minCoeff() >= 0 ? out : Eigen::Vector3d::Zero();
+}
+
+// The ground's height in the base frame, from the soles' frames at the encoders' angles;
+// nullopt for a model without them.
+std::optional<double> ground_in_base(const sdk::Plant& plant) {
+  try {
+    const sdk::RobotModel model = sdk::RobotModel::from_urdf_string(plant.robot_description());
+    if (!model.has_link("l_sole") || !model.has_link("r_sole")) return std::nullopt;
+    const auto& names = plant.joint_names();
+    const Eigen::VectorXd encoders = plant.sensors().encoders;
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model.dof()));
+    for (std::size_t i = 0; i < names.size() && i < static_cast<std::size_t>(encoders.size());
+         ++i) {
+      if (const auto k = model.joint_index(names[i])) {
+        q[static_cast<Eigen::Index>(*k)] = encoders[static_cast<Eigen::Index>(i)];
+      }
+    }
+    return 0.5 * (model.link_pose(q, "l_sole").translation().z() +
+                  model.link_pose(q, "r_sole").translation().z());
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
 }
 
 }  // namespace
@@ -488,6 +514,7 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         a.last_report_s = keep_report;
         a.head_pan = pan;
         a.head_tilt = tilt;
+        a.seen_at = Eigen::Vector2d::Constant(std::nan(""));
         behaviour_step("started");
         return false;
       }
@@ -557,7 +584,12 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
             Eigen::Vector2d d = Eigen::Vector2d(kWorkX, kHandY) - p.head<2>();
             if (d.norm() > room) d *= room / d.norm();
             const Eigen::Vector2d xy = p.head<2>() + d;
-            const double z = p.z() + 0.5 * place_size.z() + held_hang_m_ + kPlaceClearanceM;
+            // The place stands on the ground: its top is its height above the soles (seen
+            // from above, its estimated centre is high by up to half of that).
+            const auto ground = ground_in_base(plant_);
+            const double top = ground && place_size.z() > 0 ? *ground + place_size.z()
+                                                            : p.z() + 0.5 * place_size.z();
+            const double z = top + held_hang_m_ + kPlaceClearanceM;
             req.release_in_place = false;
             req.frame = sdk::kBaseFrame;
             req.target = Eigen::Isometry3d::Identity();
@@ -655,7 +687,7 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         // Seen again on the way to the approach: a goal that moved is walked to anew (the
         // walker replans from the step in progress).
         const double left = std::hypot(a.goal.x() - odometry.x, a.goal.y() - odometry.y);
-        if (!a.final_leg && !a.leg && seen && seen->seen_s > a.plan_seen_s &&
+        if (kReplanWhileWalking && !a.final_leg && !a.leg && seen && seen->seen_s > a.plan_seen_s &&
             t_s - a.plan_s >= kReplanPeriodS && left > kReplanNearM) {
           const Eigen::Vector2d old_goal = a.goal;
           const double old_heading = a.heading;
@@ -695,7 +727,11 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         }
         anchors_[step.object] = at;
         a.seen_at = in_base(at).head<2>();
-        plan({kStandoffM, kHandY}, at, true);
+        // A large object (a place) keeps the toes off its edge.
+        const Eigen::Vector3d size = size_of(record(step.object));
+        const double standoff =
+            std::max(kStandoffM, 0.5 * std::max(size.x(), size.y()) + kToeClearanceM);
+        plan({standoff, kHandY}, at, true);
         walk(true);
         break;
       }
