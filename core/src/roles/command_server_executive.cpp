@@ -28,7 +28,12 @@ using rhr::sdk::kPi;
 constexpr double kStandoffM = 0.22;
 constexpr double kHandY = -0.07;
 constexpr double kWorkX = 0.14;
-constexpr double kToeClearanceM = 0.1;  // the toes 3.3 cm ahead of the base, and a margin
+constexpr double kToeClearanceM = 0.08;  // the toes 3.3 cm ahead of the base, and a margin
+// Where the hand puts an object down, base frame: straight ahead of the right shoulder,
+// whose roll cannot bring a raised hand inwards.
+constexpr double kPlaceX = 0.15;
+constexpr double kPlaceY = -0.11;
+constexpr double kFrontFaceShare = 0.6;
 constexpr double kArriveM = 0.035;  // the object within this of its spot: there
 // A goal seen to move by more than kReplanM + kReplanShare × the distance left (or to turn
 // by kReplanRad) is walked to anew, at most every kReplanPeriodS: each new request starts
@@ -63,7 +68,7 @@ constexpr double kSearchTurnRad = kPi / 3;  // the cameras' horizontal field of 
 constexpr int kSearchTurns = 6;
 constexpr double kProgressPeriodS = 1.0;
 constexpr double kGraspBelowTopM = 0.02;  // a grasp closes this far below the object's top
-constexpr double kPlaceClearanceM = 0.03;
+constexpr double kPlaceClearanceM = 0.02;
 constexpr double kPlaceMarginM = 0.01;
 constexpr double kHeadRateRadS = 1.0;
 // The head starts to turn once the walker has run this many updates: a head servo's first
@@ -581,7 +586,7 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
             const double room = std::max(0.0, 0.5 * std::min(place_size.x(), place_size.y()) -
                                                   0.5 * std::max(held_size.x(), held_size.y()) -
                                                   kPlaceMarginM);
-            Eigen::Vector2d d = Eigen::Vector2d(kWorkX, kHandY) - p.head<2>();
+            Eigen::Vector2d d = Eigen::Vector2d(kPlaceX, kPlaceY) - p.head<2>();
             if (d.norm() > room) d *= room / d.norm();
             const Eigen::Vector2d xy = p.head<2>() + d;
             // The place stands on the ground: its top is its height above the soles (seen
@@ -725,13 +730,22 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
           go_for(at);
           break;
         }
-        anchors_[step.object] = at;
-        a.seen_at = in_base(at).head<2>();
+        // Stereo triangulates what faces the cameras: a place, wide and low, is seen by its
+        // front face and top, its estimate short of its middle by about 60 % of its half
+        // depth (the antenna site from 0.6 m: 10 cm of 15 in ground truth).
+        const auto rec = record(step.object);
+        const Eigen::Vector3d size = size_of(rec);
+        Eigen::Vector3d at_mid = at;
+        if (rec && rec->attributes.count("role") && rec->attributes.at("role") == "place" && n > 1e-6) {
+          const Eigen::Vector2d ray = (at.head<2>() - Eigen::Vector2d(base.x, base.y)) / n;
+          at_mid.head<2>() += ray * kFrontFaceShare * 0.5 * std::min(size.x(), size.y());
+        }
+        anchors_[step.object] = at_mid;
+        a.seen_at = in_base(at_mid).head<2>();
         // A large object (a place) keeps the toes off its edge.
-        const Eigen::Vector3d size = size_of(record(step.object));
         const double standoff =
             std::max(kStandoffM, 0.5 * std::max(size.x(), size.y()) + kToeClearanceM);
-        plan({standoff, kHandY}, at, true);
+        plan({standoff, kHandY}, at_mid, true);
         walk(true);
         break;
       }
