@@ -1738,13 +1738,21 @@ class ScriptedLocomotion
  public:
   std::vector<double> dts;  // the dt of every update
   rhr::sdk::LocomotionFailure why;
+  bool arrive = false;  // a completed go-to moves the odometry to its target
+  rhr::sdk::Pose2D pose;
   rhr::sdk::JointCommand update(const rhr::sdk::JointState&, const rhr::sdk::SensorReadings&,
                                 double dt, const std::vector<std::string>&) override {
     dts.push_back(dt);
+    const bool was_running = status() == rhr::sdk::MotionStatus::Running;
     advance();
+    if (arrive && was_running && status() == rhr::sdk::MotionStatus::Completed &&
+        requests.back().type == rhr::sdk::LocomotionRequest::GoTo) {
+      const auto& r = requests.back();
+      pose = {r.x, r.y, r.heading_rad.value_or(pose.theta), 1};
+    }
     return {};
   }
-  rhr::sdk::Pose2D odometry() const override { return {}; }
+  rhr::sdk::Pose2D odometry() const override { return pose; }
   rhr::sdk::LocomotionState state() const override { return {}; }
   rhr::sdk::LocomotionFailure failure() const override {
     return status() == rhr::sdk::MotionStatus::Failed ? why : rhr::sdk::LocomotionFailure{};
@@ -1934,6 +1942,7 @@ TEST_F(CommandServerGraphTest, ObjectsPerceptionSawAreListedAndReached) {
             (Lines{"KO COMMAND 3 501 unknown sensor label 'sonar' (encoders, contacts, grips, "
                    "imu, objects)"}));
   ASSERT_EQ(send("CONTROL BEGIN"), (Lines{"OK COMMAND 4 COMPLETED"}));
+  legs.arrive = true;  // from here on each go-to ends at its target
   double t = 0;
   Lines seen;
   const auto run = [&](double seconds) {
@@ -1977,29 +1986,34 @@ TEST_F(CommandServerGraphTest, ObjectsPerceptionSawAreListedAndReached) {
                          }),
             replies_.end());
 
-  // GRAB steps in to the hand's work spot (this robot's odometry never moves, so it walks)
-  // and grasps the cup where the approach measured it, in the base frame, the hand's
-  // orientation free; a sighting from nearer does not move it.
+  // GRAB steps in to the hand's work spot and grasps the cup where the approach measured
+  // it, in the base frame, the hand's orientation free; a sighting from nearer does not
+  // move it.
   rhr::sdk::Detection near = cup;
   near.position_base = Eigen::Vector3d(0.14, -0.07, 0.1);
   world.update({near}, rhr::sdk::Pose2D{0, 0, 0, 1});
   EXPECT_EQ(send("GRAB OBJECT(cup)"), (Lines{"OK COMMAND 6 QUEUED"}));
-  run(1.0);
-  ASSERT_EQ(legs.requests.size(), 3u);
+  run(3.0);
+  EXPECT_TRUE(got("OK COMMAND 6 COMPLETED")) << ::testing::PrintToString(seen);
+  // It steps in, grasps, and steps back off what the cup stands on.
+  ASSERT_EQ(legs.requests.size(), 4u);
   EXPECT_LT((cup_in(legs.requests[2], {1.0, 1.45}) - Eigen::Vector2d(0.14, -0.07)).norm(), 1e-9);
+  EXPECT_EQ(legs.requests[3].type, rhr::sdk::LocomotionRequest::Walk);
+  EXPECT_EQ(legs.requests[3].steps, -2);
   ASSERT_EQ(arm.requests.size(), 1u);
   EXPECT_EQ(arm.requests[0].type, rhr::sdk::ManipulationRequest::Grasp);
   EXPECT_EQ(arm.requests[0].object, "cup");
   EXPECT_EQ(arm.requests[0].frame, rhr::sdk::kBaseFrame);
   EXPECT_TRUE(arm.requests[0].position_only);
-  EXPECT_LT((arm.requests[0].target.translation() - Eigen::Vector3d(1.0, 1.45, 0.1)).norm(),
+  EXPECT_LT((arm.requests[0].target.translation() - Eigen::Vector3d(0.14, -0.07, 0.1)).norm(),
             1e-9);
   EXPECT_TRUE(got("OK COMMAND 6 COMPLETED")) << ::testing::PrintToString(seen);
   // An object never seen: GRAB says so at once.
   EXPECT_EQ(send("GRAB OBJECT(kettle)"), (Lines{"OK COMMAND 7 QUEUED"}));
   run(0.05);
-  EXPECT_TRUE(got("KO COMMAND 7 551 GRAB OBJECT(kettle): not seen: perception has not seen "
-                  "OBJECT(kettle) (QUERY SENSOR [objects] lists what it has seen)"))
+  EXPECT_TRUE(
+      got("KO COMMAND 7 551 GRAB OBJECT(kettle): not seen: perception has not seen "
+          "OBJECT(kettle) (QUERY SENSOR [objects] lists what it has seen)"))
       << ::testing::PrintToString(seen);
 }
 

@@ -58,7 +58,8 @@ void write_moved_scene(const std::string& out, double antenna_dx, double antenna
   }
   YAML::Emitter e;
   e << scene;
-  std::ofstream(out) << "# moon.yaml with objects moved (moon_executive_test)\n" << e.c_str() << "\n";
+  std::ofstream(out) << "# moon.yaml with objects moved (moon_executive_test)\n"
+                     << e.c_str() << "\n";
 }
 
 // The store the robot's perception takes its catalogue from: the scene's objects with
@@ -85,9 +86,8 @@ void fill_store(const rhr::core::PluginLoader& loader, const std::string& file,
     }
   }
   store->put_object({"flag", "a green flag", {{"colour", "green"}, {"size", "0.1 0.1 0.3"}}});
-  store->put_behaviour({"fetch_antenna",
-                        "take the antenna up",
-                        {{"antenna", "goto"}, {"antenna", "grab"}}});
+  store->put_behaviour(
+      {"fetch_antenna", "take the antenna up", {{"antenna", "goto"}, {"antenna", "grab"}}});
   store->put_behaviour({"juggle", "not a task the executive runs", {{"antenna", "juggle"}}});
   store->stop();
 }
@@ -166,8 +166,7 @@ MissionRun run_mission(const std::string& name, const std::vector<std::string>& 
   out.transcript = lines_of(transcript);
   for (const auto& l : out.transcript) out.all += l + "\n";
   std::cout << "[figures] " << name << ": " << out.sim_s << " s of clock in " << out.wall_s
-            << " s of wall time (" << out.sim_s / std::max(out.wall_s, 1e-9)
-            << "x real time)\n";
+            << " s of wall time (" << out.sim_s / std::max(out.wall_s, 1e-9) << "x real time)\n";
   return out;
 }
 
@@ -199,14 +198,19 @@ void expect_before_cup(const MissionRun& r) {
   const Relative c = relative(r, "cup");
   EXPECT_GT(c.distance, 0.12) << r.all;
   EXPECT_LT(c.distance, 0.30) << "the cup is " << c.distance << " m away\n" << r.all;
-  EXPECT_LT(std::abs(c.bearing), 35 * kPi / 180) << "the cup is at bearing "
-                                                  << c.bearing * 180 / kPi << " deg";
+  EXPECT_LT(std::abs(c.bearing), 35 * kPi / 180)
+      << "the cup is at bearing " << c.bearing * 180 / kPi << " deg";
 }
 
-const std::vector<std::string> kMission = {
-    "CONNECT operator",         "CONTROL BEGIN",        "GOTO OBJECT(antenna)",
-    "GRAB OBJECT(antenna)",     "GOTO OBJECT(antenna_site)", "DROP OBJECT(antenna)",
-    "GOTO OBJECT(cup)",         "CONTROL END",          "DISCONNECT"};
+const std::vector<std::string> kMission = {"CONNECT operator",
+                                           "CONTROL BEGIN",
+                                           "GOTO OBJECT(antenna)",
+                                           "GRAB OBJECT(antenna)",
+                                           "GOTO OBJECT(antenna_site)",
+                                           "DROP OBJECT(antenna)",
+                                           "GOTO OBJECT(cup)",
+                                           "CONTROL END",
+                                           "DISCONNECT"};
 
 void expect_mission(const MissionRun& r) {
   for (int id = 3; id <= 7; ++id) {
@@ -253,15 +257,18 @@ INSTANTIATE_TEST_SUITE_P(ByHalfAMetre, MovedObjects,
                          ::testing::Values(Offsets{"a", 0.40, 0.30, -0.40, -0.30},
                                            Offsets{"b", -0.30, -0.40, 0.45, -0.20},
                                            Offsets{"c", 0.0, 0.50, -0.50, 0.0}),
-                         [](const ::testing::TestParamInfo<Offsets>& p) { return std::string(p.param.name); });
+                         [](const ::testing::TestParamInfo<Offsets>& p) {
+                           return std::string(p.param.name);
+                         });
 
 // STOP pre-empts a GOTO OBJECT at once: its KO comes in the same instant as the STOP's OK,
 // no progress follows, and the robot stands within a step of where it was.
 TEST(MoonExecutive, StopPreemptsAGotoWithinOneTick) {
-  const MissionRun r = run_mission("stop", {"CONNECT operator", "CONTROL BEGIN",
-                                     "@within 6 GOTO OBJECT(antenna)", "STOP",
-                                     "@sleep 4", "QUERY POSITION", "DISCONNECT"},
-                                 kScene, false);
+  const MissionRun r =
+      run_mission("stop",
+                  {"CONNECT operator", "CONTROL BEGIN", "@within 6 GOTO OBJECT(antenna)", "STOP",
+                   "@sleep 4", "QUERY POSITION", "DISCONNECT"},
+                  kScene, false);
   const double stop_ok = r.time_of("< OK COMMAND 4 COMPLETED");
   const double goto_ko = r.time_of("< KO COMMAND 3 450 stopped by command 4");
   ASSERT_GT(stop_ok, 0) << r.all;
@@ -283,15 +290,17 @@ TEST(MoonExecutive, StopPreemptsAGotoWithinOneTick) {
 // An object perception cannot find: GOTO looks all around, then answers 551 with the
 // reason; GRAB answers at once; an object the store does not know is not seen either.
 TEST(MoonExecutive, AnObjectNotSeenIsRefusedWithTheReason) {
-  const MissionRun r = run_mission("not_seen", {"CONNECT operator", "CONTROL BEGIN",
-                                         "GRAB OBJECT(flag)", "GOTO OBJECT(flag)",
-                                         "DISCONNECT"},
-                                     kScene, false);
-  EXPECT_TRUE(r.has("< KO COMMAND 3 551 GRAB OBJECT(flag): not seen: perception has not seen "
-                    "OBJECT(flag)"))
+  const MissionRun r = run_mission(
+      "not_seen",
+      {"CONNECT operator", "CONTROL BEGIN", "GRAB OBJECT(flag)", "GOTO OBJECT(flag)", "DISCONNECT"},
+      kScene, false);
+  EXPECT_TRUE(
+      r.has("< KO COMMAND 3 551 GRAB OBJECT(flag): not seen: perception has not seen "
+            "OBJECT(flag)"))
       << r.all;
-  EXPECT_TRUE(r.has("< KO COMMAND 4 551 GOTO OBJECT(flag): not seen: OBJECT(flag) is nowhere in "
-                    "view; the robot turned all around"))
+  EXPECT_TRUE(
+      r.has("< KO COMMAND 4 551 GOTO OBJECT(flag): not seen: OBJECT(flag) is nowhere in "
+            "view; the robot turned all around"))
       << r.all;
   EXPECT_TRUE(r.has("NOTIFY STATE PROGRESS 4 GOTO OBJECT(flag) phase=searching")) << r.all;
   // It turned in place: about a full turn, without walking off.
@@ -300,12 +309,14 @@ TEST(MoonExecutive, AnObjectNotSeenIsRefusedWithTheReason) {
 
 // A behaviour of the store runs as one command, each step reported as it starts and ends.
 TEST(MoonExecutive, ABehaviourRunsItsStepsAsOneCommand) {
-  const MissionRun r = run_mission("behaviour", {"CONNECT operator", "CONTROL BEGIN",
-                                          "RUN BEHAVIOUR juggle", "RUN BEHAVIOUR nothing",
-                                          "RUN BEHAVIOUR fetch_antenna", "DISCONNECT"},
-                                      kScene, false);
-  EXPECT_TRUE(r.has("< KO COMMAND 3 502 behaviour 'juggle' step 1 (juggle OBJECT(antenna)): the "
-                    "executive runs the tasks goto, grab and drop, not 'juggle'"))
+  const MissionRun r =
+      run_mission("behaviour",
+                  {"CONNECT operator", "CONTROL BEGIN", "RUN BEHAVIOUR juggle",
+                   "RUN BEHAVIOUR nothing", "RUN BEHAVIOUR fetch_antenna", "DISCONNECT"},
+                  kScene, false);
+  EXPECT_TRUE(
+      r.has("< KO COMMAND 3 502 behaviour 'juggle' step 1 (juggle OBJECT(antenna)): the "
+            "executive runs the tasks goto, grab and drop, not 'juggle'"))
       << r.all;
   EXPECT_TRUE(r.has("< KO COMMAND 4 550 the store has no behaviour 'nothing'")) << r.all;
   const std::vector<std::string> order = {

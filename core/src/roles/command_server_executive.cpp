@@ -28,12 +28,12 @@ using rhr::sdk::kPi;
 constexpr double kStandoffM = 0.22;
 constexpr double kHandY = -0.07;
 constexpr double kWorkX = 0.14;
-constexpr double kToeClearanceM = 0.08;  // the toes 3.3 cm ahead of the base, and a margin
+constexpr double kToeClearanceM = 0.12;  // the toes 3.3 cm ahead of the base, and a margin
 // Where the hand puts an object down, base frame: straight ahead of the right shoulder,
 // whose roll cannot bring a raised hand inwards.
 constexpr double kPlaceX = 0.15;
 constexpr double kPlaceY = -0.11;
-constexpr double kFrontFaceShare = 0.6;
+constexpr double kFrontFaceShare = 1.0;
 constexpr double kArriveM = 0.035;  // the object within this of its spot: there
 // A goal seen to move by more than kReplanM + kReplanShare × the distance left (or to turn
 // by kReplanRad) is walked to anew, at most every kReplanPeriodS: each new request starts
@@ -46,8 +46,8 @@ constexpr double kReplanNearM = 0.3;  // nearer than this, the look at the stand
 // Off: a plan replaced mid-stride round a crater's corner felled the robot carrying the
 // antenna (twice, by the third crater); the looks at the end of each leg re-detect.
 constexpr bool kReplanWhileWalking = false;
-constexpr double kFarM = 0.8;  // farther than this, the heading follows the object
-constexpr double kLookS = 0.8;    // standing still at the approach, looking
+constexpr double kFarM = 0.8;   // farther than this, the heading follows the object
+constexpr double kLookS = 0.8;  // standing still at the approach, looking
 // GOTO from afar walks first to an approach point this far before the object, where the
 // whole of it is in the cameras' view, and measures it there.
 constexpr double kApproachM = 0.6;
@@ -63,7 +63,7 @@ constexpr int kMaxDetours = 3;
 constexpr std::size_t kMaxObstacles = 16;
 constexpr double kRetreatStepM = 0.1;
 constexpr int kMaxLegs = 20;
-constexpr int kRetries = 4;  // shorter legs after a keep-out refused one
+constexpr int kRetries = 4;                 // shorter legs after a keep-out refused one
 constexpr double kSearchTurnRad = kPi / 3;  // the cameras' horizontal field of view
 constexpr int kSearchTurns = 6;
 constexpr double kProgressPeriodS = 1.0;
@@ -156,7 +156,7 @@ class CommandServer::Action {
   int retries = 0;
   int legs_walked = 0;
   Eigen::Vector3d target_at = Eigen::Vector3d::Zero();  // the estimate the walk is for
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();  // of the positions seen during a look
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();        // of the positions seen during a look
   int count = 0;
   double last_seen_s = -1;
   double heading = 0;
@@ -165,14 +165,17 @@ class CommandServer::Action {
   double plan_seen_s = -1;
   double start_left_m = 0;
   double look_until_s = 0;
-  Eigen::Vector2d seen_at = Eigen::Vector2d::Constant(std::nan(""));  // base frame, at the last look
+  Eigen::Vector2d seen_at =
+      Eigen::Vector2d::Constant(std::nan(""));  // base frame, at the last look
   double last_report_s = -std::numeric_limits<double>::infinity();
   Phase reported = Phase::Done;
   std::optional<double> head_pan, head_tilt;  // commanded
 
   const Step& step() const { return steps[current]; }
   std::string what() const {
-    const char* verb = step().task == Task::Goto ? "GOTO" : step().task == Task::Grab ? "GRAB" : "DROP";
+    const char* verb = step().task == Task::Goto   ? "GOTO"
+                       : step().task == Task::Grab ? "GRAB"
+                                                   : "DROP";
     return std::string(verb) + " " + object_ref(step().object);
   }
   void enter(Phase p, double t_s) {
@@ -303,9 +306,9 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
   };
   const auto behaviour_step = [&](const std::string& state) {
     if (a.behaviour.empty()) return;
-    notify("BEHAVIOUR", std::to_string(r.id) + " " + a.behaviour + " step=" +
-                            std::to_string(a.current + 1) + "/" + std::to_string(a.steps.size()) +
-                            " " + a.what() + " " + state);
+    notify("BEHAVIOUR", std::to_string(r.id) + " " + a.behaviour +
+                            " step=" + std::to_string(a.current + 1) + "/" +
+                            std::to_string(a.steps.size()) + " " + a.what() + " " + state);
   };
   // Ends the task: stops what the step still runs and replies; true.
   const auto fail = [&](int code, const std::string& why) {
@@ -316,10 +319,10 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
       manipulation_->request(sdk::ManipulationRequest::stop());
     }
     behaviour_step("failed " + std::to_string(code) + " " + why);
-    const std::string prefix =
-        a.behaviour.empty() ? a.what() + ": "
-                            : "behaviour '" + a.behaviour + "' step " +
-                                  std::to_string(a.current + 1) + " (" + a.what() + "): ";
+    const std::string prefix = a.behaviour.empty()
+                                   ? a.what() + ": "
+                                   : "behaviour '" + a.behaviour + "' step " +
+                                         std::to_string(a.current + 1) + " (" + a.what() + "): ";
     if (owner) ko(*owner, r.id, code, prefix + why);
     return true;
   };
@@ -392,7 +395,8 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
       return std::nullopt;
     };
     // The walk that puts the object at `spot` in the base frame.
-    const auto plan = [&](const Eigen::Vector2d& spot, const Eigen::Vector3d& at, bool keep_heading) {
+    const auto plan = [&](const Eigen::Vector2d& spot, const Eigen::Vector3d& at,
+                          bool keep_heading) {
       const Eigen::Vector2d p = at.head<2>();
       const Eigen::Vector2d from(base.x, base.y);
       const Eigen::Vector2d d = p - from;
@@ -450,8 +454,8 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
       for (const auto& [where_at, radius] : obstacles_) {
         if (a.detours >= kMaxDetours) break;
         const Eigen::Vector2d seg = end - from;
-        const double u = std::clamp((where_at - from).dot(seg) / std::max(seg.squaredNorm(), 1e-9),
-                                    0.0, 1.0);
+        const double u =
+            std::clamp((where_at - from).dot(seg) / std::max(seg.squaredNorm(), 1e-9), 0.0, 1.0);
         const Eigen::Vector2d closest = from + u * seg;
         if (u <= 0 || u >= 1 || (closest - where_at).norm() >= radius) continue;
         Eigen::Vector2d side(-seg.y(), seg.x());
@@ -491,9 +495,9 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         why = std::string("locomotion: ") + sdk::to_string(f.reason) +
               (f.detail.empty() ? "" : ": " + f.detail);
       }
-      return fail(rcp::code::kMotionFailed,
-                  "not reachable: the stand-off (" + fixed(a.goal.x(), 3) + ", " +
-                      fixed(a.goal.y(), 3) + ") before " + object_ref(step.object) + ": " + why);
+      return fail(rcp::code::kMotionFailed, "not reachable: the stand-off (" +
+                                                fixed(a.goal.x(), 3) + ", " + fixed(a.goal.y(), 3) +
+                                                ") before " + object_ref(step.object) + ": " + why);
     };
     const auto manipulation_failed = [&]() {
       const sdk::ManipulationFailure f = manipulation_->failure();
@@ -550,7 +554,9 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
     const auto arrived = [&]() {
       if (step.task == Task::Grab) {
         const auto at = where(step.object);
-        if (!at) return fail(rcp::code::kMotionFailed, "not seen: " + object_ref(step.object) + " went out of sight");
+        if (!at)
+          return fail(rcp::code::kMotionFailed,
+                      "not seen: " + object_ref(step.object) + " went out of sight");
         return grasp(*at);
       }
       // A place (an object whose record says `role: place`) is where the next DROP puts
@@ -583,9 +589,9 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
             const Eigen::Vector3d p = in_base(*place);
             const Eigen::Vector3d place_size = size_of(record(place_));
             const Eigen::Vector3d held_size = size_of(record(held_));
-            const double room = std::max(0.0, 0.5 * std::min(place_size.x(), place_size.y()) -
-                                                  0.5 * std::max(held_size.x(), held_size.y()) -
-                                                  kPlaceMarginM);
+            const double room =
+                std::max(0.0, 0.5 * std::min(place_size.x(), place_size.y()) -
+                                  0.5 * std::max(held_size.x(), held_size.y()) - kPlaceMarginM);
             Eigen::Vector2d d = Eigen::Vector2d(kPlaceX, kPlaceY) - p.head<2>();
             if (d.norm() > room) d *= room / d.norm();
             const Eigen::Vector2d xy = p.head<2>() + d;
@@ -651,10 +657,10 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         if (a.look_until_s < a.phase_s) a.look_until_s = t_s + kLookS;
         if (t_s < a.look_until_s) break;
         if (++a.turns >= kSearchTurns) {
-          return fail(rcp::code::kMotionFailed,
-                      "not seen: " + object_ref(step.object) + " is nowhere in view; the robot " +
-                          "turned all around at (" + fixed(base.x, 2) + ", " + fixed(base.y, 2) +
-                          ") looking for it");
+          return fail(rcp::code::kMotionFailed, "not seen: " + object_ref(step.object) +
+                                                    " is nowhere in view; the robot " +
+                                                    "turned all around at (" + fixed(base.x, 2) +
+                                                    ", " + fixed(base.y, 2) + ") looking for it");
         }
         sdk::LocomotionRequest turn;
         turn.type = sdk::LocomotionRequest::Turn;
@@ -731,12 +737,13 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
           break;
         }
         // Stereo triangulates what faces the cameras: a place, wide and low, is seen by its
-        // front face and top, its estimate short of its middle by about 60 % of its half
-        // depth (the antenna site from 0.6 m: 10 cm of 15 in ground truth).
+        // front face and top, its estimate short of its middle (the antenna site's by about
+        // 10 cm of its 15 cm half depth from 0.6 m); it is moved on by the half depth.
         const auto rec = record(step.object);
         const Eigen::Vector3d size = size_of(rec);
         Eigen::Vector3d at_mid = at;
-        if (rec && rec->attributes.count("role") && rec->attributes.at("role") == "place" && n > 1e-6) {
+        if (rec && rec->attributes.count("role") && rec->attributes.at("role") == "place" &&
+            n > 1e-6) {
           const Eigen::Vector2d ray = (at.head<2>() - Eigen::Vector2d(base.x, base.y)) / n;
           at_mid.head<2>() += ray * kFrontFaceShare * 0.5 * std::min(size.x(), size.y());
         }
@@ -758,7 +765,8 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
           if (a.phase == Phase::Grasp) held_.clear();
           return manipulation_failed();
         }
-        if (status == sdk::MotionStatus::Stopped) return fail(rcp::code::kBusy, "manipulation stopped");
+        if (status == sdk::MotionStatus::Stopped)
+          return fail(rcp::code::kBusy, "manipulation stopped");
         if (a.phase == Phase::Grasp) {
           held_ = step.object;
           if (const auto at = where(step.object)) {
@@ -798,7 +806,8 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
         const auto status = locomotion_->status();
         if (status == sdk::MotionStatus::Running) break;
         if (status == sdk::MotionStatus::Failed) return locomotion_failed();
-        if (status == sdk::MotionStatus::Stopped) return fail(rcp::code::kBusy, "locomotion stopped");
+        if (status == sdk::MotionStatus::Stopped)
+          return fail(rcp::code::kBusy, "locomotion stopped");
         if (step_done()) {
           if (owner) ok(*owner, r.id, rcp::Progress::Completed);
           return true;

@@ -38,8 +38,8 @@ void RobotPerception::set_base_offset() {
       q[static_cast<Eigen::Index>(*k)] = encoders[static_cast<Eigen::Index>(i)];
     }
   }
-  const Eigen::Vector3d middle =
-      0.5 * (model_->link_pose(q, "l_sole").translation() + model_->link_pose(q, "r_sole").translation());
+  const Eigen::Vector3d middle = 0.5 * (model_->link_pose(q, "l_sole").translation() +
+                                        model_->link_pose(q, "r_sole").translation());
   world_.set_base_offset(-middle.head<2>());
   log_.info("the base stands ({:.3f}, {:.3f}) m from the middle of the soles", -middle.x(),
             -middle.y());

@@ -261,7 +261,7 @@ class CommandServer {
   // to (a DROP puts the held object on it) and what the hand holds.
   std::string place_;
   std::string held_;
-  double held_hang_m_ = 0;  // how far the held object's bottom hangs below the hand
+  double held_hang_m_ = 0;            // how far the held object's bottom hangs below the hand
   std::uint64_t walker_updates_ = 0;  // by the executive's tasks
   // Where GOTO OBJECT measured each object from its approach point, odometry frame.
   std::map<std::string, Eigen::Vector3d> anchors_;
