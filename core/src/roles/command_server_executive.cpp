@@ -326,9 +326,10 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
     if (owner) ko(*owner, r.id, code, prefix + why);
     return true;
   };
-  const sdk::Pose2D odometry = locomotion_ ? locomotion_->odometry() : sdk::Pose2D{};
+  // Read again once the walker has been updated this tick.
+  sdk::Pose2D odometry = locomotion_ ? locomotion_->odometry() : sdk::Pose2D{};
   const Eigen::Vector2d offset = world_ ? world_->base_offset() : Eigen::Vector2d::Zero();
-  const sdk::Pose2D base = world_ ? world_->base_pose(odometry) : odometry;
+  sdk::Pose2D base = world_ ? world_->base_pose(odometry) : odometry;
   const Action::Step& step = a.step();
   const SeenObject* seen = world_ ? world_->find(step.object) : nullptr;
   const auto record = [&](const std::string& object) -> std::optional<sdk::ObjectRecord> {
@@ -353,6 +354,8 @@ bool CommandServer::tick_action(Running& r, Session* owner, double t_s, double d
       plant_.command(
           locomotion_->update(plant_.joint_state(), plant_.sensors(), dt, plant_.joint_names()));
       ++walker_updates_;
+      odometry = locomotion_->odometry();
+      base = world_ ? world_->base_pose(odometry) : odometry;
     }
     if (manipulation_ && a.arm) {
       plant_.command(
