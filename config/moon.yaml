@@ -25,11 +25,15 @@ links:
 report:
   map: ../models/scenes/moon-map.yaml
   subtasks:
-    - { name: "I: the antenna to its site", from: GOTO OBJECT(antenna), to: DROP OBJECT(antenna) }
+    # Each judged by its commands and by the plant's ground truth at the end.
+    - name: "I: the antenna to its site"
+      from: GOTO OBJECT(antenna)
+      to: DROP OBJECT(antenna)
+      on: [antenna, antenna_site]
     - { name: "II: to the cup", from: GOTO OBJECT(cup) }
     # The first USE finds no skill (452, SKILL REQUIRED); the teacher teaches; the second
-    # USE reproduces the downloaded skill.
-    - { name: "III: use the spoon", from: USE OBJECT(spoon), allow: [452] }
+    # USE reproduces the downloaded skill, which reaches and grasps the spoon.
+    - { name: "III: use the spoon", from: USE OBJECT(spoon), allow: [452], lifted: spoon }
 
 roles:
   robot:

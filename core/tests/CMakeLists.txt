@@ -29,6 +29,7 @@ add_executable(rhr_core_tests
   command_log_test.cpp
   runtime_delay_test.cpp
   video_link_test.cpp
+  subtask_test.cpp
 )
 target_link_libraries(rhr_core_tests PRIVATE rhr_core GTest::gtest_main)
 target_compile_definitions(rhr_core_tests PRIVATE RHR_TEST_PLUGIN_DIR="${RHR_BUILD_PLUGIN_DIR}")

@@ -386,7 +386,8 @@ class Parser {
 
   void report(const YAML::Node& n, Graph& g) {
     static const std::vector<std::string> keys = {"map", "subtasks"};
-    static const std::vector<std::string> subtask_keys = {"name", "role", "from", "to", "allow"};
+    static const std::vector<std::string> subtask_keys = {"name",  "role", "from",  "to",
+                                                          "allow", "on",   "lifted"};
     if (!expect_map(n, "report", "'report'")) return;
     for (const auto& e : entries(n, "report", &keys)) {
       if (e.key == "map") {
@@ -408,6 +409,16 @@ class Parser {
         st.where = at(t);
         for (const auto& f : entries(t, path, &subtask_keys)) {
           const std::string sub = path + "." + f.key;
+          if (f.key == "on") {
+            if (!f.value.IsSequence() || f.value.size() != 2 || !f.value[0].IsScalar() ||
+                !f.value[1].IsScalar()) {
+              error(f.value, sub, "must be [object, place], two object ids");
+              continue;
+            }
+            st.on_object = f.value[0].Scalar();
+            st.on_place = f.value[1].Scalar();
+            continue;
+          }
           if (f.key == "allow") {
             if (!f.value.IsSequence()) {
               error(f.value, sub, "must be a list of KO codes");
@@ -426,6 +437,7 @@ class Parser {
           if (f.key == "role") st.role = *s;
           if (f.key == "from") st.from = *s;
           if (f.key == "to") st.to = *s;
+          if (f.key == "lifted") st.lifted = *s;
         }
         if (st.name.empty()) error(t, path, "missing key 'name'");
         if (st.from.empty())

@@ -65,7 +65,17 @@ int ko_code(const std::string& result) {
 }  // namespace
 
 std::vector<SubtaskRecord> judge_subtasks(const std::vector<SubtaskSpec>& specs,
-                                          const std::vector<CommandRecord>& commands) {
+                                          const std::vector<CommandRecord>& commands,
+                                          const std::map<std::string, RobotRecord>& robots) {
+  // An object's place at the start and the end, from the first robot whose plant has it.
+  const auto where = [&](const std::string& id, bool end) -> const std::array<double, 3>* {
+    for (const auto& [role, r] : robots) {
+      const auto& objects = end ? r.objects_end : r.objects_start;
+      if (auto it = objects.find(id); it != objects.end()) return &it->second;
+    }
+    return nullptr;
+  };
+  char buf[160];
   std::vector<SubtaskRecord> out;
   for (const SubtaskSpec& spec : specs) {
     SubtaskRecord r;
@@ -101,6 +111,35 @@ std::vector<SubtaskRecord> judge_subtasks(const std::vector<SubtaskSpec>& specs,
         if (c.result == "COMPLETED" || allowed) continue;
         r.ok = false;
         r.why = "'" + c.line + "': " + (c.result.empty() ? "no final answer" : c.result);
+      }
+    }
+    if (r.ok && !spec.on_object.empty()) {
+      const auto* o = where(spec.on_object, true);
+      const auto* p = where(spec.on_place, true);
+      if (!o || !p) {
+        r.ok = false;
+        r.why = "no ground truth of " + spec.on_object + " and " + spec.on_place;
+      } else {
+        const double off = std::hypot((*o)[0] - (*p)[0], (*o)[1] - (*p)[1]);
+        if (off > 0.15 || (*o)[2] <= (*p)[2]) {
+          r.ok = false;
+          std::snprintf(buf, sizeof buf,
+                        " is not on %s in ground truth: it ended at (%.3f, %.3f, %.3f), "
+                        "%.3f m from its centre",
+                        spec.on_place.c_str(), (*o)[0], (*o)[1], (*o)[2], off);
+          r.why = spec.on_object + buf;
+        }
+      }
+    }
+    if (r.ok && !spec.lifted.empty()) {
+      const auto* a = where(spec.lifted, false);
+      const auto* b = where(spec.lifted, true);
+      if (!a || !b || (*b)[2] - (*a)[2] < 0.03) {
+        r.ok = false;
+        std::snprintf(buf, sizeof buf,
+                      " was not lifted in ground truth: it rose %.3f m (at least 0.03)",
+                      a && b ? (*b)[2] - (*a)[2] : 0.0);
+        r.why = spec.lifted + buf;
       }
     }
     out.push_back(std::move(r));

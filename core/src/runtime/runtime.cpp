@@ -374,7 +374,7 @@ RunReport Runtime::Impl::report() const {
   for (const auto& h : hosts_) h->report(r);
   r.messages = messages_.records();
   r.messages_dropped = messages_.dropped();
-  r.subtasks = judge_subtasks(graph_.report.subtasks, r.commands);
+  r.subtasks = judge_subtasks(graph_.report.subtasks, r.commands, r.robots);
   r.keep_out = keep_out_;
   return r;
 }

@@ -136,6 +136,11 @@ struct SubtaskSpec {
   std::string role;  ///< the operator role whose commands count; "" for any
   std::string from, to;
   std::vector<int> allow;  ///< KO codes a command inside may end with (e.g. 452)
+  /// What must hold in the plant's ground truth at the end of the run as well (the
+  /// commands' word is not enough): `on: [object, place]` — the object rests on the place
+  /// (within 0.15 m of its centre on the ground, above it); `lifted: object` — the object
+  /// ended at least 3 cm above where it started.
+  std::string on_object, on_place, lifted;
   SourceLocation where;
 };
 

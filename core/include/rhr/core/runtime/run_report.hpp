@@ -85,9 +85,11 @@ struct SubtaskRecord {
   std::string why;  ///< when not ok: the command that failed and how, or what never came
 };
 
-/// Judges each subtask from the commands, in the order they were sent.
+/// Judges each subtask from the commands, in the order they were sent, and from the
+/// robots' ground truth at the end (SubtaskSpec::on_object, lifted).
 std::vector<SubtaskRecord> judge_subtasks(const std::vector<SubtaskSpec>& specs,
-                                          const std::vector<CommandRecord>& commands);
+                                          const std::vector<CommandRecord>& commands,
+                                          const std::map<std::string, RobotRecord>& robots = {});
 
 /// A keep-out circle of a map (`report.map`), in the map's frame.
 struct KeepOutCircle {
