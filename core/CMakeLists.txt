@@ -42,8 +42,9 @@ target_include_directories(rhr_core PUBLIC
 find_path(SODIUM_INCLUDE_DIR sodium.h REQUIRED)
 find_library(SODIUM_LIBRARY sodium REQUIRED)
 target_include_directories(rhr_core PRIVATE ${SODIUM_INCLUDE_DIR})
-# yaml-cpp is private: no public header of core names it.
-target_link_libraries(rhr_core PUBLIC rhr_sdk Threads::Threads PRIVATE yaml-cpp ${CMAKE_DL_LIBS}
+# yaml-cpp is private: no public header of core names it. Installed, core's headers need
+# the SDK's image part (rhr_sdk passes OpenCV on only in the build tree).
+target_link_libraries(rhr_core PUBLIC rhr_sdk $<INSTALL_INTERFACE:rhr::sdk_vision> Threads::Threads PRIVATE yaml-cpp ${CMAKE_DL_LIBS}
                                                                        ${SODIUM_LIBRARY})
 rhr_project_target(rhr_core)
 # The robot role's perception loop handles images (OpenCV): a module beside librhr_core,

@@ -34,12 +34,22 @@ target_compile_definitions(rhr_sdk PUBLIC BOOST_DLL_USE_STD_FS)
 find_path(TINYXML_INCLUDE_DIR tinyxml.h REQUIRED)
 find_library(TINYXML_LIBRARY tinyxml REQUIRED)
 target_include_directories(rhr_sdk SYSTEM PRIVATE ${TINYXML_INCLUDE_DIR})
+# OpenCV (cv::Mat) is in the interfaces of the image kinds only (include/rhr/sdk/detail/
+# image_kinds.def): the installed rhr::sdk does not pass it on, rhr::sdk_vision does, so a
+# store, transport or learner builds without OpenCV. In the build tree rhr_sdk passes it on
+# as before, so in-tree targets are unchanged.
 target_link_libraries(rhr_sdk
-  PUBLIC Eigen3::Eigen opencv_core spdlog::spdlog Boost::headers
+  PUBLIC Eigen3::Eigen $<BUILD_INTERFACE:opencv_core> spdlog::spdlog Boost::headers
   PRIVATE urdfdom::urdfdom_model yaml-cpp ${TINYXML_LIBRARY})
 rhr_project_target(rhr_sdk)
 
-install(TARGETS rhr_sdk EXPORT rhrTargets
+# rhr::sdk_vision: the SDK with OpenCV's core, for the image kinds (plant, perception, ...).
+add_library(rhr_sdk_vision INTERFACE)
+add_library(rhr::sdk_vision ALIAS rhr_sdk_vision)
+set_target_properties(rhr_sdk_vision PROPERTIES EXPORT_NAME sdk_vision)
+target_link_libraries(rhr_sdk_vision INTERFACE rhr_sdk opencv_core)
+
+install(TARGETS rhr_sdk rhr_sdk_vision EXPORT rhrTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/rhr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -7,9 +7,11 @@
 #include <fstream>
 #include <set>
 
+#include "rhr/core/plugin/abi.hpp"
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/sdk/console.hpp"
 #include "rhr/sdk/plant.hpp"
+#include "rhr/sdk/plugin.hpp"
 
 namespace fs = std::filesystem;
 using rhr::core::LoadError;
@@ -138,6 +140,68 @@ TEST(Loader, AbiTagMismatch) {
   EXPECT_TRUE(contains(e.what(), rhr::core::runtime_abi_tag())) << e.what();
 }
 
+TEST(Loader, AnotherOpenCvMajorIsRefusedNamingBothTags) {
+  LoadError e = expect_load_error(fixture_loader(), "fx_abi_opencv");
+  EXPECT_EQ(e.code(), LoadErrorCode::AbiMismatch);
+  EXPECT_TRUE(contains(e.what(), std::string("built with ABI '") + RHR_ABI_TAG "-opencv99'"))
+      << e.what();
+  EXPECT_TRUE(contains(e.what(), std::string("this runtime has '") + rhr::core::runtime_abi_tag()))
+      << e.what();
+  EXPECT_TRUE(contains(e.what(), "opencv99 against opencv" RHR_DETAIL_STR(CV_VERSION_MAJOR)))
+      << e.what();
+  EXPECT_TRUE(contains(e.what(), "libfx_abi_opencv.so")) << e.what();
+}
+
+TEST(Loader, AKindThatPassesImagesMustCarryTheOpenCvPart) {
+  // A console passes cv::Mat: a tag without OpenCV's major version cannot be trusted.
+  LoadError e = expect_load_error(fixture_loader(), "fx_abi_imageless");
+  EXPECT_EQ(e.code(), LoadErrorCode::AbiMismatch);
+  EXPECT_TRUE(contains(e.what(), "a console passes images")) << e.what();
+  EXPECT_TRUE(contains(e.what(), std::string("built with ABI '") + RHR_ABI_TAG "'")) << e.what();
+}
+
+TEST(Loader, AStoreWithoutTheOpenCvPartIsAccepted) {
+  auto loader = fixture_loader();
+  const rhr::core::ComponentInfo info = loader.describe("fx_store_imageless");
+  EXPECT_EQ(info.kind, rhr::sdk::Kind::Store);
+  EXPECT_EQ(info.abi_tag, RHR_ABI_TAG);
+  EXPECT_EQ(info.abi_tag.find("opencv"), std::string::npos) << info.abi_tag;
+}
+
+TEST(Abi, TheRuntimeTagCarriesOpenCvsMajorVersion) {
+  EXPECT_EQ(std::string(rhr::core::runtime_abi_tag()),
+            RHR_ABI_TAG "-opencv" RHR_DETAIL_STR(CV_VERSION_MAJOR));
+  EXPECT_EQ(std::string(RHR_ABI_TAG).find("opencv"), std::string::npos);
+}
+
+TEST(Abi, TheOpenCvPartIsComparedOnlyWhenBothTagsHaveIt) {
+  using rhr::core::abi_mismatch;
+  using rhr::sdk::Kind;
+  const std::string base = RHR_ABI_TAG;
+  const std::string runtime = base + "-opencv4";
+  // Image-free kinds: with or without the part, as long as a part they have agrees.
+  for (Kind k : {Kind::Store, Kind::Transport, Kind::Learner}) {
+    EXPECT_EQ(abi_mismatch(k, base, runtime), "") << rhr::sdk::to_string(k);
+    EXPECT_EQ(abi_mismatch(k, runtime, runtime), "") << rhr::sdk::to_string(k);
+    EXPECT_NE(abi_mismatch(k, base + "-opencv5", runtime), "") << rhr::sdk::to_string(k);
+    EXPECT_EQ(abi_mismatch(k, base + "-opencv5", base), "") << rhr::sdk::to_string(k);
+  }
+  // Image kinds: the part is required and must agree.
+  for (Kind k : {Kind::Plant, Kind::Perception, Kind::Console, Kind::Demonstrator,
+                 Kind::Locomotion, Kind::Manipulation}) {
+    EXPECT_EQ(abi_mismatch(k, runtime, runtime), "") << rhr::sdk::to_string(k);
+    EXPECT_NE(abi_mismatch(k, base, runtime), "") << rhr::sdk::to_string(k);
+    EXPECT_NE(abi_mismatch(k, base + "-opencv5", runtime), "") << rhr::sdk::to_string(k);
+  }
+  // The common part must always agree, and the message gives both tags whole.
+  const std::string other = "libstdc++12-cxx11abi0-eigen3.4-align16";
+  EXPECT_EQ(abi_mismatch(Kind::Store, other, runtime),
+            "built with ABI '" + other + "'; this runtime has '" + runtime + "'");
+  EXPECT_EQ(abi_mismatch(Kind::Plant, base + "-opencv5", runtime),
+            "built with ABI '" + base + "-opencv5'; this runtime has '" + runtime +
+                "' (opencv5 against opencv4: cv::Mat differs between OpenCV's major versions)");
+}
+
 TEST(Loader, ConstructorThatThrows) {
   LoadError e = expect_load_error(fixture_loader(), "fx_ctor_throws");
   EXPECT_EQ(e.code(), LoadErrorCode::ConstructorThrew);
@@ -221,6 +285,7 @@ TEST(Loader, EveryBrokenFixtureFailsWithItsOwnCodeAndNeverCrashes) {
       {"fx_interface_major", LoadErrorCode::InterfaceMismatch},
       {"fx_sdk_major", LoadErrorCode::SdkVersionMismatch},
       {"fx_abi", LoadErrorCode::AbiMismatch},
+      {"fx_abi_opencv", LoadErrorCode::AbiMismatch},
       {"fx_ctor_throws", LoadErrorCode::ConstructorThrew},
       {"fx_unresolved", LoadErrorCode::UnresolvedSymbol},
       {"fx_text", LoadErrorCode::NotALibrary},

@@ -3,7 +3,9 @@
 #
 # Builds a plugin library linked against the SDK only, defines RHR_PLUGIN_VERSION for its
 # sources, and writes the manifest <target>.rhr.yaml next to the library so the runtime
-# can list the plugin without loading it. The COMPONENTS given here must be the ones the
+# can list the plugin without loading it. The SDK is rhr::sdk_vision (with OpenCV's core)
+# when a component's kind passes images (RHR_IMAGE_KINDS: plant, perception, console, ...;
+# find_package(rhr COMPONENTS sdk vision)), else rhr::sdk, which needs no OpenCV. The COMPONENTS given here must be the ones the
 # sources register with RHR_REGISTER_COMPONENT; the runtime cross-checks the two. A
 # changed COMPONENTS list rewrites the manifest on the next build even when the library
 # itself need not be relinked.
@@ -22,6 +24,18 @@ foreach(_rhr_line IN LISTS _rhr_kind_lines)
   string(REGEX REPLACE "^RHR_KIND\\([A-Za-z]+, *([a-z_]+)\\).*" "\\1" _rhr_kind "${_rhr_line}")
   list(APPEND RHR_KINDS ${_rhr_kind})
 endforeach()
+# The kinds whose interface passes images (OpenCV's cv::Mat): RHR_IMAGE_KINDS, from
+# rhr/sdk/detail/image_kinds.def. A plugin with a component of one of them builds against
+# rhr::sdk_vision (OpenCV's core); every other plugin against rhr::sdk alone.
+if(NOT RHR_IMAGE_KINDS_FILE)
+  set(RHR_IMAGE_KINDS_FILE "${CMAKE_CURRENT_LIST_DIR}/../include/rhr/sdk/detail/image_kinds.def")
+endif()
+file(STRINGS "${RHR_IMAGE_KINDS_FILE}" _rhr_kind_lines REGEX "^RHR_IMAGE_KIND\\(")
+set(RHR_IMAGE_KINDS "")
+foreach(_rhr_line IN LISTS _rhr_kind_lines)
+  string(REGEX REPLACE "^RHR_IMAGE_KIND\\([A-Za-z]+, *([a-z_]+)\\).*" "\\1" _rhr_kind "${_rhr_line}")
+  list(APPEND RHR_IMAGE_KINDS ${_rhr_kind})
+endforeach()
 
 function(rhr_add_plugin target)
   cmake_parse_arguments(ARG "NO_INSTALL" "VERSION;OUTPUT_DIRECTORY" "COMPONENTS;SOURCES;LINK" ${ARGN})
@@ -31,11 +45,30 @@ function(rhr_add_plugin target)
   if(NOT ARG_COMPONENTS)
     message(FATAL_ERROR "rhr_add_plugin(${target}): COMPONENTS <name>:<kind> is required")
   endif()
+  # The first component of a kind that passes images, if any: it needs OpenCV.
+  set(image_component "")
+  foreach(entry IN LISTS ARG_COMPONENTS)
+    string(REGEX REPLACE "^.*:" "" ckind "${entry}")
+    if(NOT image_component AND ckind IN_LIST RHR_IMAGE_KINDS)
+      set(image_component "${entry}")
+    endif()
+  endforeach()
   add_library(${target} MODULE ${ARG_SOURCES})
   if(RHR_IN_TREE)
+    # In the build tree rhr_sdk passes OpenCV on itself.
     target_link_libraries(${target} PRIVATE rhr_sdk ${ARG_LINK})
     rhr_project_target(${target})
     set(default_dir "${RHR_BUILD_PLUGIN_DIR}")
+  elseif(image_component)
+    if(NOT RHR_VISION_FOUND)
+      string(REPLACE ":" "' has kind '" what "${image_component}")
+      string(REPLACE ";" ", " image_kinds "${RHR_IMAGE_KINDS}")
+      message(FATAL_ERROR "rhr_add_plugin(${target}): component '${what}', whose interface "
+                          "passes images (OpenCV's cv::Mat; so do ${image_kinds}): ask for the "
+                          "SDK's image part with find_package(rhr ... COMPONENTS sdk vision)")
+    endif()
+    target_link_libraries(${target} PRIVATE rhr::sdk_vision ${ARG_LINK})
+    set(default_dir "${CMAKE_CURRENT_BINARY_DIR}/plugins")
   else()
     target_link_libraries(${target} PRIVATE rhr::sdk ${ARG_LINK})
     set(default_dir "${CMAKE_CURRENT_BINARY_DIR}/plugins")

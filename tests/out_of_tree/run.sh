@@ -3,8 +3,10 @@
 # tree against it with find_package(rhr), and runs the plant contract suite on it through
 # the installed runtime; then installs the plugin where the installed rhr finds it, and
 # checks that its manifest follows COMPONENTS. Then builds docs/plugins.md's examples (a
-# store, a perception, a transport, a learner) from the installed docs, runs their suites, installs them and
-# reaches the store with `rhr store --plugin`. Usage: run.sh BUILD_DIR WORK_DIR
+# store, a perception, a transport, a learner) from the installed docs, runs their suites,
+# installs them and reaches the store with `rhr store --plugin`; the image-free ones are
+# built with OpenCV and GTest unfindable, and only the image kinds' ABI tags name OpenCV.
+# Usage: run.sh BUILD_DIR WORK_DIR
 set -euo pipefail
 build=$1
 work=$2
@@ -58,12 +60,29 @@ done
 
 # docs/plugins.md's examples, built from the installed copies against the install, each
 # through its kind's suite; then installed where the installed rhr finds them.
+# The store, the transport and the learner pass no images: configured with OpenCV and
+# GTest made unfindable (find_package of either fails), they must still configure, and no
+# compile or link line of theirs may name OpenCV.
+image_free="memory_store local_socket linear_attractor"
 for example in memory_store colour_centroids local_socket linear_attractor; do
+  without=()
+  case " $image_free " in
+    *" $example "*) without=(-DCMAKE_DISABLE_FIND_PACKAGE_OpenCV=ON -DCMAKE_DISABLE_FIND_PACKAGE_GTest=ON) ;;
+  esac
   cmake -S "$work/prefix/share/doc/rhr/examples/$example" -B "$work/$example" -G Ninja \
     -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_EXPORT_COMPILE_COMMANDS=ON "${without[@]}" \
     ${RHR_OOT_CXX_FLAGS:+-DCMAKE_CXX_FLAGS="$RHR_OOT_CXX_FLAGS"} \
     ${RHR_OOT_LINK_FLAGS:+-DCMAKE_MODULE_LINKER_FLAGS="$RHR_OOT_LINK_FLAGS"} > "$work/$example.configure.log"
   cmake --build "$work/$example" -j1 > "$work/$example.build.log"
+  if [ ${#without[@]} -gt 0 ]; then
+    if grep -il opencv "$work/$example/compile_commands.json" "$work/$example/build.ninja"; then
+      echo "run.sh: $example (no images) was compiled or linked with OpenCV" >&2
+      exit 1
+    fi
+  else
+    grep -q opencv "$work/$example/compile_commands.json"  # the check above can see OpenCV
+  fi
   ctest --test-dir "$work/$example" --output-on-failure | tee "$work/$example.ctest.log"
   cmake --install "$work/$example" --prefix "$work/prefix" > "$work/$example.install.log"
 done
@@ -74,7 +93,28 @@ grep -q 'contract.store.memory_store .*Skipped' "$work/memory_store.ctest.log"
 "$work/prefix/bin/rhr" plugins | grep -E '^colour_centroids +perception +1\.0\.0 +2\.0 +ok'
 "$work/prefix/bin/rhr" plugins | grep -E '^local_socket +transport +1\.0\.0 +1\.1 +ok'
 "$work/prefix/bin/rhr" plugins | grep -E '^linear_attractor +learner +1\.0\.0 +1\.0 +ok'
+# The ABI tags: OpenCV's major version in the image kinds' only.
+for name in memory_store local_socket linear_attractor; do
+  tag=$("$work/prefix/bin/rhr" describe "$name" | sed -n 's/.*, ABI \([^)]*\)).*/\1/p')
+  case "$tag" in
+    "" | *opencv*) echo "run.sh: $name has ABI tag '$tag'; no OpenCV part expected" >&2; exit 1 ;;
+  esac
+done
+for name in pendulum colour_centroids; do
+  "$work/prefix/bin/rhr" describe "$name" | grep -qE ', ABI [^)]*-opencv[0-9]+\)'
+done
+# A plant asks for the SDK's image part: with `COMPONENTS sdk` alone it is refused at
+# configure time, naming the component and the fix.
+sed -i -e 's/pendulum:plants/pendulum:plant/' \
+  -e 's/COMPONENTS sdk vision)/COMPONENTS sdk)/' "$work/src/CMakeLists.txt"
+grep -q 'COMPONENTS sdk)' "$work/src/CMakeLists.txt"
+if cmake -S "$work/src" -B "$work/build4" -G Ninja -DCMAKE_PREFIX_PATH="$work/prefix" > "$work/configure4.log" 2>&1; then
+  echo "run.sh: a plant was configured without the SDK's image part" >&2
+  exit 1
+fi
+grep -q "component 'pendulum' has kind 'plant', whose interface passes images" "$work/configure4.log"
+grep -q 'COMPONENTS sdk vision' "$work/configure4.log"
 # `rhr store --plugin` reaches the third-party store (an empty one: it lives in memory).
 "$work/prefix/bin/rhr" store ls --plugin memory_store | grep -q '0 objects'
 "$work/prefix/bin/rhr" store ls --plugin memory_store --param validate_documents=false | grep -q '0 objects'
-echo "out-of-tree: built, tested, installed and found; manifests follow COMPONENTS; the docs' examples pass their suites"
+echo "out-of-tree: built, tested, installed and found; manifests follow COMPONENTS; the docs' examples pass their suites; the image-free ones built without OpenCV or GTest"

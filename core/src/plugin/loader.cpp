@@ -5,6 +5,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "rhr/core/plugin/abi.hpp"
 #include "rhr/sdk/console.hpp"
 #include "rhr/sdk/demonstrator.hpp"
 #include "rhr/sdk/detail/descriptor.hpp"
@@ -13,6 +14,7 @@
 #include "rhr/sdk/manipulation.hpp"
 #include "rhr/sdk/perception.hpp"
 #include "rhr/sdk/plant.hpp"
+#include "rhr/sdk/plugin.hpp"
 #include "rhr/sdk/store.hpp"
 #include "rhr/sdk/transport.hpp"
 
@@ -112,7 +114,40 @@ const char* interface_name(sdk::Kind kind) {
   return "?";
 }
 
-const char* runtime_abi_tag() { return RHR_ABI_TAG; }
+// The runtime passes images (it includes every interface), so its tag has OpenCV's part.
+const char* runtime_abi_tag() { return RHR_IMAGE_ABI_TAG; }
+
+namespace {
+// A tag split into what every component carries and its OpenCV part ("opencv4", or empty).
+struct AbiParts {
+  std::string_view common;
+  std::string_view opencv;
+};
+
+AbiParts split_abi(std::string_view tag) {
+  const std::string_view marker = RHR_DETAIL_IMAGE_ABI_MARKER;
+  const auto at = tag.rfind(marker);
+  if (at == std::string_view::npos) return {tag, {}};
+  return {tag.substr(0, at), tag.substr(at + 1)};
+}
+}  // namespace
+
+std::string abi_mismatch(sdk::Kind kind, std::string_view built, std::string_view runtime) {
+  const AbiParts b = split_abi(built);
+  const AbiParts r = split_abi(runtime);
+  const std::string both =
+      "built with ABI '" + std::string(built) + "'; this runtime has '" + std::string(runtime) + "'";
+  if (b.common != r.common) return both;
+  if (!b.opencv.empty() && !r.opencv.empty() && b.opencv != r.opencv) {
+    return both + " (" + std::string(b.opencv) + " against " + std::string(r.opencv) +
+           ": cv::Mat differs between OpenCV's major versions)";
+  }
+  if (b.opencv.empty() && sdk::detail::passes_images(kind)) {
+    return both + " (a " + sdk::to_string(kind) +
+           " passes images, so its tag must carry OpenCV's major version; this one carries none)";
+  }
+  return {};
+}
 
 namespace detail {
 struct LoadedLibrary {
@@ -215,16 +250,16 @@ void check_descriptor(const ComponentDescriptor* d, const std::string& name,
                                                 "; this runtime provides SDK " +
                                                 sdk::kSdkVersion.str());
   }
-  if (std::strcmp(d->abi_tag, runtime_abi_tag()) != 0) {
-    fail(LoadErrorCode::AbiMismatch, std::string("built with ABI '") + d->abi_tag +
-                                         "'; this runtime has '" + runtime_abi_tag() + "'");
+  // The ABI tag's OpenCV part depends on the kind, so the kind is read first.
+  auto kind = sdk::kind_from_string(d->kind);
+  if (!kind) fail(LoadErrorCode::DescriptorInvalid, std::string("unknown kind '") + d->kind + "'");
+  if (const std::string why = abi_mismatch(*kind, d->abi_tag, runtime_abi_tag()); !why.empty()) {
+    fail(LoadErrorCode::AbiMismatch, why);
   }
   if (name != d->name) {
     fail(LoadErrorCode::ManifestMismatch,
          std::string("the descriptor names the component '") + d->name + "'");
   }
-  auto kind = sdk::kind_from_string(d->kind);
-  if (!kind) fail(LoadErrorCode::DescriptorInvalid, std::string("unknown kind '") + d->kind + "'");
   const sdk::Version built_iface{d->interface_major, d->interface_minor};
   const sdk::Version have_iface = interface_version(*kind);
   if (std::strcmp(d->interface_name, interface_name(*kind)) != 0 ||

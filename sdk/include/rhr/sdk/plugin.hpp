@@ -45,6 +45,28 @@ void call_validate(const Params& params, ValidationContext& context) {
   T::validate(params, context);
 }
 
+/// True for the kinds whose interface passes images (rhr/sdk/detail/image_kinds.def): their
+/// components' ABI tag carries OpenCV's major version.
+constexpr bool passes_images(Kind kind) {
+  switch (kind) {
+#define RHR_IMAGE_KIND(kind, name) \
+  case Kind::kind:                 \
+    return true;
+#include "rhr/sdk/detail/image_kinds.def"
+#undef RHR_IMAGE_KIND
+    default:
+      return false;
+  }
+}
+
+/// True when an image kind's tag ends in OpenCV's major version, i.e. OpenCV's headers
+/// were included where the tag was made.
+constexpr bool names_opencv_version(const char* tag) {
+  const char* last = tag;
+  while (*tag) last = tag++;
+  return *last >= '0' && *last <= '9';
+}
+
 /// The descriptor's validate entry: T::validate when T declares one, else null.
 template <class T>
 constexpr ValidateFn* validate_entry() {
@@ -64,6 +86,10 @@ constexpr ValidateFn* validate_entry() {
                 #CLASS " is abstract: it does not override every pure virtual call of its "       \
                        "interface (the compiler's note above names the missing ones)");           \
   static_assert(std::is_default_constructible_v<CLASS>, #CLASS " must be default-constructible"); \
+  static_assert(!::rhr::sdk::detail::passes_images(CLASS::kind) ||                               \
+                    ::rhr::sdk::detail::names_opencv_version(RHR_IMAGE_ABI_TAG),                  \
+                #CLASS "'s kind passes images: its interface header (which includes OpenCV) "      \
+                       "must come before RHR_REGISTER_COMPONENT");                                \
   inline ::rhr::sdk::Component* create() { return new CLASS(); }                                  \
   inline void destroy(::rhr::sdk::Component* c) noexcept { delete c; }                            \
   inline std::vector<::rhr::sdk::ParamSpec> parameters() { return CLASS::parameters(); }          \
@@ -75,7 +101,7 @@ constexpr ValidateFn* validate_entry() {
         RHR_SDK_VERSION_MINOR,                                                                    \
         CLASS::interface_version.major,                                                           \
         CLASS::interface_version.minor,                                                           \
-        RHR_ABI_TAG,                                                                              \
+        ::rhr::sdk::detail::passes_images(CLASS::kind) ? RHR_IMAGE_ABI_TAG : RHR_ABI_TAG,         \
         ::rhr::sdk::to_string(CLASS::kind),                                                       \
         CLASS::interface_name,                                                                    \
         #NAME,                                                                                    \

@@ -1,11 +1,12 @@
 #pragma once
 // Builds the ABI tag that a plugin and the runtime must share. C++ types (std::string,
-// Eigen matrices, cv::Mat) cross the plugin boundary, so what must match is the standard
-// library's ABI, Eigen's alignment and OpenCV's major version -- not the compiler brand
-// (clang with libstdc++ interoperates with g++).
+// Eigen matrices) cross the plugin boundary, so what must match is the standard library's
+// ABI and Eigen's alignment -- not the compiler brand (clang with libstdc++ interoperates
+// with g++). Components of the kinds whose interface passes images (cv::Mat: the kinds of
+// image_kinds.def) add OpenCV's major version; the others neither carry it nor need
+// OpenCV to build, and the runtime compares the OpenCV part only when both tags have it.
 
 #include <Eigen/Core>
-#include <opencv2/core/version.hpp>
 
 #define RHR_DETAIL_STR2(x) #x
 #define RHR_DETAIL_STR(x) RHR_DETAIL_STR2(x)
@@ -19,7 +20,15 @@
 #define RHR_DETAIL_STDLIB "unknown-stdlib"
 #endif
 
-#define RHR_ABI_TAG                                                                  \
-  RHR_DETAIL_STDLIB "-eigen" RHR_DETAIL_STR(EIGEN_WORLD_VERSION) "." RHR_DETAIL_STR( \
-      EIGEN_MAJOR_VERSION) "-align" RHR_DETAIL_STR(EIGEN_MAX_ALIGN_BYTES) "-openc"   \
-                                                                          "v" RHR_DETAIL_STR(CV_VERSION_MAJOR)
+/// The tag every component carries: standard library, Eigen version and alignment.
+#define RHR_ABI_TAG                                                                         \
+  RHR_DETAIL_STDLIB "-eigen" RHR_DETAIL_STR(EIGEN_WORLD_VERSION) "." RHR_DETAIL_STR(        \
+      EIGEN_MAJOR_VERSION) "-align" RHR_DETAIL_STR(EIGEN_MAX_ALIGN_BYTES)
+
+/// What a component of an image kind adds to RHR_ABI_TAG, and the runtime looks for.
+#define RHR_DETAIL_IMAGE_ABI_MARKER "-opencv"
+
+/// The tag of a component of an image kind: RHR_ABI_TAG and OpenCV's major version. It
+/// expands where it is used, so only where OpenCV's headers are included (the image kinds'
+/// interface headers include them).
+#define RHR_IMAGE_ABI_TAG RHR_ABI_TAG RHR_DETAIL_IMAGE_ABI_MARKER RHR_DETAIL_STR(CV_VERSION_MAJOR)
