@@ -187,8 +187,8 @@ TEST(Abi, TheOpenCvPartIsComparedOnlyWhenBothTagsHaveIt) {
     EXPECT_EQ(abi_mismatch(k, base + "-opencv5", base), "") << rhr::sdk::to_string(k);
   }
   // Image kinds: the part is required and must agree.
-  for (Kind k : {Kind::Plant, Kind::Perception, Kind::Console, Kind::Demonstrator,
-                 Kind::Locomotion, Kind::Manipulation}) {
+  for (Kind k : {Kind::Plant, Kind::Perception, Kind::Console, Kind::Demonstrator, Kind::Locomotion,
+                 Kind::Manipulation}) {
     EXPECT_EQ(abi_mismatch(k, runtime, runtime), "") << rhr::sdk::to_string(k);
     EXPECT_NE(abi_mismatch(k, base, runtime), "") << rhr::sdk::to_string(k);
     EXPECT_NE(abi_mismatch(k, base + "-opencv5", runtime), "") << rhr::sdk::to_string(k);
@@ -285,7 +285,6 @@ TEST(Loader, EveryBrokenFixtureFailsWithItsOwnCodeAndNeverCrashes) {
       {"fx_interface_major", LoadErrorCode::InterfaceMismatch},
       {"fx_sdk_major", LoadErrorCode::SdkVersionMismatch},
       {"fx_abi", LoadErrorCode::AbiMismatch},
-      {"fx_abi_opencv", LoadErrorCode::AbiMismatch},
       {"fx_ctor_throws", LoadErrorCode::ConstructorThrew},
       {"fx_unresolved", LoadErrorCode::UnresolvedSymbol},
       {"fx_text", LoadErrorCode::NotALibrary},

@@ -112,8 +112,9 @@ if cmake -S "$work/src" -B "$work/build4" -G Ninja -DCMAKE_PREFIX_PATH="$work/pr
   echo "run.sh: a plant was configured without the SDK's image part" >&2
   exit 1
 fi
-grep -q "component 'pendulum' has kind 'plant', whose interface passes images" "$work/configure4.log"
-grep -q 'COMPONENTS sdk vision' "$work/configure4.log"
+tr -s ' \n' '  ' < "$work/configure4.log" > "$work/configure4.flat"  # CMake wraps messages
+grep -q "component 'pendulum' has kind 'plant', whose interface passes images" "$work/configure4.flat"
+grep -q 'COMPONENTS sdk vision' "$work/configure4.flat"
 # `rhr store --plugin` reaches the third-party store (an empty one: it lives in memory).
 "$work/prefix/bin/rhr" store ls --plugin memory_store | grep -q '0 objects'
 "$work/prefix/bin/rhr" store ls --plugin memory_store --param validate_documents=false | grep -q '0 objects'

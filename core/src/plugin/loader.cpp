@@ -135,8 +135,8 @@ AbiParts split_abi(std::string_view tag) {
 std::string abi_mismatch(sdk::Kind kind, std::string_view built, std::string_view runtime) {
   const AbiParts b = split_abi(built);
   const AbiParts r = split_abi(runtime);
-  const std::string both =
-      "built with ABI '" + std::string(built) + "'; this runtime has '" + std::string(runtime) + "'";
+  const std::string both = "built with ABI '" + std::string(built) + "'; this runtime has '" +
+                           std::string(runtime) + "'";
   if (b.common != r.common) return both;
   if (!b.opencv.empty() && !r.opencv.empty() && b.opencv != r.opencv) {
     return both + " (" + std::string(b.opencv) + " against " + std::string(r.opencv) +

@@ -82,14 +82,15 @@ constexpr ValidateFn* validate_entry() {
 #define RHR_DETAIL_DESCRIBE_BODY(CLASS, NAME, VERSION)                                            \
   static_assert(std::is_base_of_v<::rhr::sdk::Component, CLASS>,                                  \
                 #CLASS " must derive from an rhr::sdk interface");                                \
-  static_assert(!std::is_abstract_v<CLASS>,                                                       \
-                #CLASS " is abstract: it does not override every pure virtual call of its "       \
-                       "interface (the compiler's note above names the missing ones)");           \
+  static_assert(!std::is_abstract_v<CLASS>, #CLASS                                                \
+                " is abstract: it does not override every pure virtual call of its "              \
+                "interface (the compiler's note above names the missing ones)");                  \
   static_assert(std::is_default_constructible_v<CLASS>, #CLASS " must be default-constructible"); \
-  static_assert(!::rhr::sdk::detail::passes_images(CLASS::kind) ||                               \
+  static_assert(!::rhr::sdk::detail::passes_images(CLASS::kind) ||                                \
                     ::rhr::sdk::detail::names_opencv_version(RHR_IMAGE_ABI_TAG),                  \
-                #CLASS "'s kind passes images: its interface header (which includes OpenCV) "      \
-                       "must come before RHR_REGISTER_COMPONENT");                                \
+                #CLASS                                                                            \
+                "'s kind passes images: its interface header (which includes OpenCV) "            \
+                "must come before RHR_REGISTER_COMPONENT");                                       \
   inline ::rhr::sdk::Component* create() { return new CLASS(); }                                  \
   inline void destroy(::rhr::sdk::Component* c) noexcept { delete c; }                            \
   inline std::vector<::rhr::sdk::ParamSpec> parameters() { return CLASS::parameters(); }          \

@@ -21,8 +21,8 @@
 #endif
 
 /// The tag every component carries: standard library, Eigen version and alignment.
-#define RHR_ABI_TAG                                                                         \
-  RHR_DETAIL_STDLIB "-eigen" RHR_DETAIL_STR(EIGEN_WORLD_VERSION) "." RHR_DETAIL_STR(        \
+#define RHR_ABI_TAG                                                                  \
+  RHR_DETAIL_STDLIB "-eigen" RHR_DETAIL_STR(EIGEN_WORLD_VERSION) "." RHR_DETAIL_STR( \
       EIGEN_MAJOR_VERSION) "-align" RHR_DETAIL_STR(EIGEN_MAX_ALIGN_BYTES)
 
 /// What a component of an image kind adds to RHR_ABI_TAG, and the runtime looks for.
