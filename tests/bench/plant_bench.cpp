@@ -7,6 +7,7 @@
 #include <string>
 
 #include "bench_report.hpp"
+#include "hoap3_world.hpp"
 #include "renderer.hpp"
 #include "rhr/sdk/kinematics.hpp"
 #include "stepping.hpp"
@@ -16,23 +17,8 @@ namespace {
 
 using rhr::plugins::simbody::World;
 
-std::string read(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-rhr::plugins::simbody::WorldOptions options() {
-  rhr::plugins::simbody::WorldOptions o;
-  o.contact_frames = {"r_sole_fl", "r_sole_fr", "r_sole_rl", "r_sole_rr",
-                      "l_sole_fl", "l_sole_fr", "l_sole_rl", "l_sole_rr"};
-  o.grasp_frames = {"r_hand_tip", "l_hand_tip"};
-  o.gripper_joints = {"r_gripper", "l_gripper"};
-  o.grip_frames = {"r_grip_sensor", "l_grip_sensor"};
-  o.camera_frames = {"r_camera", "l_camera"};
-  return o;
-}
+using rhr_sim_test::hoap3_options;
+using rhr_sim_test::read_file;
 
 std::size_t heap_bytes() { return mallinfo2().uordblks; }
 
@@ -40,14 +26,14 @@ std::size_t heap_bytes() { return mallinfo2().uordblks; }
 
 int main() {
   const std::string models = RHR_BENCH_MODELS_DIR;
-  const std::string urdf = read(models + "/hoap3/hoap3.urdf");
+  const std::string urdf = read_file(models + "/hoap3/hoap3.urdf");
   const auto model = rhr::sdk::RobotModel::from_urdf_string(urdf);
   const Eigen::VectorXd stand = rhr_sim_test::standing(model.joint_names());
   const double h = 1e-3;
 
   for (const bool march : {false, true}) {
     World w(urdf, "hoap3.urdf", rhr::plugins::simbody::parse_scene("rhr_scene: 1\n", "flat"),
-            options(), stand);
+            hoap3_options(), stand);
     const rhr_sim_test::SteppingInPlace script(w.joint_names(), w.joint_state().position);
     const double sim_s = 6.0;
     const int steps = static_cast<int>(sim_s / h);
@@ -75,7 +61,7 @@ int main() {
 
   {  // Cameras on the Moon scene.
     const auto scene = rhr::plugins::simbody::load_scene(models + "/scenes/moon.yaml");
-    World w(urdf, "hoap3.urdf", scene, options(), stand);
+    World w(urdf, "hoap3.urdf", scene, hoap3_options(), stand);
     rhr::plugins::simbody::Renderer renderer(w.scene());
     rhr::sdk::CameraInfo cam;
     cam.fx = cam.fy = 0.5 * 320 / std::tan(0.5 * 60 * 3.14159265358979 / 180);
@@ -117,13 +103,13 @@ int main() {
     const std::size_t before = heap_bytes();
     std::vector<std::unique_ptr<World>> worlds;
     for (int i = 0; i < 8; ++i) {
-      worlds.push_back(std::make_unique<World>(urdf, "hoap3.urdf", scene, options(), stand));
+      worlds.push_back(std::make_unique<World>(urdf, "hoap3.urdf", scene, hoap3_options(), stand));
       worlds.back()->step(h);
     }
     const double per = static_cast<double>(heap_bytes() - before) / 8 / 1024;
     rhr::bench::emit(
         "plant_simbody", "memory_per_plant", per, "KiB", "urdf + scene text",
-        static_cast<double>(urdf.size() + read(models + "/scenes/moon.yaml").size()) / 1024);
+        static_cast<double>(urdf.size() + read_file(models + "/scenes/moon.yaml").size()) / 1024);
   }
   return 0;
 }

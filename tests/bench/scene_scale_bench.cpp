@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "bench_report.hpp"
+#include "hoap3_world.hpp"
 #include "rhr/sdk/kinematics.hpp"
 #include "stepping.hpp"
 #include "world.hpp"
@@ -23,23 +24,8 @@ namespace {
 
 using rhr::plugins::simbody::World;
 
-std::string read(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-rhr::plugins::simbody::WorldOptions options() {
-  rhr::plugins::simbody::WorldOptions o;
-  o.contact_frames = {"r_sole_fl", "r_sole_fr", "r_sole_rl", "r_sole_rr",
-                      "l_sole_fl", "l_sole_fr", "l_sole_rl", "l_sole_rr"};
-  o.grasp_frames = {"r_hand_tip", "l_hand_tip"};
-  o.gripper_joints = {"r_gripper", "l_gripper"};
-  o.grip_frames = {"r_grip_sensor", "l_grip_sensor"};
-  o.camera_frames = {"r_camera", "l_camera"};
-  return o;
-}
+using rhr_sim_test::hoap3_options;
+using rhr_sim_test::read_file;
 
 // N objects on a square grid 0.3 m apart, starting 1 m in front of the robot, each resting
 // on the floor.
@@ -100,7 +86,7 @@ int main(int argc, char** argv) {
     if (a == "--objects") counts = parse_list(argv[i + 1]);
     if (a == "--steps") steps = std::atoi(argv[i + 1]);
   }
-  const std::string urdf = read(std::string(RHR_BENCH_MODELS_DIR) + "/hoap3/hoap3.urdf");
+  const std::string urdf = read_file(std::string(RHR_BENCH_MODELS_DIR) + "/hoap3/hoap3.urdf");
   const auto model = rhr::sdk::RobotModel::from_urdf_string(urdf);
   const Eigen::VectorXd stand = rhr_sim_test::standing(model.joint_names());
   const double h = 1e-3;
@@ -113,7 +99,7 @@ int main(int argc, char** argv) {
     const auto scene =
         rhr::plugins::simbody::parse_scene(stacked ? towers_of(n) : scene_of(n), "grid");
     const auto b0 = std::chrono::steady_clock::now();
-    World w(urdf, "hoap3.urdf", scene, options(), stand);
+    World w(urdf, "hoap3.urdf", scene, hoap3_options(), stand);
     const double build_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
     w.step(h);  // the first step touches every scratch buffer

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "bench_report.hpp"
+#include "hoap3_world.hpp"
 #include "rhr/sdk/kinematics.hpp"
 #include "rhr_test/temp_dir.hpp"
 #include "stepping.hpp"
@@ -27,29 +28,14 @@ namespace {
 
 using rhr::plugins::simbody::World;
 
-std::string read(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-rhr::plugins::simbody::WorldOptions options() {
-  rhr::plugins::simbody::WorldOptions o;
-  o.contact_frames = {"r_sole_fl", "r_sole_fr", "r_sole_rl", "r_sole_rr",
-                      "l_sole_fl", "l_sole_fr", "l_sole_rl", "l_sole_rr"};
-  o.grasp_frames = {"r_hand_tip", "l_hand_tip"};
-  o.gripper_joints = {"r_gripper", "l_gripper"};
-  o.grip_frames = {"r_grip_sensor", "l_grip_sensor"};
-  o.camera_frames = {"r_camera", "l_camera"};
-  return o;
-}
+using rhr_sim_test::hoap3_options;
+using rhr_sim_test::read_file;
 
 // Real-time factor of the plant standing on the Moon for `sim_s`.
 double standing_rtf(bool exhaustive, bool rest, double sim_s) {
-  const std::string urdf = read(RHR_SOURCE_DIR "/models/hoap3/hoap3.urdf");
+  const std::string urdf = read_file(RHR_SOURCE_DIR "/models/hoap3/hoap3.urdf");
   const auto model = rhr::sdk::RobotModel::from_urdf_string(urdf);
-  auto o = options();
+  auto o = hoap3_options();
   o.exhaustive_contacts = exhaustive;
   if (!rest) o.rest_speed = 0;
   World w(urdf, "hoap3.urdf",
@@ -78,7 +64,7 @@ Run rhr_run(const std::string& graph, const std::string& report, const std::stri
   const std::string command = "'" RHR_BENCH_RHR "' run '" + graph + "' --report '" + report + "'" +
                               (until.empty() ? "" : " --until " + until) + " > /dev/null 2>&1";
   const int status = std::system(command.c_str());
-  const std::string r = read(report);
+  const std::string r = read_file(report);
   Run run{number_after(r, "\"sim_time_s\":"), number_after(r, "\"wall_time_s\":")};
   const bool fell =
       r.find("\"fell\": true") != std::string::npos || r.find("\"fell\":true") != std::string::npos;

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include "hoap3_world.hpp"
 #include "rhr/core/plugin/loader.hpp"
 #include "rhr/sdk/plant.hpp"
 #include "rhr_test/temp_dir.hpp"
@@ -17,26 +18,7 @@
 
 namespace rhr_sim_test {
 
-inline std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 inline std::string hoap3_urdf() { return read_file(RHR_TEST_MODELS_DIR "/hoap3/hoap3.urdf"); }
-
-/// The plugin's defaults, as WorldOptions.
-inline rhr::plugins::simbody::WorldOptions hoap3_options() {
-  rhr::plugins::simbody::WorldOptions o;
-  o.contact_frames = {"r_sole_fl", "r_sole_fr", "r_sole_rl", "r_sole_rr",
-                      "l_sole_fl", "l_sole_fr", "l_sole_rl", "l_sole_rr"};
-  o.grasp_frames = {"r_hand_tip", "l_hand_tip"};
-  o.gripper_joints = {"r_gripper", "l_gripper"};
-  o.grip_frames = {"r_grip_sensor", "l_grip_sensor"};
-  o.camera_frames = {"r_camera", "l_camera"};
-  return o;
-}
 
 struct PlantFixture {
   rhr::core::PluginLoader loader{rhr::core::PluginCatalog::discover({})};
